@@ -1,0 +1,46 @@
+"""Set core: zonotopes, interval matrices, order reduction, certified LP tests.
+
+Every over-approximation here contains the true set; every exact test returns a proven
+answer or says ``unknown``. Nothing in this package knows about scenarios or models.
+"""
+
+from .containment import (
+    NORM_TOL,
+    RESIDUAL_TOL,
+    SOLVER,
+    ContainmentResult,
+    InconclusiveTestError,
+    PointMembership,
+    contains,
+    contains_point,
+    intersection_membership,
+    is_disjoint,
+    point_membership,
+    sadraddini_tedrake,
+)
+from .intersection import intersect, intersect_bounds, intersect_strip
+from .interval_matrix import IntervalMatrix
+from .reduction import reduce_order
+from .zonotope import ReductionMethod, Zonotope
+
+__all__ = [
+    "NORM_TOL",
+    "RESIDUAL_TOL",
+    "SOLVER",
+    "ContainmentResult",
+    "InconclusiveTestError",
+    "IntervalMatrix",
+    "PointMembership",
+    "ReductionMethod",
+    "Zonotope",
+    "contains",
+    "contains_point",
+    "intersect",
+    "intersect_bounds",
+    "intersect_strip",
+    "intersection_membership",
+    "is_disjoint",
+    "point_membership",
+    "reduce_order",
+    "sadraddini_tedrake",
+]

@@ -1,0 +1,42 @@
+"""Validation helpers shared by the set classes: finite, correctly shaped, read-only arrays."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+def frozen_array(value: ArrayLike, name: str, ndim: int) -> FloatArray:
+    """Return ``value`` as a read-only float64 array with ``ndim`` dimensions.
+
+    Raises:
+        ValueError: if the value is not numeric, has another number of dimensions, or holds
+            NaN or an infinity.
+    """
+    try:
+        array = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be numeric: {error}") from None
+    if array.ndim != ndim:
+        raise ValueError(f"{name} must have {ndim} dimension(s), got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite (no NaN or Inf)")
+    array.setflags(write=False)
+    return array
+
+
+def as_vector(value: ArrayLike, name: str, dim: int | None = None) -> FloatArray:
+    """A finite 1-D float vector, optionally of length ``dim``."""
+    vector = frozen_array(value, name, 1)
+    if dim is not None and vector.shape[0] != dim:
+        raise ValueError(f"{name} must have length {dim}, got {vector.shape[0]}")
+    return vector
+
+
+def as_matrix(value: Any, name: str) -> FloatArray:
+    """A finite 2-D float matrix (a 1-D input is not silently promoted)."""
+    return frozen_array(value, name, 2)
