@@ -100,7 +100,8 @@ def _range_residual_direction(generators: FloatArray, offset: FloatArray) -> Flo
 def zonotope_norm_membership(generators: FloatArray, offset: FloatArray) -> PointMembership:
     """Certified membership of ``r = x - c`` in ``<0, G>``.
 
-    Algorithm: the zonotope-norm LP ``min t s.t. G xi = r, -t <= xi <= t`` (feasible whenever
+    Algorithm: first the interval hull (an axis ``e_i`` with ``|r_i| > ||G_i||_1`` proves
+    *outside* without an LP), then the zonotope-norm LP ``min t s.t. G xi = r, -t <= xi <= t`` (feasible whenever
     ``r`` is in the range of ``G``); the primal ``xi`` is checked for residual and bound, the
     equality marginals give a dual direction ``w`` whose bound is recomputed by
     :func:`_dual_bound`. Exact up to the module tolerances. Cost: one LP with ``g + 1``
@@ -114,6 +115,16 @@ def zonotope_norm_membership(generators: FloatArray, offset: FloatArray) -> Poin
             return PointMembership("inside", 0.0, 0.0, np.zeros(0), None)
         unit = offset / float(np.linalg.norm(offset))
         return PointMembership("outside", float("inf"), float("inf"), None, unit)
+    # cheap certificate first: a coordinate axis outside the interval hull (w = ±e_i)
+    row_sums = np.sum(np.abs(generators), axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        axis_bounds = np.where(row_sums > 0, np.abs(offset) / row_sums, np.inf)
+    axis_bounds[np.abs(offset) <= RESIDUAL_TOL * scale] = 0.0
+    best_axis = int(np.argmax(axis_bounds))
+    if axis_bounds[best_axis] > 1.0 + NORM_TOL:
+        w = np.zeros(n)
+        w[best_axis] = np.sign(offset[best_axis])
+        return PointMembership("outside", float("inf"), float(axis_bounds[best_axis]), None, w)
     cost = np.zeros(g + 1)
     cost[-1] = 1.0
     eye = identity(g, format="csr")

@@ -1,0 +1,63 @@
+"""ftceval benchmarks: ``make bench`` runs this and writes the figures to a JSON file.
+
+Each benchmark reports the median and minimum wall time over repeats, in milliseconds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_sets import set_benchmarks
+
+
+def timed(function: Callable[[], Any], repeats: int = 7) -> dict[str, float]:
+    """Median and minimum wall time of ``function()`` in milliseconds."""
+    function()  # warm-up
+    samples = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        samples.append((time.perf_counter() - start) * 1e3)
+    return {"median_ms": statistics.median(samples), "min_ms": min(samples)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--output", type=Path, default=Path("build/bench.json"))
+    parser.add_argument("--only", default="", help="run only benchmarks whose name contains this")
+    args = parser.parse_args()
+    results: dict[str, Any] = {}
+    groups = [set_benchmarks]
+    for group in groups:
+        for name, function, repeats in group():
+            if args.only and args.only not in name:
+                continue
+            figures = timed(function, repeats)
+            results[name] = figures
+            median, best = figures["median_ms"], figures["min_ms"]
+            print(f"{name:60s} median {median:10.3f} ms   min {best:10.3f} ms")
+    report = {
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "machine": platform.machine(),
+        "benchmarks": results,
+    }
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    args.output.write_text(json.dumps(report, indent=2) + "\n")
+    print(f"wrote {args.output}")
+
+
+if __name__ == "__main__":
+    main()
