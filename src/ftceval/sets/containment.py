@@ -101,11 +101,11 @@ def zonotope_norm_membership(generators: FloatArray, offset: FloatArray) -> Poin
     """Certified membership of ``r = x - c`` in ``<0, G>``.
 
     Algorithm: first the interval hull (an axis ``e_i`` with ``|r_i| > ||G_i||_1`` proves
-    *outside* without an LP), then the zonotope-norm LP ``min t s.t. G xi = r, -t <= xi <= t`` (feasible whenever
-    ``r`` is in the range of ``G``); the primal ``xi`` is checked for residual and bound, the
-    equality marginals give a dual direction ``w`` whose bound is recomputed by
-    :func:`_dual_bound`. Exact up to the module tolerances. Cost: one LP with ``g + 1``
-    variables and ``n`` equality rows.
+    *outside* without an LP), then the zonotope-norm LP
+    ``min t s.t. G xi = r, -t <= xi <= t`` (feasible whenever ``r`` is in the range of
+    ``G``); the primal ``xi`` is checked for residual and bound, the equality marginals
+    give a dual direction ``w`` whose bound is recomputed by :func:`_dual_bound`. Exact up
+    to the module tolerances. Cost: one LP with ``g + 1`` variables and ``n`` equality rows.
     """
     n, g = generators.shape
     scale = _scale(offset, generators)

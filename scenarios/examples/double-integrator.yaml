@@ -1,0 +1,31 @@
+# yaml-language-server: $schema=../ftceval.schema.json
+# A small linear example for the documentation: position and velocity, one force input.
+name: double-integrator
+description: Discrete double integrator (T = 1) with three kinds of actuator fault.
+model:
+  time: discrete
+  states: [{name: p, unit: m}, {name: s, unit: m/s}]
+  inputs: [{name: f, unit: N}]
+  A: [[1, 1], [0, 1]]
+  B: [[0.5], [1]]
+constraints:
+  states: {lower: [-10, -3], upper: [10, 3]}
+  inputs: {lower: [-1], upper: [1]}
+faults:
+  - name: weak-actuator
+    strategy: accommodation
+    inputs: {f: [-0.2, 0.2]}
+    expect: not_tolerant
+  - name: half-effective
+    strategy: effectiveness
+    effectiveness: {f: 0.5}
+    expect: tolerant
+  - name: actuator-lost
+    strategy: reconfiguration
+    removed: [f]
+    expect: not_tolerant
+target: {center: [0, 0], radius: 0.25}
+initial: {point: [4, 0]}
+specification: {max_steps: 8}
+healthy: {expect: tolerant}
+mpc: {horizon: 10, Q: [1, 1], R: [0.1], duration: 20}

@@ -1,0 +1,55 @@
+# yaml-language-server: $schema=../ftceval.schema.json
+# Wheeled mobile robot, tracking-error model (paper, Section 5.2, Eqs. (23)-(24)).
+name: robot-omega-faults
+description: >
+  Kinematic tracking-error model of a wheeled mobile robot in quasi-LPV form (B depends on
+  e_x, e_y; Bd on e_theta). Two transient faults limit the angular speed omega; the capture
+  basin is computed from where the robot is when each fault clears (the paper's E0), with a
+  5-step specification.
+model:
+  time: discrete                 # Eq. (24): forward Euler already applied
+  states:
+    - {name: ex, unit: m}
+    - {name: ey, unit: m}
+    - {name: eth, unit: rad}
+  inputs:
+    - {name: v, unit: m/s}       # linear velocity v_l
+    - {name: omega, unit: rad/s} # angular velocity
+  disturbances:
+    - {name: vr, unit: m/s}      # reference linear velocity v_lr
+    - {name: omegar, unit: rad/s}
+  constants: {Ts: 0.1}           # T_s = 0.1 s
+  A: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
+  B: [["-Ts", "Ts*ey"], [0, "-Ts*ex"], [0, "Ts"]]
+  Bd: [["Ts*cos(eth)", 0], ["Ts*sin(eth)", 0], [0, "-Ts"]]
+constraints:
+  # The paper does not state error bounds; these contain both E0 and leave room to manoeuvre.
+  states: {lower: [-5, -5, -3.1416], upper: [5, 5, 3.1416]}
+  inputs: {lower: [0, -6.2832], upper: [3, 6.2832]}    # Eq. (26): 0 <= v <= 3, |omega| <= 2 pi
+  # The paper leaves the reference speeds out; we choose a straight reference at 1 m/s.
+  disturbances: {value: [1.0, 0.0]}
+faults:
+  - name: omega-0.2
+    description: "-0.2 <= omega <= 0.2 for 2 < t < 4 s (fault scenario 1)"
+    strategy: accommodation
+    inputs: {omega: [-0.2, 0.2]}
+    window: [2.0, 4.0]
+    phase: after                 # capture basin from where the fault leaves the robot
+    initial: {center: [0.52, -0.19, -0.59], radius: 0.01}
+    expect: tolerant             # paper: at least 3 steps, within the 5-step specification
+  - name: omega-0.01
+    description: "-0.01 <= omega <= 0.01 for 8 < t < 12 s (fault scenario 2)"
+    strategy: accommodation
+    inputs: {omega: [-0.01, 0.01]}
+    window: [8.0, 12.0]
+    phase: after
+    initial: {center: [3.45, 0.03, -1.86], radius: 0.01}
+    expect: not_tolerant         # paper: at least 10 steps, beyond the 5-step specification
+# "target the origin": a small box around zero error (the radius is ours: it must exceed
+# E0's radius 0.01 for a whole box to fit into it).
+target: {center: [0, 0, 0], radius: 0.05}
+initial: {center: [0.52, -0.19, -0.59], radius: 0.01}
+specification: {max_steps: 5, alpha: 0.2}
+analysis: {semantics: varying, reduction: girard, order: 20, max_iterations: 50, max_capture_steps: 15}
+healthy: {expect: tolerant}
+mpc: {horizon: 10, Q: [50, 50, 5], R: [0.1, 0.1], duration: 20.0}   # Eq. (25)

@@ -1,0 +1,228 @@
+"""Safe arithmetic expressions for matrix entries: parsed with :mod:`ast`, checked against a
+whitelist, never passed to ``eval``.
+
+Allowed: numbers, names given by the caller (constants, parameters, states, ``t``), ``pi``
+and ``e``, the operators ``+ - * / **``, unary ``+``/``-``, parentheses, and the functions
+``sin cos tan exp log sqrt abs min max`` with positional arguments. Anything else —
+attribute access, subscripts, lambdas, comprehensions, keyword arguments, strings, unknown
+names — is an :class:`ExpressionError` naming what was found, raised before anything runs.
+The exponent of ``**`` must be a number literal with ``|p| <= MAX_EXPONENT``, so that
+``9**9**9`` is refused instead of computed.
+
+A compiled :class:`Expression` evaluates vectorised over numpy arrays (whole grids at once)
+and over :class:`~ftceval.model.interval.Interval` boxes (guaranteed enclosures).
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .interval import EnclosureError, Interval
+
+MAX_LENGTH = 500
+MAX_EXPONENT = 16
+MAX_DEPTH = 40
+
+CONSTANTS = {"pi": math.pi, "e": math.e}
+
+
+class ExpressionError(ValueError):
+    """An expression is not in the allowed language. ``column`` is 0-based in the text."""
+
+    def __init__(self, message: str, column: int | None = None) -> None:
+        super().__init__(message)
+        self.column = column
+
+
+def _interval_only(name: str) -> Callable[[Interval], Interval]:
+    def apply(x: Interval) -> Interval:
+        return getattr(x, name)()  # type: ignore[no-any-return]
+
+    return apply
+
+
+_UNARY: dict[str, tuple[Callable[[Any], Any], Callable[[Interval], Interval]]] = {
+    "sin": (np.sin, _interval_only("sin")),
+    "cos": (np.cos, _interval_only("cos")),
+    "tan": (np.tan, _interval_only("tan")),
+    "exp": (np.exp, _interval_only("exp")),
+    "log": (np.log, _interval_only("log")),
+    "sqrt": (np.sqrt, _interval_only("sqrt")),
+    "abs": (np.abs, _interval_only("abs")),
+}
+_BINARY_FUNCTIONS = {"min", "max"}
+FUNCTIONS = frozenset(_UNARY) | _BINARY_FUNCTIONS
+
+
+@dataclass(frozen=True)
+class Expression:
+    """A validated expression. ``names`` are the free variables it reads."""
+
+    text: str
+    names: frozenset[str]
+    _tree: ast.expr
+
+    def evaluate(self, env: Mapping[str, Any]) -> Any:
+        """Value over numbers or numpy arrays (broadcast); ``env`` must bind every name."""
+        return _evaluate(self._tree, env, interval=False)
+
+    def enclose(self, env: Mapping[str, Interval]) -> Interval:
+        """Guaranteed enclosure over interval arguments.
+
+        Raises:
+            EnclosureError: where interval evaluation has no finite enclosure (e.g. a
+                division by an interval containing 0).
+        """
+        value = _evaluate(self._tree, env, interval=True)
+        return value if isinstance(value, Interval) else Interval(value)
+
+    @property
+    def is_constant(self) -> bool:
+        return not self.names
+
+
+def _check(node: ast.AST, allowed: frozenset[str], depth: int, names: set[str]) -> None:
+    column = getattr(node, "col_offset", None)
+    if depth > MAX_DEPTH:
+        raise ExpressionError("expression is nested too deeply", column)
+    if isinstance(node, ast.Constant):
+        if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
+            raise ExpressionError(f"only numbers are allowed, found {node.value!r}", column)
+        if not math.isfinite(float(node.value)):
+            raise ExpressionError("numbers must be finite", column)
+        return
+    if isinstance(node, ast.Name):
+        if node.id in CONSTANTS or node.id in allowed:
+            if node.id in allowed:
+                names.add(node.id)
+            return
+        if node.id in FUNCTIONS:
+            raise ExpressionError(f"function {node.id!r} must be called", column)
+        known = ", ".join(sorted(allowed | set(CONSTANTS))) or "none"
+        raise ExpressionError(f"unknown name {node.id!r} (known: {known})", column)
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.UAdd, ast.USub)):
+        _check(node.operand, allowed, depth + 1, names)
+        return
+    if isinstance(node, ast.BinOp) and isinstance(
+        node.op, (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow)
+    ):
+        if isinstance(node.op, ast.Pow):
+            exponent = _literal_number(node.right)
+            if exponent is None:
+                raise ExpressionError("the exponent of ** must be a number literal", column)
+            if abs(exponent) > MAX_EXPONENT:
+                raise ExpressionError(f"exponent {exponent:g} exceeds {MAX_EXPONENT}", column)
+            _check(node.left, allowed, depth + 1, names)
+            return
+        _check(node.left, allowed, depth + 1, names)
+        _check(node.right, allowed, depth + 1, names)
+        return
+    if isinstance(node, ast.Call):
+        if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
+            what = node.func.id if isinstance(node.func, ast.Name) else type(node.func).__name__
+            allowed_functions = ", ".join(sorted(FUNCTIONS))
+            raise ExpressionError(
+                f"call of {what!r} is not allowed (functions: {allowed_functions})", column
+            )
+        if node.keywords:
+            raise ExpressionError("keyword arguments are not allowed", column)
+        expected = 2 if node.func.id in _BINARY_FUNCTIONS else 1
+        if len(node.args) != expected or any(isinstance(a, ast.Starred) for a in node.args):
+            raise ExpressionError(f"{node.func.id} takes {expected} positional argument(s)", column)
+        for argument in node.args:
+            _check(argument, allowed, depth + 1, names)
+        return
+    raise ExpressionError(f"{type(node).__name__} is not allowed in an expression", column)
+
+
+def _literal_number(node: ast.expr) -> float | None:
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+        inner = _literal_number(node.operand)
+        return None if inner is None else (-inner if isinstance(node.op, ast.USub) else inner)
+    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+        if isinstance(node.value, bool):
+            return None
+        return float(node.value)
+    return None
+
+
+def compile_expression(text: str, allowed_names: frozenset[str] | set[str]) -> Expression:
+    """Parse and validate ``text``; nothing is evaluated.
+
+    Raises:
+        ExpressionError: on a syntax error or anything outside the whitelist.
+    """
+    if len(text) > MAX_LENGTH:
+        raise ExpressionError(f"expression longer than {MAX_LENGTH} characters")
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError as error:
+        column = None if error.offset is None else error.offset - 1
+        raise ExpressionError(f"syntax error: {error.msg}", column) from None
+    names: set[str] = set()
+    _check(tree.body, frozenset(allowed_names), 0, names)
+    return Expression(text, frozenset(names), tree.body)
+
+
+def _evaluate(node: ast.expr, env: Mapping[str, Any], interval: bool) -> Any:
+    if isinstance(node, ast.Constant):
+        value = float(node.value)  # type: ignore[arg-type]  # numbers only, see _check
+        return Interval(value) if interval else value
+    if isinstance(node, ast.Name):
+        if node.id in env:
+            return env[node.id]
+        value = CONSTANTS[node.id]
+        return Interval(value) if interval else value
+    if isinstance(node, ast.UnaryOp):
+        operand = _evaluate(node.operand, env, interval)
+        return -operand if isinstance(node.op, ast.USub) else operand
+    if isinstance(node, ast.BinOp):
+        left = _evaluate(node.left, env, interval)
+        if isinstance(node.op, ast.Pow):
+            exponent = _literal_number(node.right)
+            assert exponent is not None  # checked at compile time
+            if interval:
+                return _as_interval(left).power(exponent)
+            return np.power(left, exponent)
+        right = _evaluate(node.right, env, interval)
+        if interval:
+            left, right = _as_interval(left), _as_interval(right)
+        if isinstance(node.op, ast.Add):
+            return left + right
+        if isinstance(node.op, ast.Sub):
+            return left - right
+        if isinstance(node.op, ast.Mult):
+            return left * right
+        return left / right
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+        arguments = [_evaluate(a, env, interval) for a in node.args]
+        name = node.func.id
+        if name in _BINARY_FUNCTIONS:
+            if interval:
+                a, b = (_as_interval(v) for v in arguments)
+                return a.minimum(b) if name == "min" else a.maximum(b)
+            return (np.minimum if name == "min" else np.maximum)(*arguments)
+        point_function, interval_function = _UNARY[name]
+        if interval:
+            return interval_function(_as_interval(arguments[0]))
+        return point_function(arguments[0])
+    raise ExpressionError(f"{type(node).__name__} is not allowed")  # unreachable after _check
+
+
+def _as_interval(value: Any) -> Interval:
+    return value if isinstance(value, Interval) else Interval(value)
+
+
+__all__ = [
+    "FUNCTIONS",
+    "EnclosureError",
+    "Expression",
+    "ExpressionError",
+    "compile_expression",
+]

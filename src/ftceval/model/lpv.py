@@ -1,0 +1,420 @@
+"""The LPV model ``x(t+1) = A(rho) x + B(rho) u + Bd(rho) d`` (paper, Eq. (1)).
+
+``rho`` collects the exogenous scheduling parameters (each with a range and a grid) and, for a
+quasi-LPV model, the states that appear in the entries (NOTES §2). Continuous-time models
+are discretised by forward Euler (``A = I + T Ac``, ``B = T Bc``) or exact zero-order hold
+(``expm`` of the block matrix, per point).
+
+The backward step (Eq. (4)/(5)) needs enclosures of ``A^-1``, ``-A^-1 B`` and ``-A^-1 Bd``
+over a parameter box: :meth:`LPVModel.backward_enclosures` gives one per grid *cell*
+(between consecutive grid points), each guaranteed by interval evaluation of the entries
+where that is possible, and says when it had to fall back to grid samples.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import scipy.linalg
+
+from ..sets import IntervalMatrix
+from .expressions import EnclosureError, Expression
+from .interval import Interval
+
+Entry = float | Expression
+TimeDomain = Literal["discrete", "continuous"]
+Discretization = Literal["euler", "zoh"]
+
+CONDITION_LIMIT = 1e12
+MAX_PIECES = 256  # interval evaluation splits each parameter cell into this many pieces
+
+
+class ModelError(ValueError):
+    """The model cannot be used as given (e.g. ``A`` singular at a grid point)."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """An exogenous scheduling parameter with its range and grid."""
+
+    name: str
+    lower: float
+    upper: float
+    points: int = 11
+    unit: str | None = None
+
+    def grid(self) -> np.ndarray:
+        if self.points <= 1 or self.lower == self.upper:
+            return (
+                np.array([self.lower])
+                if self.lower == self.upper
+                else np.array([self.lower, self.upper])
+            )
+        return np.linspace(self.lower, self.upper, self.points)
+
+
+@dataclass(frozen=True)
+class MatrixFunction:
+    """A matrix whose entries are numbers or compiled expressions."""
+
+    entries: tuple[tuple[Entry, ...], ...]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (len(self.entries), len(self.entries[0]) if self.entries else 0)
+
+    @property
+    def names(self) -> frozenset[str]:
+        found: set[str] = set()
+        for row in self.entries:
+            for entry in row:
+                if isinstance(entry, Expression):
+                    found |= entry.names
+        return frozenset(found)
+
+    def evaluate(self, env: Mapping[str, np.ndarray | float], count: int) -> np.ndarray:
+        """Values at ``count`` points (env arrays of length ``count`` or scalars): (count, r, c)."""
+        rows, cols = self.shape
+        out = np.empty((count, rows, cols))
+        for i, row in enumerate(self.entries):
+            for j, entry in enumerate(row):
+                value = entry.evaluate(env) if isinstance(entry, Expression) else entry
+                out[:, i, j] = np.broadcast_to(np.asarray(value, dtype=np.float64), (count,))
+        return out
+
+    def enclose(self, env: Mapping[str, Interval], count: int) -> Interval:
+        """Guaranteed enclosures over ``count`` boxes: an Interval of shape (count, r, c)."""
+        rows, cols = self.shape
+        lo, hi = np.empty((count, rows, cols)), np.empty((count, rows, cols))
+        for i, row in enumerate(self.entries):
+            for j, entry in enumerate(row):
+                if isinstance(entry, Expression):
+                    value = entry.enclose(env)
+                    lo[:, i, j] = np.broadcast_to(value.lo, (count,))
+                    hi[:, i, j] = np.broadcast_to(value.hi, (count,))
+                else:
+                    lo[:, i, j] = hi[:, i, j] = entry
+        return Interval(lo, hi)
+
+
+@dataclass(frozen=True)
+class BackwardEnclosure:
+    """Enclosures of the backward-step matrices over one parameter cell (Eq. (5)).
+
+    ``guaranteed`` is True when they come from interval evaluation (sound for every ``rho``
+    in the cell), False when from samples (they bound the samples only).
+    """
+
+    a_inv: IntervalMatrix
+    neg_a_inv_b: IntervalMatrix
+    neg_a_inv_bd: IntervalMatrix
+    guaranteed: bool
+    cell: dict[str, tuple[float, float]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class LPVModel:
+    """A (quasi-)LPV model with named states, inputs and disturbances."""
+
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    disturbances: tuple[str, ...]
+    a: MatrixFunction
+    b: MatrixFunction
+    bd: MatrixFunction
+    parameters: tuple[Parameter, ...] = ()
+    constants: Mapping[str, float] = field(default_factory=dict)
+    definitions: tuple[tuple[str, Expression], ...] = ()
+    time: TimeDomain = "discrete"
+    discretization: Discretization = "euler"
+    sample_time: float = 1.0
+    units: Mapping[str, str] = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ structure
+    @property
+    def n_states(self) -> int:
+        return len(self.states)
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.inputs)
+
+    @property
+    def n_disturbances(self) -> int:
+        return len(self.disturbances)
+
+    @property
+    def scheduling_states(self) -> tuple[str, ...]:
+        """States that appear in the matrices (quasi-LPV scheduling), directly or through
+        a definition."""
+        used = set(self.a.names | self.b.names | self.bd.names)
+        for name, expression in reversed(self.definitions):
+            if name in used:
+                used |= expression.names
+        return tuple(s for s in self.states if s in used)
+
+    @property
+    def state_dependent(self) -> bool:
+        return bool(self.scheduling_states)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.parameters)
+
+    def parameter_grid(self) -> dict[str, np.ndarray]:
+        """Cartesian product of the parameter grids: name -> values (k,)."""
+        if not self.parameters:
+            return {}
+        grids = [p.grid() for p in self.parameters]
+        mesh = np.meshgrid(*grids, indexing="ij")
+        return {p.name: m.reshape(-1) for p, m in zip(self.parameters, mesh, strict=True)}
+
+    def grid_size(self) -> int:
+        return int(np.prod([len(p.grid()) for p in self.parameters])) if self.parameters else 1
+
+    # ------------------------------------------------------------------ point evaluation
+    def _env(
+        self, params: Mapping[str, np.ndarray | float], states: np.ndarray | None
+    ) -> dict[str, np.ndarray | float]:
+        env: dict[str, np.ndarray | float] = dict(self.constants)
+        env.update(params)
+        if states is not None:
+            for k, name in enumerate(self.states):
+                env[name] = states[..., k]
+        for name, expression in self.definitions:
+            env[name] = expression.evaluate(env)
+        return env
+
+    def discrete_matrices(
+        self,
+        params: Mapping[str, np.ndarray | float],
+        states: np.ndarray | None = None,
+        count: int = 1,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Discrete-time ``A, B, Bd`` at ``count`` points: shapes (count, n, n), (count, n, m),
+        (count, n, q). ``states`` (count, n) is needed for quasi-LPV models."""
+        if self.state_dependent and states is None:
+            raise ModelError("this model depends on the state: pass states")
+        env = self._env(params, states)
+        a = self.a.evaluate(env, count)
+        b = self.b.evaluate(env, count)
+        bd = self.bd.evaluate(env, count)
+        if self.time == "discrete":
+            return a, b, bd
+        t = self.sample_time
+        n = self.n_states
+        if self.discretization == "euler":
+            return np.eye(n) + t * a, t * b, t * bd
+        return _zoh(a, np.concatenate([b, bd], axis=2), t, self.n_inputs)
+
+    def step(
+        self,
+        x: np.ndarray,
+        u: np.ndarray,
+        d: np.ndarray,
+        params: Mapping[str, float] | None = None,
+    ) -> np.ndarray:
+        """One step of Eq. (1) at a point: the (nonlinear) plant for a quasi-LPV model."""
+        a, b, bd = self.discrete_matrices(params or {}, np.asarray(x)[None, :], 1)
+        return np.asarray(a[0] @ x + b[0] @ u + bd[0] @ d, dtype=np.float64)
+
+    def check_invertible(self) -> None:
+        """Raise :class:`ModelError` naming the first grid point where ``A`` is singular or
+        ill-conditioned (condition number above ``CONDITION_LIMIT``). Quasi-LPV models are
+        checked at the grid with the states at 0."""
+        grid = self.parameter_grid()
+        count = self.grid_size()
+        states = np.zeros((count, self.n_states)) if self.state_dependent else None
+        a, _, _ = self.discrete_matrices(grid, states, count)
+        conditions = np.linalg.cond(a)
+        for k in range(count):
+            if not np.isfinite(conditions[k]) or conditions[k] > CONDITION_LIMIT:
+                where = ", ".join(f"{n}={float(v[k]):g}" for n, v in grid.items()) or "constant A"
+                raise ModelError(
+                    f"A is singular or ill-conditioned (cond {conditions[k]:.3g}) at {where}"
+                )
+
+    # ------------------------------------------------------------------ enclosures
+    def parameter_cells(self) -> list[dict[str, tuple[float, float]]]:
+        """The grid cells: consecutive grid values of every parameter (a single degenerate
+        cell per parameter whose grid has one point)."""
+        per_parameter = []
+        for p in self.parameters:
+            g = p.grid()
+            pairs = (
+                [(float(g[0]), float(g[0]))]
+                if len(g) == 1
+                else list(zip(g[:-1].tolist(), g[1:].tolist(), strict=True))
+            )
+            per_parameter.append([(p.name, pair) for pair in pairs])
+        return [dict(combo) for combo in itertools.product(*per_parameter)]
+
+    def backward_enclosures(
+        self,
+        state_box: tuple[np.ndarray, np.ndarray] | None = None,
+        cells: Sequence[Mapping[str, tuple[float, float]]] | None = None,
+    ) -> list[BackwardEnclosure]:
+        """Enclosures of ``A^-1``, ``-A^-1 B``, ``-A^-1 Bd`` per parameter cell.
+
+        ``state_box`` bounds the states for a quasi-LPV model (the range of the scheduling
+        states in the pre-image: the caller's responsibility, see
+        :mod:`ftceval.viability.backward`). Guaranteed by interval arithmetic when the model
+        is discrete or Euler-discretised; with ZOH, or when interval evaluation has no finite
+        enclosure (e.g. a denominator whose enclosure contains 0), the cell falls back to
+        sampled matrices (cell corners and centre, state-box corners and centre) and is
+        marked ``guaranteed=False``.
+        """
+        if self.state_dependent and state_box is None:
+            raise ModelError("a quasi-LPV model needs the state box of the pre-image")
+        chosen: list[Mapping[str, tuple[float, float]]] = list(
+            cells if cells is not None else self.parameter_cells()
+        ) or [{}]
+        out = []
+        for cell in chosen:
+            enclosure = None
+            if self.time == "discrete" or self.discretization == "euler":
+                try:
+                    enclosure = self._interval_enclosure(cell, state_box)
+                except (EnclosureError, ModelError):
+                    enclosure = None
+            out.append(enclosure or self._sampled_enclosure(cell, state_box))
+        return out
+
+    def _interval_enclosure(
+        self,
+        cell: Mapping[str, tuple[float, float]],
+        state_box: tuple[np.ndarray, np.ndarray] | None,
+    ) -> BackwardEnclosure:
+        """Interval evaluation of ``A``, ``B``, ``Bd`` over many pieces of the cell, hulled,
+        then the guaranteed inverse and products.
+
+        Interval arithmetic overestimates in proportion to the width (a quartic in F_h whose
+        terms cancel is hundreds of units too wide over a 20 ml/min cell), so each cell is
+        split into ``MAX_PIECES`` pieces (shared among the parameters), evaluated vectorised.
+        """
+        per_parameter = max(1, int(MAX_PIECES ** (1 / max(len(cell), 1))))
+        combos = list(
+            itertools.product(*[_split(lo, hi, per_parameter) for lo, hi in cell.values()])
+        ) or [()]
+        count = len(combos)
+        env: dict[str, Interval] = {k: Interval(v) for k, v in self.constants.items()}
+        for i, name in enumerate(cell):
+            env[name] = Interval([c[i][0] for c in combos], [c[i][1] for c in combos])
+        if state_box is not None:
+            for k, name in enumerate(self.states):
+                env[name] = Interval(state_box[0][k], state_box[1][k])
+        for name, expression in self.definitions:
+            env[name] = expression.enclose(env)
+        a, b, bd = (_hull(f.enclose(env, count)) for f in (self.a, self.b, self.bd))
+        if self.time == "continuous":
+            t = Interval(self.sample_time)
+            a = Interval(np.eye(self.n_states)) + t * a
+            b, bd = t * b, t * bd
+        a_inv = _interval_inverse(a)
+        neg_b = -_interval_matmul(a_inv, b)
+        neg_bd = -_interval_matmul(a_inv, bd)
+        return BackwardEnclosure(
+            IntervalMatrix(a_inv.lo, a_inv.hi),
+            IntervalMatrix(neg_b.lo, neg_b.hi),
+            IntervalMatrix(neg_bd.lo, neg_bd.hi),
+            guaranteed=True,
+            cell=dict(cell),
+        )
+
+    def _sampled_enclosure(
+        self,
+        cell: Mapping[str, tuple[float, float]],
+        state_box: tuple[np.ndarray, np.ndarray] | None,
+    ) -> BackwardEnclosure:
+        names = list(cell)
+        parameter_points = list(itertools.product(*[sorted(set(cell[n])) for n in names]))
+        parameter_points.append(tuple((cell[n][0] + cell[n][1]) / 2 for n in names))
+        if state_box is not None:
+            lo, hi = state_box
+            state_points = [np.array(c) for c in itertools.product(*zip(lo, hi, strict=True))]
+            state_points.append((lo + hi) / 2)
+        else:
+            state_points = [np.zeros(self.n_states)]
+        combos = list(itertools.product(parameter_points, state_points))
+        count = len(combos)
+        params = {n: np.array([c[0][i] for c in combos]) for i, n in enumerate(names)}
+        states = np.array([c[1] for c in combos]) if self.state_dependent else None
+        a, b, bd = self.discrete_matrices(params, states, count)
+        a_inv = np.linalg.inv(a)
+        return BackwardEnclosure(
+            IntervalMatrix.from_samples(a_inv),
+            IntervalMatrix.from_samples(-a_inv @ b),
+            IntervalMatrix.from_samples(-a_inv @ bd),
+            guaranteed=False,
+            cell=dict(cell),
+        )
+
+
+def _hull(values: Interval) -> Interval:
+    """Hull over the leading (pieces) axis."""
+    return Interval(values.lo.min(axis=0), values.hi.max(axis=0))
+
+
+def _split(lo: float, hi: float, pieces: int) -> list[tuple[float, float]]:
+    if lo == hi:
+        return [(lo, hi)]
+    edges = np.linspace(lo, hi, pieces + 1)
+    edges[0], edges[-1] = lo, hi
+    return list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
+
+
+def _zoh(
+    a: np.ndarray, b: np.ndarray, t: float, m: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation per point: ``expm([[A, B], [0, 0]] T)``."""
+    count, n, _ = a.shape
+    k = b.shape[2]
+    ad, bd_all = np.empty_like(a), np.empty_like(b)
+    for i in range(count):
+        block = np.zeros((n + k, n + k))
+        block[:n, :n], block[:n, n:] = a[i], b[i]
+        e = scipy.linalg.expm(block * t)
+        ad[i], bd_all[i] = e[:n, :n], e[:n, n:]
+    return ad, bd_all[:, :, :m], bd_all[:, :, m:]
+
+
+def _interval_matmul(left: Interval, right: Interval) -> Interval:
+    """Interval matrix product (rounded outward at every operation)."""
+    n, k = left.lo.shape
+    _, m = right.lo.shape
+    total = Interval(np.zeros((n, m)))
+    for j in range(k):
+        column = Interval(left.lo[:, j : j + 1], left.hi[:, j : j + 1])
+        row = Interval(right.lo[j : j + 1, :], right.hi[j : j + 1, :])
+        total = total + column * row
+    return total
+
+
+def _interval_inverse(a: Interval) -> Interval:
+    """Guaranteed enclosure of ``{A^-1 : A in [A]}`` (second-order Neumann bound).
+
+    With ``M ≈ mid(A)^-1`` and ``F = I - M A``, entrywise ``|F| <= |I - M mid| + |M| rad =: Fb``
+    and ``q = ||Fb||_inf``. If ``q < 1``, ``A^-1 = M + F M + F^2 (I - F)^-1 M``, so entrywise
+    ``|A^-1 - M| <= Fb |M| + q^2 / (1 - q) ||M||_inf``. Exact structure is kept where it
+    matters: a diagonal interval ``A`` gets zero off-diagonal first-order terms.
+
+    Raises:
+        ModelError: when ``q >= 1`` (the interval may contain a singular matrix).
+    """
+    mid = (a.lo + a.hi) / 2
+    rad = (a.hi - a.lo) / 2
+    if np.linalg.cond(mid) > CONDITION_LIMIT:
+        raise ModelError("A is singular or ill-conditioned over the cell")
+    m = np.linalg.inv(mid)
+    f_bound = np.abs(np.eye(mid.shape[0]) - m @ mid) + np.abs(m) @ rad
+    q = float(np.max(np.sum(f_bound, axis=1)))
+    if q >= 1.0:
+        raise ModelError("interval A may be singular over the cell")
+    norm_m = float(np.max(np.sum(np.abs(m), axis=1)))
+    spread = f_bound @ np.abs(m) + q * q / (1.0 - q) * norm_m
+    spread = np.nextafter(spread * (1 + 1e-12), np.inf)
+    return Interval.rounded(np.asarray(m - spread), np.asarray(m + spread))

@@ -1,0 +1,575 @@
+"""Load a scenario file: YAML with positions -> pydantic structure -> cross-field checks ->
+:class:`~ftceval.scenario.scenario.Scenario`.
+
+Every problem of a file is reported at once, as ``file:line:column: field.path: message``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path as FsPath
+from typing import Any
+
+import numpy as np
+from pydantic import ValidationError
+
+from ..model import (
+    FUNCTIONS_AND_CONSTANTS,
+    Expression,
+    ExpressionError,
+    LPVModel,
+    MatrixFunction,
+    ModelError,
+    Parameter,
+    compile_expression,
+)
+from .scenario import Box, Case, Scenario
+from .schema import ModelSpec, ScenarioSpec, SetSpec
+from .yaml_nodes import Document, Path, Position, YamlError, parse_yaml
+
+MAX_FILE_BYTES = 1_000_000
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One error or warning, located in the file."""
+
+    source: str
+    position: Position
+    path: Path
+    message: str
+    level: str = "error"
+
+    def __str__(self) -> str:
+        where = ".".join(str(p) for p in self.path)
+        prefix = f"{self.source}:{self.position.line}:{self.position.column}"
+        label = "" if self.level == "error" else f"{self.level}: "
+        return f"{prefix}: {label}{where + ': ' if where else ''}{self.message}"
+
+
+class ScenarioError(ValueError):
+    """A scenario file is invalid; ``problems`` lists every error found."""
+
+    def __init__(self, problems: list[Problem]) -> None:
+        super().__init__("\n".join(str(p) for p in problems))
+        self.problems = problems
+
+
+@dataclass
+class _Collector:
+    source: str
+    document: Document
+    problems: list[Problem] = field(default_factory=list)
+
+    def locate(self, path: Path, key: bool = False) -> Position:
+        if key and path in self.document.keys:
+            return self.document.keys[path]
+        for cut in range(len(path), -1, -1):
+            if path[:cut] in self.document.values:
+                return self.document.values[path[:cut]]
+        return Position(1, 1)
+
+    def error(self, path: Path, message: str, key: bool = False) -> None:
+        self.problems.append(Problem(self.source, self.locate(path, key), path, message))
+
+    def warn(self, path: Path, message: str) -> None:
+        self.problems.append(Problem(self.source, self.locate(path), path, message, "warning"))
+
+    @property
+    def errors(self) -> list[Problem]:
+        return [p for p in self.problems if p.level == "error"]
+
+
+def _names(variables: Iterable[Any]) -> list[str]:
+    return [v if isinstance(v, str) else v.name for v in variables]
+
+
+def _units(variables: Iterable[Any]) -> dict[str, str]:
+    return {v.name: v.unit for v in variables if not isinstance(v, str) and v.unit}
+
+
+def _pydantic_problems(collector: _Collector, error: ValidationError) -> None:
+    for item in error.errors():
+        path: Path = tuple(item["loc"])
+        kind = item["type"]
+        # unions report one error per member: keep the message readable
+        path = tuple(p for p in path if not (isinstance(p, str) and p in _UNION_TAGS))
+        message = item["msg"]
+        if kind == "extra_forbidden":
+            message = f"unknown key {path[-1]!r}"
+            collector.error(path, message, key=True)
+        elif kind == "missing":
+            collector.error(path[:-1], f"missing required key {path[-1]!r}")
+        else:
+            collector.error(path, message)
+
+
+_UNION_TAGS = {"str", "float", "NamedVariable", "list[float]", "constrained-str"}
+
+
+def _dedupe(problems: list[Problem]) -> list[Problem]:
+    seen, out = set(), []
+    for p in problems:
+        key = (p.position, p.path, p.message)
+        if key not in seen:
+            seen.add(key)
+            out.append(p)
+    return out
+
+
+# ------------------------------------------------------------------------ cross-field checks
+def _check_vector(
+    c: _Collector, path: Path, values: list[float] | None, length: int, what: str
+) -> bool:
+    if values is None:
+        return False
+    if len(values) != length:
+        c.error(
+            path, f"{what} must have {length} entries (one per {_kind(what)}), got {len(values)}"
+        )
+        return False
+    return True
+
+
+def _kind(what: str) -> str:
+    return "input" if "input" in what else "disturbance" if "disturbance" in what else "state"
+
+
+def _check_bounds(
+    c: _Collector, path: Path, lower: list[float], upper: list[float], length: int, what: str
+) -> Box | None:
+    ok = _check_vector(c, (*path, "lower"), lower, length, f"{what} lower bound")
+    ok = _check_vector(c, (*path, "upper"), upper, length, f"{what} upper bound") and ok
+    if not ok:
+        return None
+    bad = [i for i in range(length) if lower[i] > upper[i]]
+    for i in bad:
+        c.error((*path, "lower", i), f"lower bound {lower[i]:g} exceeds upper bound {upper[i]:g}")
+    return None if bad else Box(np.array(lower, dtype=float), np.array(upper, dtype=float))
+
+
+def _set_box(c: _Collector, path: Path, spec: SetSpec, n: int) -> Box | None:
+    forms = [
+        name
+        for name, present in (
+            ("point", spec.point is not None),
+            ("center/radius", spec.center is not None or spec.radius is not None),
+            ("lower/upper", spec.lower is not None or spec.upper is not None),
+        )
+        if present
+    ]
+    if len(forms) != 1:
+        c.error(path, "give exactly one of: point, center with radius, lower with upper")
+        return None
+    if spec.point is not None:
+        if not _check_vector(c, (*path, "point"), spec.point, n, "point"):
+            return None
+        p = np.array(spec.point, dtype=float)
+        return Box(p, p.copy())
+    if spec.lower is not None or spec.upper is not None:
+        if spec.lower is None or spec.upper is None:
+            c.error(path, "lower and upper go together")
+            return None
+        return _check_bounds(c, path, spec.lower, spec.upper, n, "set")
+    if spec.center is None or spec.radius is None:
+        c.error(path, "center and radius go together")
+        return None
+    if not _check_vector(c, (*path, "center"), spec.center, n, "center"):
+        return None
+    radius = (
+        np.broadcast_to(np.array(spec.radius, dtype=float), (n,))
+        if isinstance(spec.radius, float | int)
+        else np.array(spec.radius, dtype=float)
+    )
+    if radius.shape != (n,):
+        c.error((*path, "radius"), f"radius must be a number or {n} numbers")
+        return None
+    if np.any(radius < 0):
+        c.error((*path, "radius"), "radius must be >= 0")
+        return None
+    center = np.array(spec.center, dtype=float)
+    return Box(center - radius, center + radius)
+
+
+def _matrix(
+    c: _Collector,
+    path: Path,
+    rows: list[list[float | str]],
+    shape: tuple[int, int],
+    allowed: frozenset[str],
+    what: str,
+) -> MatrixFunction | None:
+    if len(rows) != shape[0] or any(len(r) != shape[1] for r in rows):
+        lengths = [len(r) for r in rows]
+        c.error(
+            path, f"{what} must be {shape[0]}x{shape[1]}, got {len(rows)} rows of lengths {lengths}"
+        )
+        return None
+    entries: list[tuple[float | Expression, ...]] = []
+    ok = True
+    for i, row in enumerate(rows):
+        out_row: list[float | Expression] = []
+        for j, entry in enumerate(row):
+            if isinstance(entry, str):
+                try:
+                    compiled = compile_expression(entry, allowed)
+                except ExpressionError as error:
+                    column = (
+                        f" (at character {error.column + 1})" if error.column is not None else ""
+                    )
+                    c.error((*path, i, j), f"bad expression {entry!r}: {error}{column}")
+                    ok = False
+                    continue
+                out_row.append(float(compiled.evaluate({})) if compiled.is_constant else compiled)
+            else:
+                out_row.append(float(entry))
+        entries.append(tuple(out_row))
+    return MatrixFunction(tuple(entries)) if ok else None
+
+
+def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
+    m: ModelSpec = spec.model
+    states, inputs, disturbances = _names(m.states), _names(m.inputs), _names(m.disturbances)
+    declared: dict[str, Path] = {}
+    path: Path
+    for group, names in (
+        ("states", states),
+        ("inputs", inputs),
+        ("disturbances", disturbances),
+    ):
+        for k, name in enumerate(names):
+            path = ("model", group, k)
+            if name in declared:
+                c.error(path, f"name {name!r} is declared twice")
+            declared[name] = path
+    for name in list(m.constants) + list(spec.parameters):
+        path = ("model", "constants", name) if name in m.constants else ("parameters", name)
+        if name in declared:
+            c.error(path, f"name {name!r} is already used", key=True)
+        declared[name] = path
+    for name, path in declared.items():
+        if name in FUNCTIONS_AND_CONSTANTS or name == "t":
+            c.error(path, f"name {name!r} is reserved (a function, a constant or time)")
+    if m.time == "continuous" and (m.discretization is None or m.sample_time is None):
+        c.error(("model",), "a continuous-time model needs discretization and sample_time")
+    if m.time == "discrete" and m.discretization is not None:
+        c.error(("model", "discretization"), "discretization applies to continuous time only")
+    n, nu, nd = len(states), len(inputs), len(disturbances)
+    allowed = frozenset(m.constants) | frozenset(spec.parameters) | frozenset(states)
+    definitions: list[tuple[str, Expression]] = []
+    for name, text in m.definitions.items():
+        path = ("model", "definitions", name)
+        if name in declared or name in FUNCTIONS_AND_CONSTANTS or name == "t":
+            c.error(path, f"name {name!r} is already used or reserved", key=True)
+            continue
+        try:
+            definitions.append((name, compile_expression(text, allowed)))
+        except ExpressionError as error:
+            c.error(path, f"bad expression {text!r}: {error}")
+        allowed = allowed | {name}
+    a = _matrix(c, ("model", "A"), m.A, (n, n), allowed, "A")
+    b = _matrix(c, ("model", "B"), m.B, (n, nu), allowed, "B")
+    if nd and m.Bd is None:
+        c.error(("model",), "disturbances are declared: give Bd")
+        return None
+    if not nd and m.Bd is not None:
+        c.error(("model", "Bd"), "Bd is given but no disturbances are declared")
+        return None
+    bd = (
+        _matrix(c, ("model", "Bd"), m.Bd, (n, nd), allowed, "Bd")
+        if m.Bd is not None
+        else MatrixFunction(tuple(() for _ in range(n)))
+    )
+    parameters = []
+    for name, p in spec.parameters.items():
+        if p.range[0] > p.range[1]:
+            c.error(
+                ("parameters", name, "range"), "range must be [lower, upper] with lower <= upper"
+            )
+        parameters.append(Parameter(name, p.range[0], p.range[1], p.points, p.unit))
+    if a is None or b is None or bd is None or c.errors:
+        return None
+    used = set(a.names | b.names | bd.names)
+    for _, expression in reversed(definitions):
+        used |= expression.names
+    for name in spec.parameters:
+        if name not in used:
+            c.warn(("parameters", name), f"parameter {name!r} appears in no matrix")
+    units = {**_units(m.states), **_units(m.inputs), **_units(m.disturbances)}
+    units.update({k: v.unit for k, v in spec.parameters.items() if v.unit})
+    model = LPVModel(
+        states=tuple(states),
+        inputs=tuple(inputs),
+        disturbances=tuple(disturbances),
+        a=a,
+        b=b,
+        bd=bd,
+        parameters=tuple(parameters),
+        constants=dict(m.constants),
+        definitions=tuple(definitions),
+        time=m.time,
+        discretization=m.discretization or "euler",
+        sample_time=m.sample_time or 1.0,
+        units=units,
+    )
+    try:
+        model.check_invertible()
+    except ModelError as error:
+        c.error(("model", "A"), str(error))
+        return None
+    return model
+
+
+def _cases(
+    c: _Collector, spec: ScenarioSpec, model: LPVModel, inputs: Box, initial: Box
+) -> list[Case]:
+    names = list(model.inputs)
+    healthy = Case(
+        name="healthy",
+        strategy="none",
+        inputs=inputs,
+        fault_inputs=inputs,
+        gain=np.ones(len(names)),
+        initial=initial,
+        max_steps=spec.specification.max_steps,
+        expect=spec.healthy.expect,
+    )
+    cases = [healthy]
+    seen = {"healthy"}
+    for k, f in enumerate(spec.faults):
+        path: Path = ("faults", k)
+        if f.name in seen:
+            c.error((*path, "name"), f"fault name {f.name!r} is used twice (or is 'healthy')")
+        seen.add(f.name)
+        lower, upper = inputs.lower.copy(), inputs.upper.copy()
+        gain = np.ones(len(names))
+        expected_field = {
+            "accommodation": "inputs",
+            "reconfiguration": "removed",
+            "effectiveness": "effectiveness",
+        }[f.strategy]
+        for other in ("inputs", "removed", "effectiveness"):
+            given = getattr(f, other) is not None
+            if other == expected_field and not given:
+                c.error(path, f"strategy {f.strategy} needs {other!r}")
+            elif other != expected_field and given:
+                c.error(
+                    (*path, other), f"{other!r} does not apply to strategy {f.strategy}", key=True
+                )
+        for name in f.inputs or {}:
+            if name not in names:
+                c.error(
+                    (*path, "inputs", name),
+                    f"unknown input {name!r} (inputs: {', '.join(names)})",
+                    key=True,
+                )
+                continue
+            lo, hi = f.inputs[name]  # type: ignore[index]
+            i = names.index(name)
+            if lo > hi:
+                c.error((*path, "inputs", name), f"lower bound {lo:g} exceeds upper bound {hi:g}")
+                continue
+            if lo < inputs.lower[i] or hi > inputs.upper[i]:
+                c.warn((*path, "inputs", name), "faulty bounds are wider than the healthy ones")
+            lower[i], upper[i] = lo, hi
+        for j, name in enumerate(f.removed or []):
+            if name not in names:
+                c.error(
+                    (*path, "removed", j), f"unknown input {name!r} (inputs: {', '.join(names)})"
+                )
+                continue
+            i = names.index(name)
+            lower[i] = upper[i] = 0.0
+            gain[i] = 0.0
+        for name, factor in (f.effectiveness or {}).items():
+            if name not in names:
+                c.error((*path, "effectiveness", name), f"unknown input {name!r}", key=True)
+                continue
+            if not 0.0 <= factor <= 1.0:
+                c.error((*path, "effectiveness", name), "effectiveness must be in [0, 1]")
+                continue
+            i = names.index(name)
+            gain[i] = factor
+            lower[i], upper[i] = sorted((factor * inputs.lower[i], factor * inputs.upper[i]))
+        case_initial = initial
+        if f.initial is not None:
+            box = _set_box(c, (*path, "initial"), f.initial, model.n_states)
+            case_initial = box if box is not None else initial
+        if f.window is not None and f.window[0] > f.window[1]:
+            c.error((*path, "window"), "window must be [start, end] with start <= end")
+        if f.phase == "after" and f.initial is None:
+            c.warn(
+                path,
+                "phase 'after' without 'initial': capture starts from the scenario's initial set",
+            )
+        cases.append(
+            Case(
+                name=f.name,
+                strategy=f.strategy,
+                inputs=inputs if f.phase == "after" else Box(lower, upper),
+                fault_inputs=Box(lower, upper),
+                gain=gain,
+                initial=case_initial,
+                max_steps=spec.specification.max_steps if f.max_steps is None else f.max_steps,
+                expect=f.expect,
+                phase=f.phase,
+                window=f.window,
+                description=f.description,
+            )
+        )
+    return cases
+
+
+def _inside(c: _Collector, path: Path, box: Box, states: Box, what: str) -> None:
+    if np.any(box.lower < states.lower) or np.any(box.upper > states.upper):
+        c.warn(path, f"{what} is not inside the state constraints")
+
+
+def build_scenario(document: Document, source: str) -> Scenario:
+    """Validate a parsed document and build the :class:`Scenario`.
+
+    Raises:
+        ScenarioError: with every error found (warnings are kept on the scenario).
+    """
+    c = _Collector(source, document)
+    try:
+        spec = ScenarioSpec.model_validate(document.data)
+    except ValidationError as error:
+        _pydantic_problems(c, error)
+        raise ScenarioError(_dedupe(c.problems)) from None
+    model = _build_model(c, spec)
+    if model is None:
+        raise ScenarioError(_dedupe(c.errors))
+    n, nu, nd = model.n_states, model.n_inputs, model.n_disturbances
+    cons = spec.constraints
+    states = _check_bounds(
+        c, ("constraints", "states"), cons.states.lower, cons.states.upper, n, "state"
+    )
+    inputs = _check_bounds(
+        c, ("constraints", "inputs"), cons.inputs.lower, cons.inputs.upper, nu, "input"
+    )
+    disturbances = Box(np.zeros(nd), np.zeros(nd))
+    d = cons.disturbances
+    if nd and d is None:
+        c.error(("constraints",), "disturbances are declared: give constraints.disturbances")
+    if d is not None:
+        path: Path = ("constraints", "disturbances")
+        if d.value is not None and (d.lower is not None or d.upper is not None):
+            c.error(path, "give either value or lower/upper")
+        elif d.value is not None:
+            if _check_vector(c, (*path, "value"), d.value, nd, "disturbance value"):
+                disturbances = Box(np.array(d.value, dtype=float), np.array(d.value, dtype=float))
+        elif d.lower is not None and d.upper is not None:
+            box = _check_bounds(c, path, d.lower, d.upper, nd, "disturbance")
+            disturbances = box if box is not None else disturbances
+        else:
+            c.error(path, "give value, or lower with upper")
+    target = _set_box(c, ("target",), spec.target, n)
+    initial = _set_box(c, ("initial",), spec.initial, n)
+    reference = np.array(spec.reference, dtype=float) if spec.reference is not None else None
+    if reference is not None and reference.shape != (n,):
+        c.error(("reference",), f"reference must have {n} entries")
+    mpc = spec.mpc
+    if mpc.Q is not None:
+        _check_vector(c, ("mpc", "Q"), mpc.Q, n, "Q diagonal")
+    if mpc.R is not None:
+        _check_vector(c, ("mpc", "R"), mpc.R, nu, "R diagonal (input)")
+    if states is None or inputs is None or target is None or initial is None or c.errors:
+        raise ScenarioError(_dedupe(c.errors))
+    _inside(c, ("target",), target, states, "the target")
+    _inside(c, ("initial",), initial, states, "the initial set")
+    cases = _cases(c, spec, model, inputs, initial)
+    for k, case in enumerate(cases[1:]):
+        _inside(
+            c, ("faults", k, "initial"), case.initial, states, f"fault {case.name!r} initial set"
+        )
+    if reference is None:
+        reference = target.center
+    elif not Box(states.lower, states.upper).contains(reference):
+        c.warn(("reference",), "the reference is outside the state constraints")
+    if c.errors:
+        raise ScenarioError(_dedupe(c.errors))
+    return Scenario(
+        name=spec.name,
+        description=spec.description,
+        source=source,
+        model=model,
+        states=states,
+        inputs=inputs,
+        disturbances=disturbances,
+        target=target,
+        initial=initial,
+        reference=reference,
+        max_steps=spec.specification.max_steps,
+        alpha=spec.specification.alpha,
+        analysis=spec.analysis,
+        mpc=spec.mpc,
+        cases=tuple(cases),
+        warnings=tuple(str(p) for p in c.problems if p.level == "warning"),
+    )
+
+
+def load_text(text: str, source: str = "<string>") -> Scenario:
+    """Parse and validate a scenario given as text. Raises :class:`ScenarioError`."""
+    try:
+        document = parse_yaml(text)
+    except YamlError as error:
+        raise ScenarioError(
+            [Problem(source, issue.position, (), issue.message) for issue in error.issues]
+        ) from None
+    return build_scenario(document, source)
+
+
+def load_scenario(path: str | FsPath) -> Scenario:
+    """Load and validate a scenario file. Raises :class:`ScenarioError` (never a bare
+    traceback for a bad file: unreadable, too large, not UTF-8, invalid)."""
+    source = str(path)
+    file = FsPath(path)
+    try:
+        raw = file.read_bytes()
+    except OSError as error:
+        raise ScenarioError(
+            [Problem(source, Position(1, 1), (), f"cannot read: {error.strerror}")]
+        ) from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ScenarioError(
+            [Problem(source, Position(1, 1), (), f"file larger than {MAX_FILE_BYTES} bytes")]
+        )
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ScenarioError(
+            [Problem(source, Position(1, 1), (), f"not UTF-8 text: {error.reason}")]
+        ) from None
+    return load_text(text, source)
+
+
+def find_scenarios(paths: Iterable[str | FsPath]) -> list[FsPath]:
+    """Files as given, and ``*.yaml``/``*.yml`` below folders (recursive), sorted per folder.
+
+    Raises:
+        FileNotFoundError: for a path that does not exist.
+    """
+    found: list[FsPath] = []
+    for p in paths:
+        path = FsPath(p)
+        if path.is_dir():
+            found.extend(
+                sorted(f for f in path.rglob("*") if f.suffix in (".yaml", ".yml") and f.is_file())
+            )
+        elif path.exists():
+            found.append(path)
+        else:
+            raise FileNotFoundError(str(path))
+    return found
+
+
+def as_mapping(scenario: Scenario) -> Mapping[str, Any]:
+    """A short summary of a scenario (for listings)."""
+    return {
+        "name": scenario.name,
+        "states": list(scenario.model.states),
+        "inputs": list(scenario.model.inputs),
+        "cases": [c.name for c in scenario.cases],
+    }

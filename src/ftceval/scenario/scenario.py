@@ -1,0 +1,95 @@
+"""The validated scenario: plain immutable values built from a checked scenario file.
+
+A :class:`Scenario` holds the LPV model, the constraint boxes, and one :class:`Case` per
+analysis (the healthy plant and each fault), already translated into what the viability
+algorithms need: the effective input bounds, the initial set, the allowed steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ..model import LPVModel
+from ..sets import Zonotope
+from .schema import AnalysisSpec, MPCSpec, Verdict
+
+Strategy = Literal["none", "accommodation", "reconfiguration", "effectiveness"]
+
+
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned box ``[lower, upper]`` (a point when they coincide)."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @property
+    def center(self) -> np.ndarray:
+        return np.asarray((self.lower + self.upper) / 2, dtype=np.float64)
+
+    @property
+    def is_point(self) -> bool:
+        return bool(np.all(self.lower == self.upper))
+
+    def zonotope(self) -> Zonotope:
+        return Zonotope.from_bounds(self.lower, self.upper)
+
+    def contains(self, x: np.ndarray, margin: float = 0.0) -> bool:
+        """Whether ``lower + margin <= x <= upper - margin`` (a strict check for witnesses)."""
+        return bool(np.all(x >= self.lower + margin) and np.all(x <= self.upper - margin))
+
+
+@dataclass(frozen=True)
+class Case:
+    """One analysis of Algorithm 3: the healthy plant or one fault with its strategy.
+
+    ``fault_inputs`` are the *effective* bounds of ``B``'s input while the fault acts
+    (accommodation: the new bounds; reconfiguration: removed inputs fixed at 0; loss of
+    effectiveness: bounds scaled by the factor); ``gain`` is the factor between the commanded
+    and the effective input (1 healthy, 0 removed), used by the replay. ``inputs`` are the
+    bounds the capture analysis uses: ``fault_inputs`` for ``phase="during"``, the healthy
+    bounds for ``phase="after"`` (the fault has cleared; ``initial`` is where it left the
+    state).
+    """
+
+    name: str
+    strategy: Strategy
+    inputs: Box
+    fault_inputs: Box
+    gain: np.ndarray
+    initial: Box
+    max_steps: int
+    expect: Verdict | None
+    phase: Literal["during", "after"] = "during"
+    window: tuple[float, float] | None = None
+    description: str | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str | None
+    source: str
+    model: LPVModel
+    states: Box
+    inputs: Box
+    disturbances: Box
+    target: Box
+    initial: Box
+    reference: np.ndarray
+    max_steps: int
+    alpha: float
+    analysis: AnalysisSpec
+    mpc: MPCSpec
+    cases: tuple[Case, ...]
+    warnings: tuple[str, ...] = field(default=())
+
+    def case(self, name: str) -> Case:
+        for c in self.cases:
+            if c.name == name:
+                return c
+        known = ", ".join(c.name for c in self.cases)
+        raise KeyError(f"no case {name!r} in scenario {self.name!r} (cases: {known})")

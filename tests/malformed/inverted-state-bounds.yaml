@@ -1,0 +1,13 @@
+# expect: 9:20: lower bound 2 exceeds upper bound 1
+name: base
+model:
+  states: [x, y]
+  inputs: [u]
+  A: [[1, 0.1], [0, 1]]
+  B: [[0], [0.1]]
+constraints:
+  states: {lower: [2, -1], upper: [1, 1]}
+  inputs: {lower: [-1], upper: [1]}
+target: {center: [0, 0], radius: 0.1}
+initial: {point: [0.5, 0]}
+specification: {max_steps: 5}

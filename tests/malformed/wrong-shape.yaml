@@ -1,0 +1,13 @@
+# expect: 6:6: A must be 2x2, got 2 rows of lengths [3, 3]
+name: base
+model:
+  states: [x, y]
+  inputs: [u]
+  A: [[1, 0.1, 0], [0, 1, 0]]
+  B: [[0], [0.1]]
+constraints:
+  states: {lower: [-1, -1], upper: [1, 1]}
+  inputs: {lower: [-1], upper: [1]}
+target: {center: [0, 0], radius: 0.1}
+initial: {point: [0.5, 0]}
+specification: {max_steps: 5}
