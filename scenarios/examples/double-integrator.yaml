@@ -14,7 +14,7 @@ constraints:
 faults:
   - name: weak-actuator
     strategy: accommodation
-    inputs: {f: [-0.2, 0.2]}
+    inputs: {f: [-0.1, 0.1]}
     expect: not_tolerant
   - name: half-effective
     strategy: effectiveness

@@ -275,27 +275,41 @@ class LPVModel:
         ) or [{}]
         out = []
         for cell in chosen:
-            enclosure = None
-            if self.time == "discrete" or self.discretization == "euler":
-                try:
-                    enclosure = self._interval_enclosure(cell, state_box)
-                except (EnclosureError, ModelError):
-                    enclosure = None
-            out.append(enclosure or self._sampled_enclosure(cell, state_box))
+            try:
+                out.append(self._interval_enclosure(cell, state_box))
+            except (EnclosureError, ModelError):
+                out.append(self._sampled_enclosure(cell, state_box))
         return out
 
-    def _interval_enclosure(
+    def forward_enclosure(
+        self,
+        state_box: tuple[np.ndarray, np.ndarray] | None,
+        cell: Mapping[str, tuple[float, float]],
+    ) -> tuple[IntervalMatrix, IntervalMatrix, IntervalMatrix]:
+        """Guaranteed enclosures of the discrete ``A, B, Bd`` for states in ``state_box`` and
+        parameters in ``cell`` (interval evaluation; discrete or Euler models only).
+
+        Raises:
+            EnclosureError: when an entry has no finite interval enclosure.
+            ModelError: for a ZOH-discretised model (no interval form).
+        """
+        a, b, bd = self._discrete_intervals(cell, state_box)
+        return tuple(IntervalMatrix(m.lo, m.hi) for m in (a, b, bd))  # type: ignore[return-value]
+
+    def _discrete_intervals(
         self,
         cell: Mapping[str, tuple[float, float]],
         state_box: tuple[np.ndarray, np.ndarray] | None,
-    ) -> BackwardEnclosure:
-        """Interval evaluation of ``A``, ``B``, ``Bd`` over many pieces of the cell, hulled,
-        then the guaranteed inverse and products.
+    ) -> tuple[Interval, Interval, Interval]:
+        """Interval evaluation of the discrete ``A``, ``B``, ``Bd`` over many pieces of the
+        cell, hulled.
 
         Interval arithmetic overestimates in proportion to the width (a quartic in F_h whose
         terms cancel is hundreds of units too wide over a 20 ml/min cell), so each cell is
         split into ``MAX_PIECES`` pieces (shared among the parameters), evaluated vectorised.
         """
+        if self.time == "continuous" and self.discretization == "zoh":
+            raise ModelError("zero-order hold has no interval form: use grid samples")
         per_parameter = max(1, int(MAX_PIECES ** (1 / max(len(cell), 1))))
         combos = list(
             itertools.product(*[_split(lo, hi, per_parameter) for lo, hi in cell.values()])
@@ -314,6 +328,15 @@ class LPVModel:
             t = Interval(self.sample_time)
             a = Interval(np.eye(self.n_states)) + t * a
             b, bd = t * b, t * bd
+        return a, b, bd
+
+    def _interval_enclosure(
+        self,
+        cell: Mapping[str, tuple[float, float]],
+        state_box: tuple[np.ndarray, np.ndarray] | None,
+    ) -> BackwardEnclosure:
+        """Guaranteed inverse and products over the interval matrices of the cell."""
+        a, b, bd = self._discrete_intervals(cell, state_box)
         a_inv = _interval_inverse(a)
         neg_b = -_interval_matmul(a_inv, b)
         neg_bd = -_interval_matmul(a_inv, bd)

@@ -1,0 +1,210 @@
+"""The backward reachable set ``Pre(K) = {x : ∃u ∈ U, A(rho) x + B(rho) u + Bd(rho) d ∈ K}``
+over one step (paper, Eq. (4)/(5), Definition 2.3 with t = 1).
+
+A :class:`BackwardOperator` is built once per system and scheduling semantics and applied
+to zonotopes. Three regimes:
+
+- **LTI** (one frozen grid point, no state in the matrices): the exact
+  ``A^-1 K (+) (-A^-1 B) U (+) (-A^-1 Bd) D``.
+- **exogenous rho over cells** (varying semantics): per grid cell, interval matrices that
+  enclose the backward matrices for every rho in the cell
+  (:meth:`ftceval.model.LPVModel.backward_enclosures`). The result is the Eq. (5) zonotope
+  over the hull of all cells, intersected with the box hull of the per-cell zonotopes:
+  both contain ``Pre(K)`` for every rho in the range, and the box removes most of the
+  wrapping that a single interval enclosure over the whole range adds (NOTES §3).
+- **quasi-LPV** (states in the matrices): the enclosures are taken over a state box ``S``
+  that must contain every state of interest of the pre-image. We start from ``S = X`` and
+  contract: ``S <- hull(Pre_S(K)) ∩ X`` while it shrinks (``contraction_rounds``). Each
+  round is sound: ``Pre(K) ∩ X ⊆ Pre_S(K)`` whenever ``Pre(K) ∩ X ⊆ S``, and the new box
+  keeps that property. Taking ``S`` from ``K`` alone would be unsound (the pre-image is
+  not inside ``K``).
+
+Disturbances enter through ``Bd`` as a zonotope ``D`` (a point for a fixed value). The
+Minkowski sum computes the *exists-d* pre-image, which contains the robust (*for-all-d*)
+one: over-approximations stay over-approximations for either reading.
+
+Soundness: every result contains the true ``Pre(K) ∩ X`` (for the LTI regime: equals
+``Pre(K)``). The result is reduced to the configured order.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model import BackwardEnclosure, LPVModel
+from ..sets import Zonotope
+from .combine import smallest
+from .settings import ViabilitySettings
+
+Box = tuple[np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True)
+class System:
+    """What the viability algorithms need: the model, the boxes X, U, D, and the scheduling.
+
+    ``cells`` are the parameter cells the scheduling ranges over (varying semantics: the grid
+    cells; frozen: one degenerate cell, the grid point). Empty for a model without exogenous
+    parameters.
+    """
+
+    model: LPVModel
+    states: Box
+    inputs: Box
+    disturbances: Box
+    cells: tuple[Mapping[str, tuple[float, float]], ...] = ()
+
+    @property
+    def is_lti(self) -> bool:
+        return (
+            not self.model.state_dependent
+            and all(lo == hi for cell in self.cells for lo, hi in cell.values())
+            and len(self.cells) <= 1
+        )
+
+    @property
+    def parameter_point(self) -> dict[str, float]:
+        """The grid point of a frozen system (the lower corner of the first cell otherwise)."""
+        return {k: v[0] for k, v in (self.cells[0].items() if self.cells else ())}
+
+    @property
+    def scale(self) -> np.ndarray:
+        """Widths of the state box: the unit in which set sizes are compared."""
+        return np.asarray(np.maximum(self.states[1] - self.states[0], 1e-12), dtype=np.float64)
+
+    def state_zonotope(self) -> Zonotope:
+        return Zonotope.from_bounds(*self.states)
+
+    def input_zonotope(self) -> Zonotope:
+        return Zonotope.from_bounds(*self.inputs)
+
+    def disturbance_zonotope(self) -> Zonotope:
+        return Zonotope.from_bounds(*self.disturbances)
+
+
+def _image(enclosure: BackwardEnclosure, k: Zonotope, u: Zonotope, d: Zonotope) -> Zonotope:
+    """Eq. (5) with interval matrices: ``[A^-1] K (+) [-A^-1 B] U (+) [-A^-1 Bd] D``."""
+    out = (enclosure.a_inv @ k) + (enclosure.neg_a_inv_b @ u)
+    if d.dim:
+        out = out + (enclosure.neg_a_inv_bd @ d)
+    return out
+
+
+def _hull_matrices(enclosures: Sequence[BackwardEnclosure]) -> BackwardEnclosure:
+    first = enclosures[0]
+    a_inv, neg_b, neg_bd = first.a_inv, first.neg_a_inv_b, first.neg_a_inv_bd
+    for e in enclosures[1:]:
+        a_inv, neg_b, neg_bd = (
+            a_inv.hull(e.a_inv),
+            neg_b.hull(e.neg_a_inv_b),
+            neg_bd.hull(e.neg_a_inv_bd),
+        )
+    return BackwardEnclosure(a_inv, neg_b, neg_bd, all(e.guaranteed for e in enclosures))
+
+
+@dataclass(frozen=True)
+class BackwardOperator:
+    """``Pre`` for one system; build with :func:`backward_operator`."""
+
+    system: System
+    settings: ViabilitySettings
+    lti: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    cell_enclosures: tuple[BackwardEnclosure, ...] = ()
+    guaranteed: bool = True
+    notes: tuple[str, ...] = field(default=())
+
+    def __call__(self, k: Zonotope) -> Zonotope:
+        return self.apply(k)
+
+    def apply(self, k: Zonotope) -> Zonotope:
+        """``Pre(K)`` (over-approximated, reduced), see the module docstring."""
+        u, d = self.system.input_zonotope(), self.system.disturbance_zonotope()
+        if self.lti is not None:
+            a_inv, neg_b, neg_bd = self.lti
+            out = k.linear_map(a_inv) + u.linear_map(neg_b)
+            if d.dim and self.system.model.n_disturbances:
+                out = out + d.linear_map(neg_bd)
+            return out.reduce(self.settings.order, self.settings.reduction)
+        if not self.system.model.state_dependent:
+            return self._combine(self.cell_enclosures, k, u, d)
+        return self._contracted(k, u, d)
+
+    def _combine(
+        self,
+        enclosures: Sequence[BackwardEnclosure],
+        k: Zonotope,
+        u: Zonotope,
+        d: Zonotope,
+    ) -> Zonotope:
+        if len(enclosures) == 1:
+            return _image(enclosures[0], k, u, d).reduce(
+                self.settings.order, self.settings.reduction
+            )
+        whole = _image(_hull_matrices(enclosures), k, u, d)
+        hulls = [_image(e, k, u, d).interval_hull() for e in enclosures]
+        w_lo, w_hi = whole.interval_hull()
+        lower = np.maximum(np.min([h[0] for h in hulls], axis=0), w_lo)
+        upper = np.minimum(np.max([h[1] for h in hulls], axis=0), w_hi)
+        candidates = [
+            whole,
+            whole.intersect_bounds(lower, upper),
+            Zonotope.from_bounds(lower, upper),
+        ]
+        return smallest(candidates, self.system.scale).reduce(
+            self.settings.order, self.settings.reduction
+        )
+
+    def _contracted(self, k: Zonotope, u: Zonotope, d: Zonotope) -> Zonotope:
+        model, x_lo, x_hi = self.system.model, *self.system.states
+        box: Box = (x_lo, x_hi)
+        cells = list(self.system.cells) or None
+        result = None
+        for _ in range(max(1, self.settings.contraction_rounds)):
+            enclosures = model.backward_enclosures(box, cells)
+            result = self._combine(enclosures, k, u, d)
+            h_lo, h_hi = result.interval_hull()
+            new_lo, new_hi = np.maximum(h_lo, x_lo), np.minimum(h_hi, x_hi)
+            if np.any(new_lo > new_hi):
+                break  # Pre(K) misses X: the caller's intersection proves emptiness
+            width = np.maximum(box[1] - box[0], 1e-300)
+            shrink = float(np.max(1 - (new_hi - new_lo) / width))
+            box = (new_lo, new_hi)
+            if shrink < 0.01:
+                break
+        assert result is not None
+        return result
+
+
+def backward_operator(system: System, settings: ViabilitySettings) -> BackwardOperator:
+    """Prepare ``Pre`` for ``system``: exact LTI matrices, or cached cell enclosures."""
+    model = system.model
+    if system.is_lti:
+        a, b, bd = model.discrete_matrices(system.parameter_point)
+        a_inv = np.linalg.inv(a[0])
+        return BackwardOperator(system, settings, lti=(a_inv, -a_inv @ b[0], -a_inv @ bd[0]))
+    if model.state_dependent:
+        probe = model.backward_enclosures(system.states, list(system.cells) or None)
+        guaranteed = all(e.guaranteed for e in probe)
+        return BackwardOperator(system, settings, guaranteed=guaranteed, notes=_notes(guaranteed))
+    enclosures = tuple(model.backward_enclosures(None, list(system.cells) or None))
+    guaranteed = all(e.guaranteed for e in enclosures)
+    return BackwardOperator(
+        system,
+        settings,
+        cell_enclosures=enclosures,
+        guaranteed=guaranteed,
+        notes=_notes(guaranteed),
+    )
+
+
+def _notes(guaranteed: bool) -> tuple[str, ...]:
+    if guaranteed:
+        return ()
+    return (
+        "some backward-step enclosures come from grid samples, not interval evaluation: "
+        "they bound the samples only, so not_tolerant is proven for the sampled scheduling "
+        "values, not between them",
+    )

@@ -1,0 +1,327 @@
+"""Algorithm 3 of the paper: the fault-tolerance verdict of every case of a scenario.
+
+For the healthy plant and each fault (with its strategy already applied to the input
+bounds): the viability kernel under those bounds (Algorithm 1), whether the reference is in
+it, the capture basins viable in it (Algorithm 2), ``capture_steps = [lower, upper]``, and a
+verdict with the sentence that proves it (NOTES §1):
+
+- ``not_tolerant``: proven by an over-approximation — the kernel is empty, or the reference
+  is outside it, or no basin ``C_k`` with ``k <= max_steps`` contains the initial condition;
+- ``tolerant``: proven by a checked witness of at most ``max_steps`` steps;
+- ``inconclusive``: neither.
+
+Scheduling semantics: *varying* (the paper's reading) answers for every rho sequence when it
+proves ``not_tolerant``; its witnesses hold rho at one grid value, which the proof names.
+*frozen* answers per grid point (an LTI system each) and aggregates robustly.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+import numpy as np
+
+from ..scenario import Case, Scenario
+from ..sets import point_membership
+from .backward import System, backward_operator
+from .basin import capture_basins
+from .kernel import KernelResult, viability_kernel
+from .settings import ViabilitySettings
+from .steps import CaptureSteps, capture_lower_bound, combine, shortest_witness
+
+VerdictName = Literal["tolerant", "not_tolerant", "inconclusive"]
+
+
+@dataclass(frozen=True)
+class PointVerdict:
+    """The verdict at one frozen grid point."""
+
+    parameters: dict[str, float]
+    verdict: VerdictName
+    capture: CaptureSteps
+    proof: str
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    case: str
+    strategy: str
+    semantics: str
+    kernel: KernelResult
+    reference_achievable: bool | None
+    capture: CaptureSteps
+    max_steps: int
+    verdict: VerdictName
+    proof: str
+    expected: str | None
+    seconds: float
+    warnings: tuple[str, ...] = ()
+    grid: tuple[PointVerdict, ...] = ()
+    basin_mode: str = "every_step"
+
+    @property
+    def as_expected(self) -> bool | None:
+        return None if self.expected is None else self.expected == self.verdict
+
+
+@dataclass(frozen=True)
+class ScenarioResult:
+    source: str
+    name: str
+    cases: tuple[CaseResult, ...]
+    warnings: tuple[str, ...] = field(default=())
+
+
+def settings_for(scenario: Scenario) -> ViabilitySettings:
+    a = scenario.analysis
+    cap = a.max_capture_steps or max(3 * scenario.max_steps, 20)
+    return ViabilitySettings(
+        reduction=a.reduction,
+        order=a.order,
+        max_iterations=a.max_iterations,
+        tolerance=a.tolerance,
+        basin=a.basin,
+        max_capture_steps=max(cap, max(c.max_steps for c in scenario.cases)),
+        witness_starts=a.witness_starts,
+    )
+
+
+def _fmt(values: np.ndarray) -> str:
+    return "[" + ", ".join(f"{v:.4g}" for v in values) + "]"
+
+
+def _held(parameters: dict[str, float], scenario: Scenario) -> str:
+    if not parameters:
+        return ""
+    units = scenario.model.units
+    held = ", ".join(
+        f"{k} = {v:g}{' ' + units[k] if k in units else ''}" for k, v in parameters.items()
+    )
+    return f" with {held} held constant"
+
+
+def _verdict(
+    scenario: Scenario,
+    case: Case,
+    system: System,
+    settings: ViabilitySettings,
+    witness_systems: Sequence[System],
+    every_rho: str,
+) -> tuple[KernelResult, bool | None, CaptureSteps, VerdictName, str, tuple[str, ...]]:
+    operator = backward_operator(system, settings)
+    kernel = viability_kernel(operator)
+    warnings = list(operator.notes)
+    if kernel.stop == "max_iterations":
+        warnings.append(
+            f"viability kernel: iteration cap {kernel.iterations} reached (still sound)"
+        )
+    initial = case.initial.zonotope()
+    start = "initial point" if case.initial.is_point else "initial set"
+    empty_steps = CaptureSteps(None, None, 0, (), None)
+    if kernel.kernel is None:
+        proof = (
+            f"The viability kernel under these bounds is empty (certified LP, iteration "
+            f"{kernel.iterations}): no trajectory stays in the state constraints{every_rho}."
+        )
+        return kernel, False, empty_steps, "not_tolerant", proof, tuple(warnings)
+    reference = point_membership(kernel.kernel, scenario.reference)
+    if reference.outside:
+        proof = (
+            f"The reference {_fmt(scenario.reference)} lies outside the over-approximated "
+            f"viability kernel (certified LP): it is not achievable{every_rho}."
+        )
+        return kernel, False, empty_steps, "not_tolerant", proof, tuple(warnings)
+    achievable = True if reference.inside else None
+    basins = capture_basins(
+        operator, scenario.target.zonotope(), kernel.kernel, settings.max_capture_steps
+    )
+    lower = capture_lower_bound(basins, initial)
+    witness = None
+    if lower.value is not None:
+        witness = shortest_witness(
+            witness_systems,
+            initial,
+            (scenario.target.lower, scenario.target.upper),
+            lower.value,
+            settings.max_capture_steps,
+            settings.witness_margin,
+            settings.witness_starts,
+        )
+    capture = combine(lower, witness)
+    n = case.max_steps
+    if capture.lower is None or capture.lower > n:
+        needed = (
+            f"at least {capture.lower} steps are needed"
+            if capture.lower is not None
+            else f"more than {capture.scanned} steps are needed"
+        )
+        proof = (
+            f"No over-approximated capture basin C_k with k <= {n} contains the {start} "
+            f"(certified LP tests): {needed}{every_rho}."
+        )
+        return kernel, achievable, capture, "not_tolerant", proof, tuple(warnings)
+    if capture.upper is not None and capture.upper <= n and capture.witness is not None:
+        w = capture.witness
+        proof = (
+            f"A witness reaches the target in {w.steps} steps (<= {n}) from the {start}"
+            f"{_held(dict(w.parameters), scenario)}: {w.method}, {w.check}."
+        )
+        return kernel, achievable, capture, "tolerant", proof, tuple(warnings)
+    upper = "none found" if capture.upper is None else f"{capture.upper} steps"
+    proof = (
+        f"Capture may be possible in {capture.lower} <= {n} steps (over-approximated basins), "
+        f"but no checked witness within {n} steps (shortest: {upper})."
+    )
+    return kernel, achievable, capture, "inconclusive", proof, tuple(warnings)
+
+
+def _frozen_systems(scenario: Scenario, case: Case) -> list[System]:
+    model = scenario.model
+    grid = model.parameter_grid()
+    if not grid:
+        return [_system(scenario, case, ())]
+    count = model.grid_size()
+    return [
+        _system(scenario, case, ({k: (float(v[i]), float(v[i])) for k, v in grid.items()},))
+        for i in range(count)
+    ]
+
+
+def _system(
+    scenario: Scenario, case: Case, cells: tuple[dict[str, tuple[float, float]], ...]
+) -> System:
+    return System(
+        scenario.model,
+        (scenario.states.lower, scenario.states.upper),
+        (case.inputs.lower, case.inputs.upper),
+        (scenario.disturbances.lower, scenario.disturbances.upper),
+        cells,
+    )
+
+
+def _map(points: Sequence[PointVerdict]) -> str:
+    """The tolerance map: runs of equal verdicts along one parameter, else counts."""
+    if points and len(points[0].parameters) == 1:
+        (name,) = points[0].parameters
+        runs: list[tuple[str, float, float]] = []
+        for p in points:
+            value = p.parameters[name]
+            if runs and runs[-1][0] == p.verdict:
+                runs[-1] = (p.verdict, runs[-1][1], value)
+            else:
+                runs.append((p.verdict, value, value))
+        return f"{name}: " + ", ".join(f"{v} in [{a:g}, {b:g}]" for v, a, b in runs)
+    counts = {
+        v: sum(p.verdict == v for p in points) for v in ("tolerant", "not_tolerant", "inconclusive")
+    }
+    return ", ".join(f"{k}: {c}" for k, c in counts.items() if c) + " grid points"
+
+
+def assess_case(
+    scenario: Scenario, case: Case, settings: ViabilitySettings | None = None
+) -> CaseResult:
+    """Algorithm 3 for one case of ``scenario``."""
+    chosen = settings or settings_for(scenario)
+    began = time.perf_counter()
+    semantics = scenario.analysis.semantics
+    model = scenario.model
+    if semantics == "frozen" and model.parameters:
+        points = []
+        systems = _frozen_systems(scenario, case)
+        warnings: list[str] = []
+        kernels = []
+        for system in systems:
+            kernel, achievable, capture, verdict, proof, notes = _verdict(
+                scenario, case, system, chosen, [system], ""
+            )
+            kernels.append((kernel, achievable))
+            warnings.extend(n for n in notes if n not in warnings)
+            points.append(PointVerdict(system.parameter_point, verdict, capture, proof))
+        verdicts = [p.verdict for p in points]
+        if all(v == "tolerant" for v in verdicts):
+            overall: VerdictName = "tolerant"
+        elif any(v == "not_tolerant" for v in verdicts):
+            overall = "not_tolerant"
+        else:
+            overall = "inconclusive"
+        lowers = [p.capture.lower for p in points]
+        uppers = [p.capture.upper for p in points]
+        robust_lower = None if any(v is None for v in lowers) else max(lowers)  # type: ignore[type-var]
+        robust_upper = None if any(v is None for v in uppers) else max(uppers)  # type: ignore[type-var]
+        worst = max(points, key=lambda p: -1 if p.capture.lower is None else p.capture.lower)
+        capture = replace(worst.capture, lower=robust_lower, upper=robust_upper, witness=None)
+        first_bad = next((p for p in points if p.verdict == "not_tolerant"), None)
+        reason = (
+            f" At {_held(first_bad.parameters, scenario)[6:-14]}: {first_bad.proof}"
+            if first_bad
+            else ""
+        )
+        proof = f"Frozen scheduling, per grid point: {_map(points)}.{reason}"
+        all_empty = all(k.empty for k, _ in kernels)
+        kernel_summary = KernelResult(
+            None if all_empty else kernels[0][0].kernel,
+            "empty"
+            if all_empty
+            else max(
+                (k.stop for k, _ in kernels), key=["converged", "max_iterations", "empty"].index
+            ),
+            max(k.iterations for k, _ in kernels),
+            max(k.generators for k, _ in kernels),
+        )
+        achievable_all = [a for _, a in kernels]
+        ref = (
+            False
+            if all(a is False for a in achievable_all)
+            else (True if all(a for a in achievable_all) else None)
+        )
+        return CaseResult(
+            case.name,
+            case.strategy,
+            semantics,
+            kernel_summary,
+            ref,
+            capture,
+            case.max_steps,
+            overall,
+            proof,
+            case.expect,
+            time.perf_counter() - began,
+            tuple(warnings),
+            tuple(points),
+            chosen.basin,
+        )
+    cells = tuple(model.parameter_cells()) if model.parameters else ()
+    system = _system(scenario, case, cells)
+    witness_systems = _frozen_systems(scenario, case)
+    names = ", ".join(model.parameter_names)
+    every_rho = f", for every admissible {names} sequence" if model.parameters else ""
+    kernel, achievable, capture, verdict, proof, notes = _verdict(
+        scenario, case, system, chosen, witness_systems, every_rho
+    )
+    return CaseResult(
+        case.name,
+        case.strategy,
+        semantics,
+        kernel,
+        achievable,
+        capture,
+        case.max_steps,
+        verdict,
+        proof,
+        case.expect,
+        time.perf_counter() - began,
+        notes,
+        (),
+        chosen.basin,
+    )
+
+
+def assess_scenario(
+    scenario: Scenario, settings: ViabilitySettings | None = None
+) -> ScenarioResult:
+    """Algorithm 3 for every case (healthy first, then each fault in file order)."""
+    results = tuple(assess_case(scenario, case, settings) for case in scenario.cases)
+    return ScenarioResult(scenario.source, scenario.name, results, scenario.warnings)

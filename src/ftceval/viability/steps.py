@@ -1,0 +1,95 @@
+"""Minimum capture steps as a proven interval ``[lower, upper]`` (NOTES §1, §4).
+
+- **lower**: scan ``k = 0, 1, ...`` (basins are not nested: no bisection) for the first
+  over-approximated basin ``C_k`` that may contain the initial condition. A ``k`` is ruled
+  out only by *proof*: ``C_k`` empty, a certified non-membership of the point, or a certified
+  non-containment of the box. An ``unknown`` answer stops the scan (counts as "maybe"). Since
+  ``C_k`` contains the true basin, the true minimum is ``>= lower``.
+- **upper**: the shortest *checked* witness (:mod:`.witness`), searched from ``lower`` up.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from ..sets import Zonotope, point_membership
+from .backward import Box, System
+from .basin import CaptureBasins
+from .witness import Witness, find_witness
+
+
+@dataclass(frozen=True)
+class LowerBound:
+    """``value``: first ``k`` not ruled out (``None``: every scanned ``k`` ruled out);
+    ``evidence[k]``: ``"empty"``, ``"outside"`` (proven), or at the stop ``"inside"`` /
+    ``"unknown"``."""
+
+    value: int | None
+    evidence: tuple[str, ...]
+    scanned: int
+
+
+@dataclass(frozen=True)
+class CaptureSteps:
+    lower: int | None
+    upper: int | None
+    scanned: int
+    evidence: tuple[str, ...]
+    witness: Witness | None
+
+    @property
+    def gap(self) -> int | None:
+        if self.lower is None or self.upper is None:
+            return None
+        return self.upper - self.lower
+
+
+def capture_lower_bound(basins: CaptureBasins, initial: Zonotope) -> LowerBound:
+    """Scan the basins for the first that may contain ``initial`` (a point or a box)."""
+    evidence: list[str] = []
+    point = initial.remove_zero_generators().n_generators == 0
+    for k, basin in enumerate(basins.basins):
+        if basin is None:
+            evidence.append("empty")
+            continue
+        status: str
+        if point:
+            status = point_membership(basin, initial.center).status
+        else:
+            status = {"contained": "inside", "not_contained": "outside", "unknown": "unknown"}[
+                basin.contains(initial).status
+            ]
+        evidence.append(status)
+        if status != "outside":
+            return LowerBound(k, tuple(evidence), len(basins) - 1)
+    return LowerBound(None, tuple(evidence), len(basins) - 1)
+
+
+def shortest_witness(
+    systems: Sequence[System],
+    initial: Zonotope,
+    target: Box,
+    first: int,
+    last: int,
+    margin: float,
+    starts: int = 4,
+) -> Witness | None:
+    """The shortest checked witness with ``first <= k <= last``, trying every system (e.g.
+    every frozen grid point) at each ``k``."""
+    for k in range(max(first, 0), last + 1):
+        for system in systems:
+            witness = find_witness(system, initial, k, target, margin, starts)
+            if witness is not None:
+                return witness
+    return None
+
+
+def combine(lower: LowerBound, witness: Witness | None) -> CaptureSteps:
+    """``[lower, upper]``; a witness shorter than a proven lower bound would be a bug."""
+    upper = None if witness is None else witness.steps
+    if lower.value is not None and upper is not None and upper < lower.value:
+        raise AssertionError(f"witness of {upper} steps below the proven lower bound {lower.value}")
+    if lower.value is None and upper is not None and upper <= lower.scanned:
+        raise AssertionError(f"witness of {upper} steps where every basin up to it is empty")
+    return CaptureSteps(lower.value, upper, lower.scanned, lower.evidence, witness)

@@ -1,0 +1,290 @@
+"""Witnesses: input sequences that provably bring the initial set into the target in ``k``
+steps while every state and input stays within its bounds (NOTES §1: what proves
+``tolerant``).
+
+Search, then check. The search may use any heuristic; only the check counts:
+
+- **LTI** (frozen grid point, no state in the matrices): one LP per ``k`` over the stacked
+  predictions (HiGHS), most central final state first; for a box initial set with few
+  generators, one LP per vertex (an LTI system with convex sets: the vertices' witnesses
+  prove every point of the box), otherwise one sequence robust to the whole box.
+- **quasi-LPV**: trajectory optimisation from the centre of the initial set with SLSQP from
+  several starts (the model's own nonlinear step, so the prediction is the plant).
+
+Check (:func:`verify`): the inputs are inside the bounds, and the forward reachable sets of
+the initial set under the inputs, computed on the scenario's model — exactly for a point
+with a fixed disturbance (simulation) or an LTI system (zonotopes), and with guaranteed
+interval enclosures of ``A(x), B(x), Bd(x)`` over each step's hull otherwise — stay in X
+and end inside the target. A witness that fails the check is discarded.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linprog, minimize
+
+from ..model import EnclosureError, ModelError
+from ..sets import Zonotope
+from .backward import Box, System
+
+
+@dataclass(frozen=True)
+class Witness:
+    """A checked witness: ``sequences[i]`` (k, m) drives ``starts[i]`` into the target.
+
+    ``parameters`` are the scheduling values the witness holds fixed (exogenous rho);
+    ``trajectory`` is the nominal state sequence from the first start (k+1, n).
+    """
+
+    steps: int
+    starts: tuple[Zonotope, ...]
+    sequences: tuple[np.ndarray, ...]
+    parameters: Mapping[str, float]
+    trajectory: np.ndarray
+    method: str
+    check: str
+
+
+def _shrink(box: Box, margin: float) -> Box:
+    lo, hi = box
+    pad = margin * (hi - lo)
+    return lo + pad, hi - pad
+
+
+def _inside(hull: Box, box: Box) -> bool:
+    return bool(np.all(hull[0] >= box[0]) and np.all(hull[1] <= box[1]))
+
+
+def simulate(system: System, x0: np.ndarray, inputs: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Nominal trajectory (k+1, n) of the model from ``x0`` under ``inputs`` (k, m)."""
+    params = system.parameter_point
+    states = [np.asarray(x0, dtype=np.float64)]
+    for u in inputs:
+        states.append(system.model.step(states[-1], u, d, params))
+    return np.array(states)
+
+
+def verify(system: System, start: Zonotope, inputs: np.ndarray, target: Box) -> str | None:
+    """Check a witness; return a sentence saying how it was checked, or ``None`` if it fails.
+
+    Sound: a ``str`` result means every state reachable from ``start`` under ``inputs`` (for
+    every disturbance in D) stays in X at every step and is in the target at the end.
+    """
+    u_lo, u_hi = system.inputs
+    if np.any(inputs < u_lo) or np.any(inputs > u_hi):
+        return None
+    d_lo, d_hi = system.disturbances
+    model = system.model
+    fixed_d = bool(np.all(d_lo == d_hi))
+    if start.n_generators == 0 and fixed_d:
+        path = simulate(system, start.center, inputs, d_lo)
+        if not np.all(np.isfinite(path)):
+            return None
+        if not all(_inside((x, x), system.states) for x in path):
+            return None
+        if not _inside((path[-1], path[-1]), target):
+            return None
+        return "re-simulated on the model"
+    d = Zonotope.from_bounds(d_lo, d_hi)
+    cell = {k: (v, v) for k, v in system.parameter_point.items()}
+    current = start
+    exact = not model.state_dependent
+    if exact:
+        a, b, bd = (m[0] for m in model.discrete_matrices(system.parameter_point))
+    for u in inputs:
+        if not _inside(current.interval_hull(), system.states):
+            return None
+        if exact:
+            nxt = current.linear_map(a) + (b @ u)
+            current = nxt + d.linear_map(bd) if model.n_disturbances else nxt
+            continue
+        try:
+            ia, ib, ibd = model.forward_enclosure(current.interval_hull(), cell)
+        except (EnclosureError, ModelError):
+            return None
+        nxt = (ia @ current) + (ib @ Zonotope.point(u))
+        current = nxt + (ibd @ d) if model.n_disturbances else nxt
+        current = current.reduce(20)
+    if not _inside(current.interval_hull(), system.states):
+        return None
+    if not _inside(current.interval_hull(), target):
+        return None
+    if exact:
+        return "reachable sets propagated exactly on the LTI model"
+    return "reachable sets propagated with guaranteed interval enclosures of the model"
+
+
+# ------------------------------------------------------------------------------ LTI search
+def _lti_lp(
+    system: System, start: Zonotope, steps: int, target: Box, margin: float
+) -> np.ndarray | None:
+    """Open-loop inputs (steps, m) driving every point of ``start`` (robustly, through its
+    generators and D) into ``target`` in ``steps`` steps, most central final state first."""
+    model = system.model
+    a, b, bd = (m[0] for m in model.discrete_matrices(system.parameter_point))
+    n, m = model.n_states, model.n_inputs
+    d_lo, d_hi = system.disturbances
+    d_c, d_r = (d_lo + d_hi) / 2, (d_hi - d_lo) / 2
+    x_lo, x_hi = _shrink(system.states, margin)
+    t_lo, t_hi = _shrink(target, margin)
+    t_c, t_r = (t_lo + t_hi) / 2, np.maximum((t_hi - t_lo) / 2, 0.0)
+    # x_j = phi x0 + gamma u + offset; spread = robust half-width per coordinate
+    phi = np.eye(n)
+    gamma = np.zeros((n, steps * m))
+    offset = np.zeros(n)
+    spread_gen = start.generators.copy()
+    spread_d = np.zeros(n)
+    rows_ub, rhs_ub = [], []
+    for j in range(steps):
+        phi = a @ phi
+        gamma = a @ gamma
+        gamma[:, j * m : (j + 1) * m] += b
+        if model.n_disturbances:
+            offset = a @ offset + bd @ d_c
+            spread_d = np.abs(a) @ spread_d + np.abs(bd) @ d_r
+        else:
+            offset = a @ offset
+        spread_gen = a @ spread_gen
+        spread = np.sum(np.abs(spread_gen), axis=1) + spread_d
+        nominal = phi @ start.center + offset
+        last = j == steps - 1
+        lo, hi = (t_lo, t_hi) if last else (x_lo, x_hi)
+        # lo + spread <= nominal + gamma u <= hi - spread
+        rows_ub.append(np.hstack([gamma, np.zeros((n, 1))]))
+        rhs_ub.append(hi - spread - nominal)
+        rows_ub.append(np.hstack([-gamma, np.zeros((n, 1))]))
+        rhs_ub.append(-(lo + spread - nominal))
+        if last:  # |x_k - t_c| <= s * t_r  (s minimised: the most central final state)
+            rows_ub.append(np.hstack([gamma, -t_r[:, None]]))
+            rhs_ub.append(t_c - nominal)
+            rows_ub.append(np.hstack([-gamma, -t_r[:, None]]))
+            rhs_ub.append(nominal - t_c)
+    u_lo, u_hi = _shrink(system.inputs, margin)
+    bounds: list[tuple[float, float | None]] = [
+        (float(u_lo[i]), float(u_hi[i])) for _ in range(steps) for i in range(m)
+    ]
+    bounds.append((0.0, None))
+    cost = np.zeros(steps * m + 1)
+    cost[-1] = 1.0
+    result = linprog(
+        cost, A_ub=np.vstack(rows_ub), b_ub=np.concatenate(rhs_ub), bounds=bounds, method="highs"
+    )
+    if result.x is None:
+        return None
+    return np.asarray(result.x[:-1], dtype=np.float64).reshape(steps, m)
+
+
+def _starts(initial: Zonotope, vertex_limit: int = 4) -> tuple[Zonotope, ...]:
+    init = initial.remove_zero_generators()
+    if init.n_generators == 0 or init.n_generators > vertex_limit:
+        return (init,)
+    corners = itertools.product((-1.0, 1.0), repeat=init.n_generators)
+    return tuple(Zonotope.point(init.center + init.generators @ np.array(s)) for s in corners)
+
+
+def lti_witness(
+    system: System, initial: Zonotope, steps: int, target: Box, margin: float
+) -> Witness | None:
+    """A checked LTI witness for exactly ``steps`` steps, or ``None``."""
+    starts = _starts(initial)
+    sequences = []
+    for start in starts:
+        inputs = _lti_lp(system, start, steps, target, margin)
+        if inputs is None or verify(system, start, inputs, target) is None:
+            return None
+        sequences.append(inputs)
+    check = verify(system, starts[0], sequences[0], target) or ""
+    method = "LP per vertex of the initial box" if len(starts) > 1 else "LP"
+    return Witness(
+        steps,
+        starts,
+        tuple(sequences),
+        dict(system.parameter_point),
+        simulate(system, starts[0].center, sequences[0], np.mean(system.disturbances, axis=0)),
+        method,
+        check,
+    )
+
+
+# ------------------------------------------------------------------------ quasi-LPV search
+def nonlinear_witness(
+    system: System,
+    initial: Zonotope,
+    steps: int,
+    target: Box,
+    margin: float,
+    starts: int = 4,
+    seed: int = 0,
+) -> Witness | None:
+    """A checked witness found by SLSQP on the model's own dynamics, or ``None``."""
+    if steps == 0:
+        check = verify(system, initial, np.zeros((0, system.model.n_inputs)), target)
+        if check is None:
+            return None
+        return Witness(
+            0,
+            (initial,),
+            (np.zeros((0, system.model.n_inputs)),),
+            dict(system.parameter_point),
+            initial.center[None, :],
+            "none",
+            check,
+        )
+    m = system.model.n_inputs
+    u_lo, u_hi = _shrink(system.inputs, margin)
+    t_lo, t_hi = target
+    t_c = (t_lo + t_hi) / 2
+    t_r = np.maximum((t_hi - t_lo) / 2, 1e-9)
+    x_lo, x_hi = _shrink(system.states, margin)
+    d = np.mean(system.disturbances, axis=0)
+    x0 = initial.center
+
+    def path(flat: np.ndarray) -> np.ndarray:
+        return simulate(system, x0, flat.reshape(steps, m), d)
+
+    def objective(flat: np.ndarray) -> float:
+        return float(np.sum(((path(flat)[-1] - t_c) / t_r) ** 2))
+
+    def state_margins(flat: np.ndarray) -> np.ndarray:
+        p = path(flat)[1:]
+        return np.concatenate([(p - x_lo).ravel(), (x_hi - p).ravel()])
+
+    rng = np.random.default_rng(seed)
+    guesses = [np.tile((u_lo + u_hi) / 2, steps)]
+    guesses += [rng.uniform(np.tile(u_lo, steps), np.tile(u_hi, steps)) for _ in range(starts - 1)]
+    bounds = list(zip(np.tile(u_lo, steps), np.tile(u_hi, steps), strict=True))
+    for guess in guesses:
+        result = minimize(
+            objective,
+            guess,
+            method="SLSQP",
+            bounds=bounds,
+            constraints=[{"type": "ineq", "fun": state_margins}],
+            options={"maxiter": 200, "ftol": 1e-12},
+        )
+        inputs = np.clip(np.asarray(result.x).reshape(steps, m), u_lo, u_hi)
+        check = verify(system, initial, inputs, target)
+        if check is not None:
+            return Witness(
+                steps,
+                (initial,),
+                (inputs,),
+                dict(system.parameter_point),
+                path(inputs.ravel()),
+                "SLSQP from the centre",
+                check,
+            )
+    return None
+
+
+def find_witness(
+    system: System, initial: Zonotope, steps: int, target: Box, margin: float, starts: int = 4
+) -> Witness | None:
+    """A checked witness for exactly ``steps`` steps (LP for LTI systems, SLSQP otherwise)."""
+    if system.is_lti:
+        return lti_witness(system, initial, steps, target, margin)
+    return nonlinear_witness(system, initial, steps, target, margin, starts)
