@@ -41,7 +41,10 @@ faults:
   - name: P-max-1000
     strategy: accommodation
     inputs: {P: [0, 1000]}                             # fault scenario 2
-    expect: tolerant                                   # paper: tolerable in 10 steps
+    # Frozen and robust: tolerant only if every constant F_h is. The map shows it is for
+    # F_h <= 380 ml/min and not above, so the robust verdict is not_tolerant (the paper's
+    # "tolerable" holds for the favourable flows, which the varying twin witnesses).
+    expect: not_tolerant
 # Target: x_p = 20 +/- 0.1 as in the paper. x_d is not actuated ("not important in our
 # analysis"): it gets the whole state range, or the uncontrolled x_d would decide the verdict.
 target: {lower: [19.9, -100], upper: [20.1, 100]}

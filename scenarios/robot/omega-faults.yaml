@@ -50,6 +50,6 @@ faults:
 target: {center: [0, 0, 0], radius: 0.05}
 initial: {center: [0.52, -0.19, -0.59], radius: 0.01}
 specification: {max_steps: 5, alpha: 0.2}
-analysis: {semantics: varying, reduction: girard, order: 20, max_iterations: 50, max_capture_steps: 15}
+analysis: {semantics: varying, reduction: girard, order: 20, max_iterations: 50, max_capture_steps: 15, input_pieces: 64}
 healthy: {expect: tolerant}
 mpc: {horizon: 10, Q: [50, 50, 5], R: [0.1, 0.1], duration: 20.0}   # Eq. (25)

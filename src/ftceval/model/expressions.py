@@ -226,3 +226,120 @@ __all__ = [
     "ExpressionError",
     "compile_expression",
 ]
+
+
+# ------------------------------------------------------------------ symbolic derivatives
+class NotDifferentiableError(ExpressionError):
+    """The expression uses abs, min or max, which have no derivative everywhere."""
+
+
+def _num(value: float) -> ast.expr:
+    return ast.Constant(value)
+
+
+def _mul(a: ast.expr | None, b: ast.expr | None) -> ast.expr | None:
+    if a is None or b is None:
+        return None
+    return ast.BinOp(a, ast.Mult(), b)
+
+
+def _add(a: ast.expr | None, b: ast.expr | None, subtract: bool = False) -> ast.expr | None:
+    if b is None:
+        return a
+    if a is None:
+        return ast.UnaryOp(ast.USub(), b) if subtract else b
+    return ast.BinOp(a, ast.Sub() if subtract else ast.Add(), b)
+
+
+def _call(name: str, argument: ast.expr) -> ast.expr:
+    return ast.Call(ast.Name(name, ast.Load()), [argument], [])
+
+
+def _d(node: ast.expr, name: str, chain: Mapping[str, ast.expr | None]) -> ast.expr | None:
+    """d node / d name as a tree (``None`` for an identically zero derivative)."""
+    if isinstance(node, ast.Constant):
+        return None
+    if isinstance(node, ast.Name):
+        if node.id == name:
+            return _num(1.0)
+        return chain.get(node.id)
+    if isinstance(node, ast.UnaryOp):
+        inner = _d(node.operand, name, chain)
+        if inner is None or isinstance(node.op, ast.UAdd):
+            return inner
+        return ast.UnaryOp(ast.USub(), inner)
+    if isinstance(node, ast.BinOp):
+        left, right = node.left, node.right
+        dl = _d(left, name, chain)
+        if isinstance(node.op, ast.Pow):
+            p = _literal_number(right)
+            assert p is not None
+            if p == 0:
+                return None
+            base = ast.BinOp(left, ast.Pow(), _num(p - 1)) if p != 1 else _num(1.0)
+            return _mul(_mul(_num(p), base), dl)
+        dr = _d(right, name, chain)
+        if isinstance(node.op, (ast.Add, ast.Sub)):
+            return _add(dl, dr, subtract=isinstance(node.op, ast.Sub))
+        if isinstance(node.op, ast.Mult):
+            return _add(_mul(dl, right), _mul(left, dr))
+        # quotient rule: (dl r - l dr) / r^2
+        numerator = _add(_mul(dl, right), _mul(left, dr), subtract=True)
+        if numerator is None:
+            return None
+        return ast.BinOp(numerator, ast.Div(), ast.BinOp(right, ast.Pow(), _num(2.0)))
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+        function = node.func.id
+        argument = node.args[0]
+        inner = _d(argument, name, chain)
+        if function in ("abs", "min", "max"):
+            if inner is None and all(_d(a, name, chain) is None for a in node.args):
+                return None
+            raise NotDifferentiableError(f"{function} has no derivative everywhere")
+        if inner is None:
+            return None
+        outer = _outer_derivative(function, argument)
+        return _mul(outer, inner)
+    raise ExpressionError(f"cannot differentiate {type(node).__name__}")
+
+
+def _outer_derivative(function: str, a: ast.expr) -> ast.expr:
+    """f'(a) for the differentiable unary functions."""
+    if function == "sin":
+        return _call("cos", a)
+    if function == "cos":
+        return ast.UnaryOp(ast.USub(), _call("sin", a))
+    if function == "tan":
+        return ast.BinOp(_num(1.0), ast.Div(), ast.BinOp(_call("cos", a), ast.Pow(), _num(2.0)))
+    if function == "exp":
+        return _call("exp", a)
+    if function == "log":
+        return ast.BinOp(_num(1.0), ast.Div(), a)
+    return ast.BinOp(_num(0.5), ast.Div(), _call("sqrt", a))  # sqrt
+
+
+def derivative(
+    expression: Expression, name: str, chain: Mapping[str, ast.expr | None] | None = None
+) -> Expression | None:
+    """Symbolic ``d expression / d name`` (``None`` when identically zero).
+
+    ``chain`` maps intermediate names (definitions) to their own derivative trees, for the
+    chain rule. The result is an :class:`Expression` over the same names, evaluable on
+    numbers and intervals like any other.
+
+    Raises:
+        NotDifferentiableError: for ``abs``, ``min`` or ``max`` of an argument that depends
+            on ``name``.
+    """
+    tree = _d(expression._tree, name, chain or {})
+    if tree is None:
+        return None
+    fixed = ast.fix_missing_locations(ast.Expression(tree)).body
+    return Expression(f"d({expression.text})/d{name}", expression.names | {name}, fixed)
+
+
+def derivative_tree(
+    expression: Expression, name: str, chain: Mapping[str, ast.expr | None]
+) -> ast.expr | None:
+    """The raw tree of :func:`derivative`, to build ``chain`` for later definitions."""
+    return _d(expression._tree, name, chain)

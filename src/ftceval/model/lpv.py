@@ -16,13 +16,14 @@ from __future__ import annotations
 import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
 import scipy.linalg
 
-from ..sets import IntervalMatrix
-from .expressions import EnclosureError, Expression
+from ..sets import IntervalMatrix, Zonotope
+from .expressions import EnclosureError, Expression, derivative, derivative_tree
 from .interval import Interval
 
 Entry = float | Expression
@@ -295,6 +296,146 @@ class LPVModel:
         """
         a, b, bd = self._discrete_intervals(cell, state_box)
         return tuple(IntervalMatrix(m.lo, m.hi) for m in (a, b, bd))  # type: ignore[return-value]
+
+    @cached_property
+    def _state_derivatives(
+        self,
+    ) -> tuple[tuple[MatrixFunction, MatrixFunction, MatrixFunction], ...]:
+        """Per state ``j``: ``dA/dx_j``, ``dB/dx_j``, ``dBd/dx_j`` (symbolic, chain rule
+        through the definitions)."""
+        out = []
+        for state in self.states:
+            chain: dict[str, object] = {}
+            for name, expression in self.definitions:
+                chain[name] = derivative_tree(expression, state, chain)  # type: ignore[arg-type]
+
+            def diff(f: MatrixFunction, state: str = state, chain: dict = chain) -> MatrixFunction:  # type: ignore[type-arg]
+                rows = []
+                for row in f.entries:
+                    rows.append(
+                        tuple(
+                            (derivative(e, state, chain) or 0.0)
+                            if isinstance(e, Expression)
+                            else 0.0
+                            for e in row
+                        )
+                    )
+                return MatrixFunction(tuple(rows))
+
+            out.append((diff(self.a), diff(self.b), diff(self.bd)))
+        return tuple(out)
+
+    def step_enclosure(
+        self,
+        x: Zonotope,
+        u: np.ndarray,
+        d: tuple[np.ndarray, np.ndarray],
+        cell: Mapping[str, tuple[float, float]],
+    ) -> Zonotope:
+        """Guaranteed enclosure of ``{f(x, u, d) : x in X, d in D}`` for one step of Eq. (1)
+        with a fixed input (mean-value form, first-order Taylor with interval Jacobian):
+
+            f(x, d) ∈ f(c, d_c) + [J](x - c) + [Bd](d - d_c),
+
+        ``J = df/dx`` enclosed over the interval hull of ``X`` by interval evaluation of the
+        symbolic derivatives. Exact for a map affine in ``x`` with constant ``J``; far tighter
+        than boxing ``B(x) u`` when ``B`` depends on the state. Discrete or Euler models.
+
+        Raises:
+            ModelError: for ZOH; EnclosureError: where an entry has no interval enclosure.
+        """
+        lo, hi = x.interval_hull()
+        c = x.center
+        d_lo, d_hi = d
+        d_c = (d_lo + d_hi) / 2
+        u = np.asarray(u, dtype=np.float64)
+        jacobian = self.jacobian_enclosure((lo, hi), cell, (u, u), (d_c, d_c))
+        ui = Interval(u.reshape(-1, 1))
+        di = Interval(d_c.reshape(-1, 1))
+        # f(c, d_c), guaranteed by interval evaluation at the point
+        pa, pb, pbd = self._discrete_intervals(cell, (c, c))
+        fc = _interval_matmul(pa, Interval(c.reshape(-1, 1)))
+        if self.n_inputs:
+            fc = fc + _interval_matmul(pb, ui)
+        if self.n_disturbances:
+            fc = fc + _interval_matmul(pbd, di)
+        out = Zonotope.from_bounds(fc.lo[:, 0], fc.hi[:, 0])
+        out = out + (jacobian @ (x + (-c)))
+        if self.n_disturbances and np.any(d_hi > d_lo):
+            _, _, bd = self._discrete_intervals(cell, (lo, hi))
+            out = out + (
+                IntervalMatrix(bd.lo, bd.hi) @ Zonotope.from_bounds(d_lo - d_c, d_hi - d_c)
+            )
+        return out
+
+    def jacobian_enclosure(
+        self,
+        state_box: tuple[np.ndarray, np.ndarray],
+        cell: Mapping[str, tuple[float, float]],
+        input_box: tuple[np.ndarray, np.ndarray],
+        disturbance_box: tuple[np.ndarray, np.ndarray],
+    ) -> IntervalMatrix:
+        """Guaranteed enclosure of ``df/dx`` of the discrete step
+        ``f(x, u, d) = A(x) x + B(x) u + Bd(x) d`` over the boxes:
+        ``J_ij = A_ij + sum_k dA_ik/dx_j x_k + sum_l dB_il/dx_j u_l + sum_l dBd_il/dx_j d_l``
+        by interval evaluation of the symbolic derivatives.
+
+        Raises:
+            ModelError: for ZOH; EnclosureError: where an entry has no interval enclosure.
+        """
+        if self.time == "continuous" and self.discretization == "zoh":
+            raise ModelError("zero-order hold has no interval form")
+        lo, hi = state_box
+        a, _, _ = self._discrete_intervals(cell, (lo, hi))
+        xs = Interval(lo.reshape(-1, 1), hi.reshape(-1, 1))
+        ui = Interval(input_box[0].reshape(-1, 1), input_box[1].reshape(-1, 1))
+        di = Interval(disturbance_box[0].reshape(-1, 1), disturbance_box[1].reshape(-1, 1))
+        env = self._interval_env(cell, (lo, hi))
+        n = self.n_states
+        t = Interval(self.sample_time)
+        j_lo, j_hi = np.empty((n, n)), np.empty((n, n))
+        for j, (da, db, dbd) in enumerate(self._state_derivatives):
+            column = Interval(a.lo[:, j : j + 1], a.hi[:, j : j + 1])
+            extra = _interval_matmul(_hull(da.enclose(env, 1)), xs)
+            if self.n_inputs:
+                extra = extra + _interval_matmul(_hull(db.enclose(env, 1)), ui)
+            if self.n_disturbances:
+                extra = extra + _interval_matmul(_hull(dbd.enclose(env, 1)), di)
+            if self.time == "continuous":
+                extra = t * extra
+            column = column + extra
+            j_lo[:, j], j_hi[:, j] = column.lo[:, 0], column.hi[:, 0]
+        return IntervalMatrix(j_lo, j_hi)
+
+    def point_intervals(
+        self, x: np.ndarray, cell: Mapping[str, tuple[float, float]]
+    ) -> tuple[IntervalMatrix, IntervalMatrix, IntervalMatrix]:
+        """``A(x), B(x), Bd(x)`` at a point, as rounding-safe interval matrices."""
+        a, b, bd = self._discrete_intervals(cell, (x, x))
+        return tuple(IntervalMatrix(m.lo, m.hi) for m in (a, b, bd))  # type: ignore[return-value]
+
+    def interval_inverse(self, matrix: IntervalMatrix) -> IntervalMatrix:
+        """Guaranteed enclosure of the inverses of every matrix in ``matrix``.
+
+        Raises:
+            ModelError: when the interval may contain a singular matrix.
+        """
+        inverse = _interval_inverse(Interval(matrix.lower, matrix.upper))
+        return IntervalMatrix(inverse.lo, inverse.hi)
+
+    def _interval_env(
+        self,
+        cell: Mapping[str, tuple[float, float]],
+        state_box: tuple[np.ndarray, np.ndarray] | None,
+    ) -> dict[str, Interval]:
+        env: dict[str, Interval] = {k: Interval(v) for k, v in self.constants.items()}
+        env.update({k: Interval(lo, hi) for k, (lo, hi) in cell.items()})
+        if state_box is not None:
+            for k, name in enumerate(self.states):
+                env[name] = Interval(state_box[0][k], state_box[1][k])
+        for name, expression in self.definitions:
+            env[name] = expression.enclose(env)
+        return env
 
     def _discrete_intervals(
         self,

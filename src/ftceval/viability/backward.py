@@ -29,12 +29,13 @@ Soundness: every result contains the true ``Pre(K) ∩ X`` (for the LTI regime: 
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model import BackwardEnclosure, LPVModel
+from ..model import BackwardEnclosure, EnclosureError, LPVModel, ModelError
 from ..sets import Zonotope
 from .combine import smallest
 from .settings import ViabilitySettings
@@ -157,6 +158,55 @@ class BackwardOperator:
             self.settings.order, self.settings.reduction
         )
 
+    def _mean_value(self, k: Zonotope, box: Box) -> Zonotope | None:
+        """Pre-image by the mean-value form, input box split into pieces.
+
+        For ``x`` in the box ``S`` and ``x̄`` its centre, ``f(x, u, d) = f(x̄, u, d) +
+        J (x - x̄)`` with ``J`` in the interval Jacobian over ``S``, the input piece and D.
+        So ``f(x, u, d) ∈ K`` gives ``x ∈ x̄ + [J]^-1 (K (+) -f(x̄, U_i, D))``. Splitting the
+        inputs whose ``B`` column depends on the state keeps ``[J]`` narrow (the bilinear
+        ``Ts ω e_y`` of the robot). The union over pieces is enclosed by its box hull and by
+        the same formula with the hull of the inverses. ``None`` if some ``[J]`` may be
+        singular (the caller falls back to interval matrices).
+        """
+        model = self.system.model
+        centre = (box[0] + box[1]) / 2
+        d_lo, d_hi = self.system.disturbances
+        d = self.system.disturbance_zonotope()
+        pieces = _input_pieces(model, self.system.inputs, self.settings.input_pieces)
+        images, inverses = [], []
+        for cell in list(self.system.cells) or [{}]:
+            a0, b0, bd0 = model.point_intervals(centre, cell)
+            for u_lo, u_hi in pieces:
+                try:
+                    j_inv = model.interval_inverse(
+                        model.jacobian_enclosure(box, cell, (u_lo, u_hi), (d_lo, d_hi))
+                    )
+                except (ModelError, EnclosureError):
+                    return None
+                nominal = (a0 @ Zonotope.point(centre)) + (b0 @ Zonotope.from_bounds(u_lo, u_hi))
+                if model.n_disturbances:
+                    nominal = nominal + (bd0 @ d)
+                offset = k + (-nominal)
+                images.append((j_inv @ offset) + centre)
+                inverses.append((j_inv, offset))
+        lower = np.min([z.interval_hull()[0] for z in images], axis=0)
+        upper = np.max([z.interval_hull()[1] for z in images], axis=0)
+        if len(images) == 1:
+            return images[0]
+        hull_inverse = inverses[0][0]
+        for j_inv, _ in inverses[1:]:
+            hull_inverse = hull_inverse.hull(j_inv)
+        a0, b0, bd0 = model.point_intervals(centre, (list(self.system.cells) or [{}])[0])
+        nominal = (a0 @ Zonotope.point(centre)) + (b0 @ self.system.input_zonotope())
+        if model.n_disturbances:
+            nominal = nominal + (bd0 @ d)
+        whole = (hull_inverse @ (k + (-nominal))) + centre
+        candidates = [whole.intersect_bounds(lower, upper), Zonotope.from_bounds(lower, upper)]
+        if len(self.system.cells) <= 1:
+            candidates.append(whole)
+        return smallest(candidates, self.system.scale)
+
     def _contracted(self, k: Zonotope, u: Zonotope, d: Zonotope) -> Zonotope:
         model, x_lo, x_hi = self.system.model, *self.system.states
         box: Box = (x_lo, x_hi)
@@ -165,6 +215,12 @@ class BackwardOperator:
         for _ in range(max(1, self.settings.contraction_rounds)):
             enclosures = model.backward_enclosures(box, cells)
             result = self._combine(enclosures, k, u, d)
+            mean_value = self._mean_value(k, box)
+            if mean_value is not None:
+                result = smallest(
+                    [result, mean_value.reduce(self.settings.order, self.settings.reduction)],
+                    self.system.scale,
+                )
             h_lo, h_hi = result.interval_hull()
             new_lo, new_hi = np.maximum(h_lo, x_lo), np.minimum(h_hi, x_hi)
             if np.any(new_lo > new_hi):
@@ -176,6 +232,29 @@ class BackwardOperator:
                 break
         assert result is not None
         return result
+
+
+def _input_pieces(model: LPVModel, inputs: Box, pieces: int) -> list[Box]:
+    """Split the inputs whose ``B`` column depends on the state into ``pieces`` intervals."""
+    lo, hi = inputs
+    state_names = set(model.states)
+    split = [
+        i
+        for i in range(model.n_inputs)
+        if hi[i] > lo[i]
+        and any(getattr(row[i], "names", frozenset()) & state_names for row in model.b.entries)
+    ]
+    if not split:
+        return [(lo, hi)]
+    per_input = max(1, round(pieces ** (1 / len(split))))
+    edges = {i: np.linspace(lo[i], hi[i], per_input + 1) for i in split}
+    out = []
+    for combo in itertools.product(range(per_input), repeat=len(split)):
+        p_lo, p_hi = lo.copy(), hi.copy()
+        for i, k in zip(split, combo, strict=True):
+            p_lo[i], p_hi[i] = edges[i][k], edges[i][k + 1]
+        out.append((p_lo, p_hi))
+    return out
 
 
 def backward_operator(system: System, settings: ViabilitySettings) -> BackwardOperator:

@@ -11,6 +11,7 @@ steps are impossible. ``None`` marks a basin proven empty (and all later ones wi
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +39,31 @@ def _cut(first: Zonotope, second: Zonotope, scale: np.ndarray) -> Zonotope | Non
     return intersect_sets(first, second, scale)
 
 
+def iter_capture_basins(
+    operator: BackwardOperator,
+    target: Zonotope,
+    viable: Zonotope,
+    steps: int,
+    mode: BasinMode | None = None,
+) -> Iterator[Zonotope | None]:
+    """Yield ``C_0 .. C_steps`` one at a time (callers that stop early save the rest)."""
+    settings = operator.settings
+    chosen = settings.basin if mode is None else mode
+    scale = operator.system.scale
+    current = _cut(target, viable, scale)
+    yield current
+    backward = target
+    for _ in range(steps):
+        if chosen == "every_step":
+            if current is not None:
+                nxt = _cut(operator(current), viable, scale)
+                current = None if nxt is None else nxt.reduce(settings.order, settings.reduction)
+        else:
+            backward = operator(backward)
+            current = _cut(backward, viable, scale)
+        yield current
+
+
 def capture_basins(
     operator: BackwardOperator,
     target: Zonotope,
@@ -47,21 +73,7 @@ def capture_basins(
 ) -> CaptureBasins:
     """The basins ``C_0 .. C_steps`` of ``target`` viable in ``viable`` (an over-approximated
     kernel, or X). Cost: ``steps`` backward steps and intersections, one emptiness LP each."""
-    settings = operator.settings
-    chosen = settings.basin if mode is None else mode
-    scale = operator.system.scale
-    basins: list[Zonotope | None] = [_cut(target, viable, scale)]
-    if chosen == "every_step":
-        for _ in range(steps):
-            last = basins[-1]
-            if last is None:
-                basins.append(None)
-                continue
-            nxt = _cut(operator(last), viable, scale)
-            basins.append(None if nxt is None else nxt.reduce(settings.order, settings.reduction))
-        return CaptureBasins(tuple(basins), chosen)
-    backward = target
-    for _ in range(steps):
-        backward = operator(backward)
-        basins.append(_cut(backward, viable, scale))
-    return CaptureBasins(tuple(basins), chosen)
+    chosen = operator.settings.basin if mode is None else mode
+    return CaptureBasins(
+        tuple(iter_capture_basins(operator, target, viable, steps, chosen)), chosen
+    )

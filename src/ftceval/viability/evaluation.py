@@ -27,7 +27,7 @@ import numpy as np
 from ..scenario import Case, Scenario
 from ..sets import point_membership
 from .backward import System, backward_operator
-from .basin import capture_basins
+from .basin import iter_capture_basins
 from .kernel import KernelResult, viability_kernel
 from .settings import ViabilitySettings
 from .steps import CaptureSteps, capture_lower_bound, combine, shortest_witness
@@ -86,6 +86,7 @@ def settings_for(scenario: Scenario) -> ViabilitySettings:
         basin=a.basin,
         max_capture_steps=max(cap, max(c.max_steps for c in scenario.cases)),
         witness_starts=a.witness_starts,
+        input_pieces=a.input_pieces,
     )
 
 
@@ -93,14 +94,16 @@ def _fmt(values: np.ndarray) -> str:
     return "[" + ", ".join(f"{v:.4g}" for v in values) + "]"
 
 
-def _held(parameters: dict[str, float], scenario: Scenario) -> str:
-    if not parameters:
-        return ""
+def _at(parameters: dict[str, float], scenario: Scenario) -> str:
+    """``F_h = 100 ml/min``"""
     units = scenario.model.units
-    held = ", ".join(
+    return ", ".join(
         f"{k} = {v:g}{' ' + units[k] if k in units else ''}" for k, v in parameters.items()
     )
-    return f" with {held} held constant"
+
+
+def _held(parameters: dict[str, float], scenario: Scenario) -> str:
+    return f" with {_at(parameters, scenario)} held constant" if parameters else ""
 
 
 def _verdict(
@@ -135,18 +138,21 @@ def _verdict(
         )
         return kernel, False, empty_steps, "not_tolerant", proof, tuple(warnings)
     achievable = True if reference.inside else None
-    basins = capture_basins(
+    basins = iter_capture_basins(
         operator, scenario.target.zonotope(), kernel.kernel, settings.max_capture_steps
     )
     lower = capture_lower_bound(basins, initial)
     witness = None
+    # LTI witnesses are one LP per k: search up to the cap for an informative upper bound.
+    # Trajectory optimisation is costlier: search only as far as the specification needs.
+    last = settings.max_capture_steps if system_is_lti(witness_systems) else case.max_steps
     if lower.value is not None:
         witness = shortest_witness(
             witness_systems,
             initial,
             (scenario.target.lower, scenario.target.upper),
             lower.value,
-            settings.max_capture_steps,
+            last,
             settings.witness_margin,
             settings.witness_starts,
         )
@@ -171,11 +177,17 @@ def _verdict(
         )
         return kernel, achievable, capture, "tolerant", proof, tuple(warnings)
     upper = "none found" if capture.upper is None else f"{capture.upper} steps"
+    if capture.upper is None and not system_is_lti(witness_systems):
+        upper = f"none found up to {n} steps by trajectory optimisation"
     proof = (
         f"Capture may be possible in {capture.lower} <= {n} steps (over-approximated basins), "
         f"but no checked witness within {n} steps (shortest: {upper})."
     )
     return kernel, achievable, capture, "inconclusive", proof, tuple(warnings)
+
+
+def system_is_lti(systems: Sequence[System]) -> bool:
+    return all(s.is_lti for s in systems)
 
 
 def _frozen_systems(scenario: Scenario, case: Case) -> list[System]:
@@ -255,7 +267,7 @@ def assess_case(
         capture = replace(worst.capture, lower=robust_lower, upper=robust_upper, witness=None)
         first_bad = next((p for p in points if p.verdict == "not_tolerant"), None)
         reason = (
-            f" At {_held(first_bad.parameters, scenario)[6:-14]}: {first_bad.proof}"
+            f" At {_at(first_bad.parameters, scenario)}: {first_bad.proof}"
             if first_bad
             else ""
         )

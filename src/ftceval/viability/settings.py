@@ -23,6 +23,8 @@ class ViabilitySettings:
     - ``max_capture_steps``: how far capture steps are scanned.
     - ``contraction_rounds``: for a quasi-LPV model, how often the scheduling state box is
       re-derived from the pre-image (range -> Pre -> hull ∩ X -> range).
+    - ``input_pieces``: for a quasi-LPV model, the inputs whose ``B`` column depends on the
+      state are split into this many pieces in the mean-value backward step.
     - ``witness_starts``: starting points of the trajectory optimisation (quasi-LPV models).
     - ``witness_margin``: witnesses are searched with the target and the state and input
       bounds shrunk by this fraction of their widths, so that the re-simulated trajectory
@@ -37,4 +39,5 @@ class ViabilitySettings:
     max_capture_steps: int = 30
     contraction_rounds: int = 4
     witness_starts: int = 4
+    input_pieces: int = 16
     witness_margin: float = 1e-6

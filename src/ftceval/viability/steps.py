@@ -10,7 +10,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from ..sets import Zonotope, point_membership
@@ -45,11 +45,16 @@ class CaptureSteps:
         return self.upper - self.lower
 
 
-def capture_lower_bound(basins: CaptureBasins, initial: Zonotope) -> LowerBound:
-    """Scan the basins for the first that may contain ``initial`` (a point or a box)."""
+def capture_lower_bound(
+    basins: CaptureBasins | Iterable[Zonotope | None], initial: Zonotope
+) -> LowerBound:
+    """Scan the basins (in order ``k = 0, 1, ...``; an iterator is consumed only up to the
+    answer) for the first that may contain ``initial`` (a point or a box)."""
     evidence: list[str] = []
     point = initial.remove_zero_generators().n_generators == 0
-    for k, basin in enumerate(basins.basins):
+    sequence = basins.basins if isinstance(basins, CaptureBasins) else basins
+    k = -1
+    for k, basin in enumerate(sequence):
         if basin is None:
             evidence.append("empty")
             continue
@@ -62,8 +67,8 @@ def capture_lower_bound(basins: CaptureBasins, initial: Zonotope) -> LowerBound:
             ]
         evidence.append(status)
         if status != "outside":
-            return LowerBound(k, tuple(evidence), len(basins) - 1)
-    return LowerBound(None, tuple(evidence), len(basins) - 1)
+            return LowerBound(k, tuple(evidence), k)
+    return LowerBound(None, tuple(evidence), k)
 
 
 def shortest_witness(

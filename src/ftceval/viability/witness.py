@@ -13,9 +13,10 @@ Search, then check. The search may use any heuristic; only the check counts:
 
 Check (:func:`verify`): the inputs are inside the bounds, and the forward reachable sets of
 the initial set under the inputs, computed on the scenario's model — exactly for a point
-with a fixed disturbance (simulation) or an LTI system (zonotopes), and with guaranteed
-interval enclosures of ``A(x), B(x), Bd(x)`` over each step's hull otherwise — stay in X
-and end inside the target. A witness that fails the check is discarded.
+with a fixed disturbance (simulation) or an LTI system (zonotopes), and otherwise with the
+guaranteed mean-value enclosure of each step
+(:meth:`ftceval.model.LPVModel.step_enclosure`) — stay in X and end inside the target.
+A witness that fails the check is discarded.
 """
 
 from __future__ import annotations
@@ -91,6 +92,7 @@ def verify(system: System, start: Zonotope, inputs: np.ndarray, target: Box) -> 
         return "re-simulated on the model"
     d = Zonotope.from_bounds(d_lo, d_hi)
     cell = {k: (v, v) for k, v in system.parameter_point.items()}
+    a = b = bd = np.zeros((0, 0))
     current = start
     exact = not model.state_dependent
     if exact:
@@ -103,19 +105,16 @@ def verify(system: System, start: Zonotope, inputs: np.ndarray, target: Box) -> 
             current = nxt + d.linear_map(bd) if model.n_disturbances else nxt
             continue
         try:
-            ia, ib, ibd = model.forward_enclosure(current.interval_hull(), cell)
+            current = model.step_enclosure(current, u, system.disturbances, cell).reduce(20)
         except (EnclosureError, ModelError):
             return None
-        nxt = (ia @ current) + (ib @ Zonotope.point(u))
-        current = nxt + (ibd @ d) if model.n_disturbances else nxt
-        current = current.reduce(20)
     if not _inside(current.interval_hull(), system.states):
         return None
     if not _inside(current.interval_hull(), target):
         return None
     if exact:
         return "reachable sets propagated exactly on the LTI model"
-    return "reachable sets propagated with guaranteed interval enclosures of the model"
+    return "reachable sets propagated with guaranteed mean-value enclosures of the model"
 
 
 # ------------------------------------------------------------------------------ LTI search
