@@ -114,7 +114,7 @@ def test_check_command_on_a_missing_path_is_a_usage_error() -> None:
 def test_fault_strategies_become_effective_input_bounds() -> None:
     s = load_scenario(ROOT / "scenarios" / "examples" / "double-integrator.yaml")
     weak, half, lost = (s.case(n) for n in ("weak-actuator", "half-effective", "actuator-lost"))
-    assert (weak.inputs.lower[0], weak.inputs.upper[0]) == (-0.2, 0.2)
+    assert (weak.inputs.lower[0], weak.inputs.upper[0]) == (-0.1, 0.1)
     assert (half.inputs.lower[0], half.inputs.upper[0], half.gain[0]) == (-0.5, 0.5, 0.5)
     assert (lost.inputs.lower[0], lost.inputs.upper[0], lost.gain[0]) == (0.0, 0.0, 0.0)
 

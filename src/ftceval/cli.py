@@ -95,3 +95,94 @@ def schema() -> None:
     from .scenario import ScenarioSpec
 
     typer.echo(json.dumps(ScenarioSpec.model_json_schema(), indent=2))
+
+
+FORMATS = ("table", "json", "junit")
+FAIL_ON = ("not_tolerant", "inconclusive")
+
+
+@app.command()
+def assess(
+    paths: Annotated[
+        list[str],
+        typer.Argument(help="Scenario files, or folders searched recursively for *.yaml / *.yml."),
+    ],
+    output_format: Annotated[
+        str, typer.Option("--format", "-f", help="table (default), json or junit.")
+    ] = "table",
+    output: Annotated[
+        str | None, typer.Option("--output", "-o", help="Write the report to this file.")
+    ] = None,
+    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Parallel processes.")] = 1,
+    fail_on: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--fail-on", help="Also exit 1 when this verdict appears (not_tolerant, inconclusive)."
+        ),
+    ] = None,
+) -> None:
+    """Decide, for the healthy plant and each fault, whether the target is reachable in time.
+
+    Runs the paper's Algorithm 3 on every case: viability kernel under the faulty bounds,
+    capture basins, capture_steps = [lower, upper], and a verdict with what proves it:
+    not_tolerant (an over-approximated basin misses the initial state), tolerant (a witness
+    re-checked on the model), or inconclusive.
+
+    Exit codes: 0 every file valid and every `expect` met; 1 an expectation failed (or a
+    --fail-on verdict appeared); 2 invalid input or usage.
+    """
+    import json
+    import os
+    import sys
+
+    from rich.console import Console
+
+    from .assess import assess_paths
+    from .report import render_table, to_document, to_junit
+
+    if output_format not in FORMATS:
+        raise _fail_usage(f"--format must be one of {', '.join(FORMATS)}")
+    bad = [v for v in fail_on or [] if v not in FAIL_ON]
+    if bad:
+        raise _fail_usage(f"--fail-on takes {' or '.join(FAIL_ON)}, not {', '.join(bad)}")
+    stderr = Console(stderr=True)
+    show_progress = sys.stderr.isatty() and not os.environ.get("CI")
+    try:
+        if show_progress:
+            from rich.progress import Progress
+
+            from .scenario import find_scenarios
+
+            total = len(find_scenarios(paths))
+            with Progress(console=stderr, transient=True) as progress:
+                task = progress.add_task("assessing", total=total)
+                outcomes = assess_paths(paths, jobs, lambda _: progress.advance(task))
+        else:
+            outcomes = assess_paths(paths, jobs)
+    except FileNotFoundError as error:
+        raise _fail_usage(f"no such file or folder: {error}") from None
+    if not outcomes:
+        raise _fail_usage("no scenario files found")
+    failing = frozenset(fail_on or [])
+    if output_format == "json":
+        text = json.dumps(to_document(outcomes), indent=2) + "\n"
+    elif output_format == "junit":
+        text = to_junit(outcomes, failing)
+    else:
+        text = ""
+    if output_format == "table":
+        console = Console(file=open(output, "w"), width=160) if output else Console()  # noqa: SIM115
+        render_table(outcomes, console)
+        if output:
+            console.file.close()
+    elif output:
+        with open(output, "w") as handle:
+            handle.write(text)
+    else:
+        typer.echo(text, nl=False)
+    cases = [c for o in outcomes if o.result for c in o.result.cases]
+    if any(not o.ok for o in outcomes):
+        raise typer.Exit(EXIT_INVALID)
+    if any(c.as_expected is False for c in cases) or any(c.verdict in failing for c in cases):
+        raise typer.Exit(EXIT_UNEXPECTED)
+    raise typer.Exit(EXIT_OK)

@@ -267,9 +267,7 @@ def assess_case(
         capture = replace(worst.capture, lower=robust_lower, upper=robust_upper, witness=None)
         first_bad = next((p for p in points if p.verdict == "not_tolerant"), None)
         reason = (
-            f" At {_at(first_bad.parameters, scenario)}: {first_bad.proof}"
-            if first_bad
-            else ""
+            f" At {_at(first_bad.parameters, scenario)}: {first_bad.proof}" if first_bad else ""
         )
         proof = f"Frozen scheduling, per grid point: {_map(points)}.{reason}"
         all_empty = all(k.empty for k, _ in kernels)

@@ -1,0 +1,55 @@
+"""JUnit XML for CI readers: one ``<testcase>`` per case, ``<failure>`` when the verdict
+differs from ``expect`` (or matches ``--fail-on``), ``<error>`` for an invalid file."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+from ..assess import FileOutcome
+
+
+def to_junit(outcomes: list[FileOutcome], fail_on: frozenset[str] = frozenset()) -> str:
+    suites = ET.Element("testsuites", name="ftceval")
+    for o in outcomes:
+        suite = ET.SubElement(suites, "testsuite", name=o.file)
+        tests = failures = errors = 0
+        seconds = 0.0
+        if not o.ok:
+            tests, errors = 1, 1
+            case = ET.SubElement(suite, "testcase", classname=o.file, name="load", time="0")
+            error = ET.SubElement(case, "error", message="invalid scenario file")
+            error.text = "\n".join(o.errors)
+        for c in o.result.cases if o.result else ():
+            tests += 1
+            seconds += c.seconds
+            case = ET.SubElement(
+                suite, "testcase", classname=o.file, name=c.case, time=f"{c.seconds:.3f}"
+            )
+            props = ET.SubElement(case, "properties")
+            for key, value in (
+                ("verdict", c.verdict),
+                ("lower_bound", c.capture.lower),
+                ("upper_bound", c.capture.upper),
+                ("max_steps", c.max_steps),
+                ("expected", c.expected),
+            ):
+                ET.SubElement(
+                    props, "property", name=key, value="" if value is None else str(value)
+                )
+            message = None
+            if c.as_expected is False:
+                message = f"verdict {c.verdict}, expected {c.expected}"
+            elif c.verdict in fail_on:
+                message = f"verdict {c.verdict} (--fail-on)"
+            if message:
+                failures += 1
+                failure = ET.SubElement(case, "failure", message=message)
+                failure.text = c.proof
+            out = ET.SubElement(case, "system-out")
+            out.text = c.proof
+        suite.set("tests", str(tests))
+        suite.set("failures", str(failures))
+        suite.set("errors", str(errors))
+        suite.set("time", f"{seconds:.3f}")
+    ET.indent(suites)
+    return ET.tostring(suites, encoding="unicode", xml_declaration=True) + "\n"
