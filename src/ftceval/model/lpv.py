@@ -135,6 +135,31 @@ class LPVModel:
     sample_time: float = 1.0
     units: Mapping[str, str] = field(default_factory=dict)
 
+    @classmethod
+    def from_matrices(
+        cls,
+        a: np.ndarray,
+        b: np.ndarray,
+        bd: np.ndarray | None = None,
+    ) -> LPVModel:
+        """A discrete-time LTI model from numeric matrices (states ``x0..``, inputs ``u0..``,
+        disturbances ``d0..``): the notebook shortcut."""
+        a, b = np.atleast_2d(np.asarray(a, float)), np.atleast_2d(np.asarray(b, float))
+        n, m = b.shape
+        bd = np.zeros((n, 0)) if bd is None else np.atleast_2d(np.asarray(bd, float))
+
+        def function(matrix: np.ndarray) -> MatrixFunction:
+            return MatrixFunction(tuple(tuple(float(v) for v in row) for row in matrix))
+
+        return cls(
+            states=tuple(f"x{i}" for i in range(n)),
+            inputs=tuple(f"u{i}" for i in range(m)),
+            disturbances=tuple(f"d{i}" for i in range(bd.shape[1])),
+            a=function(a),
+            b=function(b),
+            bd=function(bd),
+        )
+
     # ------------------------------------------------------------------ structure
     @property
     def n_states(self) -> int:

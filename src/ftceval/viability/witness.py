@@ -124,6 +124,8 @@ def _lti_lp(
     """Open-loop inputs (steps, m) driving every point of ``start`` (robustly, through its
     generators and D) into ``target`` in ``steps`` steps, most central final state first."""
     model = system.model
+    if steps == 0:
+        return np.zeros((0, model.n_inputs))
     a, b, bd = (m[0] for m in model.discrete_matrices(system.parameter_point))
     n, m = model.n_states, model.n_inputs
     d_lo, d_hi = system.disturbances

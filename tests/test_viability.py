@@ -1,0 +1,259 @@
+"""Viability algorithms against independent oracles: an LP over the horizon written here
+(states and inputs as variables, dynamics as equalities), closed forms, and sampled
+trajectories of the nonlinear robot."""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy.optimize import linprog
+
+from ftceval.model import LPVModel
+from ftceval.scenario import load_scenario
+from ftceval.sets import Zonotope
+from ftceval.viability import (
+    System,
+    ViabilitySettings,
+    backward_operator,
+    capture_basins,
+    capture_lower_bound,
+    combine,
+    shortest_witness,
+    verify,
+    viability_kernel,
+)
+
+ROOT = Path(__file__).resolve().parent.parent
+SETTINGS = ViabilitySettings(max_iterations=30, max_capture_steps=12)
+
+
+def reach_lp(a, b, x0, x_box, u_box, t_box, k):  # type: ignore[no-untyped-def]
+    """Oracle: can x0 be steered into t_box in exactly k steps, staying in x_box?
+    Variables [x_1..x_k, u_0..u_{k-1}], dynamics as equality constraints."""
+    n, m = b.shape
+    nx, nu = n * k, m * k
+    rows, rhs = [], []
+    for j in range(k):
+        row = np.zeros((n, nx + nu))
+        row[:, j * n : (j + 1) * n] = np.eye(n)
+        if j > 0:
+            row[:, (j - 1) * n : j * n] = -a
+        row[:, nx + j * m : nx + (j + 1) * m] = -b
+        rows.append(row)
+        rhs.append(a @ x0 if j == 0 else np.zeros(n))
+    bounds = []
+    for j in range(k):
+        box = t_box if j == k - 1 else x_box
+        bounds += list(zip(box[0], box[1], strict=True))
+    bounds += list(zip(np.tile(u_box[0], k), np.tile(u_box[1], k), strict=True))
+    if k == 0:
+        return bool(np.all(x0 >= t_box[0]) and np.all(x0 <= t_box[1]))
+    res = linprog(
+        np.zeros(nx + nu),
+        A_eq=np.vstack(rows),
+        b_eq=np.concatenate(rhs),
+        bounds=bounds,
+        method="highs",
+    )
+    return res.status == 0
+
+
+def oracle_min_steps(a, b, x0, x_box, u_box, t_box, cap):  # type: ignore[no-untyped-def]
+    for k in range(cap + 1):
+        if reach_lp(a, b, x0, x_box, u_box, t_box, k):
+            return k
+    return None
+
+
+@st.composite
+def lti_problems(draw: st.DrawFn):  # type: ignore[no-untyped-def]
+    seed = draw(st.integers(0, 10**6))
+    n = draw(st.integers(2, 3))
+    rng = np.random.default_rng(seed)
+    a = np.eye(n) + 0.25 * rng.standard_normal((n, n))
+    b = rng.standard_normal((n, 1))
+    x0 = rng.uniform(-3, 3, n)
+    return a, b, x0
+
+
+def _system(a, b, x_half=5.0, u_half=1.0):  # type: ignore[no-untyped-def]
+    n, m = b.shape
+    model = LPVModel.from_matrices(a, b)
+    return System(
+        model,
+        (-x_half * np.ones(n), x_half * np.ones(n)),
+        (-u_half * np.ones(m), u_half * np.ones(m)),
+        (np.zeros(0), np.zeros(0)),
+    )
+
+
+@given(lti_problems())
+def test_frozen_lti_capture_steps_bracket_the_lp_oracle(problem) -> None:  # type: ignore[no-untyped-def]
+    a, b, x0 = problem
+    n = a.shape[0]
+    if abs(np.linalg.det(a)) < 1e-3:
+        return
+    system = _system(a, b)
+    target = (-0.5 * np.ones(n), 0.5 * np.ones(n))
+    operator = backward_operator(system, SETTINGS)
+    basins = capture_basins(operator, Zonotope.from_bounds(*target), system.state_zonotope(), 10)
+    lower = capture_lower_bound(basins, Zonotope.point(x0))
+    witness = None
+    if lower.value is not None:
+        witness = shortest_witness([system], Zonotope.point(x0), target, lower.value, 10, 1e-6)
+    steps = combine(lower, witness)  # raises if lower > upper
+    truth = oracle_min_steps(a, b, x0, system.states, system.inputs, target, 10)
+    if truth is None:
+        assert steps.upper is None
+    else:
+        assert steps.lower is not None and steps.lower <= truth  # sound lower bound
+        assert steps.upper == truth  # the LP witness is exact for LTI systems
+
+
+@given(lti_problems(), st.integers(1, 4))
+def test_points_that_reach_the_target_in_k_steps_lie_in_the_k_step_basin(problem, k) -> None:  # type: ignore[no-untyped-def]
+    a, b, x0 = problem
+    if abs(np.linalg.det(a)) < 1e-3:
+        return
+    n = a.shape[0]
+    system = _system(a, b)
+    target = (-0.5 * np.ones(n), 0.5 * np.ones(n))
+    if not reach_lp(a, b, x0, system.states, system.inputs, target, k):
+        return
+    basins = capture_basins(
+        backward_operator(system, SETTINGS),
+        Zonotope.from_bounds(*target),
+        system.state_zonotope(),
+        k,
+    )
+    basin = basins.basins[k]
+    assert basin is not None and basin.membership(x0).status != "outside"
+
+
+@given(lti_problems())
+def test_states_that_reach_an_equilibrium_lie_in_the_kernel(problem) -> None:  # type: ignore[no-untyped-def]
+    a, b, x0 = problem
+    if abs(np.linalg.det(a)) < 1e-3:
+        return
+    n = a.shape[0]
+    system = _system(a, b)
+    # the origin with u = 0 is an equilibrium inside X: reaching it keeps the state viable
+    if not reach_lp(a, b, x0, system.states, system.inputs, (np.zeros(n), np.zeros(n)), 12):
+        return
+    kernel = viability_kernel(backward_operator(system, SETTINGS))
+    assert kernel.kernel is not None
+    assert kernel.kernel.membership(x0).status != "outside"
+
+
+def test_scalar_system_matches_the_closed_form() -> None:
+    # x+ = 0.9 x + u, u in [0, 1], from 0 into [5, 5.2]: after k steps at most (1-0.9^k)/0.1
+    system = System(
+        LPVModel.from_matrices([[0.9]], [[1.0]]),
+        (np.array([-10.0]), np.array([10.0])),
+        (np.array([0.0]), np.array([1.0])),
+        (np.zeros(0), np.zeros(0)),
+    )
+    closed_form = int(np.ceil(np.log(1 - 5.0 * 0.1) / np.log(0.9)))
+    target = (np.array([5.0]), np.array([5.2]))
+    basins = capture_basins(
+        backward_operator(system, SETTINGS),
+        Zonotope.from_bounds(*target),
+        system.state_zonotope(),
+        12,
+    )
+    lower = capture_lower_bound(basins, Zonotope.point([0.0]))
+    witness = shortest_witness([system], Zonotope.point([0.0]), target, lower.value or 0, 12, 1e-6)
+    assert lower.value == closed_form == 7
+    assert witness is not None and witness.steps == closed_form
+
+
+def test_empty_kernel_is_proven() -> None:
+    # x+ = 2 x + 1 with u in [0, 0]... unstable and pushed out: nothing stays in [-1, 1]
+    system = System(
+        LPVModel.from_matrices([[2.0]], [[1.0]]),
+        (np.array([-1.0]), np.array([1.0])),
+        (np.array([5.0]), np.array([6.0])),
+        (np.zeros(0), np.zeros(0)),
+    )
+    result = viability_kernel(backward_operator(system, SETTINGS))
+    assert result.empty and result.stop == "empty"
+
+
+def test_verify_rejects_tampered_witnesses() -> None:
+    system = _system(np.eye(2), np.array([[1.0], [0.0]]))
+    target = (np.array([0.9, -0.1]), np.array([1.1, 0.1]))
+    start = Zonotope.point([0.0, 0.0])
+    assert verify(system, start, np.array([[1.0]]), target) is not None
+    assert verify(system, start, np.array([[1.5]]), target) is None  # input out of bounds
+    assert verify(system, start, np.array([[0.5]]), target) is None  # misses the target
+    assert (
+        verify(system, Zonotope.from_bounds([-0.2, 0], [0.2, 0]), np.array([[1.0]]), target) is None
+    )
+
+
+@functools.cache
+def _robot():  # type: ignore[no-untyped-def]
+    s = load_scenario(ROOT / "scenarios" / "robot" / "omega-faults.yaml")
+    case = s.case("healthy")
+    system = System(
+        s.model,
+        (s.states.lower, s.states.upper),
+        (case.inputs.lower, case.inputs.upper),
+        (s.disturbances.lower, s.disturbances.upper),
+    )
+    settings = ViabilitySettings(input_pieces=16, max_capture_steps=2)
+    basins = capture_basins(
+        backward_operator(system, settings), s.target.zonotope(), system.state_zonotope(), 2
+    )
+    return s, system, basins
+
+
+@given(st.integers(0, 10**6))
+def test_robot_points_one_and_two_steps_before_the_target_lie_in_the_basins(seed: int) -> None:
+    s, system, basins = _robot()
+    rng = np.random.default_rng(seed)
+    d = s.disturbances.lower
+    checked = 0
+    for k in (1, 2):
+        y = rng.uniform(s.target.lower, s.target.upper)
+        inputs = rng.uniform(system.inputs[0], system.inputs[1], size=(k, 2))
+        x = y.copy()
+        for u in inputs[::-1]:  # invert x+ = x + B(x) u + Bd(x) d by fixed-point iteration
+            z = x.copy()
+            for _ in range(200):
+                z = x - (s.model.step(z, u, d) - z)
+            x = z
+        path = [x]
+        for u in inputs:
+            path.append(s.model.step(path[-1], u, d))
+        if not np.allclose(path[-1], y, atol=1e-9) or not all(
+            np.all(p >= s.states.lower) and np.all(p <= s.states.upper) for p in path
+        ):
+            continue
+        basin = basins.basins[k]
+        assert basin is not None and basin.membership(x).status != "outside"
+        checked += 1
+    assert checked >= 1  # the inversion converges (Ts |omega| < 1): the property is exercised
+
+
+PAPER_CASES = [
+    # file, case, verdict, lower, upper (recorded; see the README for the comparison)
+    ("pasteurization/heater-10steps.yaml", "P-max-500", "not_tolerant", 15, 16),
+    ("pasteurization/heater-10steps.yaml", "P-max-1000", "tolerant", 6, 6),
+    ("pasteurization/heater-5steps.yaml", "P-max-500", "not_tolerant", 15, 16),
+    ("pasteurization/heater-5steps.yaml", "P-max-1000", "not_tolerant", 6, 6),
+]
+
+
+@pytest.mark.parametrize(("file", "case", "verdict", "lower", "upper"), PAPER_CASES)
+def test_paper_pasteurization_cases_through_the_library(file, case, verdict, lower, upper) -> None:  # type: ignore[no-untyped-def]
+    from ftceval.viability import assess_case
+
+    s = load_scenario(ROOT / "scenarios" / file)
+    result = assess_case(s, s.case(case))
+    assert (result.verdict, result.capture.lower, result.capture.upper) == (verdict, lower, upper)
