@@ -20,6 +20,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_sets import set_benchmarks
+from bench_viability import viability_benchmarks
 
 
 def timed(function: Callable[[], Any], repeats: int = 7) -> dict[str, float]:
@@ -39,7 +40,7 @@ def main() -> None:
     parser.add_argument("--only", default="", help="run only benchmarks whose name contains this")
     args = parser.parse_args()
     results: dict[str, Any] = {}
-    groups = [set_benchmarks]
+    groups = [set_benchmarks, viability_benchmarks]
     for group in groups:
         for name, function, repeats in group():
             if args.only and args.only not in name:

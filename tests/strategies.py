@@ -33,3 +33,13 @@ def sample_points(z: Zonotope, count: int, seed: int) -> np.ndarray:
     factors = rng.uniform(-1.0, 1.0, size=(count, z.n_generators))
     factors[: count // 2] = np.sign(factors[: count // 2])
     return z.center + factors @ z.generators.T
+
+
+@st.composite
+def zonotope_pairs(draw: st.DrawFn, max_generators: int = 5) -> tuple[Zonotope, Zonotope]:
+    """Two zonotopes of one (random) dimension."""
+    n = draw(st.integers(1, 4))
+    return (
+        draw(zonotopes(dim=n, max_generators=max_generators)),
+        draw(zonotopes(dim=n, max_generators=max_generators)),
+    )

@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import assume, given
+from hypothesis import given
 from hypothesis import strategies as st
 
 from ftceval.sets import IntervalMatrix, Zonotope
 
-from .strategies import interval_matrices, sample_points, zonotopes
+from .strategies import interval_matrices, sample_points, zonotope_pairs, zonotopes
 
 
 @st.composite
@@ -79,9 +79,11 @@ def test_reduction_rejects_bad_order_and_method() -> None:
     assert z.reduce(1).n_generators == 1
 
 
-@given(zonotopes(max_generators=5), zonotopes(max_generators=5), st.integers(0, 10**6))
-def test_intersection_contains_every_common_member(a: Zonotope, b: Zonotope, seed: int) -> None:
-    assume(a.dim == b.dim)
+@given(zonotope_pairs(), st.integers(0, 10**6))
+def test_intersection_contains_every_common_member(
+    pair: tuple[Zonotope, Zonotope], seed: int
+) -> None:
+    a, b = pair
     b = b + (a.center - b.center) * 0.7  # bring them close so that they overlap often
     result = a.intersect(b)
     common = [p for p in sample_points(a, 30, seed) if b.membership(p).inside]

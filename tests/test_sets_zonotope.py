@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from ftceval.sets import Zonotope
 
-from .strategies import sample_points, zonotopes
+from .strategies import sample_points, zonotope_pairs, zonotopes
 
 
 def test_arrays_are_read_only() -> None:
@@ -83,10 +83,11 @@ def test_one_dimensional_zonotope_is_an_interval() -> None:
     assert z.support([-1.0]) == pytest.approx(2.0)
 
 
-@given(zonotopes(), zonotopes(), st.integers(0, 10**6))
-def test_minkowski_sum_contains_every_sum_of_members(a: Zonotope, b: Zonotope, seed: int) -> None:
-    if a.dim != b.dim:
-        b = Zonotope(np.resize(b.center, a.dim), np.resize(b.generators, (a.dim, b.n_generators)))
+@given(zonotope_pairs(), st.integers(0, 10**6))
+def test_minkowski_sum_contains_every_sum_of_members(
+    pair: tuple[Zonotope, Zonotope], seed: int
+) -> None:
+    a, b = pair
     total = a + b
     for p, q in zip(sample_points(a, 6, seed), sample_points(b, 6, seed + 1), strict=True):
         assert total.membership(p + q).status != "outside"

@@ -1,0 +1,132 @@
+"""Viability benchmarks (issue 5): varying-mode basins, frozen exact capture steps, scaling."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import numpy as np
+
+from ftceval.model import LPVModel, MatrixFunction, Parameter, compile_expression
+from ftceval.sets import Zonotope
+from ftceval.viability import (
+    System,
+    ViabilitySettings,
+    backward_operator,
+    capture_lower_bound,
+    iter_capture_basins,
+    shortest_witness,
+)
+
+Benchmark = tuple[str, Callable[[], Any], int]
+
+
+def _lpv_system(n: int, m: int, seed: int) -> System:
+    """A(rho) = A0 + rho A1, B(rho) = B0 + rho B1, rho in [0, 1] on a 3-point grid."""
+    rng = np.random.default_rng(seed)
+    a0 = np.eye(n) + 0.05 * rng.standard_normal((n, n))
+    a1 = 0.01 * rng.standard_normal((n, n))
+    b0 = 0.05 * rng.standard_normal((n, m))  # weak inputs: basins grow over many steps
+    b1 = 0.005 * rng.standard_normal((n, m))
+
+    def entries(base: np.ndarray, slope: np.ndarray) -> MatrixFunction:
+        return MatrixFunction(
+            tuple(
+                tuple(
+                    compile_expression(f"{float(x)!r} + {float(y)!r}*rho", {"rho"})
+                    for x, y in zip(r, s, strict=True)
+                )
+                for r, s in zip(base, slope, strict=True)
+            )
+        )
+
+    model = LPVModel(
+        states=tuple(f"x{i}" for i in range(n)),
+        inputs=tuple(f"u{i}" for i in range(m)),
+        disturbances=(),
+        a=entries(a0, a1),
+        b=entries(b0, b1),
+        bd=MatrixFunction(tuple(() for _ in range(n))),
+        parameters=(Parameter("rho", 0.0, 1.0, 3),),
+    )
+    return System(
+        model,
+        (-10 * np.ones(n), 10 * np.ones(n)),
+        (-np.ones(m), np.ones(m)),
+        (np.zeros(0), np.zeros(0)),
+        tuple(model.parameter_cells()),
+    )
+
+
+def _lti_system(n: int, seed: int) -> System:
+    rng = np.random.default_rng(seed)
+    a = np.eye(n) + 0.05 * rng.standard_normal((n, n))
+    b = rng.standard_normal((n, max(1, n // 4)))
+    model = LPVModel.from_matrices(a, b)
+    m = b.shape[1]
+    return System(
+        model,
+        (-10 * np.ones(n), 10 * np.ones(n)),
+        (-np.ones(m), np.ones(m)),
+        (np.zeros(0), np.zeros(0)),
+    )
+
+
+def varying_basins(system: System, steps: int, order: float = 20) -> Callable[[], Any]:
+    settings = ViabilitySettings(order=order, max_capture_steps=steps)
+    operator = backward_operator(system, settings)  # enclosures are computed once
+    n = system.model.n_states
+    target = Zonotope.from_bounds(-0.1 * np.ones(n), 0.1 * np.ones(n))
+    probe = np.full(n, 0.05)
+
+    def run() -> Any:
+        # every basin, each followed by a certified membership test
+        statuses = []
+        for basin in iter_capture_basins(operator, target, system.state_zonotope(), steps):
+            statuses.append(None if basin is None else basin.membership(probe).status)
+        return statuses
+
+    return run
+
+
+def frozen_capture_steps(system: System, steps: int) -> Callable[[], Any]:
+    settings = ViabilitySettings(max_capture_steps=steps)
+    n = system.model.n_states
+    target_box = (-0.5 * np.ones(n), 0.5 * np.ones(n))
+    target = Zonotope.from_bounds(*target_box)
+    x0 = Zonotope.point(np.full(n, 2.0))
+
+    def run() -> Any:
+        operator = backward_operator(system, settings)
+        basins = iter_capture_basins(operator, target, system.state_zonotope(), steps)
+        lower = capture_lower_bound(basins, x0)
+        if lower.value is None:
+            return lower
+        return shortest_witness([system], x0, target_box, lower.value, steps, 1e-6)
+
+    return run
+
+
+def viability_benchmarks() -> Iterator[Benchmark]:
+    yield (
+        "viability/varying_basin/n20_m10_steps50_order20",
+        varying_basins(_lpv_system(20, 10, 1), 50),
+        3,
+    )
+    yield (
+        "viability/frozen_capture_steps/n16_steps30",
+        frozen_capture_steps(_lti_system(16, 2), 30),
+        5,
+    )
+    for n in (2, 5, 10, 20, 50):
+        yield (
+            f"viability/varying_basin_scaling/n{n:02d}_steps10",
+            varying_basins(_lpv_system(n, max(1, n // 2), 3), 10),
+            3,
+        )
+    for steps in (10, 50, 100):
+        yield (
+            f"viability/varying_basin_scaling/n05_steps{steps:03d}",
+            varying_basins(_lpv_system(5, 2, 4), steps),
+            3,
+        )
