@@ -8,6 +8,7 @@ description: >
   5-step specification.
 model:
   time: discrete                 # Eq. (24): forward Euler already applied
+  sample_time: 0.1               # T_s (the time axis of replays and fault windows)
   states:
     - {name: ex, unit: m}
     - {name: ey, unit: m}

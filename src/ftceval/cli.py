@@ -6,7 +6,7 @@ imported inside the commands, so ``ftceval --help`` starts fast.
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -186,3 +186,139 @@ def assess(
     if any(c.as_expected is False for c in cases) or any(c.verdict in failing for c in cases):
         raise typer.Exit(EXIT_UNEXPECTED)
     raise typer.Exit(EXIT_OK)
+
+
+def _load_or_exit(path: str) -> Any:
+    from .scenario import ScenarioError, load_scenario
+
+    try:
+        return load_scenario(path)
+    except ScenarioError as error:
+        for problem in error.problems:
+            typer.echo(str(problem), err=True)
+        raise typer.Exit(EXIT_INVALID) from None
+
+
+@app.command()
+def replay(
+    scenario_file: Annotated[str, typer.Argument(metavar="SCENARIO", help="A scenario file.")],
+    fault: Annotated[
+        str | None, typer.Option("--fault", help="Only this fault (and the healthy run).")
+    ] = None,
+    output_format: Annotated[str, typer.Option("--format", "-f", help="table or json.")] = "table",
+    plot_file: Annotated[
+        str | None, typer.Option("--plot", help="Also write the replay figure (png/svg/pdf).")
+    ] = None,
+) -> None:
+    """Simulate the closed loop under the linearised MPC (OSQP), healthy run and faults.
+
+    Reports, per run, the step at which the target is entered after the fault onset, the
+    closed-loop cost J and the check J_f <= (1 + alpha) J_0, and the solver statistics.
+    """
+    import json
+
+    import numpy as np
+
+    from .replay import replay_scenario
+
+    if output_format not in ("table", "json"):
+        raise _fail_usage("--format must be table or json")
+    scenario = _load_or_exit(scenario_file)
+    try:
+        results = replay_scenario(scenario, fault)
+    except KeyError as error:
+        raise _fail_usage(str(error.args[0])) from None
+    rows = []
+    for r in results:
+        case = scenario.case(r.case)
+        rows.append(
+            {
+                "case": r.case,
+                "entered_target_step": r.entered_target_step,
+                "steps_after_onset": r.steps_after_onset,
+                "max_steps": case.max_steps,
+                "cost": round(r.cost, 6),
+                "healthy_cost": None if r.healthy_cost is None else round(r.healthy_cost, 6),
+                "cost_admissible": r.cost_admissible,
+                "solver": {
+                    "statuses": r.statuses,
+                    "unsolved_steps": list(r.unsolved_steps),
+                    "iterations_median": float(np.median(r.iterations)),
+                    "solve_time_median_s": float(np.median(r.solve_times)),
+                    "solve_time_max_s": float(np.max(r.solve_times)),
+                },
+                "final_state": [round(float(v), 6) for v in r.states[-1]],
+                "warnings": list(r.warnings),
+            }
+        )
+    if output_format == "json":
+        typer.echo(json.dumps({"scenario": scenario.name, "runs": rows}, indent=2))
+    else:
+        from rich.console import Console
+        from rich.table import Table
+
+        table = Table(title=f"{scenario.name}: closed-loop replay")
+        for column in ("case", "target entered", "steps / max", "J", "J_f <= (1+a) J_0", "OSQP"):
+            table.add_column(column)
+        for row in rows:
+            steps = "-" if row["steps_after_onset"] is None else str(row["steps_after_onset"])
+            table.add_row(
+                str(row["case"]),
+                "-" if row["entered_target_step"] is None else f"step {row['entered_target_step']}",
+                f"{steps} / {row['max_steps']}",
+                f"{row['cost']:.4g}",
+                {None: "-", True: "yes", False: "no"}[row["cost_admissible"]],
+                ", ".join(f"{k}: {v}" for k, v in row["solver"]["statuses"].items()),
+            )
+        Console().print(table)
+    if plot_file:
+        from .plot import plot_replay, save
+
+        save(plot_replay(scenario, results), plot_file)
+
+
+@app.command()
+def plot(
+    scenario_file: Annotated[str, typer.Argument(metavar="SCENARIO", help="A scenario file.")],
+    out: Annotated[str, typer.Option("--out", "-o", help="Output file: .png, .svg or .pdf.")],
+    fault: Annotated[
+        str | None, typer.Option("--fault", help="Only this case (a fault name or healthy).")
+    ] = None,
+    dims: Annotated[str, typer.Option("--dims", help="Two state indices, e.g. 0,1.")] = "0,1",
+    kind: Annotated[str, typer.Option("--kind", help="sets, replay or all.")] = "sets",
+) -> None:
+    """Draw the viability kernel and capture basins (sets), the closed-loop replay, or both.
+
+    `all` writes two files: OUT with `-sets` and `-replay` before the extension.
+    """
+    from pathlib import Path
+
+    from .plot import plot_replay, plot_sets, save
+    from .replay import replay_scenario
+    from .viability.evaluation import case_sets
+
+    if kind not in ("sets", "replay", "all"):
+        raise _fail_usage("--kind must be sets, replay or all")
+    if Path(out).suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise _fail_usage("--out must end in .png, .svg or .pdf")
+    try:
+        pair = tuple(int(v) for v in dims.split(","))
+    except ValueError:
+        raise _fail_usage("--dims takes two integers, e.g. 0,1") from None
+    scenario = _load_or_exit(scenario_file)
+    if len(pair) != 2 or not all(0 <= d < scenario.model.n_states for d in pair):
+        raise _fail_usage(f"--dims needs two state indices in 0..{scenario.model.n_states - 1}")
+    cases = [c for c in scenario.cases if fault is None or c.name == fault]
+    if not cases:
+        raise _fail_usage(f"no case {fault!r} (cases: {', '.join(c.name for c in scenario.cases)})")
+    targets = {"sets": [out], "replay": [out]}.get(kind) or [
+        str(Path(out).with_stem(Path(out).stem + "-sets")),
+        str(Path(out).with_stem(Path(out).stem + "-replay")),
+    ]
+    if kind in ("sets", "all"):
+        sets = [case_sets(scenario, c) for c in cases]
+        save(plot_sets(scenario, cases, sets, (pair[0], pair[1])), targets[0])
+    if kind in ("replay", "all"):
+        results = replay_scenario(scenario, None if fault is None else fault)
+        save(plot_replay(scenario, results), targets[-1])
+    typer.echo("\n".join(targets))

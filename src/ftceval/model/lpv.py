@@ -432,6 +432,33 @@ class LPVModel:
             j_lo[:, j], j_hi[:, j] = column.lo[:, 0], column.hi[:, 0]
         return IntervalMatrix(j_lo, j_hi)
 
+    def jacobian_at(
+        self,
+        params: Mapping[str, np.ndarray | float],
+        states: np.ndarray,
+        inputs: np.ndarray,
+        disturbance: np.ndarray,
+    ) -> np.ndarray:
+        """``df/dx`` of the discrete step at ``count`` points (vectorised, float arithmetic;
+        use :meth:`jacobian_enclosure` for a guaranteed enclosure). Shapes: states (count, n),
+        inputs (count, m); result (count, n, n)."""
+        count = states.shape[0]
+        a, _, _ = self.discrete_matrices(params, states, count)
+        if not self.state_dependent:
+            return a
+        env = self._env(params, states)
+        out = a.copy()
+        for j, (da, db, dbd) in enumerate(self._state_derivatives):
+            extra = np.einsum("kij,kj->ki", da.evaluate(env, count), states)
+            if self.n_inputs:
+                extra += np.einsum("kij,kj->ki", db.evaluate(env, count), inputs)
+            if self.n_disturbances:
+                extra += np.einsum("kij,j->ki", dbd.evaluate(env, count), disturbance)
+            if self.time == "continuous":
+                extra *= self.sample_time
+            out[:, :, j] += extra
+        return out
+
     def point_intervals(
         self, x: np.ndarray, cell: Mapping[str, tuple[float, float]]
     ) -> tuple[IntervalMatrix, IntervalMatrix, IntervalMatrix]:

@@ -25,7 +25,7 @@ from typing import Literal
 import numpy as np
 
 from ..scenario import Case, Scenario
-from ..sets import point_membership
+from ..sets import Zonotope, point_membership
 from .backward import System, backward_operator
 from .basin import iter_capture_basins
 from .kernel import KernelResult, viability_kernel
@@ -327,6 +327,34 @@ def assess_case(
         (),
         chosen.basin,
     )
+
+
+@dataclass(frozen=True)
+class CaseSets:
+    """The sets of one case for plotting: the over-approximated kernel and basins."""
+
+    kernel: KernelResult
+    basins: tuple[Zonotope | None, ...]
+
+
+def case_sets(
+    scenario: Scenario, case: Case, steps: int | None = None, grid_point: int | None = None
+) -> CaseSets:
+    """Kernel and basins ``C_0..C_steps`` of ``case`` (varying semantics over the cells, or
+    the frozen grid point ``grid_point``), for plots and notebooks."""
+    settings = settings_for(scenario)
+    model = scenario.model
+    if grid_point is not None and model.parameters:
+        system = _frozen_systems(scenario, case)[grid_point]
+    else:
+        system = _system(scenario, case, tuple(model.parameter_cells()) if model.parameters else ())
+    operator = backward_operator(system, settings)
+    kernel = viability_kernel(operator)
+    count = case.max_steps if steps is None else steps
+    if kernel.kernel is None:
+        return CaseSets(kernel, ())
+    basins = tuple(iter_capture_basins(operator, scenario.target.zonotope(), kernel.kernel, count))
+    return CaseSets(kernel, basins)
 
 
 def assess_scenario(
