@@ -19,6 +19,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from bench_replay import osqp_figures, replay_benchmarks
 from bench_sets import set_benchmarks
 from bench_viability import viability_benchmarks
 
@@ -40,7 +41,7 @@ def main() -> None:
     parser.add_argument("--only", default="", help="run only benchmarks whose name contains this")
     args = parser.parse_args()
     results: dict[str, Any] = {}
-    groups = [set_benchmarks, viability_benchmarks]
+    groups = [set_benchmarks, viability_benchmarks, replay_benchmarks]
     for group in groups:
         for name, function, repeats in group():
             if args.only and args.only not in name:
@@ -49,6 +50,13 @@ def main() -> None:
             results[name] = figures
             median, best = figures["median_ms"], figures["min_ms"]
             print(f"{name:60s} median {median:10.3f} ms   min {best:10.3f} ms")
+    if not args.only or "replay" in args.only:
+        figures = osqp_figures()
+        results["replay/osqp_per_step"] = figures
+        print(
+            f"{'replay/osqp_per_step':60s} median {figures['osqp_solve_ms_median']:10.3f} ms"
+            f"   max {figures['osqp_solve_ms_max']:10.3f} ms   ({figures['steps']:.0f} steps)"
+        )
     report = {
         "python": platform.python_version(),
         "numpy": np.__version__,

@@ -8,6 +8,8 @@ weight ``10 Q``; input bounds hard; state bounds softened with slacks penalised 
 quadratically, so the QP stays feasible. The QP is set up once; every step only updates its
 values (same sparsity) and warm-starts. A step that OSQP does not solve is reported and its
 input is not used (the previous plan's next input, or the input reference, is applied).
+Because the state bounds are soft, the QP is infeasible only when input bounds cross, which
+is reported as such before OSQP sees it.
 """
 
 from __future__ import annotations
@@ -127,6 +129,15 @@ class LinearMPC:
         ``bounds`` = (x_lo, x_hi, v_lo, v_hi)."""
         big_n, n, m = self.settings.horizon, self.n, self.m
         x_lo, x_hi, v_lo, v_hi = bounds
+        if np.any(v_lo > v_hi) or np.any(x_lo > x_hi):
+            # OSQP would refuse the update and silently keep the previous data
+            return StepSolution(
+                np.full((big_n, m), np.nan),
+                np.full((big_n, n), np.nan),
+                "primal infeasible (input or state lower bound above upper bound)",
+                0,
+                0.0,
+            )
         data = self._data.copy()
         data[self._dynamics_at] = self._dynamics_values(a, b)[self._dynamics_index]
         rhs = w.copy()
