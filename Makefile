@@ -31,3 +31,20 @@ bench: $(STAMP)
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .mypy_cache .ruff_cache .hypothesis
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
+
+REPRO := build/reproduction
+PAPER := scenarios/pasteurization/heater-10steps.yaml scenarios/pasteurization/heater-5steps.yaml scenarios/robot/omega-faults.yaml
+
+.PHONY: reproduce schema
+reproduce: $(STAMP)
+	mkdir -p $(REPRO)
+	$(BIN)/ftceval assess $(PAPER) --format markdown --output $(REPRO)/results.md
+	$(BIN)/ftceval assess $(PAPER) --format json --output $(REPRO)/results.json
+	$(BIN)/ftceval plot scenarios/pasteurization/heater-10steps.yaml --kind all --out $(REPRO)/pasteurization.png
+	$(BIN)/ftceval plot scenarios/pasteurization/heater-10steps-frozen.yaml --kind sets --out $(REPRO)/pasteurization-frozen.png
+	$(BIN)/ftceval plot scenarios/robot/omega-faults.yaml --kind all --dims 0,1 --out $(REPRO)/robot.png
+	$(BIN)/ftceval plot scenarios/robot/omega-faults.yaml --kind sets --dims 0,2 --out $(REPRO)/robot-ex-eth.png
+	@echo "written to $(REPRO)/"
+
+schema: $(STAMP)
+	$(BIN)/ftceval schema > scenarios/ftceval.schema.json

@@ -97,7 +97,7 @@ def schema() -> None:
     typer.echo(json.dumps(ScenarioSpec.model_json_schema(), indent=2))
 
 
-FORMATS = ("table", "json", "junit")
+FORMATS = ("table", "json", "junit", "markdown")
 FAIL_ON = ("not_tolerant", "inconclusive")
 
 
@@ -108,7 +108,7 @@ def assess(
         typer.Argument(help="Scenario files, or folders searched recursively for *.yaml / *.yml."),
     ],
     output_format: Annotated[
-        str, typer.Option("--format", "-f", help="table (default), json or junit.")
+        str, typer.Option("--format", "-f", help="table (default), json, junit or markdown.")
     ] = "table",
     output: Annotated[
         str | None, typer.Option("--output", "-o", help="Write the report to this file.")
@@ -138,7 +138,7 @@ def assess(
     from rich.console import Console
 
     from .assess import assess_paths
-    from .report import render_table, to_document, to_junit
+    from .report import render_table, to_document, to_junit, to_markdown
 
     if output_format not in FORMATS:
         raise _fail_usage(f"--format must be one of {', '.join(FORMATS)}")
@@ -168,6 +168,8 @@ def assess(
         text = json.dumps(to_document(outcomes), indent=2) + "\n"
     elif output_format == "junit":
         text = to_junit(outcomes, failing)
+    elif output_format == "markdown":
+        text = to_markdown(to_document(outcomes))
     else:
         text = ""
     if output_format == "table":
