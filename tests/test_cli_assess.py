@@ -183,3 +183,25 @@ def test_usage_errors_exit_2(arguments: list[str]) -> None:
 def test_missing_path_exits_2() -> None:
     result = runner.invoke(app, ["assess", "/no/such/scenarios"])
     assert result.exit_code == 2 and "no such file" in result.output
+
+
+def test_readme_reproduction_table_matches_the_assessment(shipped: dict[str, Any]) -> None:
+    from ftceval.report import to_markdown
+
+    paper = {
+        "pasteurization-heater-10-steps",
+        "pasteurization-heater-5-steps",
+        "robot-omega-faults",
+    }
+    order = ["heater-10steps.yaml", "heater-5steps.yaml", "omega-faults.yaml"]
+    chosen = [s for s in shipped["scenarios"] if s["name"] in paper]
+    chosen.sort(key=lambda s: order.index(Path(s["file"]).name))
+    expected = to_markdown({"scenarios": chosen})
+    readme = (ROOT / "README.md").read_text()
+    start = readme.index("<!-- reproduction-table:start -->\n") + len(
+        "<!-- reproduction-table:start -->\n"
+    )
+    end = readme.index("<!-- reproduction-table:end -->")
+    assert readme[start:end] == expected, (
+        "run `make reproduce` and paste build/reproduction/results.md"
+    )
