@@ -99,3 +99,26 @@ def test_plot_and_replay_commands(tmp_path: Path) -> None:
         == 2
     )
     assert runner.invoke(app, ["replay", str(DOUBLE_INTEGRATOR), "--fault", "nope"]).exit_code == 2
+
+
+def test_a_checked_replay_witnesses_a_case_left_inconclusive() -> None:
+    from dataclasses import replace
+
+    from ftceval.replay.witness import replay_witness, with_replay_witness
+    from ftceval.viability import CaptureSteps, assess_case
+
+    s = load_scenario(DOUBLE_INTEGRATOR)
+    healthy = assess_case(s, s.case("healthy"))
+    stripped = replace(
+        healthy,
+        verdict="inconclusive",
+        capture=CaptureSteps(
+            healthy.capture.lower, None, healthy.capture.scanned, healthy.capture.evidence, None
+        ),
+    )
+    upgraded = with_replay_witness(s, stripped)
+    assert upgraded.verdict == "tolerant" and "replay" in upgraded.proof
+    assert upgraded.capture.upper == 4 and upgraded.capture.witness is not None
+    assert replay_witness(s, s.case("actuator-lost")) is None  # never enters the target
+    lost = assess_case(s, s.case("actuator-lost"))
+    assert with_replay_witness(s, lost) is lost  # not_tolerant stays as proven

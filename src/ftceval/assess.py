@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .scenario import ScenarioError, find_scenarios, load_scenario
@@ -33,19 +33,30 @@ class FileOutcome:
         return self.result is not None
 
 
-def assess_file(path: str | Path) -> FileOutcome:
-    """Load and assess one file; an invalid file gives its errors, never an exception."""
+def assess_file(path: str | Path, replay: bool = False) -> FileOutcome:
+    """Load and assess one file; an invalid file gives its errors, never an exception.
+
+    ``replay`` (or the scenario's ``analysis.replay_witness``) lets a checked closed-loop
+    MPC replay serve as the witness of a case the witness search left inconclusive.
+    """
     try:
         scenario = load_scenario(path)
     except ScenarioError as error:
         return FileOutcome(str(path), None, None, tuple(str(p) for p in error.problems))
-    return FileOutcome(str(path), scenario.name, assess_scenario(scenario))
+    result = assess_scenario(scenario)
+    if replay or scenario.analysis.replay_witness:
+        from .replay.witness import with_replay_witness
+
+        cases = tuple(with_replay_witness(scenario, c) for c in result.cases)
+        result = replace(result, cases=cases)
+    return FileOutcome(str(path), scenario.name, result)
 
 
 def assess_paths(
     paths: Iterable[str | Path],
     jobs: int = 1,
     progress: Callable[[FileOutcome], None] | None = None,
+    replay: bool = False,
 ) -> list[FileOutcome]:
     """Assess every scenario file in ``paths`` (folders searched recursively), in file order.
 
@@ -58,12 +69,12 @@ def assess_paths(
     outcomes: list[FileOutcome] = []
     if jobs <= 1 or len(files) <= 1:
         for f in files:
-            outcomes.append(assess_file(f))
+            outcomes.append(assess_file(f, replay))
             if progress:
                 progress(outcomes[-1])
         return outcomes
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        for outcome in pool.map(assess_file, files):
+        for outcome in pool.map(assess_file, files, [replay] * len(files)):
             outcomes.append(outcome)
             if progress:
                 progress(outcome)

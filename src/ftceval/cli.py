@@ -121,6 +121,13 @@ def assess(
             "--fail-on", help="Also exit 1 when this verdict appears (not_tolerant, inconclusive)."
         ),
     ] = None,
+    replay: Annotated[
+        bool,
+        typer.Option(
+            "--replay",
+            help="Let a checked closed-loop MPC replay witness a case left inconclusive.",
+        ),
+    ] = False,
 ) -> None:
     """Decide, for the healthy plant and each fault, whether the target is reachable in time.
 
@@ -157,9 +164,9 @@ def assess(
             total = len(find_scenarios(paths))
             with Progress(console=stderr, transient=True) as progress:
                 task = progress.add_task("assessing", total=total)
-                outcomes = assess_paths(paths, jobs, lambda _: progress.advance(task))
+                outcomes = assess_paths(paths, jobs, lambda _: progress.advance(task), replay)
         else:
-            outcomes = assess_paths(paths, jobs)
+            outcomes = assess_paths(paths, jobs, replay=replay)
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
     if not outcomes:

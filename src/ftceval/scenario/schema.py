@@ -130,6 +130,9 @@ class AnalysisSpec(Strict):
     basin: Literal["every_step", "end_only"] = "every_step"
     max_capture_steps: PositiveInt | None = None
     witness_starts: PositiveInt = 4
+    replay_witness: bool = Field(
+        False, description="let a checked closed-loop MPC replay witness an inconclusive case"
+    )
     input_pieces: PositiveInt = Field(
         16, description="quasi-LPV: pieces of each state-dependent input in the backward step"
     )

@@ -1,0 +1,68 @@
+"""A closed-loop replay as a witness for ``tolerant`` (used by ``assess --replay``).
+
+The MPC's applied inputs, from the case's initial state until the target is entered, are
+replayed *open loop* and checked like any other witness (:func:`ftceval.viability.verify`):
+inside the case's bounds, the trajectory (or, for an initial set, its guaranteed enclosure)
+within the state constraints, the end inside the target. Only runs whose fault acts from
+the start (the analysis' setting) are used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from ..scenario import Case, Scenario
+from ..viability import CaseResult, System, Witness, combine, verify
+from ..viability.steps import LowerBound
+from .closed_loop import _grid_point, replay_case
+
+
+def replay_witness(scenario: Scenario, case: Case) -> Witness | None:
+    """The replay's inputs as a checked witness, or ``None``."""
+    run = replay_case(scenario, case)
+    if run.window[0] > 0.0 or run.steps_after_onset is None:
+        return None
+    steps = run.steps_after_onset
+    params = _grid_point(scenario)
+    system = System(
+        scenario.model,
+        (scenario.states.lower, scenario.states.upper),
+        (case.inputs.lower, case.inputs.upper),
+        (scenario.disturbances.lower, scenario.disturbances.upper),
+        tuple({k: (v, v)} for k, v in params.items()),
+    )
+    inputs = run.inputs[:steps]
+    target = (scenario.target.lower, scenario.target.upper)
+    check = verify(system, case.initial.zonotope(), inputs, target)
+    if check is None:
+        return None
+    return Witness(
+        steps,
+        (case.initial.zonotope(),),
+        (inputs,),
+        params,
+        run.states[: steps + 1],
+        "closed-loop MPC replay (OSQP), replayed open loop",
+        check,
+    )
+
+
+def with_replay_witness(scenario: Scenario, result: CaseResult) -> CaseResult:
+    """Upgrade an ``inconclusive`` case whose replay is a checked witness within
+    ``max_steps``; any other result is returned unchanged."""
+    if result.verdict != "inconclusive" or result.grid:
+        return result
+    case = scenario.case(result.case)
+    witness = replay_witness(scenario, case)
+    if witness is None or witness.steps > case.max_steps:
+        return result
+    capture = result.capture
+    lower = LowerBound(capture.lower, capture.evidence, capture.scanned)
+    steps = combine(lower, witness)  # raises if the replay beat a proven lower bound
+    held = ", ".join(f"{k} = {v:g}" for k, v in witness.parameters.items())
+    proof = (
+        f"A closed-loop MPC replay reaches the target in {witness.steps} steps "
+        f"(<= {case.max_steps}){' with ' + held + ' held constant' if held else ''}: "
+        f"its inputs, {witness.check}."
+    )
+    return replace(result, capture=steps, verdict="tolerant", proof=proof)
