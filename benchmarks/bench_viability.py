@@ -61,7 +61,7 @@ def _lpv_system(n: int, m: int, seed: int) -> System:
 def _lti_system(n: int, seed: int) -> System:
     rng = np.random.default_rng(seed)
     a = np.eye(n) + 0.05 * rng.standard_normal((n, n))
-    b = rng.standard_normal((n, max(1, n // 4)))
+    b = rng.standard_normal((n, max(1, n // 2)))  # reachable: 9 steps from x0 = 1.5 (n = 16)
     model = LPVModel.from_matrices(a, b)
     m = b.shape[1]
     return System(
@@ -94,7 +94,7 @@ def frozen_capture_steps(system: System, steps: int) -> Callable[[], Any]:
     n = system.model.n_states
     target_box = (-0.5 * np.ones(n), 0.5 * np.ones(n))
     target = Zonotope.from_bounds(*target_box)
-    x0 = Zonotope.point(np.full(n, 2.0))
+    x0 = Zonotope.point(np.full(n, 1.5))
 
     def run() -> Any:
         operator = backward_operator(system, settings)

@@ -243,9 +243,9 @@ def test_robot_points_one_and_two_steps_before_the_target_lie_in_the_basins(seed
 
 PAPER_CASES = [
     # file, case, verdict, lower, upper (recorded; see the README for the comparison)
-    ("pasteurization/heater-10steps.yaml", "P-max-500", "not_tolerant", 15, 16),
+    ("pasteurization/heater-10steps.yaml", "P-max-500", "not_tolerant", 16, 16),
     ("pasteurization/heater-10steps.yaml", "P-max-1000", "tolerant", 6, 6),
-    ("pasteurization/heater-5steps.yaml", "P-max-500", "not_tolerant", 15, 16),
+    ("pasteurization/heater-5steps.yaml", "P-max-500", "not_tolerant", 16, 16),
     ("pasteurization/heater-5steps.yaml", "P-max-1000", "not_tolerant", 6, 6),
 ]
 

@@ -265,16 +265,21 @@ class LPVModel:
                 )
 
     # ------------------------------------------------------------------ enclosures
-    def parameter_cells(self) -> list[dict[str, tuple[float, float]]]:
-        """The grid cells: consecutive grid values of every parameter (a single degenerate
-        cell per parameter whose grid has one point)."""
+    def parameter_cells(self, refinement: int = 1) -> list[dict[str, tuple[float, float]]]:
+        """The grid cells: consecutive grid values of every parameter, each split into
+        ``refinement`` equal sub-cells (a single degenerate cell per parameter whose grid has
+        one point). The cells cover the whole parameter range."""
         per_parameter = []
         for p in self.parameters:
             g = p.grid()
             pairs = (
                 [(float(g[0]), float(g[0]))]
                 if len(g) == 1
-                else list(zip(g[:-1].tolist(), g[1:].tolist(), strict=True))
+                else [
+                    piece
+                    for lo, hi in zip(g[:-1].tolist(), g[1:].tolist(), strict=True)
+                    for piece in _split(lo, hi, refinement)
+                ]
             )
             per_parameter.append([(p.name, pair) for pair in pairs])
         return [dict(combo) for combo in itertools.product(*per_parameter)]

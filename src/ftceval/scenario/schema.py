@@ -130,6 +130,9 @@ class AnalysisSpec(Strict):
     basin: Literal["every_step", "end_only"] = "every_step"
     max_capture_steps: PositiveInt | None = None
     witness_starts: PositiveInt = 4
+    cell_refinement: PositiveInt = Field(
+        4, description="varying semantics: each grid cell is split into this many enclosure cells"
+    )
     replay_witness: bool = Field(
         False, description="let a checked closed-loop MPC replay witness an inconclusive case"
     )

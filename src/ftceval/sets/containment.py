@@ -34,7 +34,10 @@ NORM_TOL = 1e-9
 RESIDUAL_TOL = 1e-9
 VERTEX_LIMIT = 8  # inner sets with at most this many generators are also checked vertex-wise
 N_RANDOM_DIRECTIONS = 32
-SOLVER = "scipy.optimize.linprog(method='highs')"
+# tight HiGHS tolerances: the default 1e-7 feasibility slack is larger than NORM_TOL, so a
+# point on the boundary could get neither certificate
+HIGHS_OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
+SOLVER = "scipy.optimize.linprog(method='highs', feasibility tolerances 1e-10)"
 
 Status = Literal["inside", "outside", "unknown"]
 
@@ -117,7 +120,7 @@ def zonotope_norm_membership(generators: FloatArray, offset: FloatArray) -> Poin
         return PointMembership("outside", float("inf"), float("inf"), None, unit)
     # cheap certificate first: a coordinate axis outside the interval hull (w = ±e_i)
     row_sums = np.sum(np.abs(generators), axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         axis_bounds = np.where(row_sums > 0, np.abs(offset) / row_sums, np.inf)
     axis_bounds[np.abs(offset) <= RESIDUAL_TOL * scale] = 0.0
     best_axis = int(np.argmax(axis_bounds))
@@ -140,6 +143,7 @@ def zonotope_norm_membership(generators: FloatArray, offset: FloatArray) -> Poin
         b_eq=offset,
         bounds=bounds,
         method="highs",
+        options=HIGHS_OPTIONS,
     )
     norm_upper, norm_lower = float("inf"), 0.0
     factors: FloatArray | None = None
@@ -294,6 +298,7 @@ def sadraddini_tedrake(outer: Zonotope, inner: Zonotope) -> tuple[FloatArray, Fl
         b_eq=rhs.reshape(-1),
         bounds=bounds,
         method="highs",
+        options=HIGHS_OPTIONS,
     )
     if result.x is None:
         return None

@@ -303,7 +303,9 @@ def assess_case(
             tuple(points),
             chosen.basin,
         )
-    cells = tuple(model.parameter_cells()) if model.parameters else ()
+    cells = (
+        tuple(model.parameter_cells(scenario.analysis.cell_refinement)) if model.parameters else ()
+    )
     system = _system(scenario, case, cells)
     witness_systems = _frozen_systems(scenario, case)
     names = ", ".join(model.parameter_names)
@@ -347,7 +349,13 @@ def case_sets(
     if grid_point is not None and model.parameters:
         system = _frozen_systems(scenario, case)[grid_point]
     else:
-        system = _system(scenario, case, tuple(model.parameter_cells()) if model.parameters else ())
+        system = _system(
+            scenario,
+            case,
+            tuple(model.parameter_cells(scenario.analysis.cell_refinement))
+            if model.parameters
+            else (),
+        )
     operator = backward_operator(system, settings)
     kernel = viability_kernel(operator)
     count = case.max_steps if steps is None else steps
