@@ -67,7 +67,10 @@ def test_plots_of_every_shipped_scenario_have_the_expected_axes(path: Path, tmp_
     assert out.stat().st_size > 1000
     runs = replay_scenario(s)
     figure = plot_replay(s, runs)
-    assert len(figure.axes) == (s.model.n_states + s.model.n_inputs) * len(runs)
+    from ftceval.plot.figures import is_tracking_error_model
+
+    rows = s.model.n_states + s.model.n_inputs + (1 if is_tracking_error_model(s) else 0)
+    assert len(figure.axes) == rows * len(runs)
     out = tmp_path / "replay.svg"
     save(figure, str(out))
     assert out.stat().st_size > 1000

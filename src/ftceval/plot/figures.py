@@ -102,18 +102,48 @@ def plot_sets(
     return cast("Figure", fig)
 
 
+TRACKING_STATES = ("ex", "ey", "eth")
+TRACKING_REFERENCE = ("vr", "omegar")
+
+
+def is_tracking_error_model(scenario: Scenario) -> bool:
+    """The robot's tracking-error form (Eq. (22)-(24)): states ``ex, ey, eth`` and the
+    reference speeds ``vr, omegar`` as disturbances."""
+    model = scenario.model
+    return model.states == TRACKING_STATES and model.disturbances == TRACKING_REFERENCE
+
+
+def robot_path(scenario: Scenario, result: ReplayResult) -> tuple[np.ndarray, np.ndarray]:
+    """Reference and actual positions (K+1, 2) from the error trajectory: the reference
+    integrates the unicycle (21) with the (fixed) reference speeds, and Eq. (22) is inverted,
+    ``p = p_r + R(theta)' [e_x, e_y]`` with ``theta = theta_r + e_theta``."""
+    vr, omegar = (scenario.disturbances.lower + scenario.disturbances.upper) / 2
+    ts = scenario.model.sample_time
+    k = np.arange(len(result.times))
+    theta_r = omegar * ts * k
+    reference = np.zeros((len(k), 2))
+    for i in range(1, len(k)):
+        reference[i] = reference[i - 1] + vr * ts * np.array(
+            [np.cos(theta_r[i - 1]), np.sin(theta_r[i - 1])]
+        )
+    ex, ey, eth = result.states.T
+    theta = theta_r + eth
+    actual = reference + np.stack(
+        [np.cos(theta) * ex - np.sin(theta) * ey, np.sin(theta) * ex + np.cos(theta) * ey], axis=1
+    )
+    return reference, actual
+
+
 def plot_replay(scenario: Scenario, results: Sequence[ReplayResult]) -> Figure:
     """States and inputs over time, one column per run: the target band, the fault window
-    shaded, the healthy (grey dashed) and faulty (red dotted) input bounds."""
+    shaded, the healthy (grey dashed) and faulty (red dotted) input bounds; for the robot's
+    tracking-error model, also the x-y path against the reference (Fig. 10)."""
     plt = _pyplot()
     model = scenario.model
-    rows = model.n_states + model.n_inputs
+    path = is_tracking_error_model(scenario)
+    rows = model.n_states + model.n_inputs + (1 if path else 0)
     fig, axes = plt.subplots(
-        rows,
-        len(results),
-        figsize=(4.2 * len(results), 1.7 * rows + 0.6),
-        squeeze=False,
-        sharex="col",
+        rows, len(results), figsize=(4.2 * len(results), 1.7 * rows + 0.6), squeeze=False
     )
     for col, result in enumerate(results):
         case = scenario.case(result.case)
@@ -135,11 +165,20 @@ def plot_replay(scenario: Scenario, results: Sequence[ReplayResult]) -> Figure:
             unit = model.units.get(name)
             ax.set_ylabel(f"{name} [{unit}]" if unit else name)
         start, end = result.window
-        for row in axes[:, col]:
+        time_rows = axes[: model.n_states + model.n_inputs, col]
+        for row in time_rows:
             if end > start:
                 row.axvspan(start, end, color="tab:red", alpha=0.08)
         axes[0][col].set_title(f"{result.case}")
-        axes[-1][col].set_xlabel("time [s]")
+        time_rows[-1].set_xlabel("time [s]")
+        if path:
+            reference, actual = robot_path(scenario, result)
+            ax = axes[-1][col]
+            ax.plot(reference[:, 0], reference[:, 1], "--", color="0.4", label="reference")
+            ax.plot(actual[:, 0], actual[:, 1], color="tab:blue", label="robot")
+            ax.set_xlabel("x [m]")
+            ax.set_ylabel("y [m]")
+            ax.legend(fontsize=7)
     fig.suptitle(f"{scenario.name}: closed-loop replay (fault window shaded)")
     fig.tight_layout()
     return cast("Figure", fig)
