@@ -22,6 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_replay import osqp_figures, replay_benchmarks
 from bench_sets import set_benchmarks
 from bench_viability import viability_benchmarks
+from tightness import tightness
 
 
 def timed(function: Callable[[], Any], repeats: int = 7) -> dict[str, float]:
@@ -57,6 +58,10 @@ def main() -> None:
             f"{'replay/osqp_per_step':60s} median {figures['osqp_solve_ms_median']:10.3f} ms"
             f"   max {figures['osqp_solve_ms_max']:10.3f} ms   ({figures['steps']:.0f} steps)"
         )
+    if not args.only or "tightness" in args.only:
+        results["tightness"] = tightness()
+        for case, row in results["tightness"].items():
+            print(f"{'tightness/' + case:60s} {row}")
     report = {
         "python": platform.python_version(),
         "numpy": np.__version__,
