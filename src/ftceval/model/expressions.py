@@ -173,12 +173,12 @@ def compile_expression(text: str, allowed_names: frozenset[str] | set[str]) -> E
 def _evaluate(node: ast.expr, env: Mapping[str, Any], interval: bool) -> Any:
     if isinstance(node, ast.Constant):
         value = float(node.value)  # type: ignore[arg-type]  # numbers only, see _check
-        return Interval(value) if interval else value
+        return Interval.point(value) if interval else value
     if isinstance(node, ast.Name):
         if node.id in env:
             return env[node.id]
         value = CONSTANTS[node.id]
-        return Interval(value) if interval else value
+        return Interval.point(value) if interval else value
     if isinstance(node, ast.UnaryOp):
         operand = _evaluate(node.operand, env, interval)
         return -operand if isinstance(node.op, ast.USub) else operand
@@ -216,7 +216,7 @@ def _evaluate(node: ast.expr, env: Mapping[str, Any], interval: bool) -> Any:
 
 
 def _as_interval(value: Any) -> Interval:
-    return value if isinstance(value, Interval) else Interval(value)
+    return value if isinstance(value, Interval) else Interval.point(value)
 
 
 __all__ = [

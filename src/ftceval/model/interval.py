@@ -47,9 +47,26 @@ class Interval:
         object.__setattr__(self, "hi", np.array(high))
 
     @staticmethod
+    def _trusted(lo: Array, hi: Array) -> Interval:
+        """Construct without the broadcasting and ordering checks, for results of the
+        operations below (ordered by construction); NaN is still refused."""
+        if np.isnan(lo).any() or np.isnan(hi).any():
+            raise EnclosureError("interval operation produced NaN")
+        out = object.__new__(Interval)
+        object.__setattr__(out, "lo", lo)
+        object.__setattr__(out, "hi", hi)
+        return out
+
+    @staticmethod
+    def point(value: ArrayLike) -> Interval:
+        """The degenerate interval ``[v, v]`` (fast path, no ordering check needed)."""
+        v = np.asarray(value, dtype=np.float64)
+        return Interval._trusted(v, v)
+
+    @staticmethod
     def rounded(lo: Array, hi: Array) -> Interval:
         """An interval widened outward by one ulp (the rounding of one operation)."""
-        return Interval(_down(lo), _up(hi))
+        return Interval._trusted(_down(lo), _up(hi))
 
     def __add__(self, other: Interval) -> Interval:
         return Interval.rounded(self.lo + other.lo, self.hi + other.hi)
@@ -58,7 +75,7 @@ class Interval:
         return Interval.rounded(self.lo - other.hi, self.hi - other.lo)
 
     def __neg__(self) -> Interval:
-        return Interval(-self.hi, -self.lo)
+        return Interval._trusted(-self.hi, -self.lo)
 
     def __mul__(self, other: Interval) -> Interval:
         products = np.stack(

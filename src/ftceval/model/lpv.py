@@ -485,7 +485,7 @@ class LPVModel:
         cell: Mapping[str, tuple[float, float]],
         state_box: tuple[np.ndarray, np.ndarray] | None,
     ) -> dict[str, Interval]:
-        env: dict[str, Interval] = {k: Interval(v) for k, v in self.constants.items()}
+        env: dict[str, Interval] = {k: Interval.point(v) for k, v in self.constants.items()}
         env.update({k: Interval(lo, hi) for k, (lo, hi) in cell.items()})
         if state_box is not None:
             for k, name in enumerate(self.states):
@@ -513,7 +513,7 @@ class LPVModel:
             itertools.product(*[_split(lo, hi, per_parameter) for lo, hi in cell.values()])
         ) or [()]
         count = len(combos)
-        env: dict[str, Interval] = {k: Interval(v) for k, v in self.constants.items()}
+        env: dict[str, Interval] = {k: Interval.point(v) for k, v in self.constants.items()}
         for i, name in enumerate(cell):
             env[name] = Interval([c[i][0] for c in combos], [c[i][1] for c in combos])
         if state_box is not None:
@@ -607,10 +607,10 @@ def _interval_matmul(left: Interval, right: Interval) -> Interval:
     """Interval matrix product (rounded outward at every operation)."""
     n, k = left.lo.shape
     _, m = right.lo.shape
-    total = Interval(np.zeros((n, m)))
+    total = Interval.point(np.zeros((n, m)))
     for j in range(k):
-        column = Interval(left.lo[:, j : j + 1], left.hi[:, j : j + 1])
-        row = Interval(right.lo[j : j + 1, :], right.hi[j : j + 1, :])
+        column = Interval._trusted(left.lo[:, j : j + 1], left.hi[:, j : j + 1])
+        row = Interval._trusted(right.lo[j : j + 1, :], right.hi[j : j + 1, :])
         total = total + column * row
     return total
 

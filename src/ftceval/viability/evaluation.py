@@ -20,7 +20,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -369,5 +369,31 @@ def assess_scenario(
     scenario: Scenario, settings: ViabilitySettings | None = None
 ) -> ScenarioResult:
     """Algorithm 3 for every case (healthy first, then each fault in file order)."""
-    results = tuple(assess_case(scenario, case, settings) for case in scenario.cases)
-    return ScenarioResult(scenario.source, scenario.name, results, scenario.warnings)
+    done: dict[tuple[Any, ...], CaseResult] = {}
+    results = []
+    for case in scenario.cases:
+        # cases whose analysis is identical (e.g. a transient fault assessed after it cleared
+        # has the healthy bounds) are computed once
+        key = (
+            tuple(case.inputs.lower),
+            tuple(case.inputs.upper),
+            tuple(case.initial.lower),
+            tuple(case.initial.upper),
+            case.max_steps,
+        )
+        if key in done:
+            first = done[key]
+            results.append(
+                replace(
+                    first,
+                    case=case.name,
+                    strategy=case.strategy,
+                    expected=case.expect,
+                    seconds=0.0,
+                    warnings=(*first.warnings, f"same analysis as {first.case!r}"),
+                )
+            )
+            continue
+        done[key] = assess_case(scenario, case, settings)
+        results.append(done[key])
+    return ScenarioResult(scenario.source, scenario.name, tuple(results), scenario.warnings)
