@@ -257,3 +257,68 @@ def test_paper_pasteurization_cases_through_the_library(file, case, verdict, low
     s = load_scenario(ROOT / "scenarios" / file)
     result = assess_case(s, s.case(case))
     assert (result.verdict, result.capture.lower, result.capture.upper) == (verdict, lower, upper)
+
+
+QUASI_LPV_WITH_PARAMETER = """
+name: bilinear
+model:
+  states: [x, y]
+  inputs: [u]
+  constants: {h: 0.1}
+  A: [[1, 0], ["-0.5*h", 1]]
+  B: [["h*p*y"], ["h"]]
+parameters:
+  p: {range: [0.5, 1.5], points: 3}
+constraints:
+  states: {lower: [-3, -3], upper: [3, 3]}
+  inputs: {lower: [-2], upper: [2]}
+target: {center: [0, 0], radius: 0.1}
+initial: {point: [0, 0]}
+specification: {max_steps: 2}
+"""
+
+
+@functools.cache
+def _bilinear():  # type: ignore[no-untyped-def]
+    from ftceval.scenario import load_text
+
+    s = load_text(QUASI_LPV_WITH_PARAMETER)
+    model = s.model
+    system = System(
+        model,
+        (s.states.lower, s.states.upper),
+        (s.inputs.lower, s.inputs.upper),
+        (np.zeros(0), np.zeros(0)),
+        tuple(model.parameter_cells(2)),
+    )
+    basins = capture_basins(
+        backward_operator(system, ViabilitySettings(input_pieces=8)),
+        s.target.zonotope(),
+        system.state_zonotope(),
+        2,
+    )
+    return s, basins
+
+
+@given(st.integers(0, 10**6))
+def test_quasi_lpv_with_a_parameter_contains_pre_images_between_grid_points(seed: int) -> None:
+    s, basins = _bilinear()
+    rng = np.random.default_rng(seed)
+    for k in (1, 2):
+        p = rng.uniform(0.5, 1.5)  # anywhere in the range, not only on the grid
+        y = rng.uniform(s.target.lower, s.target.upper)
+        inputs = rng.uniform(-2, 2, size=(k, 1))
+        x = y.copy()
+        for u in inputs[::-1]:
+            z = x.copy()
+            for _ in range(300):
+                z = x - (s.model.step(z, u, np.zeros(0), {"p": p}) - z)
+            x = z
+        forward = x
+        for u in inputs:
+            forward = s.model.step(forward, u, np.zeros(0), {"p": p})
+        assert np.allclose(forward, y, atol=1e-9)  # x really is a k-step pre-image of y
+        if not (np.all(np.abs(x) <= 3)):
+            continue
+        basin = basins.basins[k]
+        assert basin is not None and basin.membership(x).status != "outside"

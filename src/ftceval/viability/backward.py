@@ -174,9 +174,10 @@ class BackwardOperator:
         d_lo, d_hi = self.system.disturbances
         d = self.system.disturbance_zonotope()
         pieces = _input_pieces(model, self.system.inputs, self.settings.input_pieces)
-        images, inverses = [], []
+        images, inverses, points = [], [], []
         for cell in list(self.system.cells) or [{}]:
             a0, b0, bd0 = model.point_intervals(centre, cell)
+            points.append((a0, b0, bd0))
             for u_lo, u_hi in pieces:
                 try:
                     j_inv = model.interval_inverse(
@@ -197,14 +198,19 @@ class BackwardOperator:
         hull_inverse = inverses[0][0]
         for j_inv, _ in inverses[1:]:
             hull_inverse = hull_inverse.hull(j_inv)
-        a0, b0, bd0 = model.point_intervals(centre, (list(self.system.cells) or [{}])[0])
+        # the nominal step at the centre must cover every cell too: hull of the point matrices
+        a0, b0, bd0 = points[0]
+        for a1, b1, bd1 in points[1:]:
+            a0, b0, bd0 = a0.hull(a1), b0.hull(b1), bd0.hull(bd1)
         nominal = (a0 @ Zonotope.point(centre)) + (b0 @ self.system.input_zonotope())
         if model.n_disturbances:
             nominal = nominal + (bd0 @ d)
         whole = (hull_inverse @ (k + (-nominal))) + centre
-        candidates = [whole.intersect_bounds(lower, upper), Zonotope.from_bounds(lower, upper)]
-        if len(self.system.cells) <= 1:
-            candidates.append(whole)
+        candidates = [
+            whole,
+            whole.intersect_bounds(lower, upper),
+            Zonotope.from_bounds(lower, upper),
+        ]
         return smallest(candidates, self.system.scale)
 
     def _contracted(self, k: Zonotope, u: Zonotope, d: Zonotope) -> Zonotope:
