@@ -125,3 +125,11 @@ def test_a_checked_replay_witnesses_a_case_left_inconclusive() -> None:
     assert replay_witness(s, s.case("actuator-lost")) is None  # never enters the target
     lost = assess_case(s, s.case("actuator-lost"))
     assert with_replay_witness(s, lost) is lost  # not_tolerant stays as proven
+
+
+def test_detection_delay_plans_with_healthy_bounds_until_the_fault_is_known() -> None:
+    s = load_scenario(DOUBLE_INTEGRATOR)
+    prompt = replay_case(s, s.case("weak-actuator"), detection_delay=0.0)
+    late = replay_case(s, s.case("weak-actuator"), detection_delay=3.0)
+    assert np.max(np.abs(late.inputs)) <= 0.1 + 1e-12  # the plant saturates either way
+    assert not np.allclose(prompt.inputs, late.inputs)  # planning with other bounds meanwhile

@@ -219,6 +219,14 @@ def replay(
     plot_file: Annotated[
         str | None, typer.Option("--plot", help="Also write the replay figure (png/svg/pdf).")
     ] = None,
+    detection_delay: Annotated[
+        float | None,
+        typer.Option(
+            "--detection-delay",
+            min=0.0,
+            help="Seconds until the MPC knows the faulty bounds (default: mpc.detection_delay).",
+        ),
+    ] = None,
 ) -> None:
     """Simulate the closed loop under the linearised MPC (OSQP), healthy run and faults.
 
@@ -235,7 +243,7 @@ def replay(
         raise _fail_usage("--format must be table or json")
     scenario = _load_or_exit(scenario_file)
     try:
-        results = replay_scenario(scenario, fault)
+        results = replay_scenario(scenario, fault, detection_delay)
     except KeyError as error:
         raise _fail_usage(str(error.args[0])) from None
     rows = []

@@ -96,12 +96,15 @@ def _grid_point(scenario: Scenario) -> dict[str, float]:
 def replay_case(
     scenario: Scenario,
     case: Case,
-    detection_delay: float = 0.0,
+    detection_delay: float | None = None,
     parameters: dict[str, float] | None = None,
     healthy_cost: float | None = None,
 ) -> ReplayResult:
     """Simulate ``case`` in closed loop for ``mpc.duration`` seconds (default 4 x max_steps
-    samples). Deterministic."""
+    samples). ``detection_delay`` (default: the scenario's ``mpc.detection_delay``) is the
+    time between the fault onset and the MPC planning with the faulty bounds; meanwhile the
+    plant saturates commands planned with the healthy ones. Deterministic."""
+    delay = scenario.mpc.detection_delay if detection_delay is None else detection_delay
     model = scenario.model
     ts = model.sample_time
     n, m = model.n_states, model.n_inputs
@@ -130,7 +133,7 @@ def replay_case(
     for k in range(steps):
         t = k * ts
         in_window = onset <= t < end
-        known = onset + detection_delay <= t < end
+        known = onset + delay <= t < end
         v_lo, v_hi = faulty if known else healthy
         if plan is not None:
             path = np.vstack([x, plan.states[:-1]])
@@ -188,7 +191,9 @@ def replay_case(
     )
 
 
-def replay_scenario(scenario: Scenario, fault: str | None = None) -> list[ReplayResult]:
+def replay_scenario(
+    scenario: Scenario, fault: str | None = None, detection_delay: float | None = None
+) -> list[ReplayResult]:
     """The healthy run, then each fault (or only ``fault``), with ``J_0`` from the healthy
     run for the cost check."""
     healthy = replay_case(scenario, scenario.cases[0])
@@ -196,5 +201,7 @@ def replay_scenario(scenario: Scenario, fault: str | None = None) -> list[Replay
     if fault is not None and not chosen and fault != "healthy":
         raise KeyError(f"no fault {fault!r} in {scenario.name}")
     results = [healthy] if fault in (None, "healthy") else []
-    results += [replay_case(scenario, c, healthy_cost=healthy.cost) for c in chosen]
+    results += [
+        replay_case(scenario, c, detection_delay, healthy_cost=healthy.cost) for c in chosen
+    ]
     return results

@@ -146,6 +146,9 @@ class MPCSpec(Strict):
     Q: list[float] | None = None
     R: list[float] | None = None
     duration: float | None = Field(None, gt=0)
+    detection_delay: float = Field(
+        0.0, ge=0, description="seconds between the fault onset and the MPC knowing its bounds"
+    )
 
 
 class HealthySpec(Strict):
