@@ -232,91 +232,99 @@ def _map(points: Sequence[PointVerdict]) -> str:
     return ", ".join(f"{k}: {c}" for k, c in counts.items() if c) + " grid points"
 
 
+def _varying_cells(scenario: Scenario) -> tuple[dict[str, tuple[float, float]], ...]:
+    model = scenario.model
+    if not model.parameters:
+        return ()
+    return tuple(model.parameter_cells(scenario.analysis.cell_refinement))
+
+
+def _robust(values: Sequence[int | None]) -> int | None:
+    """Worst case over the grid; ``None`` (beyond the scan) as soon as one point is."""
+    known = [v for v in values if v is not None]
+    return None if len(known) < len(values) else max(known)
+
+
+def _assess_frozen(
+    scenario: Scenario, case: Case, settings: ViabilitySettings, began: float
+) -> CaseResult:
+    """Frozen semantics: one LTI analysis per grid point, aggregated robustly (tolerant only
+    if every point is, not_tolerant as soon as one point is proven not tolerant)."""
+    points: list[PointVerdict] = []
+    warnings: list[str] = []
+    kernels: list[tuple[KernelResult, bool | None]] = []
+    for system in _frozen_systems(scenario, case):
+        kernel, achievable, capture, verdict, proof, notes = _verdict(
+            scenario, case, system, settings, [system], ""
+        )
+        kernels.append((kernel, achievable))
+        warnings.extend(n for n in notes if n not in warnings)
+        points.append(PointVerdict(system.parameter_point, verdict, capture, proof))
+    verdicts = [p.verdict for p in points]
+    overall: VerdictName = (
+        "tolerant"
+        if all(v == "tolerant" for v in verdicts)
+        else "not_tolerant"
+        if "not_tolerant" in verdicts
+        else "inconclusive"
+    )
+    worst = max(points, key=lambda p: -1 if p.capture.lower is None else p.capture.lower)
+    capture = replace(
+        worst.capture,
+        lower=_robust([p.capture.lower for p in points]),
+        upper=_robust([p.capture.upper for p in points]),
+        witness=None,
+    )
+    first_bad = next((p for p in points if p.verdict == "not_tolerant"), None)
+    reason = f" At {_at(first_bad.parameters, scenario)}: {first_bad.proof}" if first_bad else ""
+    alive = [k for k, _ in kernels if not k.empty]
+    kernel_summary = KernelResult(
+        alive[0].kernel if alive else None,
+        max((k.stop for k in alive), key=["converged", "max_iterations"].index)
+        if alive
+        else "empty",
+        max(k.iterations for k, _ in kernels),
+        max(k.generators for k, _ in kernels),
+    )
+    flags = [a for _, a in kernels]
+    reference = False if all(a is False for a in flags) else True if all(flags) else None
+    return CaseResult(
+        case.name,
+        case.strategy,
+        "frozen",
+        kernel_summary,
+        reference,
+        capture,
+        case.max_steps,
+        overall,
+        f"Frozen scheduling, per grid point: {_map(points)}.{reason}",
+        case.expect,
+        time.perf_counter() - began,
+        tuple(warnings),
+        tuple(points),
+        settings.basin,
+    )
+
+
 def assess_case(
     scenario: Scenario, case: Case, settings: ViabilitySettings | None = None
 ) -> CaseResult:
     """Algorithm 3 for one case of ``scenario``."""
     chosen = settings or settings_for(scenario)
     began = time.perf_counter()
-    semantics = scenario.analysis.semantics
     model = scenario.model
-    if semantics == "frozen" and model.parameters:
-        points = []
-        systems = _frozen_systems(scenario, case)
-        warnings: list[str] = []
-        kernels = []
-        for system in systems:
-            kernel, achievable, capture, verdict, proof, notes = _verdict(
-                scenario, case, system, chosen, [system], ""
-            )
-            kernels.append((kernel, achievable))
-            warnings.extend(n for n in notes if n not in warnings)
-            points.append(PointVerdict(system.parameter_point, verdict, capture, proof))
-        verdicts = [p.verdict for p in points]
-        if all(v == "tolerant" for v in verdicts):
-            overall: VerdictName = "tolerant"
-        elif any(v == "not_tolerant" for v in verdicts):
-            overall = "not_tolerant"
-        else:
-            overall = "inconclusive"
-        lowers = [p.capture.lower for p in points]
-        uppers = [p.capture.upper for p in points]
-        robust_lower = None if any(v is None for v in lowers) else max(lowers)  # type: ignore[type-var]
-        robust_upper = None if any(v is None for v in uppers) else max(uppers)  # type: ignore[type-var]
-        worst = max(points, key=lambda p: -1 if p.capture.lower is None else p.capture.lower)
-        capture = replace(worst.capture, lower=robust_lower, upper=robust_upper, witness=None)
-        first_bad = next((p for p in points if p.verdict == "not_tolerant"), None)
-        reason = (
-            f" At {_at(first_bad.parameters, scenario)}: {first_bad.proof}" if first_bad else ""
-        )
-        proof = f"Frozen scheduling, per grid point: {_map(points)}.{reason}"
-        all_empty = all(k.empty for k, _ in kernels)
-        kernel_summary = KernelResult(
-            None if all_empty else kernels[0][0].kernel,
-            "empty"
-            if all_empty
-            else max(
-                (k.stop for k, _ in kernels), key=["converged", "max_iterations", "empty"].index
-            ),
-            max(k.iterations for k, _ in kernels),
-            max(k.generators for k, _ in kernels),
-        )
-        achievable_all = [a for _, a in kernels]
-        ref = (
-            False
-            if all(a is False for a in achievable_all)
-            else (True if all(a for a in achievable_all) else None)
-        )
-        return CaseResult(
-            case.name,
-            case.strategy,
-            semantics,
-            kernel_summary,
-            ref,
-            capture,
-            case.max_steps,
-            overall,
-            proof,
-            case.expect,
-            time.perf_counter() - began,
-            tuple(warnings),
-            tuple(points),
-            chosen.basin,
-        )
-    cells = (
-        tuple(model.parameter_cells(scenario.analysis.cell_refinement)) if model.parameters else ()
-    )
-    system = _system(scenario, case, cells)
-    witness_systems = _frozen_systems(scenario, case)
+    if scenario.analysis.semantics == "frozen" and model.parameters:
+        return _assess_frozen(scenario, case, chosen, began)
+    system = _system(scenario, case, _varying_cells(scenario))
     names = ", ".join(model.parameter_names)
     every_rho = f", for every admissible {names} sequence" if model.parameters else ""
     kernel, achievable, capture, verdict, proof, notes = _verdict(
-        scenario, case, system, chosen, witness_systems, every_rho
+        scenario, case, system, chosen, _frozen_systems(scenario, case), every_rho
     )
     return CaseResult(
         case.name,
         case.strategy,
-        semantics,
+        scenario.analysis.semantics,
         kernel,
         achievable,
         capture,
@@ -349,13 +357,7 @@ def case_sets(
     if grid_point is not None and model.parameters:
         system = _frozen_systems(scenario, case)[grid_point]
     else:
-        system = _system(
-            scenario,
-            case,
-            tuple(model.parameter_cells(scenario.analysis.cell_refinement))
-            if model.parameters
-            else (),
-        )
+        system = _system(scenario, case, _varying_cells(scenario))
     operator = backward_operator(system, settings)
     kernel = viability_kernel(operator)
     count = case.max_steps if steps is None else steps
