@@ -17,6 +17,7 @@ from ftceval.viability import (
     iter_capture_basins,
     shortest_witness,
 )
+from ftceval.viability.witness import lti_impossible
 
 Benchmark = tuple[str, Callable[[], Any], int]
 
@@ -99,10 +100,14 @@ def frozen_capture_steps(system: System, steps: int) -> Callable[[], Any]:
     def run() -> Any:
         operator = backward_operator(system, settings)
         basins = iter_capture_basins(operator, target, system.state_zonotope(), steps)
-        lower = capture_lower_bound(basins, x0)
+        lower = capture_lower_bound(
+            basins, x0, lambda k: lti_impossible(system, x0.center, k, target_box)
+        )
         if lower.value is None:
             return lower
-        return shortest_witness([system], x0, target_box, lower.value, steps, 1e-6)
+        witness = shortest_witness([system], x0, target_box, lower.value, steps, 1e-6)
+        assert witness is not None and witness.steps == lower.value == 9  # exact
+        return witness
 
     return run
 

@@ -27,6 +27,7 @@ from ftceval.viability import (
     verify,
     viability_kernel,
 )
+from ftceval.viability.witness import lti_impossible
 
 ROOT = Path(__file__).resolve().parent.parent
 SETTINGS = ViabilitySettings(max_iterations=30, max_capture_steps=12)
@@ -93,7 +94,7 @@ def _system(a, b, x_half=5.0, u_half=1.0):  # type: ignore[no-untyped-def]
 
 
 @given(lti_problems())
-def test_frozen_lti_capture_steps_bracket_the_lp_oracle(problem) -> None:  # type: ignore[no-untyped-def]
+def test_frozen_lti_capture_steps_equal_the_lp_oracle(problem) -> None:  # type: ignore[no-untyped-def]
     a, b, x0 = problem
     n = a.shape[0]
     if abs(np.linalg.det(a)) < 1e-3:
@@ -102,7 +103,9 @@ def test_frozen_lti_capture_steps_bracket_the_lp_oracle(problem) -> None:  # typ
     target = (-0.5 * np.ones(n), 0.5 * np.ones(n))
     operator = backward_operator(system, SETTINGS)
     basins = capture_basins(operator, Zonotope.from_bounds(*target), system.state_zonotope(), 10)
-    lower = capture_lower_bound(basins, Zonotope.point(x0))
+    lower = capture_lower_bound(
+        basins, Zonotope.point(x0), lambda k: lti_impossible(system, x0, k, target)
+    )
     witness = None
     if lower.value is not None:
         witness = shortest_witness([system], Zonotope.point(x0), target, lower.value, 10, 1e-6)
@@ -111,8 +114,10 @@ def test_frozen_lti_capture_steps_bracket_the_lp_oracle(problem) -> None:  # typ
     if truth is None:
         assert steps.upper is None
     else:
-        assert steps.lower is not None and steps.lower <= truth  # sound lower bound
-        assert steps.upper == truth  # the LP witness is exact for LTI systems
+        # exact: the basins and the certified Farkas test rule out every k below the truth,
+        # and the LP witness is exact for LTI systems
+        assert steps.lower == truth
+        assert steps.upper == truth
 
 
 @given(lti_problems(), st.integers(1, 4))

@@ -31,6 +31,7 @@ from .basin import iter_capture_basins
 from .kernel import KernelResult, viability_kernel
 from .settings import ViabilitySettings
 from .steps import CaptureSteps, capture_lower_bound, combine, shortest_witness
+from .witness import lti_impossible
 
 VerdictName = Literal["tolerant", "not_tolerant", "inconclusive"]
 
@@ -141,7 +142,14 @@ def _verdict(
     basins = iter_capture_basins(
         operator, scenario.target.zonotope(), kernel.kernel, settings.max_capture_steps
     )
-    lower = capture_lower_bound(basins, initial)
+    target = (scenario.target.lower, scenario.target.upper)
+    exclude = None
+    if system.is_lti:  # exact for LTI: a certified infeasible horizon LP rules k out too
+
+        def exclude(k: int) -> bool:
+            return lti_impossible(system, initial.center, k, target)
+
+    lower = capture_lower_bound(basins, initial, exclude)
     witness = None
     # LTI witnesses are one LP per k: search up to the cap for an informative upper bound.
     # Trajectory optimisation is costlier: search only as far as the specification needs.
@@ -164,9 +172,10 @@ def _verdict(
             if capture.lower is not None
             else f"more than {capture.scanned} steps are needed"
         )
+        farkas = " or has a certified infeasible horizon LP" if "farkas" in capture.evidence else ""
         proof = (
-            f"No over-approximated capture basin C_k with k <= {n} contains the {start} "
-            f"(certified LP tests): {needed}{every_rho}."
+            f"No over-approximated capture basin C_k with k <= {n} contains the {start}"
+            f"{farkas} (certified LP tests): {needed}{every_rho}."
         )
         return kernel, achievable, capture, "not_tolerant", proof, tuple(warnings)
     if capture.upper is not None and capture.upper <= n and capture.witness is not None:

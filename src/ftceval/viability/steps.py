@@ -10,7 +10,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 from ..sets import Zonotope, point_membership
@@ -22,8 +22,8 @@ from .witness import Witness, find_witness
 @dataclass(frozen=True)
 class LowerBound:
     """``value``: first ``k`` not ruled out (``None``: every scanned ``k`` ruled out);
-    ``evidence[k]``: ``"empty"``, ``"outside"`` (proven), or at the stop ``"inside"`` /
-    ``"unknown"``."""
+    ``evidence[k]``: ``"empty"``, ``"outside"``, ``"farkas"`` (proven), or at the stop
+    ``"inside"`` / ``"unknown"``."""
 
     value: int | None
     evidence: tuple[str, ...]
@@ -46,10 +46,16 @@ class CaptureSteps:
 
 
 def capture_lower_bound(
-    basins: CaptureBasins | Iterable[Zonotope | None], initial: Zonotope
+    basins: CaptureBasins | Iterable[Zonotope | None],
+    initial: Zonotope,
+    exclude: Callable[[int], bool] | None = None,
 ) -> LowerBound:
     """Scan the basins (in order ``k = 0, 1, ...``; an iterator is consumed only up to the
-    answer) for the first that may contain ``initial`` (a point or a box)."""
+    answer) for the first that may contain ``initial`` (a point or a box).
+
+    ``exclude(k)``, when given, is a second proof of impossibility (e.g. the certified
+    Farkas test of an LTI system, :func:`ftceval.viability.witness.lti_impossible`), tried
+    where the basin could not rule ``k`` out; its exclusions are recorded as ``"farkas"``."""
     evidence: list[str] = []
     point = initial.remove_zero_generators().n_generators == 0
     sequence = basins.basins if isinstance(basins, CaptureBasins) else basins
@@ -65,8 +71,10 @@ def capture_lower_bound(
             status = {"contained": "inside", "not_contained": "outside", "unknown": "unknown"}[
                 basin.contains(initial).status
             ]
+        if status != "outside" and exclude is not None and exclude(k):
+            status = "farkas"
         evidence.append(status)
-        if status != "outside":
+        if status not in ("outside", "farkas"):
             return LowerBound(k, tuple(evidence), k)
     return LowerBound(None, tuple(evidence), k)
 

@@ -118,65 +118,132 @@ def verify(system: System, start: Zonotope, inputs: np.ndarray, target: Box) -> 
 
 
 # ------------------------------------------------------------------------------ LTI search
-def _lti_lp(
-    system: System, start: Zonotope, steps: int, target: Box, margin: float
-) -> np.ndarray | None:
-    """Open-loop inputs (steps, m) driving every point of ``start`` (robustly, through its
-    generators and D) into ``target`` in ``steps`` steps, most central final state first."""
+@dataclass(frozen=True)
+class _Stacked:
+    """``G u <= h`` over the stacked inputs ``u`` (steps * m), within ``u_lo <= u <= u_hi``;
+    ``final = (gamma_k, nominal_k)`` gives the last state as ``gamma_k u + nominal_k``."""
+
+    g: np.ndarray
+    h: np.ndarray
+    u_lo: np.ndarray
+    u_hi: np.ndarray
+    final: tuple[np.ndarray, np.ndarray]
+
+
+def _stacked(system: System, start: Zonotope, steps: int, target: Box, margin: float) -> _Stacked:
+    """The LTI predictions ``x_j = A^j x0 + Gamma_j u + offset_j`` for every point of ``start``
+    and every disturbance in D (robust half-widths ``spread_j``), as linear inequalities:
+    ``x_j`` in X for ``j < k`` and in the target at ``k`` (sets shrunk by ``margin``)."""
     model = system.model
-    if steps == 0:
-        return np.zeros((0, model.n_inputs))
     a, b, bd = (m[0] for m in model.discrete_matrices(system.parameter_point))
     n, m = model.n_states, model.n_inputs
     d_lo, d_hi = system.disturbances
     d_c, d_r = (d_lo + d_hi) / 2, (d_hi - d_lo) / 2
     x_lo, x_hi = _shrink(system.states, margin)
     t_lo, t_hi = _shrink(target, margin)
-    t_c, t_r = (t_lo + t_hi) / 2, np.maximum((t_hi - t_lo) / 2, 0.0)
-    # x_j = phi x0 + gamma u + offset; spread = robust half-width per coordinate
-    phi = np.eye(n)
-    gamma = np.zeros((n, steps * m))
-    offset = np.zeros(n)
+    phi, gamma = np.eye(n), np.zeros((n, steps * m))
+    offset, spread_d = np.zeros(n), np.zeros(n)
     spread_gen = start.generators.copy()
-    spread_d = np.zeros(n)
-    rows_ub, rhs_ub = [], []
+    rows, rhs = [], []
+    nominal = start.center
     for j in range(steps):
         phi = a @ phi
         gamma = a @ gamma
         gamma[:, j * m : (j + 1) * m] += b
+        offset = a @ offset + (bd @ d_c if model.n_disturbances else 0.0)
         if model.n_disturbances:
-            offset = a @ offset + bd @ d_c
             spread_d = np.abs(a) @ spread_d + np.abs(bd) @ d_r
-        else:
-            offset = a @ offset
         spread_gen = a @ spread_gen
         spread = np.sum(np.abs(spread_gen), axis=1) + spread_d
         nominal = phi @ start.center + offset
-        last = j == steps - 1
-        lo, hi = (t_lo, t_hi) if last else (x_lo, x_hi)
-        # lo + spread <= nominal + gamma u <= hi - spread
-        rows_ub.append(np.hstack([gamma, np.zeros((n, 1))]))
-        rhs_ub.append(hi - spread - nominal)
-        rows_ub.append(np.hstack([-gamma, np.zeros((n, 1))]))
-        rhs_ub.append(-(lo + spread - nominal))
-        if last:  # |x_k - t_c| <= s * t_r  (s minimised: the most central final state)
-            rows_ub.append(np.hstack([gamma, -t_r[:, None]]))
-            rhs_ub.append(t_c - nominal)
-            rows_ub.append(np.hstack([-gamma, -t_r[:, None]]))
-            rhs_ub.append(nominal - t_c)
+        lo, hi = (t_lo, t_hi) if j == steps - 1 else (x_lo, x_hi)
+        rows += [gamma, -gamma]  # lo + spread <= nominal + gamma u <= hi - spread
+        rhs += [hi - spread - nominal, -(lo + spread - nominal)]
     u_lo, u_hi = _shrink(system.inputs, margin)
+    return _Stacked(
+        np.vstack(rows),
+        np.concatenate(rhs),
+        np.tile(u_lo, steps),
+        np.tile(u_hi, steps),
+        (gamma, nominal),
+    )
+
+
+def _lti_lp(
+    system: System, start: Zonotope, steps: int, target: Box, margin: float
+) -> np.ndarray | None:
+    """Open-loop inputs (steps, m) driving every point of ``start`` (robustly, through its
+    generators and D) into ``target`` in ``steps`` steps, most central final state first."""
+    m = system.model.n_inputs
+    if steps == 0:
+        return np.zeros((0, m))
+    lp = _stacked(system, start, steps, target, margin)
+    t_lo, t_hi = _shrink(target, margin)
+    t_c, t_r = (t_lo + t_hi) / 2, np.maximum((t_hi - t_lo) / 2, 0.0)
+    gamma, nominal = lp.final
+    zeros = np.zeros((lp.g.shape[0], 1))
+    # |x_k - t_c| <= s * t_r with s minimised: the most central final state
+    a_ub = np.vstack(
+        [
+            np.hstack([lp.g, zeros]),
+            np.hstack([gamma, -t_r[:, None]]),
+            np.hstack([-gamma, -t_r[:, None]]),
+        ]
+    )
+    b_ub = np.concatenate([lp.h, t_c - nominal, nominal - t_c])
     bounds: list[tuple[float, float | None]] = [
-        (float(u_lo[i]), float(u_hi[i])) for _ in range(steps) for i in range(m)
+        (float(lo), float(hi)) for lo, hi in zip(lp.u_lo, lp.u_hi, strict=True)
     ]
     bounds.append((0.0, None))
     cost = np.zeros(steps * m + 1)
     cost[-1] = 1.0
-    result = linprog(
-        cost, A_ub=np.vstack(rows_ub), b_ub=np.concatenate(rhs_ub), bounds=bounds, method="highs"
-    )
+    result = linprog(cost, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs")
     if result.x is None:
         return None
     return np.asarray(result.x[:-1], dtype=np.float64).reshape(steps, m)
+
+
+def lti_impossible(system: System, x0: np.ndarray, steps: int, target: Box) -> bool:
+    """Certified proof that no input sequence takes ``x0`` into ``target`` in exactly
+    ``steps`` steps through X (LTI system), by a Farkas certificate re-checked in numpy.
+
+    ``G u <= h`` with ``lo <= u <= hi`` is infeasible iff some ``y >= 0`` has
+    ``min_{lo<=u<=hi} y'G u > y'h``. The certificate comes from an LP
+    (``max sum(w) - h'y``, ``w_i <= c_i lo_i``, ``w_i <= c_i hi_i``, ``c = G'y``,
+    ``sum(y) = 1``); only its numpy re-check counts. ``False`` means "not proven".
+    """
+    point = np.asarray(x0, dtype=np.float64)
+    if steps == 0:
+        return bool(np.any(point < target[0]) or np.any(point > target[1]))
+    lp = _stacked(system, Zonotope.point(point), steps, target, 0.0)
+    rows, cols = lp.g.shape
+    # variables [y (rows), w (cols)]; minimise -(sum w - h'y)
+    cost = np.concatenate([lp.h, -np.ones(cols)])
+    # w - diag(lo) G'y <= 0 and w - diag(hi) G'y <= 0
+    a_ub = np.vstack(
+        [
+            np.hstack([-(lp.g * lp.u_lo[None, :]).T, np.eye(cols)]),
+            np.hstack([-(lp.g * lp.u_hi[None, :]).T, np.eye(cols)]),
+        ]
+    )
+    a_eq = np.concatenate([np.ones(rows), np.zeros(cols)])[None, :]
+    bounds = [(0.0, None)] * rows + [(None, None)] * cols
+    result = linprog(
+        cost,
+        A_ub=a_ub,
+        b_ub=np.zeros(2 * cols),
+        A_eq=a_eq,
+        b_eq=[1.0],
+        bounds=bounds,
+        method="highs",
+    )
+    if result.x is None:
+        return False
+    y = np.maximum(np.asarray(result.x[:rows], dtype=np.float64), 0.0)
+    c = lp.g.T @ y
+    gap = float(np.sum(np.minimum(c * lp.u_lo, c * lp.u_hi)) - lp.h @ y)
+    scale = 1.0 + float(np.max(np.abs(lp.h), initial=0.0)) * float(np.sum(y))
+    return gap > 1e-9 * scale
 
 
 def _starts(initial: Zonotope, vertex_limit: int = 4) -> tuple[Zonotope, ...]:
