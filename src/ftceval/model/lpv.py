@@ -77,8 +77,17 @@ class MatrixFunction:
                     found |= entry.names
         return frozenset(found)
 
+    @cached_property
+    def constant(self) -> np.ndarray | None:
+        """The numeric matrix when no entry is an expression (evaluated once), else None."""
+        if any(isinstance(e, Expression) for row in self.entries for e in row):
+            return None
+        return np.array(self.entries, dtype=np.float64).reshape(self.shape)
+
     def evaluate(self, env: Mapping[str, np.ndarray | float], count: int) -> np.ndarray:
         """Values at ``count`` points (env arrays of length ``count`` or scalars): (count, r, c)."""
+        if self.constant is not None:
+            return np.repeat(self.constant[None], count, axis=0)
         rows, cols = self.shape
         out = np.empty((count, rows, cols))
         for i, row in enumerate(self.entries):
