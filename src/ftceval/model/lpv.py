@@ -321,21 +321,6 @@ class LPVModel:
                 out.append(self._sampled_enclosure(cell, state_box))
         return out
 
-    def forward_enclosure(
-        self,
-        state_box: tuple[np.ndarray, np.ndarray] | None,
-        cell: Mapping[str, tuple[float, float]],
-    ) -> tuple[IntervalMatrix, IntervalMatrix, IntervalMatrix]:
-        """Guaranteed enclosures of the discrete ``A, B, Bd`` for states in ``state_box`` and
-        parameters in ``cell`` (interval evaluation; discrete or Euler models only).
-
-        Raises:
-            EnclosureError: when an entry has no finite interval enclosure.
-            ModelError: for a ZOH-discretised model (no interval form).
-        """
-        a, b, bd = self._discrete_intervals(cell, state_box)
-        return tuple(IntervalMatrix(m.lo, m.hi) for m in (a, b, bd))  # type: ignore[return-value]
-
     @cached_property
     def _state_derivatives(
         self,

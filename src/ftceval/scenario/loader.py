@@ -6,7 +6,7 @@ Every problem of a file is reported at once, as ``file:line:column: field.path: 
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
@@ -563,13 +563,3 @@ def find_scenarios(paths: Iterable[str | FsPath]) -> list[FsPath]:
         else:
             raise FileNotFoundError(str(path))
     return found
-
-
-def as_mapping(scenario: Scenario) -> Mapping[str, Any]:
-    """A short summary of a scenario (for listings)."""
-    return {
-        "name": scenario.name,
-        "states": list(scenario.model.states),
-        "inputs": list(scenario.model.inputs),
-        "cases": [c.name for c in scenario.cases],
-    }
