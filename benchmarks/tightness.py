@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 
 from ftceval.scenario import load_scenario
-from ftceval.viability import System, assess_case, shortest_witness
+from ftceval.viability import assess_case, shortest_witness
+from ftceval.viability.evaluation import case_system
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -46,12 +47,7 @@ def tightness() -> dict[str, Any]:
     for fault in ("omega-0.2", "omega-0.01"):
         case = robot.case(fault)
         result = assess_case(robot, case)
-        system = System(
-            robot.model,
-            (robot.states.lower, robot.states.upper),
-            (case.inputs.lower, case.inputs.upper),
-            (robot.disturbances.lower, robot.disturbances.upper),
-        )
+        system = case_system(robot, case)
         best = shortest_witness(
             [system],
             case.initial.zonotope(),

@@ -52,7 +52,9 @@ def _reference_input(scenario: Scenario, q: np.ndarray) -> np.ndarray:
     weighted states."""
     x_r = scenario.reference
     d = (scenario.disturbances.lower + scenario.disturbances.upper) / 2
-    a, b, bd = (m[0] for m in scenario.model.discrete_matrices(_grid_point(scenario), x_r[None, :]))
+    a, b, bd = (
+        m[0] for m in scenario.model.discrete_matrices(replay_parameters(scenario), x_r[None, :])
+    )
     weights = np.sqrt(np.maximum(q, 0)) + 1e-9
     rhs = (np.eye(len(x_r)) - a) @ x_r - bd @ d
     v, *_ = np.linalg.lstsq(weights[:, None] * b, weights * rhs, rcond=None)
@@ -88,7 +90,7 @@ def _linearise(
     return a, b_pts, w
 
 
-def _grid_point(scenario: Scenario) -> dict[str, float]:
+def replay_parameters(scenario: Scenario) -> dict[str, float]:
     """Exogenous parameters in the replay: the middle of each range (documented)."""
     return {p.name: (p.lower + p.upper) / 2 for p in scenario.model.parameters}
 
@@ -113,7 +115,7 @@ def replay_case(
     r = np.array(spec.R if spec.R is not None else np.full(m, 1e-2), dtype=float)
     settings = MPCSettings(horizon=spec.horizon, q=q, r=r)
     steps = round(spec.duration / ts) if spec.duration else 4 * max(scenario.max_steps, 5)
-    params = parameters if parameters is not None else _grid_point(scenario)
+    params = parameters if parameters is not None else replay_parameters(scenario)
     onset, end = case.window if case.window is not None else (0.0, steps * ts)
     if case.strategy == "none" or case.phase == "after":
         # healthy, or the fault has cleared: the run starts where the analysis does

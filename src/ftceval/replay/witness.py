@@ -12,9 +12,10 @@ from __future__ import annotations
 from dataclasses import replace
 
 from ..scenario import Case, Scenario
-from ..viability import CaseResult, System, Witness, combine, verify
+from ..viability import CaseResult, Witness, combine, verify
+from ..viability.evaluation import case_system
 from ..viability.steps import LowerBound
-from .closed_loop import _grid_point, replay_case
+from .closed_loop import replay_case, replay_parameters
 
 
 def replay_witness(scenario: Scenario, case: Case) -> Witness | None:
@@ -23,13 +24,10 @@ def replay_witness(scenario: Scenario, case: Case) -> Witness | None:
     if run.window[0] > 0.0 or run.steps_after_onset is None:
         return None
     steps = run.steps_after_onset
-    params = _grid_point(scenario)
-    system = System(
-        scenario.model,
-        (scenario.states.lower, scenario.states.upper),
-        (case.inputs.lower, case.inputs.upper),
-        (scenario.disturbances.lower, scenario.disturbances.upper),
-        tuple({k: (v, v)} for k, v in params.items()),
+    params = replay_parameters(scenario)
+    # one degenerate cell holding every parameter at the value the replay used
+    system = case_system(
+        scenario, case, ({k: (v, v) for k, v in params.items()},) if params else ()
     )
     inputs = run.inputs[:steps]
     target = (scenario.target.lower, scenario.target.upper)

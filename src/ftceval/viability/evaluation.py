@@ -203,17 +203,19 @@ def _frozen_systems(scenario: Scenario, case: Case) -> list[System]:
     model = scenario.model
     grid = model.parameter_grid()
     if not grid:
-        return [_system(scenario, case, ())]
+        return [case_system(scenario, case, ())]
     count = model.grid_size()
     return [
-        _system(scenario, case, ({k: (float(v[i]), float(v[i])) for k, v in grid.items()},))
+        case_system(scenario, case, ({k: (float(v[i]), float(v[i])) for k, v in grid.items()},))
         for i in range(count)
     ]
 
 
-def _system(
-    scenario: Scenario, case: Case, cells: tuple[dict[str, tuple[float, float]], ...]
+def case_system(
+    scenario: Scenario, case: Case, cells: tuple[dict[str, tuple[float, float]], ...] = ()
 ) -> System:
+    """The :class:`System` of one case: the scenario's X and D, the case's input bounds,
+    scheduled over ``cells`` (a frozen grid point is one degenerate cell)."""
     return System(
         scenario.model,
         (scenario.states.lower, scenario.states.upper),
@@ -324,7 +326,7 @@ def assess_case(
     model = scenario.model
     if scenario.analysis.semantics == "frozen" and model.parameters:
         return _assess_frozen(scenario, case, chosen, began)
-    system = _system(scenario, case, _varying_cells(scenario))
+    system = case_system(scenario, case, _varying_cells(scenario))
     names = ", ".join(model.parameter_names)
     every_rho = f", for every admissible {names} sequence" if model.parameters else ""
     kernel, achievable, capture, verdict, proof, notes = _verdict(
@@ -366,7 +368,7 @@ def case_sets(
     if grid_point is not None and model.parameters:
         system = _frozen_systems(scenario, case)[grid_point]
     else:
-        system = _system(scenario, case, _varying_cells(scenario))
+        system = case_system(scenario, case, _varying_cells(scenario))
     operator = backward_operator(system, settings)
     kernel = viability_kernel(operator)
     count = case.max_steps if steps is None else steps
