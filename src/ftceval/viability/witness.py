@@ -259,13 +259,15 @@ def lti_witness(
 ) -> Witness | None:
     """A checked LTI witness for exactly ``steps`` steps, or ``None``."""
     starts = _starts(initial)
-    sequences = []
+    sequences, checks = [], []
     for start in starts:
         inputs = _lti_lp(system, start, steps, target, margin)
-        if inputs is None or verify(system, start, inputs, target) is None:
+        check = None if inputs is None else verify(system, start, inputs, target)
+        if inputs is None or check is None:
             return None
         sequences.append(inputs)
-    check = verify(system, starts[0], sequences[0], target) or ""
+        checks.append(check)
+    check = checks[0]
     method = "LP per vertex of the initial box" if len(starts) > 1 else "LP"
     return Witness(
         steps,
