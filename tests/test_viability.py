@@ -82,14 +82,20 @@ def lti_problems(draw: st.DrawFn):  # type: ignore[no-untyped-def]
     return a, b, x0
 
 
-def _system(a, b, x_half=5.0, u_half=1.0):  # type: ignore[no-untyped-def]
-    n, m = b.shape
+def _lti(a, b, x_box, u_box):  # type: ignore[no-untyped-def]
+    """A disturbance-free LTI System with state box ``x_box`` and input box ``u_box``."""
     model = LPVModel.from_matrices(a, b)
-    return System(
-        model,
+    boxes = [tuple(np.asarray(v, dtype=float) for v in box) for box in (x_box, u_box)]
+    return System(model, boxes[0], boxes[1], (np.zeros(0), np.zeros(0)))
+
+
+def _system(a, b, x_half=5.0, u_half=1.0):  # type: ignore[no-untyped-def]
+    n, m = np.atleast_2d(b).shape
+    return _lti(
+        a,
+        b,
         (-x_half * np.ones(n), x_half * np.ones(n)),
         (-u_half * np.ones(m), u_half * np.ones(m)),
-        (np.zeros(0), np.zeros(0)),
     )
 
 
@@ -157,12 +163,7 @@ def test_states_that_reach_an_equilibrium_lie_in_the_kernel(problem) -> None:  #
 
 def test_scalar_system_matches_the_closed_form() -> None:
     # x+ = 0.9 x + u, u in [0, 1], from 0 into [5, 5.2]: after k steps at most (1-0.9^k)/0.1
-    system = System(
-        LPVModel.from_matrices([[0.9]], [[1.0]]),
-        (np.array([-10.0]), np.array([10.0])),
-        (np.array([0.0]), np.array([1.0])),
-        (np.zeros(0), np.zeros(0)),
-    )
+    system = _lti([[0.9]], [[1.0]], ([-10.0], [10.0]), ([0.0], [1.0]))
     closed_form = int(np.ceil(np.log(1 - 5.0 * 0.1) / np.log(0.9)))
     target = (np.array([5.0]), np.array([5.2]))
     basins = capture_basins(
@@ -178,13 +179,8 @@ def test_scalar_system_matches_the_closed_form() -> None:
 
 
 def test_empty_kernel_is_proven() -> None:
-    # x+ = 2 x + 1 with u in [0, 0]... unstable and pushed out: nothing stays in [-1, 1]
-    system = System(
-        LPVModel.from_matrices([[2.0]], [[1.0]]),
-        (np.array([-1.0]), np.array([1.0])),
-        (np.array([5.0]), np.array([6.0])),
-        (np.zeros(0), np.zeros(0)),
-    )
+    # x+ = 2 x + u with u in [5, 6]: every state is pushed out of [-1, 1] within a few steps
+    system = _lti([[2.0]], [[1.0]], ([-1.0], [1.0]), ([5.0], [6.0]))
     result = viability_kernel(backward_operator(system, SETTINGS))
     assert result.empty and result.stop == "empty"
 
