@@ -323,3 +323,29 @@ def test_quasi_lpv_with_a_parameter_contains_pre_images_between_grid_points(seed
             continue
         basin = basins.basins[k]
         assert basin is not None and basin.membership(x).status != "outside"
+
+
+def test_mean_value_enclosure_is_what_lets_the_robot_box_witness_fit_the_target() -> None:
+    """The claim behind the robot's tolerant verdict, measured: propagating E0 under the
+    5-step witness with the mean-value form ends inside the 0.05 target, boxing B(x) u with
+    interval matrices does not (radii about 0.033 vs 0.108)."""
+    from ftceval.sets import IntervalMatrix
+    from ftceval.viability.evaluation import case_system
+    from ftceval.viability.witness import nonlinear_witness
+
+    s = load_scenario(ROOT / "scenarios" / "robot" / "omega-faults.yaml")
+    case = s.case("omega-0.2")
+    target = (s.target.lower, s.target.upper)
+    d = (s.disturbances.lower, s.disturbances.upper)
+    witness = nonlinear_witness(case_system(s, case), case.initial.zonotope(), 5, target, 1e-6)
+    assert witness is not None
+    mean_value = boxed = case.initial.zonotope()
+    for u in witness.sequences[0]:
+        mean_value = s.model.step_enclosure(mean_value, u, d, {}).reduce(20)
+        a, b, bd = s.model._discrete_intervals({}, boxed.interval_hull())
+        boxed = (
+            (IntervalMatrix(a.lo, a.hi) @ boxed)
+            + (IntervalMatrix(b.lo, b.hi) @ Zonotope.point(u))
+            + (IntervalMatrix(bd.lo, bd.hi) @ Zonotope.point(d[0]))
+        ).reduce(20)
+    assert np.all(mean_value.radius()[:2] < 0.05) and np.all(boxed.radius()[:2] > 0.05)
