@@ -139,14 +139,13 @@ def assess(
     Exit codes: 0 every file valid and every `expect` met; 1 an expectation failed (or a
     --fail-on verdict appeared); 2 invalid input or usage.
     """
-    import json
     import os
     import sys
 
     from rich.console import Console
 
     from .assess import assess_paths
-    from .report import render_table, to_document, to_junit, to_markdown
+    from .report import render_table, to_document, to_json, to_junit, to_markdown
 
     if output_format not in FORMATS:
         raise _fail_usage(f"--format must be one of {', '.join(FORMATS)}")
@@ -173,7 +172,7 @@ def assess(
         raise _fail_usage("no scenario files found")
     failing = frozenset(fail_on or [])
     if output_format == "json":
-        text = json.dumps(to_document(outcomes), indent=2) + "\n"
+        text = to_json(to_document(outcomes))
     elif output_format == "junit":
         text = to_junit(outcomes, failing)
     elif output_format == "markdown":
@@ -227,68 +226,42 @@ def replay(
             help="Seconds until the MPC knows the faulty bounds (default: mpc.detection_delay).",
         ),
     ] = None,
+    start: Annotated[
+        str,
+        typer.Option(
+            "--start",
+            help="timeline (healthy run, fault window, recovery) or analysis (from E0).",
+        ),
+    ] = "timeline",
 ) -> None:
     """Simulate the closed loop under the linearised MPC (OSQP), healthy run and faults.
 
-    Reports, per run, the step at which the target is entered after the fault onset, the
-    closed-loop cost J and the check J_f <= (1 + alpha) J_0, and the solver statistics.
+    Reports, per run, the step at which the target is entered after the capture clock starts
+    (fault onset, or its end for phase: after), the closed-loop cost J and the check
+    J_f <= (1 + alpha) J_0, state-constraint violations, divergence, and the solver
+    statistics. Stdout carries only the report (JSON is strict: no NaN).
     """
-    import json
-
-    import numpy as np
+    from rich.console import Console
 
     from .replay import replay_scenario
+    from .report import render_replay_table, replay_document, to_json
 
     if output_format not in ("table", "json"):
         raise _fail_usage("--format must be table or json")
+    if start not in ("timeline", "analysis"):
+        raise _fail_usage("--start must be timeline or analysis")
     scenario = _load_or_exit(scenario_file)
     try:
-        results = replay_scenario(scenario, fault, detection_delay)
+        results = replay_scenario(
+            scenario, fault, detection_delay, "analysis" if start == "analysis" else "timeline"
+        )
     except KeyError as error:
         raise _fail_usage(str(error.args[0])) from None
-    rows = []
-    for r in results:
-        case = scenario.case(r.case)
-        rows.append(
-            {
-                "case": r.case,
-                "entered_target_step": r.entered_target_step,
-                "steps_after_onset": r.steps_after_onset,
-                "max_steps": case.max_steps,
-                "cost": round(r.cost, 6),
-                "healthy_cost": None if r.healthy_cost is None else round(r.healthy_cost, 6),
-                "cost_admissible": r.cost_admissible,
-                "solver": {
-                    "statuses": r.statuses,
-                    "unsolved_steps": list(r.unsolved_steps),
-                    "iterations_median": float(np.median(r.iterations)),
-                    "solve_time_median_s": float(np.median(r.solve_times)),
-                    "solve_time_max_s": float(np.max(r.solve_times)),
-                },
-                "final_state": [round(float(v), 6) for v in r.states[-1]],
-                "warnings": list(r.warnings),
-            }
-        )
+    document = replay_document(scenario, results)
     if output_format == "json":
-        typer.echo(json.dumps({"scenario": scenario.name, "runs": rows}, indent=2))
+        typer.echo(to_json(document), nl=False)
     else:
-        from rich.console import Console
-        from rich.table import Table
-
-        table = Table(title=f"{scenario.name}: closed-loop replay")
-        for column in ("case", "target entered", "steps / max", "J", "J_f <= (1+a) J_0", "OSQP"):
-            table.add_column(column)
-        for row in rows:
-            steps = "-" if row["steps_after_onset"] is None else str(row["steps_after_onset"])
-            table.add_row(
-                str(row["case"]),
-                "-" if row["entered_target_step"] is None else f"step {row['entered_target_step']}",
-                f"{steps} / {row['max_steps']}",
-                f"{row['cost']:.4g}",
-                {None: "-", True: "yes", False: "no"}[row["cost_admissible"]],
-                ", ".join(f"{k}: {v}" for k, v in row["solver"]["statuses"].items()),
-            )
-        Console().print(table)
+        render_replay_table(document, Console())
     if plot_file:
         from .plot import plot_replay, save
 

@@ -6,12 +6,31 @@ the bounds it believes (healthy, or the case's faulty ones from the fault onset 
 optional detection delay); the plant saturates the command at the actual bounds (the faulty
 ones inside the window). Accommodation, reconfiguration (``v = 0``) and loss of effectiveness
 (``v`` = factor x command) are all bounds on ``v``.
+
+Two replays of a case (``start``):
+
+- ``"timeline"`` (default): the whole story, as the paper's Figs. 4-5 and 8-9 — healthy
+  operation from the scenario's initial state, the fault striking at its window's start
+  (from ``t = 0`` for a permanent fault), the strategy while it lasts, the window's end and
+  the recovery. Every run of a scenario has the same length, so ``J_0`` and ``J_f`` sum over
+  the same horizon.
+- ``"analysis"``: the capture analysis' own setting — from the case's initial state, with
+  a ``phase: after`` fault already cleared (``t = 0`` is when it left the state at ``E0``).
+  This is the replay :mod:`.witness` checks.
+
+The *capture clock* starts where the analysis does: at the fault onset, or at the window's
+end for ``phase: after``; the deadline is the clock plus ``max_steps`` samples. A run whose
+state becomes non-finite or leaves the state box by more than :data:`DIVERGENCE_FACTOR` box
+widths is stopped there (``status = "diverged"``, no cost). numpy floating-point warnings and
+anything the solver prints are captured into :attr:`ReplayResult.warnings`.
 """
 
 from __future__ import annotations
 
+import warnings as pywarnings
 from collections import Counter
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -19,30 +38,58 @@ from ..model import LPVModel
 from ..scenario import Case, Scenario
 from .mpc import LinearMPC, MPCSettings, StepSolution
 
+ReplayStart = Literal["timeline", "analysis"]
+RunStatus = Literal["completed", "diverged"]
+DIVERGENCE_FACTOR = 10.0
+
+
+@dataclass(frozen=True)
+class ConstraintViolation:
+    """State ``index`` outside its constraint at the sample indices ``steps``; ``worst`` is
+    the farthest value, ``bound`` the bound it crossed."""
+
+    index: int
+    steps: tuple[int, ...]
+    worst: float
+    bound: float
+
 
 @dataclass(frozen=True)
 class ReplayResult:
+    """One closed-loop run. ``window``: when the plant has the faulty bounds (``None``: never
+    in this run); ``clock``: when the capture clock starts; ``cost``: ``None`` when the run
+    diverged."""
+
     case: str
+    start: ReplayStart
     times: np.ndarray  # (K+1,)
     states: np.ndarray  # (K+1, n)
     inputs: np.ndarray  # (K, m) effective inputs applied to the plant
     stage_costs: np.ndarray  # (K,)
-    window: tuple[float, float]
-    entered_target_step: int | None  # first step at or after the fault onset in the target
-    steps_after_onset: int | None
-    cost: float
+    window: tuple[float, float] | None
+    clock: float
+    deadline: float
+    status: RunStatus
+    diverged_step: int | None
+    entered_target_step: int | None  # first step at or after the clock start in the target
+    steps_after_onset: int | None  # counted from the clock start
+    cost: float | None
     healthy_cost: float | None
     alpha: float
     statuses: dict[str, int]
     unsolved_steps: tuple[int, ...]
     iterations: np.ndarray
     solve_times: np.ndarray
+    violations: tuple[ConstraintViolation, ...] = ()
     warnings: tuple[str, ...] = field(default=())
 
     @property
     def cost_admissible(self) -> bool | None:
-        """``J_f <= (1 + alpha) J_0`` (paper, Section 4.2 remark)."""
-        if self.healthy_cost is None:
+        """``J_f <= (1 + alpha) J_0`` (paper, Section 4.2 remark); a diverged run's cost is
+        unbounded, so not admissible; ``None`` without a finite ``J_0``."""
+        if self.status == "diverged":
+            return False
+        if self.healthy_cost is None or self.cost is None:
             return None
         return bool(self.cost <= (1 + self.alpha) * self.healthy_cost)
 
@@ -95,17 +142,84 @@ def replay_parameters(scenario: Scenario) -> dict[str, float]:
     return {p.name: (p.lower + p.upper) / 2 for p in scenario.model.parameters}
 
 
+def replay_steps(scenario: Scenario, start: ReplayStart = "timeline") -> int:
+    """Samples per run: ``mpc.duration`` (default 4 x max_steps); in the timeline, long enough
+    for every window to end and ``4 max_steps`` samples of recovery after it."""
+    spec, ts = scenario.mpc, scenario.model.sample_time
+    steps = round(spec.duration / ts) if spec.duration else 4 * max(scenario.max_steps, 5)
+    if start == "analysis":
+        return steps
+    ends = [c.window[1] for c in scenario.cases if c.window is not None]
+    recovery = 4 * max(max(c.max_steps for c in scenario.cases), 5)
+    return max([steps] + [int(np.ceil(e / ts - 1e-9)) + recovery for e in ends])
+
+
+def _schedule(
+    case: Case, start: ReplayStart, horizon: float
+) -> tuple[tuple[float, float] | None, float]:
+    """``(window, clock)`` of a run lasting ``horizon`` seconds (module docstring)."""
+    if case.strategy == "none":
+        return None, 0.0
+    if start == "analysis" and case.phase == "after":
+        return None, 0.0  # the fault has cleared: the run starts where the analysis does
+    window = case.window if case.window is not None else (0.0, horizon)
+    return window, window[1] if case.phase == "after" else window[0]
+
+
+def _far_out(x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
+    """Non-finite, or outside the state box widened by ``DIVERGENCE_FACTOR`` widths."""
+    width = np.maximum(upper - lower, 1e-12)
+    return not (
+        np.all(np.isfinite(x))
+        and np.all(x >= lower - DIVERGENCE_FACTOR * width)
+        and np.all(x <= upper + DIVERGENCE_FACTOR * width)
+    )
+
+
+def state_violations(
+    states: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> tuple[ConstraintViolation, ...]:
+    """Every state coordinate that leaves ``[lower, upper]`` somewhere along ``states``."""
+    found = []
+    for i in range(states.shape[1]):
+        column = states[:, i]
+        below, above = column < lower[i], column > upper[i]
+        steps = np.flatnonzero(below | above)
+        if steps.size == 0:
+            continue
+        excess = np.maximum(lower[i] - column, column - upper[i])
+        k = int(np.argmax(excess))
+        bound = lower[i] if below[k] else upper[i]
+        found.append(ConstraintViolation(i, tuple(int(j) for j in steps), float(column[k]), bound))
+    return tuple(found)
+
+
+def _summarise(caught: list[pywarnings.WarningMessage], printed: list[str]) -> list[str]:
+    """Captured numpy warnings and solver prints, one line each with a count."""
+    lines = Counter(f"{w.category.__name__}: {w.message}" for w in caught)
+    lines.update(
+        f"OSQP printed (captured, not shown): {line.strip()}"
+        for text in printed
+        for line in text.splitlines()
+        if line.strip()
+    )
+    return [f"{text} (x{count})" if count > 1 else text for text, count in lines.items()]
+
+
 def replay_case(
     scenario: Scenario,
     case: Case,
     detection_delay: float | None = None,
     parameters: dict[str, float] | None = None,
     healthy_cost: float | None = None,
+    start: ReplayStart = "timeline",
+    steps: int | None = None,
 ) -> ReplayResult:
-    """Simulate ``case`` in closed loop for ``mpc.duration`` seconds (default 4 x max_steps
-    samples). ``detection_delay`` (default: the scenario's ``mpc.detection_delay``) is the
-    time between the fault onset and the MPC planning with the faulty bounds; meanwhile the
-    plant saturates commands planned with the healthy ones. Deterministic."""
+    """Simulate ``case`` in closed loop for ``steps`` samples (default :func:`replay_steps`),
+    from ``start`` (module docstring). ``detection_delay`` (default: the scenario's
+    ``mpc.detection_delay``) is the time between the fault onset and the MPC planning with
+    the faulty bounds; meanwhile the plant saturates commands planned with the healthy ones.
+    Deterministic."""
     delay = scenario.mpc.detection_delay if detection_delay is None else detection_delay
     model = scenario.model
     ts = model.sample_time
@@ -114,96 +228,125 @@ def replay_case(
     q = np.array(spec.Q if spec.Q is not None else np.ones(n), dtype=float)
     r = np.array(spec.R if spec.R is not None else np.full(m, 1e-2), dtype=float)
     settings = MPCSettings(horizon=spec.horizon, q=q, r=r)
-    steps = round(spec.duration / ts) if spec.duration else 4 * max(scenario.max_steps, 5)
+    steps = replay_steps(scenario, start) if steps is None else steps
     params = parameters if parameters is not None else replay_parameters(scenario)
-    onset, end = case.window if case.window is not None else (0.0, steps * ts)
-    if case.strategy == "none" or case.phase == "after":
-        # healthy, or the fault has cleared: the run starts where the analysis does
-        onset = end = 0.0
+    window, clock = _schedule(case, start, steps * ts)
+    onset, end = window if window is not None else (0.0, 0.0)
     healthy = (scenario.inputs.lower, scenario.inputs.upper)
     faulty = (case.fault_inputs.lower, case.fault_inputs.upper)
+    box = (scenario.states.lower, scenario.states.upper)
     d = (scenario.disturbances.lower + scenario.disturbances.upper) / 2
     x_ref = scenario.reference
     v_ref = _reference_input(scenario, q)
     mpc = LinearMPC(n, m, settings)
-    x = case.initial.center.copy()
+    x = (scenario.initial if start == "timeline" else case.initial).center.copy()
     states, inputs, costs, unsolved = [x.copy()], [], [], []
     statuses: Counter[str] = Counter()
-    iterations, times = [], []
+    iterations, times, printed = [], [], []
     plan: StepSolution | None = None
-    warnings = []
-    for k in range(steps):
-        t = k * ts
-        in_window = onset <= t < end
-        known = onset + delay <= t < end
-        v_lo, v_hi = faulty if known else healthy
-        if plan is not None:
-            path = np.vstack([x, plan.states[:-1]])
-            nominal = np.vstack([plan.inputs[1:], plan.inputs[-1:]])
-        else:
-            path, nominal = np.tile(x, (spec.horizon, 1)), np.tile(v_ref, (spec.horizon, 1))
-        a, b, w = _linearise(model, path, nominal, d, params)
-        solution = mpc.solve(
-            x, a, b, w, x_ref, v_ref, (scenario.states.lower, scenario.states.upper, v_lo, v_hi)
-        )
-        statuses[solution.status] += 1
-        iterations.append(solution.iterations)
-        times.append(solution.solve_time)
-        if solution.status in ("solved", "solved inaccurate") and np.all(
-            np.isfinite(solution.inputs)
-        ):
-            plan = solution
-            command = solution.inputs[0]
-        else:
-            unsolved.append(k)
-            command = plan.inputs[1] if plan is not None and len(plan.inputs) > 1 else v_ref
-            plan = None
-        act_lo, act_hi = faulty if in_window else healthy
-        applied = np.clip(command, act_lo, act_hi)
-        cost = float((x - x_ref) @ (q * (x - x_ref)) + (applied - v_ref) @ (r * (applied - v_ref)))
-        x = model.step(x, applied, d, params)
-        states.append(x.copy())
-        inputs.append(applied)
-        costs.append(cost)
+    diverged: int | None = None
+    with pywarnings.catch_warnings(record=True) as caught:
+        pywarnings.simplefilter("always")
+        for k in range(steps):
+            t = k * ts
+            in_window = onset <= t < end
+            known = onset + delay <= t < end
+            v_lo, v_hi = faulty if known else healthy
+            if plan is not None:
+                path = np.vstack([x, plan.states[:-1]])
+                nominal = np.vstack([plan.inputs[1:], plan.inputs[-1:]])
+            else:
+                path = np.tile(x, (spec.horizon, 1))
+                nominal = np.tile(v_ref, (spec.horizon, 1))
+            a, b, w = _linearise(model, path, nominal, d, params)
+            solution = mpc.solve(x, a, b, w, x_ref, v_ref, (*box, v_lo, v_hi))
+            statuses[solution.status] += 1
+            iterations.append(solution.iterations)
+            times.append(solution.solve_time)
+            if solution.messages:
+                printed.append(solution.messages)
+            if solution.status in ("solved", "solved inaccurate") and np.all(
+                np.isfinite(solution.inputs)
+            ):
+                plan = solution
+                command = solution.inputs[0]
+            else:
+                unsolved.append(k)
+                command = plan.inputs[1] if plan is not None and len(plan.inputs) > 1 else v_ref
+                plan = None
+            act_lo, act_hi = faulty if in_window else healthy
+            applied = np.clip(command, act_lo, act_hi)
+            e, du = x - x_ref, applied - v_ref
+            x = model.step(x, applied, d, params)
+            if not np.all(np.isfinite(x)):
+                diverged = k + 1
+                break
+            states.append(x.copy())
+            inputs.append(applied)
+            costs.append(float(e @ (q * e) + du @ (r * du)))
+            if _far_out(x, *box):
+                diverged = k + 1
+                break
+    warnings = _summarise(caught, printed)
     states_arr = np.array(states)
+    done = len(inputs)
     inside = np.all(
         (states_arr >= scenario.target.lower) & (states_arr <= scenario.target.upper), axis=1
     )
-    first_step = int(np.ceil(min(onset, steps * ts) / ts))
-    entered = next((k for k in range(first_step, steps + 1) if inside[k]), None)
+    first_step = int(np.ceil(min(clock, steps * ts) / ts - 1e-9))
+    entered = next((k for k in range(first_step, done + 1) if inside[k]), None)
     if unsolved:
         warnings.append(f"OSQP did not solve {len(unsolved)} step(s): {unsolved[:5]}")
+    if diverged is not None:
+        warnings.append(
+            f"diverged at step {diverged} (t = {diverged * ts:g}): the state became "
+            f"non-finite or left the state box by more than {DIVERGENCE_FACTOR:g} widths; "
+            f"the run stops there and has no cost"
+        )
     return ReplayResult(
         case=case.name,
-        times=np.arange(steps + 1) * ts,
+        start=start,
+        times=np.arange(done + 1) * ts,
         states=states_arr,
-        inputs=np.array(inputs).reshape(steps, m),
+        inputs=np.array(inputs).reshape(done, m),
         stage_costs=np.array(costs),
-        window=(onset, end),
+        window=window,
+        clock=clock,
+        deadline=clock + case.max_steps * ts,
+        status="completed" if diverged is None else "diverged",
+        diverged_step=diverged,
         entered_target_step=entered,
         steps_after_onset=None if entered is None else entered - first_step,
-        cost=float(np.sum(costs)),
+        cost=None if diverged is not None else float(np.sum(costs)),
         healthy_cost=healthy_cost,
         alpha=scenario.alpha,
         statuses=dict(statuses),
         unsolved_steps=tuple(unsolved),
         iterations=np.array(iterations),
         solve_times=np.array(times),
+        violations=state_violations(states_arr, *box),
         warnings=tuple(warnings),
     )
 
 
 def replay_scenario(
-    scenario: Scenario, fault: str | None = None, detection_delay: float | None = None
+    scenario: Scenario,
+    fault: str | None = None,
+    detection_delay: float | None = None,
+    start: ReplayStart = "timeline",
 ) -> list[ReplayResult]:
-    """The healthy run, then each fault (or only ``fault``), with ``J_0`` from the healthy
-    run for the cost check."""
-    healthy = replay_case(scenario, scenario.cases[0])
+    """The healthy run, then each fault (or only ``fault``), all of the same length, with
+    ``J_0`` from the healthy run for the cost check (``None`` if it diverged)."""
+    steps = replay_steps(scenario, start)
+    healthy = replay_case(scenario, scenario.cases[0], start=start, steps=steps)
     chosen = [c for c in scenario.cases[1:] if fault is None or c.name == fault]
     if fault is not None and not chosen and fault != "healthy":
         raise KeyError(f"no fault {fault!r} in {scenario.name}")
     results = [healthy] if fault in (None, "healthy") else []
     results += [
-        replay_case(scenario, c, detection_delay, healthy_cost=healthy.cost) for c in chosen
+        replay_case(
+            scenario, c, detection_delay, healthy_cost=healthy.cost, start=start, steps=steps
+        )
+        for c in chosen
     ]
     return results

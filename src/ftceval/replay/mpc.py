@@ -9,11 +9,19 @@ quadratically, so the QP stays feasible. The QP is set up once; every step only 
 values (same sparsity) and warm-starts. A step that OSQP does not solve is reported and its
 input is not used (the previous plan's next input, or the input reference, is applied).
 Because the state bounds are soft, the QP is infeasible only when input bounds cross, which
-is reported as such before OSQP sees it.
+is reported as such before OSQP sees it. Likewise non-finite data (a diverging plant) is
+reported without calling OSQP, whose data validation would otherwise print to the C-level
+stdout; whatever OSQP still prints is captured (:func:`captured_c_stdout`) and returned in
+:attr:`StepSolution.messages`, so stdout carries only the report.
 """
 
 from __future__ import annotations
 
+import os
+import sys
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,6 +47,42 @@ class StepSolution:
     status: str
     iterations: int
     solve_time: float
+    messages: str = ""  # what the solver printed on the C-level stdout (normally nothing)
+
+
+def _flush_c_stdio() -> None:
+    import ctypes
+
+    ctypes.CDLL(None).fflush(None)
+
+
+@contextmanager
+def captured_c_stdout() -> Iterator[list[str]]:
+    """Redirect file descriptor 1 into a temporary file for the duration of the block (C
+    libraries print there, bypassing ``sys.stdout``); the yielded list receives the text.
+    Python's and C's stdio buffers are flushed on both sides so that nothing written before
+    the block is swallowed and nothing printed inside leaks out later."""
+    sys.stdout.flush()
+    _flush_c_stdio()
+    saved = os.dup(1)
+    captured: list[str] = []
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 1)
+        try:
+            yield captured
+        finally:
+            _flush_c_stdio()
+            os.dup2(saved, 1)
+            os.close(saved)
+            sink.seek(0)
+            text = sink.read().decode(errors="replace")
+            if text:
+                captured.append(text)
+
+
+def _refused(big_n: int, n: int, m: int, status: str) -> StepSolution:
+    """A step OSQP is not asked to solve (its ``update`` would refuse the data)."""
+    return StepSolution(np.full((big_n, m), np.nan), np.full((big_n, n), np.nan), status, 0, 0.0)
 
 
 _PROBE = 1e9  # marks the dynamics entries in the constraint matrix's CSC data
@@ -131,12 +175,8 @@ class LinearMPC:
         x_lo, x_hi, v_lo, v_hi = bounds
         if np.any(v_lo > v_hi) or np.any(x_lo > x_hi):
             # OSQP would refuse the update and silently keep the previous data
-            return StepSolution(
-                np.full((big_n, m), np.nan),
-                np.full((big_n, n), np.nan),
-                "primal infeasible (input or state lower bound above upper bound)",
-                0,
-                0.0,
+            return _refused(
+                big_n, n, m, "primal infeasible (input or state lower bound above upper bound)"
             )
         data = self._data.copy()
         data[self._dynamics_at] = self._dynamics_values(a, b)[self._dynamics_index]
@@ -167,8 +207,12 @@ class LinearMPC:
                 np.full(self.ns, SLACK_WEIGHT),
             ]
         )
-        self.solver.update(q=q, l=lower, u=upper, Ax=data)
-        result = self.solver.solve(raise_error=False)
+        if not all(np.isfinite(v).all() for v in (data, rhs, q)):
+            # a diverging plant: OSQP's data validation would print and keep the old data
+            return _refused(big_n, n, m, "invalid data (non-finite state or model values)")
+        with captured_c_stdout() as printed:
+            self.solver.update(q=q, l=lower, u=upper, Ax=data)
+            result = self.solver.solve(raise_error=False)
         size = self.nx + self.nu + self.ns
         x = np.asarray(result.x) if result.x is not None else np.full(size, np.nan)
         return StepSolution(
@@ -177,4 +221,5 @@ class LinearMPC:
             status=str(result.info.status),
             iterations=int(result.info.iter),
             solve_time=float(result.info.solve_time),
+            messages="".join(printed),
         )

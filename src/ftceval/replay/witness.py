@@ -20,8 +20,8 @@ from .closed_loop import replay_case, replay_parameters
 
 def replay_witness(scenario: Scenario, case: Case) -> Witness | None:
     """The replay's inputs as a checked witness, or ``None``."""
-    run = replay_case(scenario, case)
-    if run.window[0] > 0.0 or run.steps_after_onset is None:
+    run = replay_case(scenario, case, start="analysis")
+    if run.clock > 0.0 or run.steps_after_onset is None:
         return None
     steps = run.steps_after_onset
     params = replay_parameters(scenario)

@@ -1,20 +1,125 @@
-"""The JSON document of ``ftceval assess --format json`` (shape documented in the README)."""
+"""The JSON document of ``ftceval assess --format json`` (shape documented in the README).
+
+``capture_steps`` of a case (and of each frozen grid point)::
+
+    {"lower_bound": 6, "upper_bound": null,          # as before: first k whose basin may
+                                                     # contain the start, shortest witness
+     "proven_lower_bound": 6,                        # always the proven bound, or null
+     "lower_bound_kind": "basin",                    # see below
+     "never": false,                                 # proven: no k at all
+     "scanned": 6}                                   # last k examined (null: none)
+
+``lower_bound_kind``:
+
+- ``"basin"``: ``C_lower`` may contain the start; every smaller ``k`` is ruled out.
+- ``"scan_exhausted"``: every basin up to ``scanned`` (the cap ``max_capture_steps``) is ruled
+  out, so ``proven_lower_bound = scanned + 1``; ``lower_bound`` stays ``null``. Tables print
+  ``>scanned``.
+- ``"never"``: the kernel is empty, or a basin is proven empty (in the ``every_step`` mode
+  every later basin is then empty too): no number of steps suffices. Tables print ``never``.
+- ``"not_computed"``: no basin was scanned (the reference lies outside the kernel, or a
+  frozen grid point whose kernel is empty); ``proven_lower_bound`` is ``null``. Tables print
+  ``-``.
+
+A frozen case aggregates its grid points as the verdict does (worst point): ``never`` if
+one point is, else the largest proven bound.
+
+The document is written with :func:`to_json`: strict JSON, never ``NaN`` or ``Infinity``.
+"""
 
 from __future__ import annotations
 
-from typing import Any
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
 
 import numpy as np
 
 from .. import __version__
 from ..assess import FileOutcome
 from ..sets import NORM_TOL, RESIDUAL_TOL, SOLVER
-from ..viability.evaluation import CaseResult
+from ..viability.evaluation import CaseResult, PointVerdict
 from ..viability.steps import CaptureSteps
 
+BoundKind = Literal["basin", "scan_exhausted", "never", "not_computed"]
 
-def _steps(capture: CaptureSteps) -> dict[str, int | None]:
-    return {"lower_bound": capture.lower, "upper_bound": capture.upper}
+
+@dataclass(frozen=True)
+class ProvenLowerBound:
+    """What the lower end of ``capture_steps`` proves (module docstring)."""
+
+    kind: BoundKind
+    value: int | None
+    scanned: int | None
+
+
+def proven_lower_bound(
+    capture: CaptureSteps, kernel_empty: bool, basin_mode: str
+) -> ProvenLowerBound:
+    """The proven lower bound of one analysis, from its scan evidence."""
+    if capture.lower is not None:
+        return ProvenLowerBound("basin", capture.lower, capture.scanned)
+    if kernel_empty:
+        return ProvenLowerBound("never", None, None)
+    if not capture.evidence:
+        return ProvenLowerBound("not_computed", None, None)
+    if basin_mode == "every_step" and "empty" in capture.evidence:
+        return ProvenLowerBound("never", None, capture.scanned)
+    return ProvenLowerBound("scan_exhausted", capture.scanned + 1, capture.scanned)
+
+
+def worst_point_bound(points: Sequence[ProvenLowerBound]) -> ProvenLowerBound:
+    """The bound of a frozen case over its grid points (the worst point decides)."""
+    decisive: tuple[BoundKind, ...] = ("never", "not_computed")
+    for kind in decisive:
+        if any(p.kind == kind for p in points):
+            return ProvenLowerBound(kind, None, None)
+    return max(points, key=lambda p: (p.value or 0, p.kind == "scan_exhausted"))
+
+
+def _bound(capture: CaptureSteps, bound: ProvenLowerBound) -> dict[str, Any]:
+    return {
+        "lower_bound": capture.lower,
+        "upper_bound": capture.upper,
+        "proven_lower_bound": bound.value,
+        "lower_bound_kind": bound.kind,
+        "never": bound.kind == "never",
+        "scanned": bound.scanned,
+    }
+
+
+def _point_bound(point: PointVerdict, basin_mode: str) -> ProvenLowerBound:
+    return proven_lower_bound(point.capture, False, basin_mode)
+
+
+def case_bound(case: CaseResult) -> ProvenLowerBound:
+    """The proven lower bound of a case (aggregated over a frozen grid)."""
+    if case.grid and not case.kernel.empty:
+        return worst_point_bound([_point_bound(p, case.basin_mode) for p in case.grid])
+    return proven_lower_bound(case.capture, case.kernel.empty, case.basin_mode)
+
+
+def capture_steps_document(case: CaseResult) -> dict[str, Any]:
+    """The ``capture_steps`` mapping of a case (module docstring)."""
+    return _bound(case.capture, case_bound(case))
+
+
+def steps_text(steps: dict[str, Any]) -> str:
+    """``[lower, upper]`` of a ``capture_steps`` mapping: ``>30`` when the scan was
+    exhausted, ``never`` when proven impossible, ``-`` when unknown."""
+    kind = steps.get("lower_bound_kind", "basin")
+    lower = {
+        "never": "never",
+        "scan_exhausted": f">{steps.get('scanned')}",
+    }.get(kind, "-" if steps["lower_bound"] is None else str(steps["lower_bound"]))
+    upper = steps["upper_bound"]
+    return f"[{lower}, {'-' if upper is None else upper}]"
+
+
+def to_json(document: dict[str, Any]) -> str:
+    """Strict JSON (``allow_nan=False``: a non-finite number is a bug, not output)."""
+    return json.dumps(document, indent=2, allow_nan=False) + "\n"
 
 
 def _witness(capture: CaptureSteps) -> dict[str, Any] | None:
@@ -45,7 +150,7 @@ def case_document(case: CaseResult) -> dict[str, Any]:
             "generators": case.kernel.generators,
         },
         "reference_achievable": case.reference_achievable,
-        "capture_steps": _steps(case.capture),
+        "capture_steps": capture_steps_document(case),
         "max_steps": case.max_steps,
         "verdict": case.verdict,
         "proof": case.proof,
@@ -59,7 +164,7 @@ def case_document(case: CaseResult) -> dict[str, Any]:
             {
                 "parameters": {k: float(v) for k, v in p.parameters.items()},
                 "verdict": p.verdict,
-                "capture_steps": _steps(p.capture),
+                "capture_steps": _bound(p.capture, _point_bound(p, case.basin_mode)),
                 "proof": p.proof,
             }
             for p in case.grid

@@ -5,10 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
-
-def _steps(steps: dict[str, int | None]) -> str:
-    lower, upper = steps["lower_bound"], steps["upper_bound"]
-    return f"[{'-' if lower is None else lower}, {'-' if upper is None else upper}]"
+from .document import steps_text
 
 
 def to_markdown(document: dict[str, Any]) -> str:
@@ -25,8 +22,9 @@ def to_markdown(document: dict[str, Any]) -> str:
             if case["as_expected"] is False:
                 expected += " (FAILED)"
             proof = case["proof"].replace("|", "\\|")
+            steps = steps_text(case["capture_steps"])
             lines.append(
                 f"| {scenario['name']} | {case['case']} | **{case['verdict']}** | "
-                f"{_steps(case['capture_steps'])} | {case['max_steps']} | {expected} | {proof} |"
+                f"{steps} | {case['max_steps']} | {expected} | {proof} |"
             )
     return "\n".join(lines) + "\n"

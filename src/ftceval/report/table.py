@@ -1,4 +1,5 @@
-"""The human-readable report of ``ftceval assess``: one rich table per scenario."""
+"""The human-readable report of ``ftceval assess``: one compact rich table per scenario (it
+fits 80 columns), each case's proof as a numbered note under it, then the warnings."""
 
 from __future__ import annotations
 
@@ -7,19 +8,16 @@ from rich.table import Table
 from rich.text import Text
 
 from ..assess import FileOutcome
+from .document import capture_steps_document, steps_text
 
 COLOURS = {"tolerant": "green", "not_tolerant": "red", "inconclusive": "yellow"}
 
 
-def _steps(lower: int | None, upper: int | None, max_steps: int) -> Text:
-    lo = "-" if lower is None else str(lower)
-    hi = "-" if upper is None else str(upper)
-    return Text(f"[{lo}, {hi}] / {max_steps}")
-
-
 def render_table(outcomes: list[FileOutcome], console: Console) -> None:
-    """Print, per scenario, one row per case with the verdict coloured and the proof
-    sentence; warnings under each table; invalid files with their located errors."""
+    """Print, per scenario, one row per case with the verdict coloured, ``[lower, upper] /
+    max`` (``>N``: every basin up to N ruled out; ``never``: proven impossible) and a note
+    number; the proofs as numbered notes; warnings; invalid files with their located
+    errors. Every user-provided string goes through :class:`~rich.text.Text` (no markup)."""
     for o in outcomes:
         if not o.ok:
             console.print(Text(f"{o.file}: invalid scenario", style="bold red"))
@@ -27,26 +25,30 @@ def render_table(outcomes: list[FileOutcome], console: Console) -> None:
                 console.print(Text(f"  {error}", style="red"))
             continue
         assert o.result is not None
-        table = Table(title=Text(f"{o.name}  ({o.file})", style="bold"), show_lines=True)
-        table.add_column("case", overflow="fold", max_width=24)
+        table = Table(title=Text(f"{o.name}  ({o.file})", style="bold"))
+        table.add_column("case", overflow="fold", ratio=1)
         table.add_column("verdict", no_wrap=True)
         table.add_column("steps / max", no_wrap=True)
         table.add_column("expect", no_wrap=True)
-        table.add_column("proof", overflow="fold")
+        table.add_column("proof", no_wrap=True, justify="right")
+        proofs = []
         notes = [Text(w, style="yellow") for w in o.result.warnings]
-        for c in o.result.cases:
+        for number, c in enumerate(o.result.cases, start=1):
             expected = Text("")
             if c.expected is not None:
                 mark = "ok" if c.as_expected else "FAIL"
                 expected = Text(mark, style="green" if c.as_expected else "bold red")
             table.add_row(
-                Text(f"{c.case}\n({c.strategy})"),
+                Text(f"{c.case} ({c.strategy})"),
                 Text(c.verdict, style=f"bold {COLOURS[c.verdict]}"),
-                _steps(c.capture.lower, c.capture.upper, c.max_steps),
+                Text(f"{steps_text(capture_steps_document(c))} / {c.max_steps}"),
                 expected,
-                Text(c.proof),
+                Text(f"[{number}]"),
             )
+            proofs.append(Text(f"[{number}] {c.case}: {c.proof}"))
             notes.extend(Text(f"  {c.case}: {w}", style="yellow") for w in c.warnings)
         console.print(table)
+        for proof in proofs:
+            console.print(proof)
         for note in notes:
             console.print(note)
