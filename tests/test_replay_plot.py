@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 import pytest
@@ -11,6 +13,7 @@ from typer.testing import CliRunner
 from ftceval.cli import app
 from ftceval.plot import plot_replay, plot_sets, save
 from ftceval.replay import LinearMPC, MPCSettings, replay_case, replay_scenario
+from ftceval.report import replay_document, to_json
 from ftceval.scenario import load_scenario
 from ftceval.viability.evaluation import case_sets
 
@@ -18,6 +21,10 @@ ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = sorted((ROOT / "scenarios").rglob("*.yaml"))
 DOUBLE_INTEGRATOR = ROOT / "scenarios" / "examples" / "double-integrator.yaml"
 runner = CliRunner()
+
+
+def _refuse(name: str) -> NoReturn:
+    raise ValueError(f"non-standard JSON constant {name}")
 
 
 def test_mpc_brings_the_double_integrator_into_its_target() -> None:
@@ -66,6 +73,8 @@ def test_plots_of_every_shipped_scenario_have_the_expected_axes(path: Path, tmp_
     save(figure, str(out))
     assert out.stat().st_size > 1000
     runs = replay_scenario(s)
+    document = json.loads(to_json(replay_document(s, runs)), parse_constant=_refuse)
+    assert [r["case"] for r in document["runs"]] == [c.name for c in s.cases]
     figure = plot_replay(s, runs)
     from ftceval.plot.figures import is_tracking_error_model
 

@@ -237,7 +237,6 @@ def replay_case(
     box = (scenario.states.lower, scenario.states.upper)
     d = (scenario.disturbances.lower + scenario.disturbances.upper) / 2
     x_ref = scenario.reference
-    v_ref = _reference_input(scenario, q)
     mpc = LinearMPC(n, m, settings)
     x = (scenario.initial if start == "timeline" else case.initial).center.copy()
     states, inputs, costs, unsolved = [x.copy()], [], [], []
@@ -247,6 +246,7 @@ def replay_case(
     diverged: int | None = None
     with pywarnings.catch_warnings(record=True) as caught:
         pywarnings.simplefilter("always")
+        v_ref = _reference_input(scenario, q)
         for k in range(steps):
             t = k * ts
             in_window = onset <= t < end
@@ -335,14 +335,15 @@ def replay_scenario(
     detection_delay: float | None = None,
     start: ReplayStart = "timeline",
 ) -> list[ReplayResult]:
-    """The healthy run, then each fault (or only ``fault``), all of the same length, with
-    ``J_0`` from the healthy run for the cost check (``None`` if it diverged)."""
+    """The healthy run, then each fault (or only ``fault``; ``"healthy"``: none), all of the
+    same length, with ``J_0`` from the healthy run for the cost check (``None`` if it
+    diverged)."""
     steps = replay_steps(scenario, start)
     healthy = replay_case(scenario, scenario.cases[0], start=start, steps=steps)
     chosen = [c for c in scenario.cases[1:] if fault is None or c.name == fault]
     if fault is not None and not chosen and fault != "healthy":
         raise KeyError(f"no fault {fault!r} in {scenario.name}")
-    results = [healthy] if fault in (None, "healthy") else []
+    results = [healthy]
     results += [
         replay_case(
             scenario, c, detection_delay, healthy_cost=healthy.cost, start=start, steps=steps

@@ -46,7 +46,7 @@ def _median(values: np.ndarray) -> float | None:
 
 def _cost_note(run: ReplayResult) -> str | None:
     if run.status == "diverged":
-        return f"the run diverged at step {run.diverged_step}: J_f is unbounded, not admissible"
+        return f"the run diverged at step {run.diverged_step}: its J is unbounded, not admissible"
     if run.cost is not None and run.healthy_cost is None and run.case != "healthy":
         return "no finite J_0 (the healthy run diverged): the cost check is not possible"
     return None

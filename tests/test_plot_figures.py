@@ -1,0 +1,133 @@
+"""Figures that do not mislead: clipped outlines, marked basins, notes, windows, limits."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.lines import Line2D
+
+from ftceval.plot import plot_replay, plot_sets
+from ftceval.plot.figures import (
+    basin_relations,
+    clip_to_box,
+    misleading_steps,
+    polygon_contains,
+)
+from ftceval.replay import replay_scenario
+from ftceval.scenario import load_scenario, load_text
+from ftceval.sets import Zonotope
+from ftceval.viability.evaluation import CaseSets
+from ftceval.viability.kernel import KernelResult
+
+DIVERGING = Path(__file__).parent / "replay-scenarios" / "unstable-lost.yaml"
+SQUARE = np.array([[-2.0, -2.0], [2.0, -2.0], [2.0, 2.0], [-2.0, 2.0]])
+UNIT = (np.array([-1.0, -1.0]), np.array([1.0, 1.0]))
+
+
+def _area(polygon: np.ndarray) -> float:
+    x, y = polygon[:, 0], polygon[:, 1]
+    return float(abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2)
+
+
+def test_clipping_to_the_box_keeps_exactly_the_part_inside() -> None:
+    clipped = clip_to_box(SQUARE, *UNIT)
+    assert _area(clipped) == 4.0
+    assert np.all(np.abs(clipped) <= 1.0)
+    assert clip_to_box(SQUARE + 10.0, *UNIT).shape == (0, 2)
+    np.testing.assert_allclose(clip_to_box(SQUARE / 4, *UNIT), SQUARE / 4)
+
+
+def test_polygon_contains_either_orientation_and_the_boundary() -> None:
+    for polygon in (SQUARE, SQUARE[::-1]):
+        assert polygon_contains(polygon, np.array([0.0, 0.0]))
+        assert polygon_contains(polygon, np.array([2.0, 0.0]))
+        assert not polygon_contains(polygon, np.array([2.5, 0.0]))
+
+
+def test_a_projection_that_shows_the_start_inside_a_basin_missing_it_is_flagged() -> None:
+    thin = Zonotope.from_bounds([-1, -1, -0.1], [1, 1, 0.1])  # misses z = 0.5
+    thick = Zonotope.from_bounds([-1, -1, -1], [1, 1, 1])  # contains it
+    start = Zonotope.point([0.0, 0.0, 0.5])
+    relations = basin_relations([thin, None, thick], start)
+    assert relations == ("misses", None, "contains")
+    box = (np.full(3, -5.0), np.full(3, 5.0))
+    assert misleading_steps([thin, None, thick], relations, start, (0, 1), box) == (0,)
+    assert misleading_steps([thin, None, thick], relations, start, (0, 2), box) == ()
+
+
+SCENARIO = """
+name: three-panels-and-one
+model:
+  time: discrete
+  states: [p, s]
+  inputs: [f]
+  A: [[1, 1], [0, 1]]
+  B: [[0.5], [1]]
+constraints:
+  states: {lower: [-10, -3], upper: [10, 3]}
+  inputs: {lower: [-1], upper: [1]}
+faults:
+  - {name: weak, strategy: accommodation, inputs: {f: [-0.1, 0.1]}, window: [5, 10]}
+  - {name: lost, strategy: reconfiguration, removed: [f]}
+  - {name: half, strategy: effectiveness, effectiveness: {f: 0.5}}
+target: {center: [0, 0], radius: 0.25}
+initial: {point: [4, 0]}
+specification: {max_steps: 4}
+mpc: {horizon: 5, Q: [1, 1], R: [0.1], duration: 20}
+"""
+
+
+def _lines(ax: Axes) -> list[Line2D]:
+    return list(ax.get_lines())
+
+
+def test_set_panels_are_on_a_grid_clipped_marked_and_labelled() -> None:
+    s = load_text(SCENARIO)
+    box = Zonotope.from_bounds(s.states.lower, s.states.upper)
+    wide = Zonotope.from_bounds([-20, -1], [20, 1])  # sticks out of X: must be clipped
+    alive = CaseSets(KernelResult(box, "converged", 2, 2), (s.target.zonotope(), wide))
+    empty = CaseSets(KernelResult(None, "empty", 3, 0), ())
+    figure = plot_sets(s, s.cases, [alive, empty, alive, alive])
+    panels = figure.axes[:4]
+    rows = {round(ax.get_position().y0, 3) for ax in panels}
+    assert len(rows) == 2  # four panels: three on the first row, one below
+    texts = [t.get_text() for t in panels[1].texts]
+    assert any("viability kernel empty" in t for t in texts)
+    assert len(figure.legends) == 1 and all(ax.get_legend() is None for ax in panels)
+    first = panels[0]
+    outlines = [line for line in _lines(first) if line.get_zorder() == 2]
+    assert {line.get_linestyle() for line in outlines} == {"--", "-"}  # misses C_0, in C_1
+    for line in outlines:
+        assert np.all(np.abs(line.get_xdata()) <= 10.0 + 1e-9)
+    constraint = max(_lines(first), key=lambda line: line.get_zorder())
+    assert constraint.get_linestyle() == "--" and constraint.get_zorder() > 2
+
+
+def test_replay_figure_shades_only_real_windows_and_marks_the_deadline() -> None:
+    s = load_text(SCENARIO)
+    runs = replay_scenario(s)
+    by_case = {r.case: r for r in runs}
+    assert by_case["healthy"].window is None
+    assert by_case["weak"].window == (5.0, 10.0) and by_case["weak"].deadline == 9.0
+    assert by_case["lost"].window == (0.0, float(by_case["lost"].times[-1]))
+    figure = plot_replay(s, runs)
+    top = figure.axes[: len(runs)]  # first row: state p of every run
+    spans = [sum(p.get_gid() == "fault-window" for p in ax.patches) for ax in top]
+    assert spans == [0, 1, 0, 0]  # healthy: none; weak: its window; permanent: not shaded
+    assert "fault 5-10 s" in top[1].get_title() and "throughout" in top[2].get_title()
+    deadlines = [line for line in _lines(top[1]) if line.get_linestyle() == "-."]
+    assert deadlines and deadlines[0].get_xdata()[0] == 9.0
+
+
+def test_a_diverged_run_is_cut_and_its_axes_stay_near_the_constraints() -> None:
+    s = load_scenario(DIVERGING)
+    runs = replay_scenario(s)
+    lost = runs[1]
+    assert lost.status == "diverged" and np.all(np.isfinite(lost.states))
+    assert len(lost.times) == lost.diverged_step + 1
+    figure = plot_replay(s, runs)
+    low, high = figure.axes[1].get_ylim()  # state x of the diverged run
+    assert low >= -13 and high <= 13  # X is [-10, 10]; the run reached 290 before it stopped
+    assert "diverged" in figure.axes[1].get_title()
