@@ -507,6 +507,8 @@ def build_scenario(document: Document, source: str) -> Scenario:
         mpc=spec.mpc,
         cases=tuple(cases),
         warnings=tuple(str(p) for p in c.problems if p.level == "warning"),
+        reference_given=spec.reference is not None,
+        stay_viable=spec.specification.stay_viable,
     )
 
 

@@ -86,6 +86,11 @@ class Scenario:
     mpc: MPCSpec
     cases: tuple[Case, ...]
     warnings: tuple[str, ...] = field(default=())
+    reference_given: bool = True
+    """Whether the file sets ``reference`` (else it is the target centre, used by the MPC
+    replay only: capture does not depend on a set-point nobody chose)."""
+    stay_viable: bool = False
+    """``specification.stay_viable``: capture must also end in a viable state."""
 
     def case(self, name: str) -> Case:
         for c in self.cases:

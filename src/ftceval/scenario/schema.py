@@ -119,6 +119,15 @@ class FaultSpec(Strict):
 class SpecificationSpec(Strict):
     max_steps: int = Field(ge=0)
     alpha: float = Field(0.2, ge=0)
+    stay_viable: bool = Field(
+        False,
+        description=(
+            "false: capture means entering the target within max_steps with every state in X; "
+            "true: also end in a viable state (Definition 2.2): basins start from the target "
+            "intersected with the over-approximated kernel, and witnesses must end in a "
+            "certified viable set (an admissible equilibrium)"
+        ),
+    )
 
 
 class AnalysisSpec(Strict):
@@ -138,6 +147,13 @@ class AnalysisSpec(Strict):
     )
     input_pieces: PositiveInt = Field(
         16, description="quasi-LPV: pieces of each state-dependent input in the backward step"
+    )
+    allow_sampled_enclosures: bool = Field(
+        False,
+        description=(
+            "where a backward enclosure falls back to grid samples, let it prove not_tolerant "
+            "(the proof then says it rests on samples); by default such a case is inconclusive"
+        ),
     )
 
 

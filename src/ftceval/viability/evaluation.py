@@ -18,7 +18,7 @@ proves ``not_tolerant``; its witnesses hold rho at one grid value, which the pro
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
@@ -26,12 +26,12 @@ import numpy as np
 
 from ..scenario import Case, Scenario
 from ..sets import Zonotope, point_membership
-from .backward import System, backward_operator
+from .backward import Box, System, backward_operator
 from .basin import iter_capture_basins
 from .kernel import KernelResult, viability_kernel
 from .settings import ViabilitySettings
-from .steps import CaptureSteps, capture_lower_bound, combine, shortest_witness
-from .witness import lti_impossible
+from .steps import CaptureSteps, LowerBound, capture_lower_bound, combine, shortest_witness
+from .witness import Witness, lti_impossible, viable_end
 
 VerdictName = Literal["tolerant", "not_tolerant", "inconclusive"]
 
@@ -107,6 +107,11 @@ def _held(parameters: dict[str, float], scenario: Scenario) -> str:
     return f" with {_at(parameters, scenario)} held constant" if parameters else ""
 
 
+def _outside_states(initial: Zonotope, states: tuple[np.ndarray, np.ndarray]) -> bool:
+    lo, hi = initial.interval_hull()
+    return bool(np.any(lo < states[0]) or np.any(hi > states[1]))
+
+
 def _verdict(
     scenario: Scenario,
     case: Case,
@@ -115,6 +120,13 @@ def _verdict(
     witness_systems: Sequence[System],
     every_rho: str,
 ) -> tuple[KernelResult, bool | None, CaptureSteps, VerdictName, str, tuple[str, ...]]:
+    """One case's verdict under the semantics of the README table (NOTES §1, §4).
+
+    Capture means: every point of the initial set reaches the target at some step
+    ``k <= max_steps`` with every state in X (for a disturbance range: for every disturbance
+    sequence, with feedback); ``specification.stay_viable`` adds a viable end state. The
+    kernel is always computed; it decides only with ``stay_viable`` or a given reference.
+    """
     operator = backward_operator(system, settings)
     kernel = viability_kernel(operator)
     warnings = list(operator.notes)
@@ -124,48 +136,133 @@ def _verdict(
         )
     initial = case.initial.zonotope()
     start = "initial point" if case.initial.is_point else "initial set"
-    empty_steps = CaptureSteps(None, None, 0, (), None)
-    if kernel.kernel is None:
+    never = CaptureSteps(None, None, 0, (), None)
+    if _outside_states(initial, system.states):
         proof = (
-            f"The viability kernel under these bounds is empty (certified LP, iteration "
-            f"{kernel.iterations}): no trajectory stays in the state constraints{every_rho}."
+            f"The {start} is not inside the state constraints X: no admissible trajectory "
+            "starts there (never capturable)."
         )
-        return kernel, False, empty_steps, "not_tolerant", proof, tuple(warnings)
-    reference = point_membership(kernel.kernel, scenario.reference)
-    if reference.outside:
-        proof = (
-            f"The reference {_fmt(scenario.reference)} lies outside the over-approximated "
-            f"viability kernel (certified LP): it is not achievable{every_rho}."
+        return (
+            kernel,
+            None,
+            replace(never, evidence=("outside_states",)),
+            "not_tolerant",
+            proof,
+            (*warnings,),
         )
-        return kernel, False, empty_steps, "not_tolerant", proof, tuple(warnings)
-    achievable = True if reference.inside else None
-    basins = iter_capture_basins(
-        operator, scenario.target.zonotope(), kernel.kernel, settings.max_capture_steps
-    )
+    viable = kernel.kernel
+    if viable is None:
+        if scenario.stay_viable:
+            proof = (
+                f"The viability kernel under these bounds is empty (certified LP, iteration "
+                f"{kernel.iterations}): no trajectory stays in the state constraints"
+                f"{every_rho}, so none ends in a viable state (specification.stay_viable)."
+            )
+            return kernel, False, never, "not_tolerant", proof, tuple(warnings)
+        warnings.append(
+            "the viability kernel is empty: no trajectory stays in X forever; capture within "
+            "max_steps is still assessed (specification.stay_viable is false)"
+        )
+    achievable: bool | None = None
+    if viable is not None and scenario.reference_given:
+        reference = point_membership(viable, scenario.reference)
+        if reference.outside:
+            proof = (
+                f"The reference {_fmt(scenario.reference)} lies outside the over-approximated "
+                f"viability kernel (certified LP): it is not achievable{every_rho}."
+            )
+            return kernel, False, never, "not_tolerant", proof, tuple(warnings)
+        achievable = True if reference.inside else None
+    proven = operator.guaranteed or scenario.analysis.allow_sampled_enclosures
+    if not operator.guaranteed:
+        warnings.append(
+            "the backward enclosures rest on grid samples: "
+            + (
+                "not_tolerant proofs hold for the sampled scheduling values only "
+                "(analysis.allow_sampled_enclosures)"
+                if proven
+                else "they prove no lower bound (set analysis.allow_sampled_enclosures to "
+                "accept samples)"
+            )
+        )
     target = (scenario.target.lower, scenario.target.upper)
-    exclude = None
-    if system.is_lti:  # exact for LTI: a certified infeasible horizon LP rules k out too
+    if proven:
+        basins = iter_capture_basins(
+            operator,
+            scenario.target.zonotope(),
+            viable if scenario.stay_viable and viable is not None else system.state_zonotope(),
+            settings.max_capture_steps,
+        )
+        exclude = None
+        if system.is_lti:  # exact for LTI: a certified infeasible horizon LP rules k out too
 
-        def exclude(k: int) -> bool:
-            return lti_impossible(system, initial.center, k, target)
+            def exclude(k: int) -> bool:
+                return lti_impossible(system, initial.center, k, target)
 
-    lower = capture_lower_bound(basins, initial, exclude)
-    witness = None
+        lower = capture_lower_bound(basins, initial, exclude)
+    else:
+        lower = LowerBound(0, ("sampled",), 0)
     # LTI witnesses are one LP per k: search up to the cap for an informative upper bound.
     # Trajectory optimisation is costlier: search only as far as the specification needs.
     last = settings.max_capture_steps if system_is_lti(witness_systems) else case.max_steps
+    witness = None
     if lower.value is not None:
         witness = shortest_witness(
             witness_systems,
             initial,
-            (scenario.target.lower, scenario.target.upper),
+            target,
             lower.value,
             last,
             settings.witness_margin,
             settings.witness_starts,
+            _certify_viable(target) if scenario.stay_viable else None,
         )
     capture = combine(lower, witness)
+    return (
+        kernel,
+        achievable,
+        capture,
+        *_capture_verdict(
+            scenario,
+            case,
+            capture,
+            start,
+            every_rho,
+            "guaranteed" if operator.guaranteed else "accepted" if proven else "sampled",
+            system_is_lti(witness_systems),
+        ),
+        tuple(warnings),
+    )
+
+
+def _certify_viable(target: Box) -> Callable[[System, Witness], Witness | None]:
+    def certify(system: System, witness: Witness) -> Witness | None:
+        check = viable_end(system, witness, target)
+        return None if check is None else replace(witness, check=f"{witness.check}, {check}")
+
+    return certify
+
+
+def _capture_verdict(
+    scenario: Scenario,
+    case: Case,
+    capture: CaptureSteps,
+    start: str,
+    every_rho: str,
+    enclosures: Literal["guaranteed", "accepted", "sampled"],
+    lti: bool,
+) -> tuple[VerdictName, str]:
+    """The verdict and its proof sentence from ``[lower, upper]`` (README semantics table).
+
+    ``enclosures``: how the backward steps were enclosed — ``guaranteed`` (interval
+    evaluation), ``accepted`` (grid samples, opted in), ``sampled`` (grid samples: no proof)."""
     n = case.max_steps
+    viable = " and end in a viable state" if scenario.stay_viable else ""
+    feedback = (
+        ", whatever feedback policy is used against the disturbance range"
+        if np.any(scenario.disturbances.lower != scenario.disturbances.upper)
+        else ""
+    )
     if capture.lower is None or capture.lower > n:
         needed = (
             f"at least {capture.lower} steps are needed"
@@ -173,26 +270,40 @@ def _verdict(
             else f"more than {capture.scanned} steps are needed"
         )
         farkas = " or has a certified infeasible horizon LP" if "farkas" in capture.evidence else ""
+        samples = (
+            " (the backward enclosures rest on grid samples, accepted by "
+            "analysis.allow_sampled_enclosures: proven for the sampled values only)"
+            if enclosures == "accepted"
+            else ""
+        )
         proof = (
             f"No over-approximated capture basin C_k with k <= {n} contains the {start}"
-            f"{farkas} (certified LP tests): {needed}{every_rho}."
+            f"{farkas} (certified LP tests): {needed} to reach the target through X{viable}"
+            f"{feedback}{every_rho}{samples}."
         )
-        return kernel, achievable, capture, "not_tolerant", proof, tuple(warnings)
+        return "not_tolerant", proof
     if capture.upper is not None and capture.upper <= n and capture.witness is not None:
         w = capture.witness
+        who = "every point of the initial set" if start == "initial set" else "the initial point"
         proof = (
-            f"A witness reaches the target in {w.steps} steps (<= {n}) from the {start}"
-            f"{_held(dict(w.parameters), scenario)}: {w.method}, {w.check}."
+            f"A witness brings {who} into the target in {w.steps} steps (<= {n})"
+            f" through X{viable}{_held(dict(w.parameters), scenario)}: {w.method}, {w.check}."
         )
-        return kernel, achievable, capture, "tolerant", proof, tuple(warnings)
+        return "tolerant", proof
     upper = "none found" if capture.upper is None else f"{capture.upper} steps"
-    if capture.upper is None and not system_is_lti(witness_systems):
+    if capture.upper is None and not lti:
         upper = f"none found up to {n} steps by trajectory optimisation"
-    proof = (
-        f"Capture may be possible in {capture.lower} <= {n} steps (over-approximated basins), "
-        f"but no checked witness within {n} steps (shortest: {upper})."
+    why = (
+        "the backward enclosures rest on grid samples, so they prove no lower bound "
+        "(analysis.allow_sampled_enclosures accepts them); "
+        if enclosures == "sampled"
+        else ""
     )
-    return kernel, achievable, capture, "inconclusive", proof, tuple(warnings)
+    proof = (
+        f"Capture may be possible in {capture.lower} <= {n} steps ({why}over-approximated "
+        f"basins), but no checked witness within {n} steps (shortest: {upper})."
+    )
+    return "inconclusive", proof
 
 
 def system_is_lti(systems: Sequence[System]) -> bool:

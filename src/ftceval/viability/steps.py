@@ -87,12 +87,17 @@ def shortest_witness(
     last: int,
     margin: float,
     starts: int = 4,
+    certify: Callable[[System, Witness], Witness | None] | None = None,
 ) -> Witness | None:
     """The shortest checked witness with ``first <= k <= last``, trying every system (e.g.
-    every frozen grid point) at each ``k``."""
+    every frozen grid point) at each ``k``; ``certify``, when given, is a further check a
+    witness must pass (e.g. a viable end state): it returns the witness with its check
+    sentence extended, or ``None``."""
     for k in range(max(first, 0), last + 1):
         for system in systems:
             witness = find_witness(system, initial, k, target, margin, starts)
+            if witness is not None and certify is not None:
+                witness = certify(system, witness)
             if witness is not None:
                 return witness
     return None

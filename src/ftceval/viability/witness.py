@@ -130,15 +130,33 @@ class _Stacked:
     final: tuple[np.ndarray, np.ndarray]
 
 
-def _stacked(system: System, start: Zonotope, steps: int, target: Box, margin: float) -> _Stacked:
+def _stacked(
+    system: System,
+    start: Zonotope,
+    steps: int,
+    target: Box,
+    margin: float,
+    free_disturbances: bool = False,
+) -> _Stacked:
     """The LTI predictions ``x_j = A^j x0 + Gamma_j u + offset_j`` for every point of ``start``
     and every disturbance in D (robust half-widths ``spread_j``), as linear inequalities:
-    ``x_j`` in X for ``j < k`` and in the target at ``k`` (sets shrunk by ``margin``)."""
+    ``x_j`` in X for ``j < k`` and in the target at ``k`` (sets shrunk by ``margin``).
+
+    ``free_disturbances``: the disturbances become decision variables next to the inputs
+    (``u`` is then ``[u_0, d_0, u_1, d_1, ...]``, ``B`` is ``[B Bd]``): feasibility means
+    *some* input and disturbance sequence works, so infeasibility rules out every feedback
+    policy, not only open-loop sequences."""
     model = system.model
     a, b, bd = (m[0] for m in model.discrete_matrices(system.parameter_point))
-    n, m = model.n_states, model.n_inputs
+    u_lo, u_hi = _shrink(system.inputs, margin)
     d_lo, d_hi = system.disturbances
     d_c, d_r = (d_lo + d_hi) / 2, (d_hi - d_lo) / 2
+    disturbed = bool(model.n_disturbances)
+    if free_disturbances and disturbed:
+        b = np.hstack([b, bd])
+        u_lo, u_hi = np.concatenate([u_lo, d_lo]), np.concatenate([u_hi, d_hi])
+        disturbed = False
+    n, m = model.n_states, b.shape[1]
     x_lo, x_hi = _shrink(system.states, margin)
     t_lo, t_hi = _shrink(target, margin)
     phi, gamma = np.eye(n), np.zeros((n, steps * m))
@@ -150,8 +168,8 @@ def _stacked(system: System, start: Zonotope, steps: int, target: Box, margin: f
         phi = a @ phi
         gamma = a @ gamma
         gamma[:, j * m : (j + 1) * m] += b
-        offset = a @ offset + (bd @ d_c if model.n_disturbances else 0.0)
-        if model.n_disturbances:
+        offset = a @ offset + (bd @ d_c if disturbed else 0.0)
+        if disturbed:
             spread_d = np.abs(a) @ spread_d + np.abs(bd) @ d_r
         spread_gen = a @ spread_gen
         spread = np.sum(np.abs(spread_gen), axis=1) + spread_d
@@ -159,7 +177,6 @@ def _stacked(system: System, start: Zonotope, steps: int, target: Box, margin: f
         lo, hi = (t_lo, t_hi) if j == steps - 1 else (x_lo, x_hi)
         rows += [gamma, -gamma]  # lo + spread <= nominal + gamma u <= hi - spread
         rhs += [hi - spread - nominal, -(lo + spread - nominal)]
-    u_lo, u_hi = _shrink(system.inputs, margin)
     return _Stacked(
         np.vstack(rows),
         np.concatenate(rhs),
@@ -203,9 +220,52 @@ def _lti_lp(
     return np.asarray(result.x[:-1], dtype=np.float64).reshape(steps, m)
 
 
+def viable_end(system: System, witness: Witness, target: Box) -> str | None:
+    """Certificate that every end state of ``witness`` is viable (Definition 2.2): each is an
+    admissible equilibrium ``x = A x + B u + Bd d`` with ``u`` in U, ``x`` in X, so holding
+    ``u`` keeps it in X forever. Found by an LP (``min |(A - I) x + B u + Bd d|_inf``), believed
+    only after the residual is re-checked in numpy (``<= 1e-9 (1 + |x|_inf)``).
+
+    Only for an LTI system with a fixed disturbance and point starts (vertices of a box: a
+    convex combination of admissible equilibria is one); ``None`` (not certified) otherwise.
+    """
+    model = system.model
+    d_lo, d_hi = system.disturbances
+    if not system.is_lti or np.any(d_lo != d_hi) or any(s.n_generators for s in witness.starts):
+        return None
+    a, b, bd = (m[0] for m in model.discrete_matrices(system.parameter_point))
+    n, m = model.n_states, model.n_inputs
+    drift = np.zeros(n) if not model.n_disturbances else bd @ d_lo
+    for start, sequence in zip(witness.starts, witness.sequences, strict=True):
+        x = simulate(system, start.center, sequence, d_lo)[-1]
+        if not _inside((x, x), system.states) or not _inside((x, x), target):
+            return None
+        rest = (a - np.eye(n)) @ x + drift
+        # variables [u, t]: minimise t with -t <= rest + B u <= t
+        a_ub = np.vstack([np.hstack([b, -np.ones((n, 1))]), np.hstack([-b, -np.ones((n, 1))])])
+        bounds = [(float(lo), float(hi)) for lo, hi in zip(*system.inputs, strict=True)]
+        result = linprog(
+            np.r_[np.zeros(m), 1.0],
+            A_ub=a_ub,
+            b_ub=np.r_[-rest, rest],
+            bounds=[*bounds, (0.0, None)],
+            method="highs",
+        )
+        if result.x is None:
+            return None
+        u = np.clip(np.asarray(result.x[:m], dtype=np.float64), *system.inputs)
+        if float(np.max(np.abs(rest + b @ u))) > 1e-9 * (1.0 + float(np.max(np.abs(x)))):
+            return None
+    return "ends at an admissible equilibrium (LP, residual re-checked)"
+
+
 def lti_impossible(system: System, x0: np.ndarray, steps: int, target: Box) -> bool:
     """Certified proof that no input sequence takes ``x0`` into ``target`` in exactly
     ``steps`` steps through X (LTI system), by a Farkas certificate re-checked in numpy.
+
+    Disturbances are free variables of the LP (*exists d*): the certificate shows that no
+    pair of input and disturbance sequences works, so no feedback policy (the input may
+    depend on the states seen so far) can work for every disturbance sequence either.
 
     ``G u <= h`` with ``lo <= u <= hi`` is infeasible iff some ``y >= 0`` has
     ``min_{lo<=u<=hi} y'G u > y'h``. The certificate comes from an LP
@@ -215,7 +275,7 @@ def lti_impossible(system: System, x0: np.ndarray, steps: int, target: Box) -> b
     point = np.asarray(x0, dtype=np.float64)
     if steps == 0:
         return bool(np.any(point < target[0]) or np.any(point > target[1]))
-    lp = _stacked(system, Zonotope.point(point), steps, target, 0.0)
+    lp = _stacked(system, Zonotope.point(point), steps, target, 0.0, free_disturbances=True)
     rows, cols = lp.g.shape
     # variables [y (rows), w (cols)]; minimise -(sum w - h'y)
     cost = np.concatenate([lp.h, -np.ones(cols)])
@@ -246,35 +306,81 @@ def lti_impossible(system: System, x0: np.ndarray, steps: int, target: Box) -> b
     return gap > 1e-9 * scale
 
 
-def _starts(initial: Zonotope, vertex_limit: int = 4) -> tuple[Zonotope, ...]:
-    init = initial.remove_zero_generators()
-    if init.n_generators == 0 or init.n_generators > vertex_limit:
-        return (init,)
-    corners = itertools.product((-1.0, 1.0), repeat=init.n_generators)
-    return tuple(Zonotope.point(init.center + init.generators @ np.array(s)) for s in corners)
+VERTEX_LIMIT = 6  # up to 2**6 vertex LPs per k for a box initial set
+COVER_LIMIT = 16  # pieces of a cover of the initial set by robust sub-zonotopes
+
+
+def _vertices(initial: Zonotope) -> tuple[Zonotope, ...]:
+    corners = itertools.product((-1.0, 1.0), repeat=initial.n_generators)
+    return tuple(Zonotope.point(initial.center + initial.generators @ np.array(s)) for s in corners)
+
+
+def _halves(piece: Zonotope) -> tuple[Zonotope, Zonotope]:
+    """Split along the longest generator: ``<c ± g/2, [G with g/2]>`` cover ``<c, G>``."""
+    i = int(np.argmax(np.linalg.norm(piece.generators, axis=0)))
+    g = piece.generators[:, i] / 2
+    generators = piece.generators.copy()
+    generators[:, i] = g
+    return Zonotope(piece.center - g, generators), Zonotope(piece.center + g, generators)
+
+
+def _robust_cover(
+    system: System, initial: Zonotope, steps: int, target: Box, margin: float
+) -> list[tuple[Zonotope, np.ndarray, str]] | None:
+    """A cover of ``initial`` by sub-zonotopes, each with one open-loop sequence robust to
+    the whole piece and to D (checked), halving the pieces that fail; ``None`` past
+    :data:`COVER_LIMIT` pieces."""
+    pending, done = [initial], []
+    while pending:
+        piece = pending.pop()
+        inputs = _lti_lp(system, piece, steps, target, margin)
+        check = None if inputs is None else verify(system, piece, inputs, target)
+        if inputs is not None and check is not None:
+            done.append((piece, inputs, check))
+            continue
+        if piece.n_generators == 0 or len(done) + len(pending) + 2 > COVER_LIMIT:
+            return None
+        pending.extend(_halves(piece))
+    return done
 
 
 def lti_witness(
     system: System, initial: Zonotope, steps: int, target: Box, margin: float
 ) -> Witness | None:
-    """A checked LTI witness for exactly ``steps`` steps, or ``None``."""
-    starts = _starts(initial)
-    sequences, checks = [], []
-    for start in starts:
-        inputs = _lti_lp(system, start, steps, target, margin)
-        check = None if inputs is None else verify(system, start, inputs, target)
-        if inputs is None or check is None:
+    """A checked LTI witness for exactly ``steps`` steps, or ``None``.
+
+    The claim is the paper's ``E0 ⊆ C_k``: every point of the initial set is captured, each
+    with its own inputs. A box with at most :data:`VERTEX_LIMIT` generators gets one LP per
+    vertex (a point of the box uses the same convex combination of the vertex sequences: the
+    system is linear and X, U, T are convex); a larger set gets a cover by sub-zonotopes with
+    one robust sequence each. Every sequence is re-checked by :func:`verify`."""
+    init = initial.remove_zero_generators()
+    if init.n_generators <= VERTEX_LIMIT:
+        pieces = []
+        for start in _vertices(init) if init.n_generators else (init,):
+            inputs = _lti_lp(system, start, steps, target, margin)
+            check = None if inputs is None else verify(system, start, inputs, target)
+            if inputs is None or check is None:
+                return None
+            pieces.append((start, inputs, check))
+        method = "LP per vertex of the initial box" if init.n_generators else "LP"
+    else:
+        cover = _robust_cover(system, init, steps, target, margin)
+        if cover is None:
             return None
-        sequences.append(inputs)
-        checks.append(check)
-    check = checks[0]
-    method = "LP per vertex of the initial box" if len(starts) > 1 else "LP"
+        pieces = cover
+        method = (
+            "one robust LP for the whole initial set"
+            if len(cover) == 1
+            else f"robust LP per piece of a cover of the initial set by {len(cover)} pieces"
+        )
+    first, sequence, check = pieces[0]
     return Witness(
         steps,
-        starts,
-        tuple(sequences),
+        tuple(p[0] for p in pieces),
+        tuple(p[1] for p in pieces),
         dict(system.parameter_point),
-        simulate(system, starts[0].center, sequences[0], np.mean(system.disturbances, axis=0)),
+        simulate(system, first.center, sequence, np.mean(system.disturbances, axis=0)),
         method,
         check,
     )
