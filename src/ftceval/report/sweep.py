@@ -1,0 +1,143 @@
+"""Sweep reports: a JSON document, CSV rows and a rich table (:mod:`ftceval.sweep`).
+
+JSON shape (``ftceval sweep -f json``)::
+
+    {"tool": "ftceval", "kind": "severity_sweep", "scenario": "...",
+     "axis": {"fault": "P-max-500", "input": "P", "kind": "upper",
+              "mildest": 2000.0, "harshest": 0.0},
+     "max_steps": 10, "method": "bisection" | "grid", "notes": [...],
+     "tolerant_up_to": {point} | null, "not_tolerant_from": {point} | null,
+     "band": [tolerant value, not_tolerant value] | null,
+     "points": [{"value", "verdict", "lower_bound", "upper_bound", "scanned", "never",
+                 "proof", "seconds"}, ... mildest first]}
+
+A map (``--max-steps A:B``) has ``"kind": "severity_map"``, ``values``, ``steps`` and
+``verdicts[i][j]`` (value ``i``, max_steps ``j``) besides the ``points``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import asdict
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+from rich.text import Text
+
+from ..sweep import SweepMap, SweepPoint, SweepResult
+from .table import COLOURS
+
+
+def _point(point: SweepPoint, timings: bool = True) -> dict[str, Any]:
+    out = {
+        "value": point.value,
+        "verdict": point.verdict,
+        "lower_bound": point.lower,
+        "upper_bound": point.upper,
+        "scanned": point.scanned,
+        "never": point.never,
+        "proof": point.proof,
+    }
+    if timings:
+        out["seconds"] = round(point.seconds, 3)
+    return out
+
+
+def sweep_document(result: SweepResult | SweepMap, timings: bool = True) -> dict[str, Any]:
+    """The JSON document of a sweep or a map (module docstring)."""
+    common = {
+        "tool": "ftceval",
+        "scenario": result.scenario,
+        "axis": asdict(result.axis),
+        "points": [_point(p, timings) for p in result.points],
+    }
+    if isinstance(result, SweepMap):
+        return {
+            **common,
+            "kind": "severity_map",
+            "values": list(result.values),
+            "steps": list(result.steps),
+            "verdicts": [list(row) for row in result.verdicts],
+        }
+    return {
+        **common,
+        "kind": "severity_sweep",
+        "max_steps": result.max_steps,
+        "method": result.method,
+        "notes": list(result.notes),
+        "tolerant_up_to": None
+        if result.tolerant_up_to is None
+        else _point(result.tolerant_up_to, timings),
+        "not_tolerant_from": None
+        if result.not_tolerant_from is None
+        else _point(result.not_tolerant_from, timings),
+        "band": None if result.band is None else list(result.band),
+    }
+
+
+def sweep_csv(result: SweepResult | SweepMap) -> str:
+    """One row per assessed value (a map: one row per value and max_steps)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    axis = result.axis
+    if isinstance(result, SweepMap):
+        writer.writerow(
+            ["fault", "input", "kind", "value", "max_steps", "verdict", "lower", "upper"]
+        )
+        for point, row in zip(result.points, result.verdicts, strict=True):
+            for steps, verdict in zip(result.steps, row, strict=True):
+                writer.writerow(
+                    [
+                        axis.fault,
+                        axis.input,
+                        axis.kind,
+                        point.value,
+                        steps,
+                        verdict,
+                        point.lower,
+                        point.upper,
+                    ]
+                )
+        return buffer.getvalue()
+    writer.writerow(["fault", "input", "kind", "value", "verdict", "lower", "upper", "proof"])
+    for p in result.points:
+        writer.writerow(
+            [axis.fault, axis.input, axis.kind, p.value, p.verdict, p.lower, p.upper, p.proof]
+        )
+    return buffer.getvalue()
+
+
+def _bound(value: int | None, point: SweepPoint) -> str:
+    if value is not None:
+        return str(value)
+    return "never" if point.never else "-"
+
+
+def render_sweep(result: SweepResult, console: Console) -> None:
+    """The critical values with their proofs, then one row per assessed value."""
+    axis = result.axis
+    title = f"{result.scenario}: {axis.fault}, {axis.input} {axis.kind} ({result.method})"
+    table = Table(title=Text(title, style="bold"), show_lines=False)
+    for column in ("value", "verdict", "[lower, upper]"):
+        table.add_column(column)
+    for p in result.points:
+        table.add_row(
+            Text(f"{p.value:g}"),
+            Text(p.verdict, style=COLOURS[p.verdict]),
+            Text(f"[{_bound(p.lower, p)}, {_bound(p.upper, p)}] / {result.max_steps}"),
+        )
+    console.print(table)
+    for label, point in (
+        ("tolerant up to", result.tolerant_up_to),
+        ("not tolerant from", result.not_tolerant_from),
+    ):
+        if point is None:
+            console.print(Text(f"{label}: no proof in the range"))
+        else:
+            console.print(
+                Text(f"{label} {axis.input} {axis.kind} = {point.value:g}: {point.proof}")
+            )
+    for note in result.notes:
+        console.print(Text(f"note: {note}", style="yellow"))

@@ -1,0 +1,322 @@
+"""Fault-severity sweeps: how much of an actuator can the plant lose? (design §9)
+
+A sweep varies one fault's severity along one axis — an input's upper or lower bound, or its
+effectiveness factor — and assesses the case at each value with Algorithm 3.
+
+**Bisection with proofs on both sides.** If the faulty input box shrinks as the severity
+grows (``U' ⊆ U``), every capture basin shrinks, so the *true* minimum capture steps never
+decreases (design §9). Hence a ``tolerant`` proof at severity ``s`` holds for every milder
+severity, and a ``not_tolerant`` proof at ``s`` for every harsher one, whatever the verdicts
+in between. The sweep reports the most severe value proven ``tolerant``, the least severe
+value proven ``not_tolerant``, and the honest ``inconclusive`` band between, each with its
+proof; it bisects until the gaps are below ``resolution``. The nesting condition is checked:
+a loss of effectiveness ``eta U`` is nested only when 0 lies in the input box; otherwise the
+sweep falls back to a plain grid and says so.
+
+**Maps.** With ``max_steps`` as a second axis, one assessment per severity (searched up to
+the largest ``max_steps``) gives every cell: ``tolerant`` where ``upper <= max_steps``,
+``not_tolerant`` where ``lower > max_steps``, else ``inconclusive`` — the bracket
+``[lower, upper]`` does not depend on the specification.
+
+Notebook use::
+
+    from ftceval.scenario import load_scenario
+    from ftceval.sweep import SeverityAxis, sweep_severity
+    scenario = load_scenario("scenarios/pasteurization/heater-10steps.yaml")
+    result = sweep_severity(scenario, SeverityAxis("P-max-500", "P", "upper", 2000, 0), 25)
+    result.tolerant_up_to.value, result.not_tolerant_from.value
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+from typing import Literal
+
+import numpy as np
+
+from .scenario import Case, Scenario
+from .scenario.scenario import Box
+from .viability.evaluation import CaseResult, VerdictName, assess_case
+
+SeverityKind = Literal["upper", "lower", "effectiveness"]
+
+
+class SweepError(ValueError):
+    """The sweep cannot be run as asked (unknown fault or input, empty box)."""
+
+
+@dataclass(frozen=True)
+class SeverityAxis:
+    """One fault's severity: ``kind`` of input ``input`` from ``mildest`` to ``harshest``.
+
+    ``upper``/``lower``: the faulty input's upper/lower bound takes the value;
+    ``effectiveness``: the input's healthy bounds are scaled by the value (1 healthy, 0 lost).
+    """
+
+    fault: str
+    input: str
+    kind: SeverityKind
+    mildest: float
+    harshest: float
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """The assessment at one severity value (``max_steps`` as the case's)."""
+
+    value: float
+    verdict: VerdictName
+    lower: int | None
+    upper: int | None
+    scanned: int
+    never: bool
+    proof: str
+    seconds: float
+
+    def verdict_at(self, max_steps: int) -> VerdictName:
+        """The verdict for another ``max_steps`` from the same bracket (module docstring)."""
+        if self.never:
+            return "not_tolerant"
+        if self.upper is not None and self.upper <= max_steps:
+            return "tolerant"
+        if (self.lower is None and self.scanned >= max_steps) or (
+            self.lower is not None and self.lower > max_steps
+        ):
+            return "not_tolerant"
+        return "inconclusive"
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Points ordered from mildest to harshest, and the critical values with their proofs.
+
+    ``tolerant_up_to``: the most severe point proven tolerant (every milder severity is
+    tolerant too); ``not_tolerant_from``: the least severe point proven not tolerant (every
+    harsher one is too). ``method`` is ``bisection`` or ``grid`` (nesting not given)."""
+
+    scenario: str
+    axis: SeverityAxis
+    max_steps: int
+    points: tuple[SweepPoint, ...]
+    method: Literal["bisection", "grid"]
+    tolerant_up_to: SweepPoint | None
+    not_tolerant_from: SweepPoint | None
+    notes: tuple[str, ...] = ()
+
+    @property
+    def band(self) -> tuple[float, float] | None:
+        """The values strictly between the two proofs: the critical value lies there."""
+        if self.tolerant_up_to is None or self.not_tolerant_from is None:
+            return None
+        return (self.tolerant_up_to.value, self.not_tolerant_from.value)
+
+
+def severity_case(scenario: Scenario, axis: SeverityAxis, value: float) -> Case:
+    """The fault case of ``axis`` with the swept bound set to ``value``.
+
+    Raises:
+        SweepError: unknown fault or input, a value that empties the input box, or an
+            effectiveness factor outside [0, 1].
+    """
+    try:
+        case = scenario.case(axis.fault)
+    except KeyError as error:
+        raise SweepError(str(error.args[0])) from None
+    names = list(scenario.model.inputs)
+    if axis.input not in names:
+        raise SweepError(f"unknown input {axis.input!r} (inputs: {', '.join(names)})")
+    i = names.index(axis.input)
+    lower, upper = case.fault_inputs.lower.copy(), case.fault_inputs.upper.copy()
+    if axis.kind == "upper":
+        upper[i] = value
+    elif axis.kind == "lower":
+        lower[i] = value
+    else:
+        if not 0.0 <= value <= 1.0:
+            raise SweepError(f"effectiveness factor {value:g} is outside [0, 1]")
+        lower[i], upper[i] = scenario.inputs.lower[i] * value, scenario.inputs.upper[i] * value
+        lower[i], upper[i] = min(lower[i], upper[i]), max(lower[i], upper[i])
+    if lower[i] > upper[i]:
+        raise SweepError(
+            f"{axis.input} {axis.kind} bound {value:g} empties the input box "
+            f"[{lower[i]:g}, {upper[i]:g}]"
+        )
+    box = Box(lower, upper)
+    return replace(
+        case,
+        name=f"{axis.fault}[{axis.input}.{axis.kind}={value:g}]",
+        fault_inputs=box,
+        inputs=box if case.phase == "during" else case.inputs,
+        expect=None,
+    )
+
+
+def nested(scenario: Scenario, axis: SeverityAxis) -> str | None:
+    """``None`` when harsher values give nested (smaller) input boxes, else why not."""
+    i = list(scenario.model.inputs).index(axis.input)
+    if axis.kind == "effectiveness":
+        lo, hi = scenario.inputs.lower[i], scenario.inputs.upper[i]
+        if not lo <= 0.0 <= hi:
+            return (
+                f"the boxes eta*[{lo:g}, {hi:g}] of {axis.input} are not nested (0 is not in "
+                "the input box: with deviation variables the fault acts on the absolute input)"
+            )
+        if not axis.mildest >= axis.harshest:
+            return "an effectiveness sweep must run from the larger factor to the smaller"
+        return None
+    if axis.kind == "upper" and axis.mildest < axis.harshest:
+        return "an upper-bound sweep must run from the larger bound to the smaller"
+    if axis.kind == "lower" and axis.mildest > axis.harshest:
+        return "a lower-bound sweep must run from the smaller bound to the larger"
+    return None
+
+
+def _point(scenario: Scenario, axis: SeverityAxis, value: float, max_steps: int) -> SweepPoint:
+    began = time.perf_counter()
+    case = replace(severity_case(scenario, axis, value), max_steps=max_steps)
+    result: CaseResult = assess_case(scenario, case)
+    return SweepPoint(
+        value,
+        result.verdict,
+        result.capture.lower,
+        result.capture.upper,
+        result.capture.scanned,
+        result.verdict == "not_tolerant"
+        and result.capture.lower is None
+        and not result.capture.scanned,
+        result.proof,
+        time.perf_counter() - began,
+    )
+
+
+def _severity(axis: SeverityAxis, value: float) -> float:
+    """0 at the mildest value, 1 at the harshest."""
+    span = axis.harshest - axis.mildest
+    return 0.0 if span == 0 else (value - axis.mildest) / span
+
+
+def _critical(
+    axis: SeverityAxis, points: Sequence[SweepPoint]
+) -> tuple[SweepPoint | None, SweepPoint | None]:
+    tolerant = [p for p in points if p.verdict == "tolerant"]
+    refuted = [p for p in points if p.verdict == "not_tolerant"]
+    best = max(tolerant, key=lambda p: _severity(axis, p.value), default=None)
+    worst = min(refuted, key=lambda p: _severity(axis, p.value), default=None)
+    return best, worst
+
+
+def _next_probe(
+    axis: SeverityAxis, points: Sequence[SweepPoint], resolution: float
+) -> float | None:
+    """The midpoint of the widest gap, next to a proof, that is still above ``resolution``:
+    between the last tolerant proof and the first point after it, and between the last point
+    before the first not_tolerant proof and that proof."""
+    ordered = sorted(points, key=lambda p: _severity(axis, p.value))
+    best, worst = _critical(axis, ordered)
+    gaps: list[tuple[float, float]] = []
+    for left, right in itertools.pairwise(ordered):
+        if (best is not None and left is best) or (worst is not None and right is worst):
+            gaps.append((left.value, right.value))
+    if best is not None and worst is not None and abs(worst.value - best.value) <= resolution:
+        return None
+    wide = [g for g in gaps if abs(g[1] - g[0]) > resolution / 4]
+    if not wide:
+        return None
+    start, stop = max(wide, key=lambda g: abs(g[1] - g[0]))
+    return (start + stop) / 2
+
+
+def sweep_severity(
+    scenario: Scenario,
+    axis: SeverityAxis,
+    resolution: float,
+    max_steps: int | None = None,
+    points: int = 9,
+    jobs: int = 1,
+    progress: Callable[[SweepPoint], None] | None = None,
+) -> SweepResult:
+    """Bracket the critical severity of ``axis`` to within ``resolution`` (module docstring).
+
+    Bisection when the nesting condition holds (:func:`nested`), else a plain grid of
+    ``points`` values (assessed in parallel with ``jobs`` processes). Cost: one Algorithm 3
+    case per point, about ``2 + log2(range / resolution)`` points per gap when bisecting.
+
+    Raises:
+        SweepError: see :func:`severity_case`; ``resolution`` must be positive.
+    """
+    if not resolution > 0:
+        raise SweepError("resolution must be positive")
+    first = severity_case(scenario, axis, axis.mildest)  # validate before any work
+    severity_case(scenario, axis, axis.harshest)
+    steps = first.max_steps if max_steps is None else max_steps
+    why = nested(scenario, axis)
+    done: list[SweepPoint] = []
+
+    def run(values: Sequence[float]) -> None:
+        for point in _map_points(scenario, axis, values, steps, jobs):
+            done.append(point)
+            if progress is not None:
+                progress(point)
+
+    if why is not None:
+        run(list(np.linspace(axis.mildest, axis.harshest, max(points, 2))))
+        method: Literal["bisection", "grid"] = "grid"
+        notes: tuple[str, ...] = (f"no bisection: {why}; a plain grid was assessed",)
+    else:
+        run([axis.mildest, axis.harshest])
+        while (probe := _next_probe(axis, done, resolution)) is not None:
+            run([probe])
+        method, notes = "bisection", ()
+    ordered = tuple(sorted(done, key=lambda p: _severity(axis, p.value)))
+    best, worst = _critical(axis, ordered) if method == "bisection" else (None, None)
+    if (
+        best is not None
+        and worst is not None
+        and _severity(axis, best.value) >= _severity(axis, worst.value)
+    ):
+        raise AssertionError(  # monotone truth: such proofs contradict each other (a bug)
+            f"tolerant proven at {best.value:g} but not_tolerant at the milder {worst.value:g}"
+        )
+    return SweepResult(scenario.name, axis, steps, ordered, method, best, worst, notes)
+
+
+def _map_points(
+    scenario: Scenario, axis: SeverityAxis, values: Sequence[float], max_steps: int, jobs: int
+) -> list[SweepPoint]:
+    if jobs <= 1 or len(values) <= 1:
+        return [_point(scenario, axis, v, max_steps) for v in values]
+    with ProcessPoolExecutor(max_workers=min(jobs, len(values))) as pool:
+        futures = [pool.submit(_point, scenario, axis, v, max_steps) for v in values]
+        return [f.result() for f in futures]
+
+
+@dataclass(frozen=True)
+class SweepMap:
+    """Severity × ``max_steps``: ``verdicts[i][j]`` at ``values[i]`` and ``steps[j]``."""
+
+    scenario: str
+    axis: SeverityAxis
+    values: tuple[float, ...]
+    steps: tuple[int, ...]
+    points: tuple[SweepPoint, ...]
+    verdicts: tuple[tuple[VerdictName, ...], ...]
+
+
+def sweep_map(
+    scenario: Scenario,
+    axis: SeverityAxis,
+    values: Sequence[float],
+    steps: Sequence[int],
+    jobs: int = 1,
+) -> SweepMap:
+    """The verdict map over severity values and specifications (module docstring): one
+    assessment per value, searched up to ``max(steps)``."""
+    points = _map_points(scenario, axis, list(values), max(steps), jobs)
+    verdicts = tuple(tuple(p.verdict_at(k) for k in steps) for p in points)
+    return SweepMap(
+        scenario.name, axis, tuple(float(v) for v in values), tuple(steps), tuple(points), verdicts
+    )

@@ -1,0 +1,90 @@
+"""Fault-severity sweeps against independent truths: the heater's closed-form capture steps
+and monotonicity (design §9)."""
+
+from __future__ import annotations
+
+import json
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ftceval.report.sweep import sweep_csv, sweep_document
+from ftceval.scenario import load_text
+from ftceval.sweep import SeverityAxis, SweepError, nested, sweep_map, sweep_severity
+
+# x+ = x + u, x0 = 0, target [9.5, 10.5]: k steps need k * u_max >= 9.5, so the smallest
+# tolerable upper bound at max_steps = 5 is 1.9 (closed form).
+INTEGRATOR = textwrap.dedent(
+    """
+    name: integrator
+    model: {states: [x], inputs: [u], A: [[1]], B: [[1]]}
+    constraints:
+      states: {lower: [-20], upper: [20]}
+      inputs: {lower: [-1], upper: [4]}
+    faults:
+      - {name: weak, strategy: accommodation, inputs: {u: [-1, 1]}}
+    target: {lower: [9.5], upper: [10.5]}
+    initial: {point: [0]}
+    specification: {max_steps: 5}
+    """
+)
+
+
+def test_bisection_brackets_the_closed_form_critical_value_with_proofs_on_both_sides() -> None:
+    scenario = load_text(INTEGRATOR)
+    result = sweep_severity(scenario, SeverityAxis("weak", "u", "upper", 4.0, 0.0), 0.05)
+    assert result.method == "bisection"
+    assert result.tolerant_up_to is not None and result.not_tolerant_from is not None
+    # truth: tolerant iff u_max >= 1.9
+    assert result.tolerant_up_to.value >= 1.9 > result.not_tolerant_from.value
+    assert result.tolerant_up_to.value - result.not_tolerant_from.value <= 0.05
+    assert "witness" in result.tolerant_up_to.proof
+    for p in result.points:  # every proven verdict agrees with the closed form
+        if p.verdict != "inconclusive":
+            assert (p.verdict == "tolerant") == (5 * p.value >= 9.5 - 1e-9), p
+    document = sweep_document(result)
+    assert json.loads(json.dumps(document, allow_nan=False))["band"] == list(result.band or ())
+    assert sweep_csv(result).count("\n") == len(result.points) + 1
+
+
+def test_map_derives_every_specification_from_one_bracket() -> None:
+    scenario = load_text(INTEGRATOR)
+    values = [1.0, 2.0, 4.0]
+    result = sweep_map(scenario, SeverityAxis("weak", "u", "upper", 4.0, 1.0), values, [2, 5, 10])
+    for value, row in zip(values, result.verdicts, strict=True):
+        truth = int(np.ceil(9.5 / value))  # minimum steps, closed form
+        for steps, verdict in zip(result.steps, row, strict=True):
+            assert verdict == ("tolerant" if steps >= truth else "not_tolerant")
+
+
+def test_effectiveness_without_zero_in_the_box_falls_back_to_a_grid() -> None:
+    text = INTEGRATOR.replace("{lower: [-1], upper: [4]}", "{lower: [1], upper: [4]}")
+    text = text.replace("inputs: {u: [-1, 1]}", "inputs: {u: [1, 2]}")
+    scenario = load_text(text)
+    axis = SeverityAxis("weak", "u", "effectiveness", 1.0, 0.5)
+    assert nested(scenario, axis) is not None
+    result = sweep_severity(scenario, axis, 0.1, points=3)
+    assert result.method == "grid" and len(result.points) == 3
+    assert result.tolerant_up_to is None and "no bisection" in result.notes[0]
+
+
+def test_bad_sweeps_are_refused_with_a_reason() -> None:
+    scenario = load_text(INTEGRATOR)
+    with pytest.raises(SweepError, match="unknown input"):
+        sweep_severity(scenario, SeverityAxis("weak", "v", "upper", 4, 0), 0.1)
+    with pytest.raises(SweepError, match="empties the input box"):
+        sweep_severity(scenario, SeverityAxis("weak", "u", "upper", 4, -2), 0.1)
+    with pytest.raises(SweepError, match="no case"):
+        sweep_severity(scenario, SeverityAxis("nope", "u", "upper", 4, 0), 0.1)
+
+
+def test_sweep_figures_render(tmp_path: Path) -> None:
+    from ftceval.plot.sweep import plot_sweep, plot_sweep_map
+
+    scenario = load_text(INTEGRATOR)
+    axis = SeverityAxis("weak", "u", "upper", 4.0, 1.0)
+    plot_sweep(sweep_severity(scenario, axis, 0.5)).savefig(tmp_path / "s.png")
+    plot_sweep_map(sweep_map(scenario, axis, [1.0, 2.0, 4.0], [2, 5])).savefig(tmp_path / "m.png")
+    assert (tmp_path / "s.png").stat().st_size > 1000 and (tmp_path / "m.png").stat().st_size > 1000
