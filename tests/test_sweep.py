@@ -88,3 +88,22 @@ def test_sweep_figures_render(tmp_path: Path) -> None:
     plot_sweep(sweep_severity(scenario, axis, 0.5)).savefig(tmp_path / "s.png")
     plot_sweep_map(sweep_map(scenario, axis, [1.0, 2.0, 4.0], [2, 5])).savefig(tmp_path / "m.png")
     assert (tmp_path / "s.png").stat().st_size > 1000 and (tmp_path / "m.png").stat().st_size > 1000
+
+
+def test_sweep_command_prints_strict_json_and_refuses_bad_options(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from ftceval.cli import app
+
+    path = tmp_path / "integrator.yaml"
+    path.write_text(INTEGRATOR)
+    runner = CliRunner()
+    args = ["sweep", str(path), "--fault", "weak", "--input", "u", "--from", "4", "--to", "0"]
+    done = runner.invoke(app, [*args, "--resolution", "0.5", "-f", "json"])
+    assert done.exit_code == 0, done.output
+    document = json.loads(done.stdout, parse_constant=lambda c: pytest.fail(c))
+    assert document["kind"] == "severity_sweep" and document["method"] == "bisection"
+    bad = runner.invoke(app, [*args, "--kind", "sideways"])
+    assert bad.exit_code == 2 and "--kind" in bad.output
+    unknown = runner.invoke(app, [*args[:-4], "--fault", "nope", "--from", "4", "--to", "0"])
+    assert unknown.exit_code == 2 and "no case" in unknown.output

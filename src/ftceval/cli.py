@@ -340,3 +340,110 @@ def plot(
         results = replay_scenario(scenario, None if fault is None else fault)
         save(plot_replay(scenario, results), targets[-1])
     typer.echo("\n".join(targets))
+
+
+@app.command()
+def sweep(
+    scenario_file: Annotated[str, typer.Argument(metavar="SCENARIO", help="A scenario file.")],
+    fault: Annotated[str, typer.Option("--fault", help="The fault whose severity varies.")],
+    input_name: Annotated[str, typer.Option("--input", help="The input whose bound varies.")],
+    mildest: Annotated[float, typer.Option("--from", help="The mildest value of the bound.")],
+    harshest: Annotated[float, typer.Option("--to", help="The harshest value of the bound.")],
+    kind: Annotated[
+        str,
+        typer.Option(
+            "--kind", help="upper or lower (that bound of the input), or effectiveness (factor)."
+        ),
+    ] = "upper",
+    resolution: Annotated[
+        float | None,
+        typer.Option("--resolution", help="Bisection stops below this gap (default: range/64)."),
+    ] = None,
+    max_steps: Annotated[
+        str | None,
+        typer.Option(
+            "--max-steps",
+            help="A:B for a severity x max_steps map (grid of --points values), else the case's.",
+        ),
+    ] = None,
+    points: Annotated[
+        int, typer.Option("--points", min=2, max=200, help="Grid values (map or fallback).")
+    ] = 9,
+    output_format: Annotated[
+        str, typer.Option("--format", "-f", help="table, json or csv.")
+    ] = "table",
+    output: Annotated[
+        str | None, typer.Option("--output", "-o", help="Write the report here.")
+    ] = None,
+    plot_file: Annotated[
+        str | None, typer.Option("--plot", help="Also write the figure (png/svg/pdf).")
+    ] = None,
+    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, max=64, help="Processes.")] = 1,
+) -> None:
+    """How much of an actuator can the plant lose? Bracket the critical fault severity.
+
+    The true minimum capture steps never decrease as the faulty input box shrinks, so the
+    sweep bisects: it reports the most severe value proven tolerant and the least severe
+    value proven not_tolerant, each with its proof, and the inconclusive band between. Where
+    the boxes are not nested (an effectiveness factor with 0 outside the input box) a plain
+    grid is assessed instead, and the report says so. With --max-steps A:B the verdict map
+    over severity x max_steps is computed (one assessment per value).
+    """
+    import json
+    from pathlib import Path
+
+    import numpy as np
+    from rich.console import Console
+
+    from .report.sweep import render_sweep, sweep_csv, sweep_document
+    from .sweep import SeverityAxis, SweepError, sweep_map, sweep_severity
+
+    if kind not in ("upper", "lower", "effectiveness"):
+        raise _fail_usage("--kind must be upper, lower or effectiveness")
+    if output_format not in ("table", "json", "csv"):
+        raise _fail_usage("--format must be table, json or csv")
+    if not (np.isfinite(mildest) and np.isfinite(harshest)):
+        raise _fail_usage("--from and --to must be finite numbers")
+    if plot_file and Path(plot_file).suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise _fail_usage("--plot must end in .png, .svg or .pdf")
+    steps: list[int] | None = None
+    if max_steps is not None:
+        try:
+            first, last = (int(v) for v in max_steps.split(":"))
+        except ValueError:
+            raise _fail_usage("--max-steps takes A:B, e.g. 1:20") from None
+        if not 0 <= first <= last <= 1000:
+            raise _fail_usage("--max-steps needs 0 <= A <= B <= 1000")
+        steps = list(range(first, last + 1))
+    scenario = _load_or_exit(scenario_file)
+    axis = SeverityAxis(fault, input_name, kind, mildest, harshest)  # type: ignore[arg-type]
+    gap = resolution if resolution is not None else abs(harshest - mildest) / 64 or 1.0
+    try:
+        if steps is None:
+            result: Any = sweep_severity(scenario, axis, gap, points=points, jobs=jobs)
+        else:
+            values = list(np.linspace(mildest, harshest, points))
+            result = sweep_map(scenario, axis, values, steps, jobs)
+    except SweepError as error:
+        raise _fail_usage(str(error)) from None
+    if output_format == "json":
+        text = json.dumps(sweep_document(result), indent=2, allow_nan=False) + "\n"
+    elif output_format == "csv":
+        text = sweep_csv(result)
+    else:
+        text = ""
+    if output_format == "table" and steps is None:
+        console = Console(file=open(output, "w", encoding="utf-8") if output else None)  # noqa: SIM115
+        render_sweep(result, console)
+    elif output_format == "table":
+        text = sweep_csv(result)
+    if text:
+        if output:
+            Path(output).write_text(text, encoding="utf-8")
+        else:
+            typer.echo(text, nl=False)
+    if plot_file:
+        from .plot import save
+        from .plot.sweep import plot_sweep, plot_sweep_map
+
+        save(plot_sweep(result) if steps is None else plot_sweep_map(result), plot_file)

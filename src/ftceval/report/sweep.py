@@ -109,10 +109,13 @@ def sweep_csv(result: SweepResult | SweepMap) -> str:
     return buffer.getvalue()
 
 
-def _bound(value: int | None, point: SweepPoint) -> str:
+def _bound(value: int | None, point: SweepPoint, lower: bool) -> str:
+    """``12``; ``never``; ``>24`` (a lower bound beyond the scan); ``-`` (no witness)."""
     if value is not None:
         return str(value)
-    return "never" if point.never else "-"
+    if point.never:
+        return "never"
+    return f">{point.scanned}" if lower else "-"
 
 
 def render_sweep(result: SweepResult, console: Console) -> None:
@@ -120,13 +123,13 @@ def render_sweep(result: SweepResult, console: Console) -> None:
     axis = result.axis
     title = f"{result.scenario}: {axis.fault}, {axis.input} {axis.kind} ({result.method})"
     table = Table(title=Text(title, style="bold"), show_lines=False)
-    for column in ("value", "verdict", "[lower, upper]"):
+    for column in ("value", "verdict", "\\[lower, upper] / max_steps"):
         table.add_column(column)
     for p in result.points:
         table.add_row(
             Text(f"{p.value:g}"),
             Text(p.verdict, style=COLOURS[p.verdict]),
-            Text(f"[{_bound(p.lower, p)}, {_bound(p.upper, p)}] / {result.max_steps}"),
+            Text(f"[{_bound(p.lower, p, True)}, {_bound(p.upper, p, False)}] / {result.max_steps}"),
         )
     console.print(table)
     for label, point in (
