@@ -37,7 +37,11 @@ def _steps(lower: int | None, evidence: tuple[str, ...], upper: int | None = Non
             "end_only",
             ("scan_exhausted", 3, 2),
         ),
-        (_steps(None, ()), True, "every_step", ("never", None, None)),
+        (_steps(None, ()), True, "every_step", ("never", None, None)),  # stay_viable
+        (_steps(None, ("outside_states",)), False, "every_step", ("never", None, None)),
+        (_steps(0, ("sampled",)), False, "every_step", ("sampled", 0, None)),
+        # an empty kernel without stay_viable: capture is still scanned, the scan decides
+        (_steps(None, ("outside",) * 3), True, "every_step", ("scan_exhausted", 3, 2)),
         (_steps(None, ()), False, "every_step", ("not_computed", None, None)),
     ],
 )

@@ -15,11 +15,15 @@
 - ``"scan_exhausted"``: every basin up to ``scanned`` (the cap ``max_capture_steps``) is ruled
   out, so ``proven_lower_bound = scanned + 1``; ``lower_bound`` stays ``null``. Tables print
   ``>scanned``.
-- ``"never"``: the kernel is empty, or a basin is proven empty (in the ``every_step`` mode
-  every later basin is then empty too): no number of steps suffices. Tables print ``never``.
-- ``"not_computed"``: no basin was scanned (the reference lies outside the kernel, or a
-  frozen grid point whose kernel is empty); ``proven_lower_bound`` is ``null``. Tables print
-  ``-``.
+- ``"never"``: proven impossible at any ``k``: the initial set is not inside X, or the kernel
+  is empty and ``specification.stay_viable`` asks for a viable end, or a basin is proven
+  empty (in the ``every_step`` mode every later basin is then empty too). Tables print
+  ``never``.
+- ``"not_computed"``: no basin was scanned (the given reference lies outside the kernel, or
+  a frozen grid point decided before the scan); ``proven_lower_bound`` is ``null``. Tables
+  print ``-``.
+- ``"sampled"``: the backward enclosures rest on grid samples and prove nothing
+  (``analysis.allow_sampled_enclosures`` not set): ``proven_lower_bound`` is the trivial 0.
 
 A frozen case aggregates its grid points as the verdict does (worst point): ``never`` if
 one point is, else the largest proven bound.
@@ -42,7 +46,7 @@ from ..sets import NORM_TOL, RESIDUAL_TOL, SOLVER
 from ..viability.evaluation import CaseResult, PointVerdict
 from ..viability.steps import CaptureSteps
 
-BoundKind = Literal["basin", "scan_exhausted", "never", "not_computed"]
+BoundKind = Literal["basin", "scan_exhausted", "never", "not_computed", "sampled"]
 
 
 @dataclass(frozen=True)
@@ -58,12 +62,14 @@ def proven_lower_bound(
     capture: CaptureSteps, kernel_empty: bool, basin_mode: str
 ) -> ProvenLowerBound:
     """The proven lower bound of one analysis, from its scan evidence."""
+    if capture.evidence == ("sampled",):
+        return ProvenLowerBound("sampled", 0, None)
     if capture.lower is not None:
         return ProvenLowerBound("basin", capture.lower, capture.scanned)
-    if kernel_empty:
+    if capture.evidence == ("outside_states",):
         return ProvenLowerBound("never", None, None)
-    if not capture.evidence:
-        return ProvenLowerBound("not_computed", None, None)
+    if not capture.evidence:  # nothing scanned: an empty kernel decided, or the reference
+        return ProvenLowerBound("never" if kernel_empty else "not_computed", None, None)
     if basin_mode == "every_step" and "empty" in capture.evidence:
         return ProvenLowerBound("never", None, capture.scanned)
     return ProvenLowerBound("scan_exhausted", capture.scanned + 1, capture.scanned)
@@ -89,14 +95,15 @@ def _bound(capture: CaptureSteps, bound: ProvenLowerBound) -> dict[str, Any]:
     }
 
 
-def _point_bound(point: PointVerdict, basin_mode: str) -> ProvenLowerBound:
-    return proven_lower_bound(point.capture, False, basin_mode)
+def _point_bound(point: PointVerdict, case: CaseResult) -> ProvenLowerBound:
+    # a frozen case's kernel reads empty only when every grid point's kernel is
+    return proven_lower_bound(point.capture, case.kernel.empty, case.basin_mode)
 
 
 def case_bound(case: CaseResult) -> ProvenLowerBound:
     """The proven lower bound of a case (aggregated over a frozen grid)."""
-    if case.grid and not case.kernel.empty:
-        return worst_point_bound([_point_bound(p, case.basin_mode) for p in case.grid])
+    if case.grid:
+        return worst_point_bound([_point_bound(p, case) for p in case.grid])
     return proven_lower_bound(case.capture, case.kernel.empty, case.basin_mode)
 
 
@@ -164,7 +171,7 @@ def case_document(case: CaseResult) -> dict[str, Any]:
             {
                 "parameters": {k: float(v) for k, v in p.parameters.items()},
                 "verdict": p.verdict,
-                "capture_steps": _bound(p.capture, _point_bound(p, case.basin_mode)),
+                "capture_steps": _bound(p.capture, _point_bound(p, case)),
                 "proof": p.proof,
             }
             for p in case.grid
