@@ -4,13 +4,14 @@ the verdict table fits 80 columns with the proofs as numbered notes."""
 from __future__ import annotations
 
 import io
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
 from rich.console import Console
 
 from ftceval.assess import FileOutcome, assess_paths
-from ftceval.report import render_table, steps_text, to_document, to_json
+from ftceval.report import render_table, steps_text, to_document, to_json, to_junit
 from ftceval.report.document import ProvenLowerBound, proven_lower_bound, worst_point_bound
 from ftceval.report.markdown import to_markdown
 from ftceval.viability.steps import CaptureSteps
@@ -84,6 +85,14 @@ def test_json_keeps_the_bound_beyond_the_scan(outcomes: list[FileOutcome]) -> No
     weak = cases["weak-actuator"]["capture_steps"]
     assert (weak["lower_bound_kind"], weak["proven_lower_bound"]) == ("basin", 11)
     assert "| [>24, -] | 8 |" in to_markdown(to_document(outcomes))
+
+
+def test_junit_carries_the_proven_bound(outcomes: list[FileOutcome]) -> None:
+    root = ET.fromstring(to_junit(outcomes))
+    lost = next(c for c in root.iter("testcase") if c.get("name") == "actuator-lost")
+    props = {p.get("name"): p.get("value") for p in lost.iter("property")}
+    assert props["lower_bound"] == "" and props["proven_lower_bound"] == "25"
+    assert props["lower_bound_kind"] == "scan_exhausted"
 
 
 def test_table_fits_80_columns_with_numbered_proofs(outcomes: list[FileOutcome]) -> None:

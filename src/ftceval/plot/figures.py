@@ -372,11 +372,17 @@ def plot_replay(scenario: Scenario, results: Sequence[ReplayResult]) -> Figure:
             for bound in (lower[i], upper[i]):
                 ax.axhline(bound, zorder=4, **CONSTRAINT_STYLE)
             band = (scenario.target.lower[i], scenario.target.upper[i])
-            ax.set_ylim(*_limits(result.states[:, i], lower[i], upper[i], band))
+            shown = (
+                result.states[:, i]
+                if overlay is None
+                else np.concatenate([result.states[:, i], overlay.states[:, i]])
+            )
+            ax.set_ylim(*_limits(shown, lower[i], upper[i], band))
             ax.set_ylabel(_label(scenario, i))
         for j in range(model.n_inputs):
             ax = axes[model.n_states + j][col]
-            ax.step(result.times[:-1], result.inputs[:, j], where="post", color="tab:orange")
+            held = np.append(result.inputs[:, j], result.inputs[-1:, j])  # to the last sample
+            ax.step(result.times[: len(held)], held, where="post", color="tab:orange")
             u_lo, u_hi = scenario.inputs.lower[j], scenario.inputs.upper[j]
             for bound in (u_lo, u_hi):
                 ax.axhline(bound, zorder=4, **CONSTRAINT_STYLE)
@@ -403,9 +409,13 @@ def plot_replay(scenario: Scenario, results: Sequence[ReplayResult]) -> Figure:
             reach = float(np.max(np.abs(np.concatenate([lower[:2], upper[:2]]))))
             low, high = reference.min(axis=0) - reach, reference.max(axis=0) + reach
             shown = np.clip(actual, low, high)
-            ax.set_xlim(*_limits(shown[:, 0], low[0], high[0], reference[:, 0].tolist()))
-            ax.set_ylim(*_limits(shown[:, 1], low[1], high[1], reference[:, 1].tolist()))
-            ax.set_aspect("equal", adjustable="box")
+            x_lim = _limits(shown[:, 0], low[0], high[0], reference[:, 0].tolist())
+            y_lim = _limits(shown[:, 1], low[1], high[1], reference[:, 1].tolist())
+            ax.set_xlim(*x_lim)
+            ax.set_ylim(*y_lim)
+            spans = sorted((x_lim[1] - x_lim[0], y_lim[1] - y_lim[0]))
+            if spans[1] <= 4 * spans[0]:  # a circle should look round; a line need not
+                ax.set_aspect("equal", adjustable="box")
             ax.set_xlabel("x [m]")
             ax.set_ylabel("y [m]")
             ax.legend(fontsize=7, loc="best")

@@ -1,11 +1,13 @@
 """JUnit XML for CI readers: one ``<testcase>`` per case, ``<failure>`` when the verdict
-differs from ``expect`` (or matches ``--fail-on``), ``<error>`` for an invalid file."""
+differs from ``expect`` (or matches ``--fail-on``), ``<error>`` for an invalid file. The
+properties carry ``capture_steps`` as the JSON does (:mod:`.document`)."""
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
 from ..assess import FileOutcome
+from .document import case_bound
 
 
 def to_junit(outcomes: list[FileOutcome], fail_on: frozenset[str] = frozenset()) -> str:
@@ -26,9 +28,12 @@ def to_junit(outcomes: list[FileOutcome], fail_on: frozenset[str] = frozenset())
                 suite, "testcase", classname=o.file, name=c.case, time=f"{c.seconds:.3f}"
             )
             props = ET.SubElement(case, "properties")
+            bound = case_bound(c)
             for key, value in (
                 ("verdict", c.verdict),
                 ("lower_bound", c.capture.lower),
+                ("proven_lower_bound", bound.value),
+                ("lower_bound_kind", bound.kind),
                 ("upper_bound", c.capture.upper),
                 ("max_steps", c.max_steps),
                 ("expected", c.expected),
