@@ -23,6 +23,8 @@ import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import cache
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -50,10 +52,15 @@ class StepSolution:
     messages: str = ""  # what the solver printed on the C-level stdout (normally nothing)
 
 
-def _flush_c_stdio() -> None:
+@cache
+def _libc() -> Any:
     import ctypes
 
-    ctypes.CDLL(None).fflush(None)
+    return ctypes.CDLL(None)
+
+
+def _flush_c_stdio() -> None:
+    _libc().fflush(None)
 
 
 @contextmanager
