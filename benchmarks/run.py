@@ -21,6 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_replay import osqp_figures, replay_benchmarks
 from bench_sets import set_benchmarks
+from bench_sweep import sweep_benchmarks
 from bench_viability import viability_benchmarks
 from tightness import tightness
 
@@ -42,7 +43,7 @@ def main() -> None:
     parser.add_argument("--only", default="", help="run only benchmarks whose name contains this")
     args = parser.parse_args()
     results: dict[str, Any] = {}
-    groups = [set_benchmarks, viability_benchmarks, replay_benchmarks]
+    groups = [set_benchmarks, viability_benchmarks, replay_benchmarks, sweep_benchmarks]
     for group in groups:
         for name, function, repeats in group():
             if args.only and args.only not in name:
