@@ -24,10 +24,10 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import linprog
 from scipy.sparse import csr_matrix, hstack, identity, kron, vstack
 
 from ._arrays import FloatArray, as_vector
+from .lp import LP_TIME_LIMIT, solve_lp
 from .zonotope import Zonotope
 
 NORM_TOL = 1e-9
@@ -37,7 +37,10 @@ N_RANDOM_DIRECTIONS = 32
 # tight HiGHS tolerances: the default 1e-7 feasibility slack is larger than NORM_TOL, so a
 # point on the boundary could get neither certificate
 HIGHS_OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
-SOLVER = "scipy.optimize.linprog(method='highs', feasibility tolerances 1e-10)"
+SOLVER = (
+    "scipy.optimize.linprog(method='highs', feasibility tolerances 1e-10, "
+    f"time limit {LP_TIME_LIMIT:g} s)"
+)
 
 Status = Literal["inside", "outside", "unknown"]
 
@@ -135,14 +138,13 @@ def zonotope_norm_membership(generators: FloatArray, offset: FloatArray) -> Poin
     a_ub = vstack([hstack([eye, t_column]), hstack([-eye, t_column])], format="csr")
     a_eq = np.hstack([generators, np.zeros((n, 1))])
     bounds = [(None, None)] * g + [(0.0, None)]
-    result = linprog(
+    result = solve_lp(
         cost,
         A_ub=a_ub,
         b_ub=np.zeros(2 * g),
         A_eq=a_eq,
         b_eq=offset,
         bounds=bounds,
-        method="highs",
         options=HIGHS_OPTIONS,
     )
     norm_upper, norm_lower = float("inf"), 0.0
@@ -290,14 +292,13 @@ def sadraddini_tedrake(outer: Zonotope, inner: Zonotope) -> tuple[FloatArray, Fl
     cost = np.zeros(2 * n_m + 1)
     cost[-1] = 1.0
     bounds = [(None, None)] * n_m + [(0.0, None)] * (n_m + 1)
-    result = linprog(
+    result = solve_lp(
         cost,
         A_ub=a_ub,
         b_ub=np.zeros(2 * n_m + g_out),
         A_eq=a_eq,
         b_eq=rhs.reshape(-1),
         bounds=bounds,
-        method="highs",
         options=HIGHS_OPTIONS,
     )
     if result.x is None:

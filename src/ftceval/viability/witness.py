@@ -26,10 +26,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linprog, minimize
+from scipy.optimize import minimize
 
 from ..model import EnclosureError, ModelError
 from ..sets import Zonotope
+from ..sets.lp import equilibrate_rows, solve_lp
 from .backward import Box, System
 
 
@@ -197,7 +198,7 @@ def _lti_lp(
     bounds.append((0.0, None))
     cost = np.zeros(steps * m + 1)
     cost[-1] = 1.0
-    result = linprog(cost, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs")
+    result = solve_lp(cost, A_ub=a_ub, b_ub=b_ub, bounds=bounds)
     if result.x is None:
         return None
     return np.asarray(result.x[:-1], dtype=np.float64).reshape(steps, m)
@@ -210,40 +211,48 @@ def lti_impossible(system: System, x0: np.ndarray, steps: int, target: Box) -> b
     ``G u <= h`` with ``lo <= u <= hi`` is infeasible iff some ``y >= 0`` has
     ``min_{lo<=u<=hi} y'G u > y'h``. The certificate comes from an LP
     (``max sum(w) - h'y``, ``w_i <= c_i lo_i``, ``w_i <= c_i hi_i``, ``c = G'y``,
-    ``sum(y) = 1``); only its numpy re-check counts. ``False`` means "not proven".
+    ``sum(y) = 1``) over the row-equilibrated system ``(R G) u <= R h`` (``R`` positive
+    diagonal, :func:`ftceval.sets.lp.equilibrate_rows`: same feasible set, and a scaled
+    certificate ``y`` maps back to ``R y``), so that states of very different magnitudes do
+    not stall HiGHS. Only the numpy re-check on the original, unscaled ``G, h`` counts, with
+    a tolerance that bounds the rounding of ``G'y`` and ``h'y``. ``False`` means "not proven"
+    (also when the LP hit its time limit). Cost: one LP of ``rows + steps m`` variables.
     """
     point = np.asarray(x0, dtype=np.float64)
     if steps == 0:
         return bool(np.any(point < target[0]) or np.any(point > target[1]))
     lp = _stacked(system, Zonotope.point(point), steps, target, 0.0)
+    if not (np.all(np.isfinite(lp.g)) and np.all(np.isfinite(lp.h))):
+        return False
     rows, cols = lp.g.shape
+    row_scale = equilibrate_rows(np.hstack([lp.g, lp.h[:, None]]))
+    g, h = lp.g * row_scale[:, None], lp.h * row_scale
     # variables [y (rows), w (cols)]; minimise -(sum w - h'y)
-    cost = np.concatenate([lp.h, -np.ones(cols)])
+    cost = np.concatenate([h, -np.ones(cols)])
     # w - diag(lo) G'y <= 0 and w - diag(hi) G'y <= 0
     a_ub = np.vstack(
         [
-            np.hstack([-(lp.g * lp.u_lo[None, :]).T, np.eye(cols)]),
-            np.hstack([-(lp.g * lp.u_hi[None, :]).T, np.eye(cols)]),
+            np.hstack([-(g * lp.u_lo[None, :]).T, np.eye(cols)]),
+            np.hstack([-(g * lp.u_hi[None, :]).T, np.eye(cols)]),
         ]
     )
     a_eq = np.concatenate([np.ones(rows), np.zeros(cols)])[None, :]
     bounds = [(0.0, None)] * rows + [(None, None)] * cols
-    result = linprog(
-        cost,
-        A_ub=a_ub,
-        b_ub=np.zeros(2 * cols),
-        A_eq=a_eq,
-        b_eq=[1.0],
-        bounds=bounds,
-        method="highs",
+    result = solve_lp(
+        cost, A_ub=a_ub, b_ub=np.zeros(2 * cols), A_eq=a_eq, b_eq=[1.0], bounds=bounds
     )
     if result.x is None:
         return False
-    y = np.maximum(np.asarray(result.x[:rows], dtype=np.float64), 0.0)
+    y = np.maximum(np.asarray(result.x[:rows], dtype=np.float64), 0.0) * row_scale
+    total = float(np.sum(y))
+    if not (np.isfinite(total) and total > 0.0):
+        return False
+    y = y / total
     c = lp.g.T @ y
     gap = float(np.sum(np.minimum(c * lp.u_lo, c * lp.u_hi)) - lp.h @ y)
-    scale = 1.0 + float(np.max(np.abs(lp.h), initial=0.0)) * float(np.sum(y))
-    return gap > 1e-9 * scale
+    reach = np.maximum(np.abs(lp.u_lo), np.abs(lp.u_hi))
+    magnitude = float(np.abs(lp.h) @ y + (np.abs(lp.g).T @ y) @ reach)
+    return gap > 1e-9 * (1.0 + magnitude)
 
 
 def _starts(initial: Zonotope, vertex_limit: int = 4) -> tuple[Zonotope, ...]:
