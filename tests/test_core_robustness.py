@@ -4,15 +4,20 @@ A inside a parameter cell, intersections with ill-conditioned operands."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import ftceval.sets.lp as lp
-from ftceval.model import LPVModel
+from ftceval.model import Expression, LPVModel, MatrixFunction, compile_expression
+from ftceval.model.lpv import Parameter, prune_expression
+from ftceval.scenario import load_scenario
 from ftceval.sets import Zonotope, point_membership
-from ftceval.viability import System
+from ftceval.viability import System, assess_scenario
+from ftceval.viability.evaluation import case_system
 from ftceval.viability.witness import lti_impossible
-from tests.test_viability import reach_lp
+from tests.test_viability import oracle_min_steps, reach_lp
 
 DOUBLE_INTEGRATOR = (np.array([[1.0, 1.0], [0.0, 1.0]]), np.array([[0.5], [1.0]]))
 X_BOX = (np.array([-10.0, -3.0]), np.array([10.0, 3.0]))
@@ -70,3 +75,128 @@ def test_equilibrated_rows_have_unit_largest_entry() -> None:
     m = np.array([[1e5, -2e5], [0.0, 0.0], [3e-6, 1e-6]])
     scaled = m * lp.equilibrate_rows(m)[:, None]
     assert np.allclose(np.max(np.abs(scaled), axis=1), [1.0, 0.0, 1.0])
+
+
+# ------------------------------------------------------------------ LTI written with rho
+A3 = [[1.04, -0.093, 0.047], [0.152, 0.67, 0.051], [0.245, -0.06, 0.838]]
+B3 = [[0.752], [0.253], [0.896]]
+X3 = [3.35, 2.61, 3.08]
+
+
+def lti_scenario(entry: str) -> str:
+    """A 3-state LTI scenario (16-step truth) with every entry written as ``entry``."""
+
+    def matrix(rows: list[list[float]]) -> str:
+        return (
+            "["
+            + ", ".join("[" + ", ".join(f'"{entry.format(v)}"' for v in r) + "]" for r in rows)
+            + "]"
+        )
+
+    return f"""name: lti-with-rho
+model:
+  time: discrete
+  states: [{{name: x0}}, {{name: x1}}, {{name: x2}}]
+  inputs: [{{name: u}}]
+  A: {matrix(A3)}
+  B: {matrix(B3)}
+parameters: {{rho: {{range: [0, 1], points: 3}}}}
+constraints:
+  states: {{lower: [-10, -10, -10], upper: [10, 10, 10]}}
+  inputs: {{lower: [-0.3], upper: [0.3]}}
+target: {{center: [0, 0, 0], radius: 0.5}}
+initial: {{point: {X3}}}
+specification: {{max_steps: 20}}
+"""
+
+
+def test_lti_model_written_with_zero_rho_terms_gets_the_exact_capture_steps(
+    tmp_path: Path,
+) -> None:
+    """Issue 19: ``+ 0*rho`` in every entry made this LTI model go through the interval
+    enclosures, [11, 16] instead of the exact [16, 16] (truth: the horizon-LP oracle)."""
+    truth = oracle_min_steps(
+        np.array(A3),
+        np.array(B3),
+        np.array(X3),
+        (np.full(3, -10.0), np.full(3, 10.0)),
+        (np.array([-0.3]), np.array([0.3])),
+        (np.full(3, -0.5), np.full(3, 0.5)),
+        30,
+    )
+    assert truth == 16
+    path = tmp_path / "lti.yaml"
+    path.write_text(lti_scenario("{} + 0*rho"))
+    scenario = load_scenario(path)
+    assert scenario.model.a.constant is not None and scenario.model.b.constant is not None
+    assert scenario.model.scheduling_parameters == ()
+    (case,) = assess_scenario(scenario).cases
+    assert (case.capture.lower, case.capture.upper) == (truth, truth)
+    assert case.verdict == "tolerant"
+
+
+def test_a_parameter_that_really_enters_keeps_the_model_lpv(tmp_path: Path) -> None:
+    path = tmp_path / "lpv.yaml"
+    path.write_text(lti_scenario("{} + 0.001*rho"))
+    scenario = load_scenario(path)
+    assert scenario.model.scheduling_parameters == ("rho",)
+    assert not case_system(scenario, scenario.cases[0], ((dict(rho=(0.0, 0.5))),)).is_lti
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("1 + 0*rho", 1.0),
+        ("0*rho", 0.0),
+        ("rho*0 - 0*x**2 + 2", 2.0),
+        ("(0*rho)**2 + 3*(0 - 0*sin(rho))", 0.0),
+        ("0*exp(1000*rho) + 0.5", 0.5),
+    ],
+)
+def test_identically_zero_terms_fold_to_the_number(text: str, expected: float) -> None:
+    assert prune_expression(compile_expression(text, {"rho", "x"})) == expected
+
+
+@pytest.mark.parametrize(
+    ("text", "names"),
+    [
+        ("0/rho + 1", {"rho"}),  # undefined at rho = 0
+        ("0*log(rho)", {"rho"}),
+        ("0*sqrt(rho) + x", {"rho", "x"}),
+        ("0*rho**-1", {"rho"}),
+        ("0*rho + 2*x", {"x"}),
+        ("rho - rho", {"rho"}),  # not recognised: kept, which is only slower
+    ],
+)
+def test_terms_that_may_be_undefined_keep_their_names(text: str, names: set[str]) -> None:
+    pruned = prune_expression(compile_expression(text, {"rho", "x"}))
+    assert isinstance(pruned, Expression) and pruned.names == frozenset(names)
+
+
+def test_zero_times_a_partial_definition_is_kept() -> None:
+    """``0*k`` with ``k = 1/rho`` is undefined at rho = 0: not folded."""
+    k = compile_expression("1/rho", {"rho"})
+    entry = compile_expression("1 + 0*k", {"rho", "k"})
+    assert isinstance(prune_expression(entry, frozenset({"k"})), Expression)
+    assert prune_expression(entry) == 1.0
+    model = LPVModel(
+        ("x",),
+        ("u",),
+        (),
+        MatrixFunction(((entry,),)),
+        MatrixFunction(((1.0,),)),
+        MatrixFunction(((),)),
+        parameters=(Parameter("rho", 0.0, 1.0),),
+        definitions=(("k", k),),
+    )
+    assert model.a.constant is None
+
+
+def test_pruned_entries_evaluate_as_the_original_where_it_is_defined() -> None:
+    rng = np.random.default_rng(1)
+    env = {"rho": rng.uniform(0.1, 2.0, 50), "x": rng.uniform(-3, 3, 50)}
+    for text in ("2*x + 0*rho*x + rho", "sin(rho)*(0*x + 1) - 0*x**3", "0*x + x/rho"):
+        original = compile_expression(text, {"rho", "x"})
+        pruned = prune_expression(original)
+        assert isinstance(pruned, Expression)
+        assert np.array_equal(pruned.evaluate(env), original.evaluate(env))

@@ -13,6 +13,7 @@ where that is possible, and says when it had to fall back to grid samples.
 
 from __future__ import annotations
 
+import ast
 import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -84,6 +85,17 @@ class MatrixFunction:
             return None
         return np.array(self.entries, dtype=np.float64).reshape(self.shape)
 
+    def pruned(self, partial: frozenset[str] = frozenset()) -> MatrixFunction:
+        """The same matrix with identically zero sub-expressions removed and entries that
+        then read no name replaced by their number (:func:`prune_expression`), so that
+        :attr:`names` and :attr:`constant` see what the entries really depend on."""
+        return MatrixFunction(
+            tuple(
+                tuple(prune_expression(e, partial) if isinstance(e, Expression) else e for e in row)
+                for row in self.entries
+            )
+        )
+
     def evaluate(self, env: Mapping[str, np.ndarray | float], count: int) -> np.ndarray:
         """Values at ``count`` points (env arrays of length ``count`` or scalars): (count, r, c)."""
         if self.constant is not None:
@@ -144,6 +156,22 @@ class LPVModel:
     sample_time: float = 1.0
     units: Mapping[str, str] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        """Normalise the entries once (:func:`prune_expression`): an LTI model written with
+        ``+ 0*rho`` terms is LTI (issue 19: it got [2, 13] instead of the exact [13, 13])."""
+        definitions: list[tuple[str, Expression]] = []
+        partial: set[str] = set()
+        for name, expression in self.definitions:
+            pruned = prune_expression(expression, frozenset(partial))
+            if not isinstance(pruned, Expression):
+                pruned = Expression(expression.text, frozenset(), ast.Constant(pruned))
+            if not _total(pruned._tree, frozenset(partial)):
+                partial.add(name)
+            definitions.append((name, pruned))
+        object.__setattr__(self, "definitions", tuple(definitions))
+        for matrix in ("a", "b", "bd"):
+            object.__setattr__(self, matrix, getattr(self, matrix).pruned(frozenset(partial)))
+
     @classmethod
     def from_matrices(
         cls,
@@ -182,15 +210,26 @@ class LPVModel:
     def n_disturbances(self) -> int:
         return len(self.disturbances)
 
-    @property
-    def scheduling_states(self) -> tuple[str, ...]:
-        """States that appear in the matrices (quasi-LPV scheduling), directly or through
-        a definition."""
+    @cached_property
+    def _matrix_names(self) -> frozenset[str]:
+        """Names the (pruned) matrices read, directly or through a definition."""
         used = set(self.a.names | self.b.names | self.bd.names)
         for name, expression in reversed(self.definitions):
             if name in used:
                 used |= expression.names
-        return tuple(s for s in self.states if s in used)
+        return frozenset(used)
+
+    @property
+    def scheduling_states(self) -> tuple[str, ...]:
+        """States that appear in the matrices (quasi-LPV scheduling), directly or through
+        a definition."""
+        return tuple(s for s in self.states if s in self._matrix_names)
+
+    @property
+    def scheduling_parameters(self) -> tuple[str, ...]:
+        """Exogenous parameters the matrices really depend on (after pruning identically
+        zero terms): none means every grid point has the same, LTI, matrices."""
+        return tuple(p.name for p in self.parameters if p.name in self._matrix_names)
 
     @property
     def state_dependent(self) -> bool:
@@ -567,6 +606,106 @@ class LPVModel:
             guaranteed=False,
             cell=dict(cell),
         )
+
+
+# ------------------------------------------------------------------ exact simplification
+# real functions defined (finite) for every finite real argument
+_TOTAL_FUNCTIONS = frozenset({"sin", "cos", "exp", "abs", "min", "max"})
+
+
+def _total(node: ast.expr, partial: frozenset[str]) -> bool:
+    """True when the subtree is a finite real number for every finite real value of the
+    names it reads: numbers, names not in ``partial`` (definitions that may be undefined),
+    ``+ - *``, powers with a non-negative integer exponent, and the functions
+    ``sin cos exp abs min max``. Division, ``log``, ``sqrt``, ``tan`` and other powers are
+    not total (they can be infinite or undefined). Conservative: False when unsure."""
+    if isinstance(node, ast.Constant):
+        return True
+    if isinstance(node, ast.Name):
+        return node.id not in partial
+    if isinstance(node, ast.UnaryOp):
+        return _total(node.operand, partial)
+    if isinstance(node, ast.BinOp):
+        if isinstance(node.op, ast.Pow):
+            exponent = node.right.value if isinstance(node.right, ast.Constant) else None
+            return (
+                isinstance(exponent, (int, float))
+                and float(exponent).is_integer()
+                and exponent >= 0
+                and _total(node.left, partial)
+            )
+        return isinstance(node.op, (ast.Add, ast.Sub, ast.Mult)) and (
+            _total(node.left, partial) and _total(node.right, partial)
+        )
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+        return node.func.id in _TOTAL_FUNCTIONS and all(_total(a, partial) for a in node.args)
+    return False
+
+
+def _is_zero(node: ast.expr, partial: frozenset[str]) -> bool:
+    """True only when the subtree is 0 for every value of its names: the number 0, ``-z``,
+    ``z ± z'``, ``z * x`` or ``x * z`` with ``x`` total (:func:`_total`: ``0 * x = 0`` needs
+    ``x`` finite, which a division could break), ``z ** p`` with ``p > 0``."""
+    if isinstance(node, ast.Constant):
+        return float(node.value) == 0.0  # type: ignore[arg-type]  # numbers only
+    if isinstance(node, ast.UnaryOp):
+        return _is_zero(node.operand, partial)
+    if not isinstance(node, ast.BinOp):
+        return False
+    left, right = node.left, node.right
+    if isinstance(node.op, (ast.Add, ast.Sub)):
+        return _is_zero(left, partial) and _is_zero(right, partial)
+    if isinstance(node.op, ast.Mult):
+        return (_is_zero(left, partial) and _total(right, partial)) or (
+            _is_zero(right, partial) and _total(left, partial)
+        )
+    if isinstance(node.op, ast.Pow):
+        exponent = right.value if isinstance(right, ast.Constant) else None
+        return isinstance(exponent, (int, float)) and exponent > 0 and _is_zero(left, partial)
+    return False
+
+
+def _prune_tree(node: ast.expr, partial: frozenset[str]) -> ast.expr:
+    """The tree with every identically zero subtree (:func:`_is_zero`) replaced by 0."""
+    if _is_zero(node, partial):
+        return ast.Constant(0.0)
+    if isinstance(node, ast.UnaryOp):
+        return ast.UnaryOp(node.op, _prune_tree(node.operand, partial))
+    if isinstance(node, ast.BinOp):
+        right = node.right if isinstance(node.op, ast.Pow) else _prune_tree(node.right, partial)
+        return ast.BinOp(_prune_tree(node.left, partial), node.op, right)
+    if isinstance(node, ast.Call):
+        return ast.Call(node.func, [_prune_tree(a, partial) for a in node.args], [])
+    return node
+
+
+def prune_expression(expression: Expression, partial: frozenset[str] = frozenset()) -> Entry:
+    """``expression`` with its identically zero parts removed: the number it equals when it
+    then reads no name, else the pruned :class:`Expression` (fewer ``names``).
+
+    Exact, in real arithmetic: a subtree is replaced only when it is 0 for *every* value of
+    its names (:func:`_is_zero`), and ``0 * x`` counts only when ``x`` is finite wherever
+    the names are finite reals (:func:`_total`; parameters, constants and states are
+    finite, definitions in ``partial`` may not be). So ``1 + 0*rho`` is the number 1, while
+    ``0/rho``, ``0*log(rho)`` or ``0*k`` with ``k = 1/rho`` keep their names (undefined at
+    ``rho = 0``: folding them would hide that). The number is computed by the expression's
+    own evaluator, so a simulation gets the same float as before. Conservative: anything
+    not recognised stays as it is, which is only slower, never wrong. Cost: linear in the
+    expression size (times its depth).
+    """
+    tree = _prune_tree(expression._tree, partial)
+    names = frozenset(
+        n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id in expression.names
+    )
+    pruned = Expression(expression.text, names, tree)
+    if names:
+        return pruned
+    try:
+        with np.errstate(all="ignore"):
+            value = float(pruned.evaluate({}))
+    except (ArithmeticError, ValueError):
+        return pruned
+    return value if np.isfinite(value) else pruned
 
 
 def _hull(values: Interval) -> Interval:

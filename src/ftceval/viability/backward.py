@@ -60,11 +60,11 @@ class System:
 
     @property
     def is_lti(self) -> bool:
-        return (
-            not self.model.state_dependent
-            and all(lo == hi for cell in self.cells for lo, hi in cell.values())
-            and len(self.cells) <= 1
+        """No state in the matrices, and one frozen grid point or no parameter they read."""
+        frozen = len(self.cells) <= 1 and all(
+            lo == hi for cell in self.cells for lo, hi in cell.values()
         )
+        return not self.model.state_dependent and (frozen or not self.model.scheduling_parameters)
 
     @property
     def parameter_point(self) -> dict[str, float]:
