@@ -11,9 +11,9 @@ import pytest
 
 import ftceval.sets.lp as lp
 from ftceval.model import Expression, LPVModel, MatrixFunction, compile_expression
-from ftceval.model.lpv import Parameter, prune_expression
-from ftceval.scenario import load_scenario
-from ftceval.sets import Zonotope, point_membership
+from ftceval.model.lpv import ModelError, Parameter, prune_expression, scale_free_conditions
+from ftceval.scenario import ScenarioError, load_scenario
+from ftceval.sets import Zonotope, intersect, intersect_strip, point_membership
 from ftceval.viability import System, assess_scenario
 from ftceval.viability.evaluation import case_system
 from ftceval.viability.witness import lti_impossible
@@ -200,3 +200,157 @@ def test_pruned_entries_evaluate_as_the_original_where_it_is_defined() -> None:
         pruned = prune_expression(original)
         assert isinstance(pruned, Expression)
         assert np.array_equal(pruned.evaluate(env), original.evaluate(env))
+
+
+# ------------------------------------------------------------------ singular A in a cell
+def two_state_scenario(a: str, parameters: str = "", analysis: str = "", force: float = 1.0) -> str:
+    return f"""name: probe
+model:
+  time: discrete
+  states: [{{name: p}}, {{name: s}}]
+  inputs: [{{name: f}}]
+  A: {a}
+  B: [[0.5], [1]]
+{parameters}
+constraints:
+  states: {{lower: [-10, -3], upper: [10, 3]}}
+  inputs: {{lower: [-{force}], upper: [{force}]}}
+target: {{center: [0, 0], radius: 0.25}}
+initial: {{point: [4, 0]}}
+specification: {{max_steps: 8}}
+{analysis}
+"""
+
+
+@pytest.mark.parametrize(
+    ("a", "parameters", "message"),
+    [
+        # det A = rho: singular at rho = 0, a sub-cell corner but no grid point
+        ('[["rho", 1], [0, 1]]', "parameters: {rho: {range: [-1, 1], points: 2}}", "at rho=0 "),
+        # det A = rho - 0.3: singular inside a piece of the cell, at no sample
+        (
+            '[["rho - 0.3", 1], [0, 1]]',
+            "parameters: {rho: {range: [0, 1], points: 2}}",
+            r"A may be singular or ill-conditioned for rho in \[0.296875, 0.300781\]",
+        ),
+        # cond A = 1e10 at rho = 0.5 only, between grid points -1, 0, 1
+        (
+            '[["(rho - 0.5)**2 + 1e-10", 1], [0, 1]]',
+            "parameters: {rho: {range: [-1, 1], points: 3}}",
+            r"condition number 1e\+10 > 1e\+08\) at rho=0.5 \(grid cell rho in \[0, 1\]\)",
+        ),
+        # the issue's ill-conditioned LTI A (condition number ~1e9)
+        ("[[1, 1], [0, 1.0e-9]]", "", "at constant A"),
+    ],
+)
+def test_singular_or_ill_conditioned_a_anywhere_in_a_cell_is_a_located_error(
+    tmp_path: Path, a: str, parameters: str, message: str
+) -> None:
+    """Issue 19: these loaded as valid (grid points only) and then crashed with
+    ``LinAlgError: Singular matrix``. Truth: det A and cond A in closed form."""
+    path = tmp_path / "probe.yaml"
+    path.write_text(two_state_scenario(a, parameters))
+    with pytest.raises(ScenarioError, match=message) as raised:
+        load_scenario(path)
+    assert f"{path}:6:6: model.A: A " in str(raised.value)
+
+
+def test_a_rescaling_of_the_states_is_not_refused(tmp_path: Path) -> None:
+    """cond(A) = 1e10 for the double integrator with p in 1e-5 m, but the balanced
+    condition number is ~2.6: a change of units, not an ill-posed model."""
+    path = tmp_path / "scaled.yaml"
+    path.write_text(two_state_scenario("[[1, 100000], [0, 1]]"))
+    assert load_scenario(path).model.a.constant is not None
+
+
+def test_regular_cells_pass_and_keep_guaranteed_enclosures(tmp_path: Path) -> None:
+    """det A = 1 + rho^2 > 0: accepted, enclosures guaranteed by interval evaluation."""
+    path = tmp_path / "regular.yaml"
+    path.write_text(
+        two_state_scenario(
+            '[["1 + rho**2", "rho"], [0, 1]]', "parameters: {rho: {range: [-1, 1], points: 3}}"
+        )
+    )
+    model = load_scenario(path).model
+    assert all(e.guaranteed for e in model.backward_enclosures(None, model.parameter_cells(4)))
+
+
+def test_sampled_enclosure_names_the_singular_sample_instead_of_crashing() -> None:
+    """Quasi-LPV ``A = [[x, 0], [0, 1]]`` over the state box [-1, 1]^2: the interval inverse
+    fails, the sampled fallback meets ``x = 0`` (the box centre). Before: LinAlgError."""
+    entry = compile_expression("x", {"x", "y"})
+    model = LPVModel(
+        ("x", "y"),
+        ("u",),
+        (),
+        MatrixFunction(((entry, 0.0), (0.0, 1.0))),
+        MatrixFunction(((0.0,), (1.0,))),
+        MatrixFunction(((), ())),
+    )
+    box = (np.full(2, -1.0), np.full(2, 1.0))
+    with pytest.raises(ModelError, match=r"at x=0, y=0"):
+        model.backward_enclosures(box)
+
+
+def test_sampled_enclosures_say_they_are_not_guaranteed() -> None:
+    """Zero-order hold has no interval form: samples only, ``guaranteed=False``."""
+    rho = compile_expression("-1 - rho", {"rho"})
+    model = LPVModel(
+        ("x",),
+        ("u",),
+        (),
+        MatrixFunction(((rho,),)),
+        MatrixFunction(((1.0,),)),
+        MatrixFunction(((),)),
+        parameters=(Parameter("rho", 0.0, 1.0, 3),),
+        time="continuous",
+        discretization="zoh",
+        sample_time=0.1,
+    )
+    model.check_invertible()
+    assert not any(e.guaranteed for e in model.backward_enclosures())
+
+
+def test_nan_matrices_have_infinite_condition_not_a_linalg_error() -> None:
+    stack = np.array([[[np.nan, 0.0], [0.0, 1.0]], [[1.0, 0.0], [0.0, 1.0]]])
+    assert list(scale_free_conditions(stack)) == [np.inf, 1.0]
+
+
+# ------------------------------------------------------------------ ill-conditioned intersections
+def test_end_only_basins_with_an_ill_conditioned_a_stay_finite_and_sound(tmp_path: Path) -> None:
+    """Issue 19: ``basin: end_only`` with cond A = 5e7 overflowed ``P = G G'`` in the
+    intersection ("zonotope center must be finite"). Truth: the horizon-LP oracle finds
+    no k <= 40 (|p| falls by at most 0.015 per step from 4 to 0.25)."""
+    path = tmp_path / "end-only.yaml"
+    path.write_text(
+        two_state_scenario(
+            "[[1, 1], [0, 2.0e-8]]",
+            analysis="analysis: {basin: end_only, max_capture_steps: 40}",
+            force=0.01,
+        )
+    )
+    truth = oracle_min_steps(
+        np.array([[1.0, 1.0], [0.0, 2e-8]]),
+        np.array([[0.5], [1.0]]),
+        np.array([4.0, 0.0]),
+        X_BOX,
+        (np.array([-0.01]), np.array([0.01])),
+        T_BOX,
+        40,
+    )
+    assert truth is None
+    with np.errstate(over="ignore"):
+        (case,) = assess_scenario(load_scenario(path)).cases
+    assert case.verdict == "not_tolerant" and case.capture.lower is None
+
+
+def test_intersection_of_huge_and_small_zonotopes_contains_the_intersection() -> None:
+    """Generators of 1e200 overflow ``G G'``; the candidate must contain the true
+    intersection (here the small box, inside the huge one), never be NaN."""
+    huge = Zonotope(np.zeros(2), np.array([[1e200, 1e199], [0.0, 1e200]]))
+    small = Zonotope.from_bounds(np.array([-1.0, -2.0]), np.array([1.0, 2.0]))
+    for result in (intersect(huge, small), intersect(small, huge)):
+        assert np.all(np.isfinite(result.generators))
+        assert result.contains(small).status == "contained"
+    strip = intersect_strip(huge, np.array([1.0, 0.0]), 0.0, 1.0)
+    assert np.all(np.isfinite(strip.generators)) and np.all(np.isfinite(strip.center))

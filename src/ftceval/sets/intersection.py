@@ -18,7 +18,8 @@ from .zonotope import Zonotope
 
 
 def _smallest(candidates: list[Zonotope]) -> Zonotope:
-    return min(candidates, key=lambda z: (z.frobenius_radius(), z.n_generators))
+    with np.errstate(over="ignore"):  # an F-radius beyond 1e308 ranks last, as it should
+        return min(candidates, key=lambda z: (z.frobenius_radius(), z.n_generators))
 
 
 def intersect(first: Zonotope, second: Zonotope) -> Zonotope:
@@ -27,20 +28,40 @@ def intersect(first: Zonotope, second: Zonotope) -> Zonotope:
     Input: two zonotopes of the same dimension.
     Output: the smallest, by F-radius, of ``first``, ``second`` and ``Ẑ(E*)`` with
     ``E* = P2 (P1 + P2)^+``, ``Pi = Gi Gi'`` (pseudo-inverse when ``P1 + P2`` is singular;
-    any ``E`` is sound). The result may be non-empty when the intersection is empty: test
-    emptiness with :func:`ftceval.sets.containment.is_disjoint`.
+    any ``E`` is sound). ``E*`` does not change when both ``Gi`` are divided by one number,
+    so they are first divided by their largest entry (``Pi`` of generators near 1e160
+    would overflow). When ``E*`` or ``Ẑ(E*)`` still is not finite (an ill-conditioned
+    backward map, issue 19: "SVD did not converge", "zonotope center must be finite"), the
+    candidate is dropped: the smaller operand is returned, sound but not tightened.
+    The result may be non-empty when the intersection is empty: test emptiness with
+    :func:`ftceval.sets.containment.is_disjoint`.
     Soundness: contains the intersection. Cost: O(n^3 + n^2 (g1 + g2)).
     """
     if first.dim != second.dim:
         raise ValueError(f"intersection of dims {first.dim} and {second.dim}")
+    operands = [first, second]
+    combined = _optimal_combination(first, second)
+    return _smallest(operands if combined is None else [combined, *operands])
+
+
+def _optimal_combination(first: Zonotope, second: Zonotope) -> Zonotope | None:
+    """``Ẑ(E*)`` of :func:`intersect`, or ``None`` when it cannot be computed finitely."""
     g1, g2 = first.generators, second.generators
-    p1, p2 = g1 @ g1.T, g2 @ g2.T
-    e = p2 @ np.linalg.pinv(p1 + p2)
+    unit = max(float(np.max(np.abs(g1), initial=0.0)), float(np.max(np.abs(g2), initial=0.0)))
+    if not (np.isfinite(unit) and unit > 0.0):
+        return None
+    s1, s2 = g1 / unit, g2 / unit
+    p1, p2 = s1 @ s1.T, s2 @ s2.T
+    try:
+        e = p2 @ np.linalg.pinv(p1 + p2)
+    except np.linalg.LinAlgError:
+        return None
     rest = np.eye(first.dim) - e
-    combined = Zonotope(
-        e @ first.center + rest @ second.center, np.hstack([e @ g1, rest @ g2])
-    ).remove_zero_generators()
-    return _smallest([combined, first, second])
+    center = e @ first.center + rest @ second.center
+    generators = np.hstack([e @ g1, rest @ g2])
+    if not (np.all(np.isfinite(center)) and np.all(np.isfinite(generators))):
+        return None
+    return Zonotope(center, generators).remove_zero_generators()
 
 
 def intersect_strip(
@@ -50,17 +71,21 @@ def intersect_strip(
 
     For any ``lambda``: ``< c + lambda (d - p'c), [(I - lambda p') G, sigma lambda] >``
     contains the intersection; ``lambda = P p / (p' P p + sigma^2)`` with ``P = G G'``
-    minimises its F-radius. The smaller of that and ``Z`` itself is returned.
+    minimises its F-radius. The smaller of that and ``Z`` itself is returned (``Z`` alone
+    when that ``lambda`` overflows, e.g. generators near 1e160).
     """
     p = as_vector(normal, "strip normal", zonotope.dim)
     g = zonotope.generators
-    pp = g @ (g.T @ p)
-    denominator = float(p @ pp) + half_width**2
-    if denominator <= 0.0:
+    with np.errstate(over="ignore", invalid="ignore"):
+        pp = g @ (g.T @ p)
+        denominator = float(p @ pp) + half_width**2
+        if not (np.isfinite(denominator) and denominator > 0.0):
+            return zonotope  # any lambda is sound; Z itself when the optimal one overflows
+        lam = pp / denominator
+        center = zonotope.center + lam * (middle - float(p @ zonotope.center))
+        gens = np.hstack([g - np.outer(lam, p @ g), (half_width * lam).reshape(-1, 1)])
+    if not (np.all(np.isfinite(center)) and np.all(np.isfinite(gens))):
         return zonotope
-    lam = pp / denominator
-    center = zonotope.center + lam * (middle - float(p @ zonotope.center))
-    gens = np.hstack([g - np.outer(lam, p @ g), (half_width * lam).reshape(-1, 1)])
     return _smallest([Zonotope(center, gens).remove_zero_generators(), zonotope])
 
 
