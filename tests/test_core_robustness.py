@@ -8,8 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 import ftceval.sets.lp as lp
+from ftceval.cli import app
 from ftceval.model import Expression, LPVModel, MatrixFunction, compile_expression
 from ftceval.model.lpv import ModelError, Parameter, prune_expression, scale_free_conditions
 from ftceval.scenario import ScenarioError, load_scenario
@@ -253,6 +255,17 @@ def test_singular_or_ill_conditioned_a_anywhere_in_a_cell_is_a_located_error(
     with pytest.raises(ScenarioError, match=message) as raised:
         load_scenario(path)
     assert f"{path}:6:6: model.A: A " in str(raised.value)
+
+
+def test_check_no_longer_calls_a_file_with_a_singular_cell_valid(tmp_path: Path) -> None:
+    path = tmp_path / "corner.yaml"
+    path.write_text(
+        two_state_scenario('[["rho", 1], [0, 1]]', "parameters: {rho: {range: [-1, 1], points: 2}}")
+    )
+    result = CliRunner().invoke(app, ["check", str(path)])
+    assert result.exit_code == 2
+    assert "corner.yaml:6:6: model.A: A is singular or ill-conditioned" in result.output
+    assert "Traceback" not in result.output
 
 
 def test_a_rescaling_of_the_states_is_not_refused(tmp_path: Path) -> None:
