@@ -106,7 +106,7 @@ def test_stay_viable_uses_the_kernel_on_both_sides() -> None:
     case = _assess(inside)
     assert case.verdict == "tolerant"
     assert (case.capture.lower, case.capture.upper) == (1, 1)
-    assert "admissible equilibrium" in case.proof
+    assert "invariant" in case.proof
 
 
 def test_a_witness_that_ends_in_a_non_viable_state_does_not_prove_stay_viable() -> None:
@@ -118,7 +118,7 @@ def test_a_witness_that_ends_in_a_non_viable_state_does_not_prove_stay_viable() 
     text = text.replace("{point: [3]}", "{point: [0.9]}")
     text = text.replace("{max_steps: 20}", "{max_steps: 1, stay_viable: true}")
     case = _assess(text)
-    assert case.verdict != "tolerant" or "admissible equilibrium" in case.proof
+    assert case.verdict != "tolerant" or "invariant" in case.proof
     if case.verdict == "tolerant":
         end = case.capture.witness.trajectory[-1]  # type: ignore[union-attr]
         assert abs(end[0]) <= 1.0  # an equilibrium u = -x needs |x| <= 1
@@ -203,3 +203,136 @@ def test_sampled_enclosures_prove_nothing_unless_accepted() -> None:
     accepted = _assess(SAMPLED + "    analysis: {allow_sampled_enclosures: true}\n")
     assert accepted.verdict == "not_tolerant"
     assert "grid samples" in accepted.proof
+
+
+# ---- the second review's findings (each against its own truth) ---------------------------
+
+
+def test_a_drifting_near_equilibrium_is_not_a_viable_end() -> None:
+    # Truth: every step adds at least 5e-10 to x, so every trajectory leaves X = [-1, 1]:
+    # nothing is viable. The old residual tolerance (1e-9) accepted x = 0.5 as an equilibrium.
+    case = _assess(
+        """
+        name: slow-creep
+        model: {states: [x], inputs: [u], A: [[1]], B: [[1e-9]]}
+        constraints: {states: {lower: [-1], upper: [1]}, inputs: {lower: [0.5], upper: [1]}}
+        target: {lower: [0.4], upper: [0.6]}
+        initial: {point: [0.5]}
+        specification: {max_steps: 5, stay_viable: true}
+        """
+    )
+    assert case.verdict != "tolerant"
+
+
+def test_an_exact_equilibrium_and_a_contracting_box_are_viable_ends() -> None:
+    # x+ = 0.5 x + u from 1 into [0.3, 0.7]: the end state ~0.5 is held by u = 0.25 in a box
+    # that shrinks (|A| = 0.5): certified; truth: tolerant in 1 step.
+    case = _assess(
+        """
+        name: contraction
+        model: {states: [x], inputs: [u], A: [[0.5]], B: [[1]]}
+        constraints: {states: {lower: [-1], upper: [1]}, inputs: {lower: [0], upper: [0.5]}}
+        target: {lower: [0.3], upper: [0.7]}
+        initial: {point: [1]}
+        specification: {max_steps: 3, stay_viable: true}
+        """
+    )
+    assert case.verdict == "tolerant" and "invariant" in case.proof
+
+
+SAMPLED_REFERENCE = """
+    name: sampled-reference
+    model:
+      time: continuous
+      discretization: zoh
+      sample_time: 0.1
+      states: [x]
+      inputs: [u]
+      A: [[2 - 2*sin(8*pi*rho)**2]]
+      B: [[1]]
+    parameters:
+      rho: {range: [0, 1], points: 2}
+    constraints:
+      states: {lower: [-10], upper: [10]}
+      inputs: {lower: [-1], upper: [1]}
+    target: {lower: [4], upper: [6]}
+    initial: {point: [5]}
+    reference: [5]
+    specification: {max_steps: 3}
+"""
+
+
+def test_sampled_kernels_do_not_prove_the_reference_unreachable() -> None:
+    # Truth: at rho = 1/16 (between the samples) A = 0, so x = 5 is an equilibrium (u = 0):
+    # the reference can be held. Every grid sample has A = 2.
+    case = _assess(SAMPLED_REFERENCE)
+    assert case.verdict != "not_tolerant"
+
+
+def test_a_given_reference_and_an_empty_kernel_are_not_tolerant() -> None:
+    # Truth: x grows by at least 0.5 per step in X = [-1, 1]: the kernel is empty, so the
+    # reference cannot be held.
+    case = _assess(
+        """
+        name: ref-empty-kernel
+        model: {states: [x], inputs: [u], A: [[1]], B: [[1]]}
+        constraints: {states: {lower: [-1], upper: [1]}, inputs: {lower: [0.5], upper: [1]}}
+        target: {lower: [0.4], upper: [0.6]}
+        initial: {point: [0]}
+        reference: [0.5]
+        specification: {max_steps: 3}
+        """
+    )
+    assert case.verdict == "not_tolerant" and "kernel" in case.proof
+
+
+def test_a_specification_beyond_the_scan_is_scanned() -> None:
+    # x+ = x + u, u in [0, 0.4], from 0 into [9.5, 10.5]: ceil(9.5 / 0.4) = 24 steps (closed
+    # form). A case asking for 30 steps must not be refused for lack of scanning.
+    from dataclasses import replace
+
+    from ftceval.viability import assess_case
+
+    scenario = load_text(
+        textwrap.dedent(
+            """
+            name: ramp
+            model: {states: [x], inputs: [u], A: [[1]], B: [[1]]}
+            constraints: {states: {lower: [-1], upper: [20]}, inputs: {lower: [0], upper: [0.4]}}
+            target: {lower: [9.5], upper: [10.5]}
+            initial: {point: [0]}
+            specification: {max_steps: 5}
+            """
+        )
+    )
+    case = assess_case(scenario, replace(scenario.cases[0], max_steps=30))
+    assert case.verdict == "tolerant"
+    assert (case.capture.lower, case.capture.upper) == (24, 24)
+
+
+def test_rounding_of_centre_plus_radius_does_not_put_a_set_outside_x() -> None:
+    # 0.1 + 0.2 = 0.30000000000000004 > 0.3 in floats; the set [-0.1, 0.3] is inside X and
+    # inside the target: captured in 0 steps.
+    case = _assess(
+        """
+        name: rounding
+        model: {states: [x], inputs: [u], A: [[1]], B: [[1]]}
+        constraints: {states: {lower: [-1], upper: [0.3]}, inputs: {lower: [-1], upper: [1]}}
+        target: {lower: [-0.5], upper: [0.3]}
+        initial: {center: [0.1], radius: 0.2}
+        specification: {max_steps: 3}
+        """
+    )
+    assert case.verdict == "tolerant" and case.capture.upper == 0
+
+
+def test_plotted_basins_are_the_basins_of_the_verdict() -> None:
+    # Truth: C_1 = {x : 2 x + u in [5, 6], |u| <= 1} = [2, 3.5] (the kernel [-1, 1] is not used).
+    from ftceval.viability.evaluation import case_sets
+
+    scenario = load_text(textwrap.dedent(UNSTABLE))
+    sets = case_sets(scenario, scenario.cases[0], steps=1)
+    basin = sets.basins[1]
+    assert basin is not None
+    lo, hi = basin.interval_hull()
+    assert np.allclose([lo[0], hi[0]], [2.0, 3.5], atol=1e-6)

@@ -107,3 +107,11 @@ def test_sweep_command_prints_strict_json_and_refuses_bad_options(tmp_path: Path
     assert bad.exit_code == 2 and "--kind" in bad.output
     unknown = runner.invoke(app, [*args[:-4], "--fault", "nope", "--from", "4", "--to", "0"])
     assert unknown.exit_code == 2 and "no case" in unknown.output
+
+
+def test_a_fault_assessed_after_it_clears_cannot_be_swept() -> None:
+    text = INTEGRATOR.replace(
+        "inputs: {u: [-1, 1]}}", "inputs: {u: [-1, 1]}, phase: after, initial: {point: [0]}}"
+    )
+    with pytest.raises(SweepError, match="phase: after"):
+        sweep_severity(load_text(text), SeverityAxis("weak", "u", "upper", 4.0, 0.0), 0.1)

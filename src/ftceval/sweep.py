@@ -129,6 +129,11 @@ def severity_case(scenario: Scenario, axis: SeverityAxis, value: float) -> Case:
     names = list(scenario.model.inputs)
     if axis.input not in names:
         raise SweepError(f"unknown input {axis.input!r} (inputs: {', '.join(names)})")
+    if case.phase == "after":
+        raise SweepError(
+            f"fault {axis.fault!r} is assessed after it clears (phase: after): its severity "
+            "does not change the capture analysis, so there is nothing to sweep"
+        )
     i = names.index(axis.input)
     lower, upper = case.fault_inputs.lower.copy(), case.fault_inputs.upper.copy()
     if axis.kind == "upper":
@@ -163,7 +168,7 @@ def nested(scenario: Scenario, axis: SeverityAxis) -> str | None:
         if not lo <= 0.0 <= hi:
             return (
                 f"the boxes eta*[{lo:g}, {hi:g}] of {axis.input} are not nested (0 is not in "
-                "the input box: with deviation variables the fault acts on the absolute input)"
+                "the input box, so they do not shrink towards a common point)"
             )
         if not axis.mildest >= axis.harshest:
             return "an effectiveness sweep must run from the larger factor to the smaller"
@@ -278,9 +283,13 @@ def sweep_severity(
         and worst is not None
         and _severity(axis, best.value) >= _severity(axis, worst.value)
     ):
-        raise AssertionError(  # monotone truth: such proofs contradict each other (a bug)
-            f"tolerant proven at {best.value:g} but not_tolerant at the milder {worst.value:g}"
+        # the true answer is monotone: such proofs contradict each other (a bug: report it)
+        notes = (
+            *notes,
+            f"INCONSISTENT: tolerant proven at {best.value:g} but not_tolerant at the milder "
+            f"{worst.value:g}; the critical value is not reported (please report this bug)",
         )
+        best = worst = None
     return SweepResult(scenario.name, axis, steps, ordered, method, best, worst, notes)
 
 

@@ -125,7 +125,7 @@ class SpecificationSpec(Strict):
             "false: capture means entering the target within max_steps with every state in X; "
             "true: also end in a viable state (Definition 2.2): basins start from the target "
             "intersected with the over-approximated kernel, and witnesses must end in a "
-            "certified viable set (an admissible equilibrium)"
+            "certified viable set (a box that a constant admissible input keeps invariant)"
         ),
     )
 

@@ -107,6 +107,22 @@ def _held(parameters: dict[str, float], scenario: Scenario) -> str:
     return f" with {_at(parameters, scenario)} held constant" if parameters else ""
 
 
+def _basin_domain(scenario: Scenario, system: System, kernel: KernelResult) -> Zonotope | None:
+    """``V`` of design §4, the set every basin is intersected with: X (capture through X,
+    the default) or the over-approximated kernel (``stay_viable``; ``None``: empty)."""
+    return kernel.kernel if scenario.stay_viable else system.state_zonotope()
+
+
+def _snapped(lower: np.ndarray, upper: np.ndarray, states: Box) -> Zonotope:
+    """The initial box, with bounds that exceed X by at most 4 ulps (rounding of
+    ``center ± radius``) moved onto X's bounds, so that rounding alone never makes a set
+    "outside X"."""
+    slack = 4 * np.spacing(np.abs(states[0]) + np.abs(states[1]) + 1.0)
+    lo = np.where((lower < states[0]) & (states[0] - lower <= slack), states[0], lower)
+    hi = np.where((upper > states[1]) & (upper - states[1] <= slack), states[1], upper)
+    return Zonotope.from_bounds(np.minimum(lo, hi), np.maximum(lo, hi))
+
+
 def _outside_states(initial: Zonotope, states: tuple[np.ndarray, np.ndarray]) -> bool:
     lo, hi = initial.interval_hull()
     return bool(np.any(lo < states[0]) or np.any(hi > states[1]))
@@ -122,8 +138,9 @@ def _verdict(
 ) -> tuple[KernelResult, bool | None, CaptureSteps, VerdictName, str, tuple[str, ...]]:
     """One case's verdict under the semantics of the README table (NOTES §1, §4).
 
-    Capture means: every point of the initial set reaches the target at some step
-    ``k <= max_steps`` with every state in X (for a disturbance range: for every disturbance
+    Capture means: every point of the initial set reaches the target at one common step
+    ``k <= max_steps`` (the paper's ``E0 ⊆ C_k``), each with its own inputs, with every
+    state in X (for a disturbance range: for every disturbance
     sequence, with feedback); ``specification.stay_viable`` adds a viable end state. The
     kernel is always computed; it decides only with ``stay_viable`` or a given reference.
     """
@@ -134,7 +151,7 @@ def _verdict(
         warnings.append(
             f"viability kernel: iteration cap {kernel.iterations} reached (still sound)"
         )
-    initial = case.initial.zonotope()
+    initial = _snapped(case.initial.lower, case.initial.upper, system.states)
     start = "initial point" if case.initial.is_point else "initial set"
     never = CaptureSteps(None, None, 0, (), None)
     if _outside_states(initial, system.states):
@@ -150,29 +167,7 @@ def _verdict(
             proof,
             (*warnings,),
         )
-    viable = kernel.kernel
-    if viable is None:
-        if scenario.stay_viable:
-            proof = (
-                f"The viability kernel under these bounds is empty (certified LP, iteration "
-                f"{kernel.iterations}): no trajectory stays in the state constraints"
-                f"{every_rho}, so none ends in a viable state (specification.stay_viable)."
-            )
-            return kernel, False, never, "not_tolerant", proof, tuple(warnings)
-        warnings.append(
-            "the viability kernel is empty: no trajectory stays in X forever; capture within "
-            "max_steps is still assessed (specification.stay_viable is false)"
-        )
-    achievable: bool | None = None
-    if viable is not None and scenario.reference_given:
-        reference = point_membership(viable, scenario.reference)
-        if reference.outside:
-            proof = (
-                f"The reference {_fmt(scenario.reference)} lies outside the over-approximated "
-                f"viability kernel (certified LP): it is not achievable{every_rho}."
-            )
-            return kernel, False, never, "not_tolerant", proof, tuple(warnings)
-        achievable = True if reference.inside else None
+    # Sampled enclosures prove nothing unless accepted: neither the kernel nor the basins.
     proven = operator.guaranteed or scenario.analysis.allow_sampled_enclosures
     if not operator.guaranteed:
         warnings.append(
@@ -181,16 +176,50 @@ def _verdict(
                 "not_tolerant proofs hold for the sampled scheduling values only "
                 "(analysis.allow_sampled_enclosures)"
                 if proven
-                else "they prove no lower bound (set analysis.allow_sampled_enclosures to "
-                "accept samples)"
+                else "they prove nothing, neither kernel nor basins (set "
+                "analysis.allow_sampled_enclosures to accept samples)"
             )
         )
+    viable = kernel.kernel
+    samples = (
+        ""
+        if operator.guaranteed
+        else " (resting on grid samples: analysis.allow_sampled_enclosures)"
+    )
+    if viable is None and proven and (scenario.stay_viable or scenario.reference_given):
+        held = (
+            "none ends in a viable state (specification.stay_viable)"
+            if scenario.stay_viable
+            else f"the reference {_fmt(scenario.reference)} cannot be held"
+        )
+        proof = (
+            f"The viability kernel under these bounds is empty (certified LP, iteration "
+            f"{kernel.iterations}): no trajectory stays in the state constraints"
+            f"{every_rho}, so {held}{samples}."
+        )
+        return kernel, False, never, "not_tolerant", proof, tuple(warnings)
+    if viable is None:
+        warnings.append(
+            "the viability kernel is empty: no trajectory stays in X forever; capture within "
+            "max_steps is still assessed (specification.stay_viable is false)"
+        )
+    achievable: bool | None = None
+    if viable is not None and scenario.reference_given:
+        reference = point_membership(viable, scenario.reference)
+        if reference.outside and proven:
+            proof = (
+                f"The reference {_fmt(scenario.reference)} lies outside the over-approximated "
+                f"viability kernel (certified LP): it is not achievable{every_rho}{samples}."
+            )
+            return kernel, False, never, "not_tolerant", proof, tuple(warnings)
+        achievable = True if reference.inside else None
     target = (scenario.target.lower, scenario.target.upper)
-    if proven:
+    domain = _basin_domain(scenario, system, kernel)
+    if proven and domain is not None:
         basins = iter_capture_basins(
             operator,
             scenario.target.zonotope(),
-            viable if scenario.stay_viable and viable is not None else system.state_zonotope(),
+            domain,
             settings.max_capture_steps,
         )
         exclude = None
@@ -257,18 +286,21 @@ def _capture_verdict(
     ``enclosures``: how the backward steps were enclosed — ``guaranteed`` (interval
     evaluation), ``accepted`` (grid samples, opted in), ``sampled`` (grid samples: no proof)."""
     n = case.max_steps
-    viable = " and end in a viable state" if scenario.stay_viable else ""
+    viable = ", ending in a viable state" if scenario.stay_viable else ""
     feedback = (
         ", whatever feedback policy is used against the disturbance range"
         if np.any(scenario.disturbances.lower != scenario.disturbances.upper)
         else ""
     )
-    if capture.lower is None or capture.lower > n:
+    beyond_scan = capture.lower is None and capture.scanned >= n
+    if beyond_scan or (capture.lower is not None and capture.lower > n):
         needed = (
             f"at least {capture.lower} steps are needed"
             if capture.lower is not None
             else f"more than {capture.scanned} steps are needed"
         )
+        if start == "initial set":  # design §1: the whole set at one common step k
+            needed += " for the whole set at one common step"
         farkas = " or has a certified infeasible horizon LP" if "farkas" in capture.evidence else ""
         samples = (
             " (the backward enclosures rest on grid samples, accepted by "
@@ -299,6 +331,12 @@ def _capture_verdict(
         if enclosures == "sampled"
         else ""
     )
+    if capture.lower is None:
+        proof = (
+            f"No over-approximated capture basin C_k with k <= {capture.scanned} contains the "
+            f"{start}, but the scan stops below max_steps = {n} (analysis.max_capture_steps)."
+        )
+        return "inconclusive", proof
     proof = (
         f"Capture may be possible in {capture.lower} <= {n} steps ({why}over-approximated "
         f"basins), but no checked witness within {n} steps (shortest: {upper})."
@@ -433,6 +471,8 @@ def assess_case(
 ) -> CaseResult:
     """Algorithm 3 for one case of ``scenario``."""
     chosen = settings or settings_for(scenario)
+    if chosen.max_capture_steps < case.max_steps:  # e.g. a sweep's case: scan far enough
+        chosen = replace(chosen, max_capture_steps=case.max_steps)
     began = time.perf_counter()
     model = scenario.model
     if scenario.analysis.semantics == "frozen" and model.parameters:
@@ -483,9 +523,10 @@ def case_sets(
     operator = backward_operator(system, settings)
     kernel = viability_kernel(operator)
     count = case.max_steps if steps is None else steps
-    if kernel.kernel is None:
+    domain = _basin_domain(scenario, system, kernel)
+    if domain is None:
         return CaseSets(kernel, ())
-    basins = tuple(iter_capture_basins(operator, scenario.target.zonotope(), kernel.kernel, count))
+    basins = tuple(iter_capture_basins(operator, scenario.target.zonotope(), domain, count))
     return CaseSets(kernel, basins)
 
 

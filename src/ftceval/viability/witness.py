@@ -24,6 +24,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 from scipy.optimize import minimize
@@ -221,14 +222,60 @@ def _lti_lp(
     return np.asarray(result.x[:-1], dtype=np.float64).reshape(steps, m)
 
 
-def viable_end(system: System, witness: Witness, target: Box) -> str | None:
-    """Certificate that every end state of ``witness`` is viable (Definition 2.2): each is an
-    admissible equilibrium ``x = A x + B u + Bd d`` with ``u`` in U, ``x`` in X, so holding
-    ``u`` keeps it in X forever. Found by an LP (``min |(A - I) x + B u + Bd d|_inf``), believed
-    only after the residual is re-checked in numpy (``<= 1e-9 (1 + |x|_inf)``).
+def _exact(matrix: np.ndarray, vector: np.ndarray) -> list[Fraction]:
+    """``matrix @ vector`` in exact rational arithmetic on the floats given."""
+    values = [Fraction(float(v)) for v in vector]
+    return [
+        sum((Fraction(float(matrix[i, j])) * values[j] for j in range(len(values))), Fraction(0))
+        for i in range(matrix.shape[0])
+    ]
 
-    Only for an LTI system with a fixed disturbance and point starts (vertices of a box: a
-    convex combination of admissible equilibria is one); ``None`` (not certified) otherwise.
+
+def _invariant_radius(
+    a: np.ndarray, affine: list[Fraction], x: np.ndarray, states: Box
+) -> np.ndarray | None:
+    """A radius ``r`` with the box ``V = [x - r, x + r]`` invariant under ``v -> A v + c``
+    (``affine = c``, exact) and inside ``states``, checked in exact rational arithmetic on the
+    floats given: ``|A x + c - x| + |A| r <= r``. ``r = 0`` when ``x`` is an exact fixed
+    point; else ``r = (I - |A|)^-1 |res|`` (with 1 % slack) when ``|A|`` is a contraction.
+    ``None`` when neither is certified."""
+    n = x.size
+    image = _exact(a, x)
+    res = [image[i] + affine[i] - Fraction(float(x[i])) for i in range(n)]
+    if all(v == 0 for v in res):
+        radius = np.zeros(n)
+    else:
+        absolute = np.abs(a)
+        if not float(np.max(np.abs(np.linalg.eigvals(absolute)))) < 1.0:
+            return None
+        radius = np.linalg.solve(np.eye(n) - absolute, np.abs(np.array(res, dtype=float)))
+        radius = radius * 1.01 + 1e-300
+        if not np.all(np.isfinite(radius)):
+            return None
+    rad = [Fraction(float(v)) for v in radius]
+    for i in range(n):
+        spread = sum((abs(Fraction(float(a[i, j]))) * rad[j] for j in range(n)), Fraction(0))
+        if abs(res[i]) + spread > rad[i]:
+            return None
+        centre = Fraction(float(x[i]))
+        if centre - rad[i] < Fraction(float(states[0][i])):
+            return None
+        if centre + rad[i] > Fraction(float(states[1][i])):
+            return None
+    return radius
+
+
+def viable_end(system: System, witness: Witness, target: Box) -> str | None:
+    """Certificate that every end state of ``witness`` is viable (Definition 2.2): each lies
+    in a box ``V ⊆ X`` that one constant admissible input keeps invariant (an admissible
+    equilibrium when ``V`` is the point itself), so the trajectory can stay in X forever.
+    The input comes from an LP (``min |(A - I) x + B u + Bd d|_inf``, ``u`` in U); the
+    invariance ``A V + B u + Bd d ⊆ V`` is checked in exact rational arithmetic on the float
+    data (:func:`_invariant_radius`): a residual that drifts (however small) is refused.
+
+    Only for an LTI system with a fixed disturbance and point starts; for the vertices of a
+    box, a point inside ends in the convex combination of the vertices' invariant boxes,
+    which the same combination of their inputs keeps invariant. ``None`` otherwise.
     """
     model = system.model
     d_lo, d_hi = system.disturbances
@@ -254,9 +301,12 @@ def viable_end(system: System, witness: Witness, target: Box) -> str | None:
         if result.x is None:
             return None
         u = np.clip(np.asarray(result.x[:m], dtype=np.float64), *system.inputs)
-        if float(np.max(np.abs(rest + b @ u))) > 1e-9 * (1.0 + float(np.max(np.abs(x)))):
+        affine = _exact(b, u)
+        if model.n_disturbances:
+            affine = [p + q for p, q in zip(affine, _exact(bd, d_lo), strict=True)]
+        if _invariant_radius(a, affine, x, system.states) is None:
             return None
-    return "ends at an admissible equilibrium (LP, residual re-checked)"
+    return "ends in a box that a constant admissible input keeps invariant (exact rational check)"
 
 
 def lti_impossible(system: System, x0: np.ndarray, steps: int, target: Box) -> bool:
