@@ -6,7 +6,7 @@ Every problem of a file is reported at once, as ``file:line:column: field.path: 
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
@@ -90,22 +90,62 @@ def _units(variables: Iterable[Any]) -> dict[str, str]:
 
 
 def _pydantic_problems(collector: _Collector, error: ValidationError) -> None:
+    data = collector.document.data
     for item in error.errors():
-        path: Path = tuple(item["loc"])
+        loc: Path = tuple(item["loc"])
         kind = item["type"]
-        # unions report one error per member: keep the message readable
-        path = tuple(p for p in path if not (isinstance(p, str) and p in _UNION_TAGS))
         message = item["msg"]
+        if kind in ("missing", "extra_forbidden") and loc:
+            key, present = loc[-1], kind == "extra_forbidden"
+            path = (*_data_path(data, loc[:-1], _mapping_with(key, present)), key)
+        else:
+            path = _data_path(data, loc)
         if kind == "extra_forbidden":
-            message = f"unknown key {path[-1]!r}"
-            collector.error(path, message, key=True)
+            collector.error(path, f"unknown key {path[-1]!r}", key=True)
         elif kind == "missing":
             collector.error(path[:-1], f"missing required key {path[-1]!r}")
         else:
             collector.error(path, message)
 
 
-_UNION_TAGS = {"str", "float", "NamedVariable", "list[float]", "constrained-str"}
+# pydantic's labels of union members in an error's ``loc``: they name no key of the file
+_UNION_TAGS = {"str", "float", "int", "NamedVariable", "list[float]", "constrained-str"}
+
+
+def _mapping_with(key: str | int, present: bool) -> Callable[[Any], bool]:
+    """Accepts a mapping that has (``present``) or lacks ``key``."""
+    return lambda data: isinstance(data, dict) and (key in data) == present
+
+
+def _data_path(data: Any, loc: Path, accept: Callable[[Any], bool] = lambda _: True) -> Path:
+    """The part of a pydantic ``loc`` that names keys and indices of ``data``.
+
+    Union members add labels (``str``, ``list[float]``, ...) that a user's key may share, so
+    each label is read as a label first and as a key if the rest of ``loc`` then does not
+    resolve in ``data`` to a value that ``accept`` takes; ``loc`` minus the labels is the
+    fallback.
+    """
+    resolved = _resolve(data, loc, accept)
+    if resolved is not None:
+        return resolved
+    return tuple(p for p in loc if not (isinstance(p, str) and p in _UNION_TAGS))
+
+
+def _resolve(data: Any, loc: Path, accept: Callable[[Any], bool]) -> Path | None:
+    if not loc:
+        return () if accept(data) else None
+    head, rest = loc[0], loc[1:]
+    if isinstance(head, str) and head in _UNION_TAGS:
+        as_label = _resolve(data, rest, accept)
+        if as_label is not None:
+            return as_label
+    if isinstance(data, dict) and isinstance(head, str) and head in data:
+        inner = _resolve(data[head], rest, accept)
+        return None if inner is None else (head, *inner)
+    if isinstance(data, list) and isinstance(head, int) and 0 <= head < len(data):
+        inner = _resolve(data[head], rest, accept)
+        return None if inner is None else (head, *inner)
+    return None
 
 
 def _dedupe(problems: list[Problem]) -> list[Problem]:
@@ -516,7 +556,7 @@ def load_text(text: str, source: str = "<string>") -> Scenario:
         document = parse_yaml(text)
     except YamlError as error:
         raise ScenarioError(
-            [Problem(source, issue.position, (), issue.message) for issue in error.issues]
+            [Problem(source, issue.position, issue.path, issue.message) for issue in error.issues]
         ) from None
     return build_scenario(document, source)
 

@@ -2,7 +2,9 @@
 our own conversion of the node tree, which refuses what a scenario file has no use for.
 
 Refused, each with its line and column: duplicate keys, tags other than the core schema's
-(``!!python/object`` and friends), aliases (a YAML bomb cannot expand), non-string keys.
+(``!!python/object`` and friends), aliases (a YAML bomb cannot expand), non-string keys,
+scalars that are not what their tag says (``!!int abc``), integers beyond the float range,
+and nesting deeper than :data:`MAX_NESTING` (the composer is recursive).
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ _SCALAR_TAGS = {
 _SEQ_TAG = "tag:yaml.org,2002:seq"
 _MAP_TAG = "tag:yaml.org,2002:map"
 MAX_NODES = 100_000
+MAX_NESTING = 64
+MAX_INT_DIGITS = 310  # every integer of a scenario becomes a float: 1.8e308 is the end
 
 
 @dataclass(frozen=True)
@@ -38,6 +42,7 @@ class Position:
 class YamlIssue:
     position: Position
     message: str
+    path: Path = ()
 
 
 @dataclass(frozen=True)
@@ -57,6 +62,28 @@ class YamlError(ValueError):
 
 def _position(node: Node) -> Position:
     return Position(node.start_mark.line + 1, node.start_mark.column + 1)
+
+
+class _NestingError(yaml.MarkedYAMLError):
+    """Raised by :class:`_BoundedLoader` before the recursive composer runs out of stack."""
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """The safe loader, composing at most :data:`MAX_NESTING` levels of collections."""
+
+    _nesting = 0
+
+    def compose_node(self, parent: Node | None, index: Any) -> Node | None:
+        self._nesting += 1
+        try:
+            if self._nesting > MAX_NESTING:
+                mark = self.peek_event().start_mark  # type: ignore[no-untyped-call]
+                raise _NestingError(
+                    problem=f"nested deeper than {MAX_NESTING} levels", problem_mark=mark
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._nesting -= 1
 
 
 class _Converter:
@@ -81,7 +108,7 @@ class _Converter:
             raise YamlError([YamlIssue(_position(node), f"more than {MAX_NODES} YAML nodes")])
         self.values[path] = _position(node)
         if isinstance(node, ScalarNode):
-            return self._scalar(node)
+            return self._scalar(node, path)
         if isinstance(node, SequenceNode):
             if node.tag != _SEQ_TAG:
                 self.issues.append(YamlIssue(_position(node), f"unsupported YAML tag {node.tag}"))
@@ -106,20 +133,36 @@ class _Converter:
         self.issues.append(YamlIssue(_position(node), "unsupported YAML node"))
         return None
 
-    def _scalar(self, node: ScalarNode) -> Any:
+    def _scalar(self, node: ScalarNode, path: Path) -> Any:
         tag = node.tag
         if tag not in _SCALAR_TAGS:
             self.issues.append(YamlIssue(_position(node), f"unsupported YAML tag {tag}"))
             return None
-        if tag.endswith(":int"):
-            return self.constructor.construct_yaml_int(node)
-        if tag.endswith(":float"):
-            return self.constructor.construct_yaml_float(node)
-        if tag.endswith(":bool"):
-            return self.constructor.construct_yaml_bool(node)
+        if tag.endswith(":str"):
+            return str(node.value)
         if tag.endswith(":null"):
             return None
-        return str(node.value)
+        kind = tag.rsplit(":", 1)[1]
+        if kind == "int" and sum(ch.isdigit() for ch in node.value) > MAX_INT_DIGITS:
+            self.issues.append(
+                YamlIssue(_position(node), "integer out of range (beyond 1e308)", path)
+            )
+            return None
+        construct = {
+            "int": self.constructor.construct_yaml_int,
+            "float": self.constructor.construct_yaml_float,
+            "bool": self.constructor.construct_yaml_bool,
+        }[kind]
+        try:
+            value = construct(node)
+            if kind == "int":
+                float(value)  # an integer a float cannot hold is refused here, located
+        except (ValueError, KeyError, OverflowError):
+            shown = node.value if len(node.value) <= 40 else node.value[:40] + "..."
+            message = f"not a valid YAML {kind}: {shown!r}"
+            self.issues.append(YamlIssue(_position(node), message, path))
+            return None
+        return value
 
 
 def parse_yaml(text: str) -> Document:
@@ -129,7 +172,11 @@ def parse_yaml(text: str) -> Document:
         YamlError: with every issue found (syntax error, empty file, refused constructs).
     """
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = yaml.compose(text, Loader=_BoundedLoader)
+    except _NestingError as error:
+        mark = error.problem_mark
+        position = Position(mark.line + 1, mark.column + 1) if mark else Position(1, 1)
+        raise YamlError([YamlIssue(position, f"YAML {error.problem}")]) from None
     except yaml.MarkedYAMLError as error:
         mark = error.problem_mark or error.context_mark
         position = Position(mark.line + 1, mark.column + 1) if mark else Position(1, 1)
