@@ -28,6 +28,7 @@ from .interval import EnclosureError, Interval
 MAX_LENGTH = 500
 MAX_EXPONENT = 16
 MAX_DEPTH = 40
+MAX_LISTED_NAMES = 20  # an unknown-name message lists at most this many known names
 
 CONSTANTS = {"pi": math.pi, "e": math.e}
 
@@ -70,7 +71,7 @@ class Expression:
 
     def evaluate(self, env: Mapping[str, Any]) -> Any:
         """Value over numbers or numpy arrays (broadcast); ``env`` must bind every name."""
-        return _evaluate(self._tree, env, interval=False)
+        return _evaluate(self._tree, env, False, {})
 
     def enclose(self, env: Mapping[str, Interval]) -> Interval:
         """Guaranteed enclosure over interval arguments.
@@ -79,7 +80,7 @@ class Expression:
             EnclosureError: where interval evaluation has no finite enclosure (e.g. a
                 division by an interval containing 0).
         """
-        value = _evaluate(self._tree, env, interval=True)
+        value = _evaluate(self._tree, env, True, {})
         return value if isinstance(value, Interval) else Interval(value)
 
     @property
@@ -94,8 +95,12 @@ def _check(node: ast.AST, allowed: frozenset[str], depth: int, names: set[str]) 
     if isinstance(node, ast.Constant):
         if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
             raise ExpressionError(f"only numbers are allowed, found {node.value!r}", column)
-        if not math.isfinite(float(node.value)):
-            raise ExpressionError("numbers must be finite", column)
+        try:
+            finite = math.isfinite(float(node.value))
+        except OverflowError:
+            finite = False
+        if not finite:
+            raise ExpressionError("numbers must be finite (at most about 1.8e308)", column)
         return
     if isinstance(node, ast.Name):
         if node.id in CONSTANTS or node.id in allowed:
@@ -104,8 +109,7 @@ def _check(node: ast.AST, allowed: frozenset[str], depth: int, names: set[str]) 
             return
         if node.id in FUNCTIONS:
             raise ExpressionError(f"function {node.id!r} must be called", column)
-        known = ", ".join(sorted(allowed | set(CONSTANTS))) or "none"
-        raise ExpressionError(f"unknown name {node.id!r} (known: {known})", column)
+        raise ExpressionError(f"unknown name {node.id!r} (known: {_known(allowed)})", column)
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.UAdd, ast.USub)):
         _check(node.operand, allowed, depth + 1, names)
         return
@@ -141,6 +145,14 @@ def _check(node: ast.AST, allowed: frozenset[str], depth: int, names: set[str]) 
     raise ExpressionError(f"{type(node).__name__} is not allowed in an expression", column)
 
 
+def _known(allowed: frozenset[str]) -> str:
+    """The known names, at most :data:`MAX_LISTED_NAMES` of them."""
+    names = sorted(allowed | set(CONSTANTS))
+    shown = ", ".join(names[:MAX_LISTED_NAMES])
+    more = len(names) - MAX_LISTED_NAMES
+    return f"{shown} and {more} more" if more > 0 else shown
+
+
 def _literal_number(node: ast.expr) -> float | None:
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
         inner = _literal_number(node.operand)
@@ -170,27 +182,44 @@ def compile_expression(text: str, allowed_names: frozenset[str] | set[str]) -> E
     return Expression(text, frozenset(names), tree.body)
 
 
-def _evaluate(node: ast.expr, env: Mapping[str, Any], interval: bool) -> Any:
+def _evaluate(node: ast.expr, env: Mapping[str, Any], interval: bool, memo: dict[int, Any]) -> Any:
+    """Value of ``node``, each shared subtree evaluated once.
+
+    Derivative trees share subtrees (the chain rule reuses a definition's derivative), so a
+    tree walk would be exponential in the number of chained definitions; ``memo`` (keyed by
+    node identity, valid while the tree is alive) keeps it linear in the number of distinct
+    nodes.
+    """
+    key = id(node)
+    if key not in memo:
+        memo[key] = _evaluate_node(node, env, interval, memo)
+    return memo[key]
+
+
+def _evaluate_node(
+    node: ast.expr, env: Mapping[str, Any], interval: bool, memo: dict[int, Any]
+) -> Any:
     if isinstance(node, ast.Constant):
-        value = float(node.value)  # type: ignore[arg-type]  # numbers only, see _check
+        # numpy scalars: 1/0 is inf (checked where it matters), not a ZeroDivisionError
+        value = np.float64(node.value)  # type: ignore[arg-type]  # numbers only, see _check
         return Interval.point(value) if interval else value
     if isinstance(node, ast.Name):
         if node.id in env:
             return env[node.id]
-        value = CONSTANTS[node.id]
+        value = np.float64(CONSTANTS[node.id])
         return Interval.point(value) if interval else value
     if isinstance(node, ast.UnaryOp):
-        operand = _evaluate(node.operand, env, interval)
+        operand = _evaluate(node.operand, env, interval, memo)
         return -operand if isinstance(node.op, ast.USub) else operand
     if isinstance(node, ast.BinOp):
-        left = _evaluate(node.left, env, interval)
+        left = _evaluate(node.left, env, interval, memo)
         if isinstance(node.op, ast.Pow):
             exponent = _literal_number(node.right)
             assert exponent is not None  # checked at compile time
             if interval:
                 return _as_interval(left).power(exponent)
             return np.power(left, exponent)
-        right = _evaluate(node.right, env, interval)
+        right = _evaluate(node.right, env, interval, memo)
         if interval:
             left, right = _as_interval(left), _as_interval(right)
         if isinstance(node.op, ast.Add):
@@ -201,7 +230,7 @@ def _evaluate(node: ast.expr, env: Mapping[str, Any], interval: bool) -> Any:
             return left * right
         return left / right
     if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
-        arguments = [_evaluate(a, env, interval) for a in node.args]
+        arguments = [_evaluate(a, env, interval, memo) for a in node.args]
         name = node.func.id
         if name in _BINARY_FUNCTIONS:
             if interval:
@@ -215,16 +244,63 @@ def _evaluate(node: ast.expr, env: Mapping[str, Any], interval: bool) -> Any:
     raise ExpressionError(f"{type(node).__name__} is not allowed")  # unreachable after _check
 
 
+@dataclass(frozen=True)
+class Cost:
+    """What evaluating an expression costs once the definitions it reads are expanded.
+
+    ``depth``: nesting depth (the recursion depth of evaluation and differentiation grows
+    with it); ``degree``: a polynomial-degree estimate (``*`` and ``/`` add degrees, ``**p``
+    multiplies by ``|p|``, functions keep their argument's), which repeated squaring
+    ``d_k = d_{k-1} * d_{k-1}`` doubles at every definition.
+    """
+
+    depth: int
+    degree: float
+
+
+def expression_cost(expression: Expression, definitions: Mapping[str, Cost]) -> Cost:
+    """The :class:`Cost` of ``expression``; names in ``definitions`` cost what they map to,
+    other names (states, parameters, constants) are of depth 1 and degree 1. Linear in the
+    size of the expression's own tree."""
+    return _cost(expression._tree, definitions)
+
+
+def _cost(node: ast.expr, definitions: Mapping[str, Cost]) -> Cost:
+    if isinstance(node, ast.Constant):
+        return Cost(1, 0.0)
+    if isinstance(node, ast.Name):
+        return definitions.get(node.id, Cost(1, 0.0 if node.id in CONSTANTS else 1.0))
+    if isinstance(node, ast.UnaryOp):
+        inner = _cost(node.operand, definitions)
+        return Cost(inner.depth + 1, inner.degree)
+    if isinstance(node, ast.BinOp):
+        left = _cost(node.left, definitions)
+        if isinstance(node.op, ast.Pow):
+            exponent = abs(_literal_number(node.right) or 0.0)
+            return Cost(left.depth + 1, left.degree * exponent)
+        right = _cost(node.right, definitions)
+        depth = max(left.depth, right.depth) + 1
+        if isinstance(node.op, (ast.Mult, ast.Div)):
+            return Cost(depth, left.degree + right.degree)
+        return Cost(depth, max(left.degree, right.degree))
+    if isinstance(node, ast.Call):
+        arguments = [_cost(a, definitions) for a in node.args]
+        return Cost(max(a.depth for a in arguments) + 1, max(a.degree for a in arguments))
+    raise ExpressionError(f"{type(node).__name__} is not allowed")  # unreachable after _check
+
+
 def _as_interval(value: Any) -> Interval:
     return value if isinstance(value, Interval) else Interval.point(value)
 
 
 __all__ = [
     "FUNCTIONS",
+    "Cost",
     "EnclosureError",
     "Expression",
     "ExpressionError",
     "compile_expression",
+    "expression_cost",
 ]
 
 

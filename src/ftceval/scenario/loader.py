@@ -24,11 +24,21 @@ from ..model import (
     Parameter,
     compile_expression,
 )
+from ..model.expressions import Cost, expression_cost
+from ..text import printable
 from .scenario import Box, Case, Scenario
-from .schema import ModelSpec, ScenarioSpec, SetSpec
+from .schema import IDENTIFIER_PATTERN, TEXT_PATTERN, ModelSpec, ScenarioSpec, SetSpec
 from .yaml_nodes import Document, Path, Position, YamlError, parse_yaml
 
 MAX_FILE_BYTES = 1_000_000
+MAX_MAGNITUDE = 1e12  # numbers beyond this overflow the set arithmetic: rescale the units
+MAX_DEFINITIONS = 200
+MAX_EXPANDED_DEPTH = 100  # nesting with the definitions expanded (evaluation recursion)
+MAX_DEGREE = 64  # polynomial-degree estimate of an entry (repeated squaring doubles it)
+MAX_GRID_POINTS = 10_000  # product of the parameters' points
+MAX_CELLS = 10_000  # enclosure cells of the varying semantics: grid cells x cell_refinement
+MAX_REPLAY_STEPS = 10_000  # mpc.duration / sample_time
+EULER_STIFFNESS = 2.0  # sample_time * max|eig(A_c)| beyond which forward Euler is suspect
 
 
 @dataclass(frozen=True)
@@ -45,7 +55,7 @@ class Problem:
         where = ".".join(str(p) for p in self.path)
         prefix = f"{self.source}:{self.position.line}:{self.position.column}"
         label = "" if self.level == "error" else f"{self.level}: "
-        return f"{prefix}: {label}{where + ': ' if where else ''}{self.message}"
+        return printable(f"{prefix}: {label}{where + ': ' if where else ''}{self.message}")
 
 
 class ScenarioError(ValueError):
@@ -94,19 +104,28 @@ def _pydantic_problems(collector: _Collector, error: ValidationError) -> None:
     for item in error.errors():
         loc: Path = tuple(item["loc"])
         kind = item["type"]
-        message = item["msg"]
+        pattern = str(item.get("ctx", {}).get("pattern", ""))
+        message = _PATTERN_MESSAGES.get(pattern, item["msg"])
         if kind in ("missing", "extra_forbidden") and loc:
             key, present = loc[-1], kind == "extra_forbidden"
             path = (*_data_path(data, loc[:-1], _mapping_with(key, present)), key)
         else:
             path = _data_path(data, loc)
-        if kind == "extra_forbidden":
+        if loc and loc[-1] == "[key]":
+            path = _data_path(data, loc[:-1])
+            collector.error(path, _PATTERN_MESSAGES.get(pattern, message), key=True)
+        elif kind == "extra_forbidden":
             collector.error(path, f"unknown key {path[-1]!r}", key=True)
         elif kind == "missing":
             collector.error(path[:-1], f"missing required key {path[-1]!r}")
         else:
             collector.error(path, message)
 
+
+_PATTERN_MESSAGES = {
+    IDENTIFIER_PATTERN: "must be a name: letters, digits and _, not starting with a digit",
+    TEXT_PATTERN: "must not contain control characters (escapes, line breaks, NUL)",
+}
 
 # pydantic's labels of union members in an error's ``loc``: they name no key of the file
 _UNION_TAGS = {"str", "float", "int", "NamedVariable", "list[float]", "constrained-str"}
@@ -238,6 +257,7 @@ def _matrix(
     rows: list[list[float | str]],
     shape: tuple[int, int],
     allowed: frozenset[str],
+    costs: dict[str, Cost],
     what: str,
 ) -> MatrixFunction | None:
     if len(rows) != shape[0] or any(len(r) != shape[1] for r in rows):
@@ -258,14 +278,47 @@ def _matrix(
                     column = (
                         f" (at character {error.column + 1})" if error.column is not None else ""
                     )
-                    c.error((*path, i, j), f"bad expression {entry!r}: {error}{column}")
+                    c.error((*path, i, j), f"bad expression {_shown(entry)}: {error}{column}")
                     ok = False
                     continue
-                out_row.append(float(compiled.evaluate({})) if compiled.is_constant else compiled)
+                if not _check_cost(c, (*path, i, j), expression_cost(compiled, costs)):
+                    ok = False
+                    continue
+                out_row.append(_constant(compiled) if compiled.is_constant else compiled)
             else:
                 out_row.append(float(entry))
         entries.append(tuple(out_row))
     return MatrixFunction(tuple(entries)) if ok else None
+
+
+def _shown(text: str, limit: int = 60) -> str:
+    """``repr`` of a user's text, shortened for a one-line message."""
+    return repr(text if len(text) <= limit else text[:limit] + "...")
+
+
+def _constant(expression: Expression) -> float:
+    """The value of a constant entry; non-finite values are caught with the grid check."""
+    with np.errstate(all="ignore"):
+        return float(expression.evaluate({}))
+
+
+def _check_cost(c: _Collector, path: Path, cost: Cost) -> bool:
+    """Refuse an expression whose evaluation would recurse too deeply or blow up."""
+    if cost.depth > MAX_EXPANDED_DEPTH:
+        c.error(
+            path,
+            f"nested {cost.depth} levels deep with its definitions expanded, beyond the limit "
+            f"of {MAX_EXPANDED_DEPTH} (shorten the chain of definitions)",
+        )
+        return False
+    if cost.degree > MAX_DEGREE:
+        c.error(
+            path,
+            f"degree about {cost.degree:.3g} with its definitions expanded, beyond the limit "
+            f"of {MAX_DEGREE} (products of definitions multiply degrees)",
+        )
+        return False
+    return True
 
 
 def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
@@ -298,18 +351,30 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
     n, nu, nd = len(states), len(inputs), len(disturbances)
     allowed = frozenset(m.constants) | frozenset(spec.parameters) | frozenset(states)
     definitions: list[tuple[str, Expression]] = []
+    costs: dict[str, Cost] = {}
+    if len(m.definitions) > MAX_DEFINITIONS:
+        c.error(
+            ("model", "definitions"),
+            f"{len(m.definitions)} definitions exceed the limit of {MAX_DEFINITIONS}",
+        )
+        return None
     for name, text in m.definitions.items():
         path = ("model", "definitions", name)
         if name in declared or name in FUNCTIONS_AND_CONSTANTS or name == "t":
             c.error(path, f"name {name!r} is already used or reserved", key=True)
             continue
         try:
-            definitions.append((name, compile_expression(text, allowed)))
+            expression = compile_expression(text, allowed)
         except ExpressionError as error:
-            c.error(path, f"bad expression {text!r}: {error}")
-        allowed = allowed | {name}
-    a = _matrix(c, ("model", "A"), m.A, (n, n), allowed, "A")
-    b = _matrix(c, ("model", "B"), m.B, (n, nu), allowed, "B")
+            c.error(path, f"bad expression {_shown(text)}: {error}")
+            continue
+        finally:
+            allowed = allowed | {name}
+        costs[name] = expression_cost(expression, costs)
+        if _check_cost(c, path, costs[name]):
+            definitions.append((name, expression))
+    a = _matrix(c, ("model", "A"), m.A, (n, n), allowed, costs, "A")
+    b = _matrix(c, ("model", "B"), m.B, (n, nu), allowed, costs, "B")
     if nd and m.Bd is None:
         c.error(("model",), "disturbances are declared: give Bd")
         return None
@@ -317,7 +382,7 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
         c.error(("model", "Bd"), "Bd is given but no disturbances are declared")
         return None
     bd = (
-        _matrix(c, ("model", "Bd"), m.Bd, (n, nd), allowed, "Bd")
+        _matrix(c, ("model", "Bd"), m.Bd, (n, nd), allowed, costs, "Bd")
         if m.Bd is not None
         else MatrixFunction(tuple(() for _ in range(n)))
     )
@@ -353,10 +418,12 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
         sample_time=m.sample_time or 1.0,
         units=units,
     )
-    try:
-        model.check_invertible()
-    except ModelError as error:
-        c.error(("model", "A"), str(error))
+    if model.state_dependent and m.time == "continuous" and m.discretization == "zoh":
+        c.error(
+            ("model", "discretization"),
+            "zero-order hold is not supported for a quasi-LPV model (states appear in the "
+            "matrices): use euler, or discretise by hand and give time: discrete",
+        )
         return None
     return model
 
@@ -461,6 +528,75 @@ def _cases(
     return cases
 
 
+def _check_model_values(c: _Collector, model: LPVModel, states: Box) -> None:
+    """Every matrix entry finite and at most :data:`MAX_MAGNITUDE` at every grid point, ``A``
+    invertible there, forward Euler plausible. Quasi-LPV models are evaluated with the states
+    at 0 (as :meth:`LPVModel.check_invertible`) and at the lower, centre and upper corner of
+    the state constraints. Grid points only: a pole between them is not seen here (the
+    enclosures say where they had to fall back to samples)."""
+    grid = model.parameter_grid()
+    count = model.grid_size()
+    state_points = (
+        [np.zeros(model.n_states), states.lower, states.center, states.upper]
+        if model.state_dependent
+        else [None]
+    )
+    with np.errstate(all="ignore"):
+        for point in state_points:
+            states_at = None if point is None else np.tile(point, (count, 1))
+            env = model._env(grid, states_at)  # the same environment the matrices will see
+            for what, function in (("A", model.a), ("B", model.b), ("Bd", model.bd)):
+                values = function.evaluate(env, count)
+                bad = ~np.isfinite(values) | (np.abs(values) > MAX_MAGNITUDE)
+                for k, i, j in np.argwhere(bad)[:1]:
+                    where = _where(grid, k, model, point)
+                    c.error(
+                        ("model", what, int(i), int(j)),
+                        f"evaluates to {values[k, i, j]:g}{where}: entries must be finite and "
+                        f"at most {MAX_MAGNITUDE:g} in magnitude",
+                    )
+        if c.errors:
+            return
+        try:
+            model.check_invertible()
+        except (ModelError, np.linalg.LinAlgError) as error:
+            c.error(("model", "A"), str(error))
+            return
+        if model.time == "continuous" and model.discretization == "euler":
+            _check_euler(c, model, grid, count, state_points)
+
+
+def _where(grid: dict[str, np.ndarray], k: int, model: LPVModel, point: Any) -> str:
+    parts = [f"{name}={float(values[k]):g}" for name, values in grid.items()]
+    if point is not None:
+        parts += [f"{name}={float(v):g}" for name, v in zip(model.states, point, strict=True)]
+    return f" at {', '.join(parts)}" if parts else ""
+
+
+def _check_euler(
+    c: _Collector,
+    model: LPVModel,
+    grid: dict[str, np.ndarray],
+    count: int,
+    state_points: list[Any],
+) -> None:
+    """Warn when ``T * max|eig(A_c)| > EULER_STIFFNESS``: forward Euler is then unstable or
+    steps far past the fastest time constant, and every verdict describes that artefact."""
+    worst = 0.0
+    for point in state_points:
+        states_at = None if point is None else np.tile(point, (count, 1))
+        continuous = model.a.evaluate(model._env(grid, states_at), count)
+        worst = max(worst, float(np.max(np.abs(np.linalg.eigvals(continuous)))))
+    ratio = model.sample_time * worst
+    if ratio > EULER_STIFFNESS:
+        c.warn(
+            ("model", "sample_time"),
+            f"forward Euler with sample_time {model.sample_time:g} steps {ratio:.3g} times past "
+            f"the fastest time constant (T * max|eig(A)| > {EULER_STIFFNESS:g}): the "
+            "discretised model may be unstable; use zoh or a smaller sample_time",
+        )
+
+
 def _inside(c: _Collector, path: Path, box: Box, states: Box, what: str) -> None:
     if np.any(box.lower < states.lower) or np.any(box.upper > states.upper):
         c.warn(path, f"{what} is not inside the state constraints")
@@ -516,6 +652,9 @@ def build_scenario(document: Document, source: str) -> Scenario:
     if mpc.R is not None:
         _check_vector(c, ("mpc", "R"), mpc.R, nu, "R diagonal (input)")
     if states is None or inputs is None or target is None or initial is None or c.errors:
+        raise ScenarioError(_dedupe(c.errors))
+    _check_model_values(c, model, states)
+    if c.errors:
         raise ScenarioError(_dedupe(c.errors))
     _inside(c, ("target",), target, states, "the target")
     _inside(c, ("initial",), initial, states, "the initial set")

@@ -21,12 +21,19 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
+IDENTIFIER_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"
+# no C0/C1 controls (ESC, NUL, line breaks) nor bidirectional overrides: names reach terminals
+TEXT_PATTERN = r"^[^\x00-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]*$"
+Identifier = Annotated[str, Field(pattern=IDENTIFIER_PATTERN, max_length=64)]
+Label = Annotated[str, Field(pattern=TEXT_PATTERN, min_length=1, max_length=200)]
+
+
 class NamedVariable(Strict):
-    name: str = Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")
-    unit: str | None = None
+    name: Identifier
+    unit: Label | None = None
 
 
-Variable = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")] | NamedVariable
+Variable = Identifier | NamedVariable
 
 
 class ModelSpec(Strict):
@@ -40,8 +47,8 @@ class ModelSpec(Strict):
     states: list[Variable] = Field(min_length=1)
     inputs: list[Variable] = Field(min_length=1)
     disturbances: list[Variable] = Field(default_factory=list)
-    constants: dict[str, float] = Field(default_factory=dict)
-    definitions: dict[str, str] = Field(
+    constants: dict[Identifier, float] = Field(default_factory=dict)
+    definitions: dict[Identifier, str] = Field(
         default_factory=dict,
         description="named sub-expressions, evaluated in order, usable in later entries",
     )
@@ -55,7 +62,7 @@ class ParameterSpec(Strict):
 
     range: tuple[float, float]
     points: PositiveInt = 11
-    unit: str | None = None
+    unit: Label | None = None
 
 
 class BoundsSpec(Strict):
@@ -93,7 +100,7 @@ Verdict = Literal["tolerant", "not_tolerant", "inconclusive"]
 class FaultSpec(Strict):
     """An actuator fault and the strategy applied (paper, Section 3.2)."""
 
-    name: str = Field(min_length=1)
+    name: Label
     description: str | None = None
     strategy: Literal["accommodation", "reconfiguration", "effectiveness"]
     inputs: dict[str, tuple[float, float]] | None = Field(
@@ -158,10 +165,10 @@ class HealthySpec(Strict):
 class ScenarioSpec(Strict):
     """A whole scenario file."""
 
-    name: str = Field(min_length=1)
+    name: Label
     description: str | None = None
     model: ModelSpec
-    parameters: dict[str, ParameterSpec] = Field(default_factory=dict)
+    parameters: dict[Identifier, ParameterSpec] = Field(default_factory=dict)
     constraints: ConstraintsSpec
     faults: list[FaultSpec] = Field(default_factory=list)
     target: SetSpec
