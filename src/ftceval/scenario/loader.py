@@ -6,6 +6,7 @@ Every problem of a file is reported at once, as ``file:line:column: field.path: 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
@@ -106,6 +107,8 @@ def _pydantic_problems(collector: _Collector, error: ValidationError) -> None:
         kind = item["type"]
         pattern = str(item.get("ctx", {}).get("pattern", ""))
         message = _PATTERN_MESSAGES.get(pattern, item["msg"])
+        if kind in ("less_than_equal", "too_long"):
+            message = _budget_message(item)
         if kind in ("missing", "extra_forbidden") and loc:
             key, present = loc[-1], kind == "extra_forbidden"
             path = (*_data_path(data, loc[:-1], _mapping_with(key, present)), key)
@@ -120,6 +123,18 @@ def _pydantic_problems(collector: _Collector, error: ValidationError) -> None:
             collector.error(path[:-1], f"missing required key {path[-1]!r}")
         else:
             collector.error(path, message)
+
+
+def _budget_message(item: Any) -> str:
+    """A budget of the schema exceeded: say which limit (scenarios/README.md, "Limits")."""
+    ctx = item.get("ctx", {})
+    if item["type"] == "too_long":
+        return (
+            f"{ctx.get('actual_length')} entries, beyond the limit of "
+            f"{ctx.get('max_length')} (see Limits in scenarios/README.md)"
+        )
+    limit = ctx.get("le")
+    return f"{item['input']!r} is beyond the limit of {limit} (see Limits in scenarios/README.md)"
 
 
 _PATTERN_MESSAGES = {
@@ -188,6 +203,15 @@ def _check_vector(
             path, f"{what} must have {length} entries (one per {_kind(what)}), got {len(values)}"
         )
         return False
+    return _check_magnitudes(c, path, values)
+
+
+def _check_magnitudes(c: _Collector, path: Path, values: Iterable[float]) -> bool:
+    """Numbers within :data:`MAX_MAGNITUDE`: 1e300 is finite, but its square is not."""
+    for k, v in enumerate(values):
+        if abs(v) > MAX_MAGNITUDE:
+            c.error((*path, k), f"{v:g} is beyond the limit of {MAX_MAGNITUDE:g} in magnitude")
+            return False
     return True
 
 
@@ -246,6 +270,8 @@ def _set_box(c: _Collector, path: Path, spec: SetSpec, n: int) -> Box | None:
         return None
     if np.any(radius < 0):
         c.error((*path, "radius"), "radius must be >= 0")
+        return None
+    if not _check_magnitudes(c, (*path, "radius"), radius.tolist()):
         return None
     center = np.array(spec.center, dtype=float)
     return Box(center - radius, center + radius)
@@ -321,6 +347,41 @@ def _check_cost(c: _Collector, path: Path, cost: Cost) -> bool:
     return True
 
 
+def _check_grid_budget(c: _Collector, spec: ScenarioSpec, parameters: list[Parameter]) -> None:
+    """The grid (frozen semantics: one LTI system per point) and the enclosure cells (varying
+    semantics: grid cells times ``cell_refinement``) within :data:`MAX_GRID_POINTS` and
+    :data:`MAX_CELLS`: a few parameters of a few hundred points each multiply into millions."""
+    if not parameters:
+        return
+    sizes = [len(p.grid()) for p in parameters]
+    points = math.prod(sizes)
+    if points > MAX_GRID_POINTS:
+        c.error(
+            ("parameters",),
+            f"the parameter grid has {points} points ({' x '.join(map(str, sizes))}), beyond "
+            f"the limit of {MAX_GRID_POINTS}: use fewer points",
+        )
+        return
+    refinement = spec.analysis.cell_refinement
+    cells = math.prod((n - 1) * refinement if n > 1 else 1 for n in sizes)
+    if spec.analysis.semantics == "varying" and cells > MAX_CELLS:
+        c.error(
+            ("analysis", "cell_refinement"),
+            f"{cells} enclosure cells (grid cells x cell_refinement {refinement}), beyond the "
+            f"limit of {MAX_CELLS}: lower cell_refinement or the parameters' points",
+        )
+
+
+def _check_replay_budget(c: _Collector, spec: ScenarioSpec) -> None:
+    duration, sample_time = spec.mpc.duration, spec.model.sample_time or 1.0
+    if duration is not None and duration / sample_time > MAX_REPLAY_STEPS:
+        c.error(
+            ("mpc", "duration"),
+            f"{duration:g} s is {duration / sample_time:.3g} sample times, beyond the limit of "
+            f"{MAX_REPLAY_STEPS} replay steps",
+        )
+
+
 def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
     m: ModelSpec = spec.model
     states, inputs, disturbances = _names(m.states), _names(m.inputs), _names(m.disturbances)
@@ -393,6 +454,7 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
                 ("parameters", name, "range"), "range must be [lower, upper] with lower <= upper"
             )
         parameters.append(Parameter(name, p.range[0], p.range[1], p.points, p.unit))
+    _check_grid_budget(c, spec, parameters)
     if a is None or b is None or bd is None or c.errors:
         return None
     used = set(a.names | b.names | bd.names)
@@ -476,6 +538,8 @@ def _cases(
             i = names.index(name)
             if lo > hi:
                 c.error((*path, "inputs", name), f"lower bound {lo:g} exceeds upper bound {hi:g}")
+                continue
+            if not _check_magnitudes(c, (*path, "inputs", name), (lo, hi)):
                 continue
             if lo < inputs.lower[i] or hi > inputs.upper[i]:
                 c.warn((*path, "inputs", name), "faulty bounds are wider than the healthy ones")
@@ -647,6 +711,7 @@ def build_scenario(document: Document, source: str) -> Scenario:
     if reference is not None and reference.shape != (n,):
         c.error(("reference",), f"reference must have {n} entries")
     mpc = spec.mpc
+    _check_replay_budget(c, spec)
     if mpc.Q is not None:
         _check_vector(c, ("mpc", "Q"), mpc.Q, n, "Q diagonal")
     if mpc.R is not None:

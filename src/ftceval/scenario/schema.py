@@ -16,6 +16,22 @@ Entry = float | str
 Matrix = list[list[Entry]]
 PositiveInt = Annotated[int, Field(ge=1)]
 
+# Budgets: a small file must not exhaust the machine. Each limit is in the JSON Schema and in
+# scenarios/README.md; the products (grid points, enclosure cells, replay steps) are checked
+# by the loader (ftceval.scenario.loader.MAX_GRID_POINTS and friends).
+MAX_VARIABLES = 50
+MAX_PARAMETERS = 4
+MAX_POINTS = 1001
+MAX_STEPS = 500
+MAX_CAPTURE_STEPS = 1000
+MAX_ITERATIONS = 10_000
+MAX_ORDER = 1000
+MAX_HORIZON = 200
+MAX_WITNESS_STARTS = 64
+MAX_CELL_REFINEMENT = 64
+MAX_INPUT_PIECES = 256
+MAX_FAULTS = 100
+
 
 class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
@@ -44,9 +60,9 @@ class ModelSpec(Strict):
         None, description="required for continuous time"
     )
     sample_time: float | None = Field(None, gt=0)
-    states: list[Variable] = Field(min_length=1)
-    inputs: list[Variable] = Field(min_length=1)
-    disturbances: list[Variable] = Field(default_factory=list)
+    states: list[Variable] = Field(min_length=1, max_length=MAX_VARIABLES)
+    inputs: list[Variable] = Field(min_length=1, max_length=MAX_VARIABLES)
+    disturbances: list[Variable] = Field(default_factory=list, max_length=MAX_VARIABLES)
     constants: dict[Identifier, float] = Field(default_factory=dict)
     definitions: dict[Identifier, str] = Field(
         default_factory=dict,
@@ -61,7 +77,12 @@ class ParameterSpec(Strict):
     """An exogenous scheduling parameter: its range and the grid used over it."""
 
     range: tuple[float, float]
-    points: PositiveInt = 11
+    points: PositiveInt = Field(
+        11,
+        le=MAX_POINTS,
+        description="grid points over the range (all parameters' product: "
+        "at most 10000; grid cells times analysis.cell_refinement: at most 10000)",
+    )
     unit: Label | None = None
 
 
@@ -119,40 +140,46 @@ class FaultSpec(Strict):
         ),
     )
     initial: SetSpec | None = None
-    max_steps: int | None = Field(None, ge=0)
+    max_steps: int | None = Field(None, ge=0, le=MAX_STEPS)
     expect: Verdict | None = None
 
 
 class SpecificationSpec(Strict):
-    max_steps: int = Field(ge=0)
+    max_steps: int = Field(ge=0, le=MAX_STEPS)
     alpha: float = Field(0.2, ge=0)
 
 
 class AnalysisSpec(Strict):
     semantics: Literal["varying", "frozen"] = "varying"
     reduction: Literal["girard", "combastel"] = "girard"
-    order: float = Field(20, ge=1)
-    max_iterations: PositiveInt = 100
+    order: float = Field(20, ge=1, le=MAX_ORDER)
+    max_iterations: PositiveInt = Field(100, le=MAX_ITERATIONS)
     tolerance: float = Field(1e-6, ge=0)
     basin: Literal["every_step", "end_only"] = "every_step"
-    max_capture_steps: PositiveInt | None = None
-    witness_starts: PositiveInt = 4
+    max_capture_steps: PositiveInt | None = Field(None, le=MAX_CAPTURE_STEPS)
+    witness_starts: PositiveInt = Field(4, le=MAX_WITNESS_STARTS)
     cell_refinement: PositiveInt = Field(
-        4, description="varying semantics: each grid cell is split into this many enclosure cells"
+        4,
+        le=MAX_CELL_REFINEMENT,
+        description="varying semantics: each grid cell is split into this many enclosure cells",
     )
     replay_witness: bool = Field(
         False, description="let a checked closed-loop MPC replay witness an inconclusive case"
     )
     input_pieces: PositiveInt = Field(
-        16, description="quasi-LPV: pieces of each state-dependent input in the backward step"
+        16,
+        le=MAX_INPUT_PIECES,
+        description="quasi-LPV: pieces of each state-dependent input in the backward step",
     )
 
 
 class MPCSpec(Strict):
-    horizon: PositiveInt = 10
+    horizon: PositiveInt = Field(10, le=MAX_HORIZON)
     Q: list[float] | None = None
     R: list[float] | None = None
-    duration: float | None = Field(None, gt=0)
+    duration: float | None = Field(
+        None, gt=0, description="seconds; at most 10000 sample times (model.sample_time)"
+    )
     detection_delay: float = Field(
         0.0, ge=0, description="seconds between the fault onset and the MPC knowing its bounds"
     )
@@ -168,9 +195,11 @@ class ScenarioSpec(Strict):
     name: Label
     description: str | None = None
     model: ModelSpec
-    parameters: dict[Identifier, ParameterSpec] = Field(default_factory=dict)
+    parameters: dict[Identifier, ParameterSpec] = Field(
+        default_factory=dict, max_length=MAX_PARAMETERS
+    )
     constraints: ConstraintsSpec
-    faults: list[FaultSpec] = Field(default_factory=list)
+    faults: list[FaultSpec] = Field(default_factory=list, max_length=MAX_FAULTS)
     target: SetSpec
     initial: SetSpec
     reference: list[float] | None = None
