@@ -1,6 +1,11 @@
 """The library entry point behind ``ftceval assess``: load scenario files, run Algorithm 3,
 collect the outcomes in a stable order (whatever the parallelism).
 
+Each file's outcome is independent: an invalid file gives its located errors, and an
+unexpected exception while assessing one file (a bug, or a numerical breakdown the loader
+could not foresee) becomes that file's one-line internal error; the other files are still
+assessed and reported.
+
 Notebook use::
 
     from ftceval.assess import assess_paths
@@ -10,46 +15,89 @@ Notebook use::
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from .model import ModelError
 from .scenario import ScenarioError, find_scenarios, load_scenario
+from .text import printable
 from .viability.evaluation import ScenarioResult, assess_scenario
+
+MAX_NUMERICAL_WARNINGS = 5  # distinct numpy/scipy warnings kept per file
 
 
 @dataclass(frozen=True)
 class FileOutcome:
-    """One scenario file: its result, or the located errors that made it invalid."""
+    """One scenario file: its result, or the errors that made it fail.
+
+    ``internal`` marks an error that is ftceval's fault, not the file's (exit code 3).
+    """
 
     file: str
     name: str | None
     result: ScenarioResult | None
     errors: tuple[str, ...] = field(default=())
+    internal: bool = False
 
     @property
     def ok(self) -> bool:
         return self.result is not None
 
 
+def internal_error(path: str | Path, error: BaseException, name: str | None = None) -> FileOutcome:
+    """The outcome of a file whose assessment raised ``error``: one printable line naming
+    the file and the exception."""
+    detail = str(error).strip().splitlines()[0] if str(error).strip() else ""
+    what = type(error).__name__ + (f": {detail}" if detail else "")
+    line = f"{path}: internal error (a bug in ftceval, please report it with this file): {what}"
+    return FileOutcome(str(path), name, None, (printable(line),), internal=True)
+
+
 def assess_file(path: str | Path, replay: bool = False) -> FileOutcome:
-    """Load and assess one file; an invalid file gives its errors, never an exception.
+    """Load and assess one file; never raises for a bad file or a failed computation.
 
     ``replay`` (or the scenario's ``analysis.replay_witness``) lets a checked closed-loop
     MPC replay serve as the witness of a case the witness search left inconclusive.
+    Runtime warnings raised on the way (numpy's overflow, invalid value, ...) become warnings
+    of the result instead of reaching the terminal; other library warnings are dropped.
     """
     try:
         scenario = load_scenario(path)
     except ScenarioError as error:
         return FileOutcome(str(path), None, None, tuple(str(p) for p in error.problems))
-    result = assess_scenario(scenario)
-    if replay or scenario.analysis.replay_witness:
-        from .replay.witness import with_replay_witness
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = assess_scenario(scenario)
+            if replay or scenario.analysis.replay_witness:
+                from .replay.witness import with_replay_witness
 
-        cases = tuple(with_replay_witness(scenario, c) for c in result.cases)
-        result = replace(result, cases=cases)
+                cases = tuple(with_replay_witness(scenario, c) for c in result.cases)
+                result = replace(result, cases=cases)
+    except ModelError as error:
+        line = printable(f"{path}: model: {error}")
+        return FileOutcome(str(path), scenario.name, None, (line,))
+    except Exception as error:  # one file's failure must not lose the others' results
+        return internal_error(path, error, scenario.name)
+    numerical = _numerical_warnings(
+        [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+    )
+    if numerical:
+        result = replace(result, warnings=(*result.warnings, *numerical))
     return FileOutcome(str(path), scenario.name, result)
+
+
+def _numerical_warnings(messages: Sequence[str]) -> tuple[str, ...]:
+    counts: dict[str, int] = {}
+    for message in messages:
+        counts[message] = counts.get(message, 0) + 1
+    return tuple(
+        printable(f"numerical warning during the assessment ({n}x): {message}")
+        for message, n in list(counts.items())[:MAX_NUMERICAL_WARNINGS]
+    )
 
 
 def assess_paths(
@@ -60,7 +108,10 @@ def assess_paths(
 ) -> list[FileOutcome]:
     """Assess every scenario file in ``paths`` (folders searched recursively), in file order.
 
-    ``jobs > 1`` uses a process pool; the outcomes are the same, in the same order.
+    ``jobs > 1`` uses a process pool (at most one process per file); the outcomes are the
+    same, in the same order. A worker that dies (killed, out of memory) costs its file an
+    internal error, not the run. On an interrupt (KeyboardInterrupt, SystemExit) the workers
+    are killed before the exception propagates.
 
     Raises:
         FileNotFoundError: for a path that does not exist.
@@ -73,9 +124,30 @@ def assess_paths(
             if progress:
                 progress(outcomes[-1])
         return outcomes
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        for outcome in pool.map(assess_file, files, [replay] * len(files)):
-            outcomes.append(outcome)
-            if progress:
-                progress(outcome)
+    with ProcessPoolExecutor(max_workers=min(jobs, len(files))) as pool:
+        try:
+            futures = [pool.submit(assess_file, f, replay) for f in files]
+            for f, future in zip(files, futures, strict=True):
+                outcomes.append(_collect(f, future))
+                if progress:
+                    progress(outcomes[-1])
+        except BaseException:
+            _stop(pool)
+            raise
     return outcomes
+
+
+def _collect(path: Path, future: Future[FileOutcome]) -> FileOutcome:
+    try:
+        return future.result()
+    except Exception as error:  # BrokenProcessPool: the worker died with this file
+        return internal_error(path, error)
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and kill the running workers (an interrupted run must
+    not leave processes computing for minutes)."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    # ProcessPoolExecutor has no public way to stop running workers before Python 3.14
+    for process in list((pool._processes or {}).values()):
+        process.kill()

@@ -40,12 +40,102 @@ def main(
     """ftceval: actuator fault-tolerance evaluation with viability theory."""
 
 
-EXIT_OK, EXIT_UNEXPECTED, EXIT_INVALID = 0, 1, 2
+EXIT_OK, EXIT_UNEXPECTED, EXIT_INVALID, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 def _fail_usage(message: str) -> typer.Exit:
-    typer.echo(f"ftceval: {message}", err=True)
+    from .text import printable
+
+    typer.echo(printable(f"ftceval: {message}"), err=True)
     return typer.Exit(EXIT_INVALID)
+
+
+def _emit(text: str) -> None:
+    """Write the report to stdout; a closed or failing stdout is an error (exit 2), never a
+    report silently lost."""
+    import contextlib
+    import os
+    import sys
+
+    if sys.stdout is None:
+        raise _fail_usage("stdout is closed: the report cannot be written (use --output)")
+    try:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    except OSError as error:
+        # keep the interpreter's final flush from failing again on the same stream
+        with contextlib.suppress(OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        raise _fail_usage(f"cannot write the report to stdout: {error.strerror or error}") from None
+
+
+def _check_target(path: str) -> None:
+    """Refuse an output file that cannot be written, before any computation."""
+    import os
+    from pathlib import Path
+
+    target = Path(path)
+    folder = target.parent
+    if target.is_dir():
+        raise _fail_usage(f"{path} is a folder, not a file")
+    if not folder.is_dir():
+        raise _fail_usage(f"cannot write {path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK) or (
+        target.exists() and not os.access(target, os.W_OK)
+    ):
+        raise _fail_usage(f"cannot write {path}: permission denied")
+
+
+def _write_atomic(path: str, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename:
+    a failure (full disk, ...) leaves any previous file intact and is an error (exit 2)."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    target = Path(path)
+    handle = tempfile.NamedTemporaryFile(  # noqa: SIM115  (closed below, then renamed)
+        "w", dir=target.parent, prefix=f".{target.name}.", suffix=".tmp", delete=False
+    )
+    try:
+        with handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(handle.name, _file_mode(target))
+        os.replace(handle.name, target)
+    except OSError as error:
+        Path(handle.name).unlink(missing_ok=True)
+        raise _fail_usage(f"cannot write {path}: {error.strerror or error}") from None
+
+
+def _file_mode(target: Any) -> int:
+    """The mode a plain ``open(target, "w")`` would give: the existing file's, else 0o666
+    minus the umask (a temporary file is created 0o600)."""
+    import os
+    import stat
+
+    if target.exists():
+        return stat.S_IMODE(target.stat().st_mode)
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+def _internal(file: str, error: BaseException) -> str:
+    from .assess import internal_error
+
+    return internal_error(file, error).errors[0]
+
+
+def _cap_jobs(jobs: int) -> int:
+    """At most one process per CPU: more only competes for the same cores."""
+    import os
+
+    cpus = os.cpu_count() or 1
+    if jobs > cpus:
+        typer.echo(f"ftceval: note: --jobs {jobs} lowered to {cpus} (the number of CPUs)", err=True)
+    return min(jobs, cpus)
 
 
 @app.command()
@@ -58,7 +148,8 @@ def check(
     """Validate scenario files without computing anything.
 
     Prints one line per problem as FILE:LINE:COLUMN: FIELD: MESSAGE (warnings are marked)
-    and a summary. Exit code 0 when every file is valid, 2 otherwise.
+    and a summary. Exit code 0 when every file is valid, 2 otherwise (3 when ftceval itself
+    failed on a file: a bug, reported with the file's name).
     """
     from .scenario import ScenarioError, find_scenarios, load_scenario
 
@@ -68,19 +159,23 @@ def check(
         raise _fail_usage(f"no such file or folder: {error}") from None
     if not files:
         raise _fail_usage("no scenario files found")
-    invalid = 0
+    invalid = internal = 0
+    lines: list[str] = []
     for file in files:
         try:
             scenario = load_scenario(file)
         except ScenarioError as error:
             invalid += 1
-            for problem in error.problems:
-                typer.echo(str(problem))
+            lines.extend(str(problem) for problem in error.problems)
             continue
-        for warning in scenario.warnings:
-            typer.echo(warning)
-    typer.echo(f"{len(files) - invalid} valid, {invalid} invalid", err=True)
-    raise typer.Exit(EXIT_INVALID if invalid else EXIT_OK)
+        except Exception as error:  # a bug: say so, name the file, go on with the others
+            internal += 1
+            lines.append(_internal(str(file), error))
+            continue
+        lines.extend(scenario.warnings)
+    _emit("".join(f"{line}\n" for line in lines))
+    typer.echo(f"{len(files) - invalid - internal} valid, {invalid + internal} invalid", err=True)
+    raise typer.Exit(EXIT_INTERNAL if internal else EXIT_INVALID if invalid else EXIT_OK)
 
 
 @app.command()
@@ -114,7 +209,10 @@ def assess(
     output: Annotated[
         str | None, typer.Option("--output", "-o", help="Write the report to this file.")
     ] = None,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Parallel processes.")] = 1,
+    jobs: Annotated[
+        int,
+        typer.Option("--jobs", "-j", min=1, help="Parallel processes (at most the CPU count)."),
+    ] = 1,
     fail_on: Annotated[
         list[str] | None,
         typer.Option(
@@ -137,10 +235,14 @@ def assess(
     re-checked on the model), or inconclusive.
 
     Exit codes: 0 every file valid and every `expect` met; 1 an expectation failed (or a
-    --fail-on verdict appeared); 2 invalid input or usage.
+    --fail-on verdict appeared); 2 invalid input or usage, or the report could not be
+    written; 3 ftceval failed on a file (a bug: that file is reported as an error, the
+    others as usual); 130 interrupted (SIGINT or SIGTERM; the workers are stopped).
     """
+    import io
     import json
     import os
+    import signal
     import sys
 
     from rich.console import Console
@@ -153,8 +255,14 @@ def assess(
     bad = [v for v in fail_on or [] if v not in FAIL_ON]
     if bad:
         raise _fail_usage(f"--fail-on takes {' or '.join(FAIL_ON)}, not {', '.join(bad)}")
+    if output:
+        _check_target(output)
+    elif sys.stdout is None:
+        raise _fail_usage("stdout is closed: the report cannot be written (use --output)")
+    jobs = _cap_jobs(jobs)
     stderr = Console(stderr=True)
     show_progress = sys.stderr.isatty() and not os.environ.get("CI")
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         if show_progress:
             from rich.progress import Progress
@@ -169,6 +277,11 @@ def assess(
             outcomes = assess_paths(paths, jobs, replay=replay)
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
+    except KeyboardInterrupt:
+        typer.echo("ftceval: interrupted", err=True)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     if not outcomes:
         raise _fail_usage("no scenario files found")
     failing = frozenset(fail_on or [])
@@ -179,23 +292,28 @@ def assess(
     elif output_format == "markdown":
         text = to_markdown(to_document(outcomes))
     else:
-        text = ""
-    if output_format == "table":
-        console = Console(file=open(output, "w"), width=160) if output else Console()  # noqa: SIM115
-        render_table(outcomes, console)
-        if output:
-            console.file.close()
-    elif output:
-        with open(output, "w") as handle:
-            handle.write(text)
+        buffer = io.StringIO()
+        terminal = output is None and sys.stdout.isatty()
+        width = Console().width if terminal else 160
+        render_table(outcomes, Console(file=buffer, width=width, force_terminal=terminal))
+        text = buffer.getvalue()
+    if output:
+        _write_atomic(output, text)
     else:
-        typer.echo(text, nl=False)
+        _emit(text)
     cases = [c for o in outcomes if o.result for c in o.result.cases]
+    if any(o.internal for o in outcomes):
+        raise typer.Exit(EXIT_INTERNAL)
     if any(not o.ok for o in outcomes):
         raise typer.Exit(EXIT_INVALID)
     if any(c.as_expected is False for c in cases) or any(c.verdict in failing for c in cases):
         raise typer.Exit(EXIT_UNEXPECTED)
     raise typer.Exit(EXIT_OK)
+
+
+def _interrupt(signum: int, frame: Any) -> None:
+    """SIGTERM handled like SIGINT: unwind, stop the workers, exit 130."""
+    raise KeyboardInterrupt
 
 
 def _load_or_exit(path: str) -> Any:

@@ -7,6 +7,7 @@ Every problem of a file is reported at once, as ``file:line:column: field.path: 
 from __future__ import annotations
 
 import math
+import stat
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
@@ -771,10 +772,14 @@ def load_scenario(path: str | FsPath) -> Scenario:
     source = str(path)
     file = FsPath(path)
     try:
-        raw = file.read_bytes()
+        if not stat.S_ISREG(file.stat().st_mode):  # a FIFO or a device would block or never end
+            raise ScenarioError([Problem(source, Position(1, 1), (), "not a regular file")])
+        with file.open("rb") as handle:
+            raw = handle.read(MAX_FILE_BYTES + 1)
     except OSError as error:
+        reason = error.strerror or type(error).__name__
         raise ScenarioError(
-            [Problem(source, Position(1, 1), (), f"cannot read: {error.strerror}")]
+            [Problem(source, Position(1, 1), (), f"cannot read: {reason}")]
         ) from None
     if len(raw) > MAX_FILE_BYTES:
         raise ScenarioError(
@@ -792,6 +797,9 @@ def load_scenario(path: str | FsPath) -> Scenario:
 def find_scenarios(paths: Iterable[str | FsPath]) -> list[FsPath]:
     """Files as given, and ``*.yaml``/``*.yml`` below folders (recursive), sorted per folder.
 
+    Links and special files among them are kept (dangling or looping links, FIFOs), so that
+    loading reports them instead of skipping them silently.
+
     Raises:
         FileNotFoundError: for a path that does not exist.
     """
@@ -800,9 +808,13 @@ def find_scenarios(paths: Iterable[str | FsPath]) -> list[FsPath]:
         path = FsPath(p)
         if path.is_dir():
             found.extend(
-                sorted(f for f in path.rglob("*") if f.suffix in (".yaml", ".yml") and f.is_file())
+                sorted(
+                    f
+                    for f in path.rglob("*")
+                    if f.suffix in (".yaml", ".yml") and (f.is_symlink() or not f.is_dir())
+                )
             )
-        elif path.exists():
+        elif path.exists() or path.is_symlink():
             found.append(path)
         else:
             raise FileNotFoundError(str(path))
