@@ -6,6 +6,8 @@ imported inside the commands, so ``ftceval --help`` starts fast.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Callable, Iterator
 from typing import Annotated, Any
 
 import typer
@@ -120,6 +122,63 @@ def _file_mode(target: Any) -> int:
     umask = os.umask(0)
     os.umask(umask)
     return 0o666 & ~umask
+
+
+def _json(data: Any) -> str:
+    """Indented JSON in which a non-finite float (never valid JSON) is ``null``."""
+    import json
+    import math
+
+    def finite(value: Any) -> Any:
+        if isinstance(value, float) and not math.isfinite(value):
+            return None
+        if isinstance(value, dict):
+            return {k: finite(v) for k, v in value.items()}
+        if isinstance(value, list | tuple):
+            return [finite(v) for v in value]
+        return value
+
+    return json.dumps(finite(data), indent=2, allow_nan=False) + "\n"
+
+
+def _rendered(render: Callable[[Any], None], to_terminal: bool) -> str:
+    """What ``render(console)`` prints, as text (coloured when it goes to a terminal)."""
+    import io
+
+    from rich.console import Console
+
+    buffer = io.StringIO()
+    width = Console().width if to_terminal else 160
+    render(Console(file=buffer, width=width, force_terminal=to_terminal))
+    return buffer.getvalue()
+
+
+@contextlib.contextmanager
+def _guard(file: str) -> Iterator[None]:
+    """Around the computation on a loaded scenario (replay, plot): a figure that cannot be
+    written is exit 2, any other exception one line naming the file and exit 3, runtime
+    warnings one note on stderr instead of numpy's raw lines."""
+    import warnings
+
+    from .text import printable
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            yield
+        except (typer.Exit, KeyboardInterrupt):
+            raise
+        except OSError as error:
+            where = error.filename or "the output"
+            raise _fail_usage(f"cannot write {where}: {error.strerror}") from None
+        except Exception as error:
+            typer.echo(_internal(file, error), err=True)
+            raise typer.Exit(EXIT_INTERNAL) from None
+    numerical = [w for w in caught if issubclass(w.category, RuntimeWarning)]
+    if numerical:
+        first = numerical[0].message
+        note = f"ftceval: note: {len(numerical)} numerical warning(s) on the way, first: {first}"
+        typer.echo(printable(note), err=True)
 
 
 def _internal(file: str, error: BaseException) -> str:
@@ -239,8 +298,6 @@ def assess(
     written; 3 ftceval failed on a file (a bug: that file is reported as an error, the
     others as usual); 130 interrupted (SIGINT or SIGTERM; the workers are stopped).
     """
-    import io
-    import json
     import os
     import signal
     import sys
@@ -286,17 +343,14 @@ def assess(
         raise _fail_usage("no scenario files found")
     failing = frozenset(fail_on or [])
     if output_format == "json":
-        text = json.dumps(to_document(outcomes), indent=2) + "\n"
+        text = _json(to_document(outcomes))
     elif output_format == "junit":
         text = to_junit(outcomes, failing)
     elif output_format == "markdown":
         text = to_markdown(to_document(outcomes))
     else:
-        buffer = io.StringIO()
         terminal = output is None and sys.stdout.isatty()
-        width = Console().width if terminal else 160
-        render_table(outcomes, Console(file=buffer, width=width, force_terminal=terminal))
-        text = buffer.getvalue()
+        text = _rendered(lambda console: render_table(outcomes, console), terminal)
     if output:
         _write_atomic(output, text)
     else:
@@ -351,15 +405,31 @@ def replay(
     Reports, per run, the step at which the target is entered after the fault onset, the
     closed-loop cost J and the check J_f <= (1 + alpha) J_0, and the solver statistics.
     """
-    import json
+    if output_format not in ("table", "json"):
+        raise _fail_usage("--format must be table or json")
+    if plot_file:
+        _check_target(plot_file)
+    scenario = _load_or_exit(scenario_file)
+    with _guard(scenario_file):
+        text = _replay_report(scenario, fault, detection_delay, output_format, plot_file)
+    _emit(text)
+
+
+def _replay_report(
+    scenario: Any,
+    fault: str | None,
+    detection_delay: float | None,
+    output_format: str,
+    plot_file: str | None,
+) -> str:
+    """The replay's report text (and figure, when asked)."""
+    import sys
 
     import numpy as np
 
     from .replay import replay_scenario
+    from .text import printable
 
-    if output_format not in ("table", "json"):
-        raise _fail_usage("--format must be table or json")
-    scenario = _load_or_exit(scenario_file)
     try:
         results = replay_scenario(scenario, fault, detection_delay)
     except KeyError as error:
@@ -387,30 +457,29 @@ def replay(
                 "warnings": list(r.warnings),
             }
         )
-    if output_format == "json":
-        typer.echo(json.dumps({"scenario": scenario.name, "runs": rows}, indent=2))
-    else:
-        from rich.console import Console
-        from rich.table import Table
-
-        table = Table(title=f"{scenario.name}: closed-loop replay")
-        for column in ("case", "target entered", "steps / max", "J", "J_f <= (1+a) J_0", "OSQP"):
-            table.add_column(column)
-        for row in rows:
-            steps = "-" if row["steps_after_onset"] is None else str(row["steps_after_onset"])
-            table.add_row(
-                str(row["case"]),
-                "-" if row["entered_target_step"] is None else f"step {row['entered_target_step']}",
-                f"{steps} / {row['max_steps']}",
-                f"{row['cost']:.4g}",
-                {None: "-", True: "yes", False: "no"}[row["cost_admissible"]],
-                ", ".join(f"{k}: {v}" for k, v in row["solver"]["statuses"].items()),
-            )
-        Console().print(table)
     if plot_file:
         from .plot import plot_replay, save
 
         save(plot_replay(scenario, results), plot_file)
+    if output_format == "json":
+        return _json({"scenario": scenario.name, "runs": rows})
+    from rich.table import Table
+    from rich.text import Text
+
+    table = Table(title=Text(printable(f"{scenario.name}: closed-loop replay")))
+    for column in ("case", "target entered", "steps / max", "J", "J_f <= (1+a) J_0", "OSQP"):
+        table.add_column(column)
+    for row in rows:
+        steps = "-" if row["steps_after_onset"] is None else str(row["steps_after_onset"])
+        table.add_row(
+            Text(printable(str(row["case"]))),
+            "-" if row["entered_target_step"] is None else f"step {row['entered_target_step']}",
+            f"{steps} / {row['max_steps']}",
+            f"{row['cost']:.4g}",
+            {None: "-", True: "yes", False: "no"}[row["cost_admissible"]],
+            ", ".join(f"{k}: {v}" for k, v in row["solver"]["statuses"].items()),
+        )
+    return _rendered(lambda console: console.print(table), sys.stdout.isatty())
 
 
 @app.command()
@@ -431,6 +500,7 @@ def plot(
 
     from .plot import plot_replay, plot_sets, save
     from .replay import replay_scenario
+    from .text import printable
     from .viability.evaluation import case_sets
 
     if kind not in ("sets", "replay", "all"):
@@ -451,10 +521,13 @@ def plot(
         str(Path(out).with_stem(Path(out).stem + "-sets")),
         str(Path(out).with_stem(Path(out).stem + "-replay")),
     ]
-    if kind in ("sets", "all"):
-        sets = [case_sets(scenario, c) for c in cases]
-        save(plot_sets(scenario, cases, sets, (pair[0], pair[1])), targets[0])
-    if kind in ("replay", "all"):
-        results = replay_scenario(scenario, None if fault is None else fault)
-        save(plot_replay(scenario, results), targets[-1])
-    typer.echo("\n".join(targets))
+    for target in targets:
+        _check_target(target)
+    with _guard(scenario_file):
+        if kind in ("sets", "all"):
+            sets = [case_sets(scenario, c) for c in cases]
+            save(plot_sets(scenario, cases, sets, (pair[0], pair[1])), targets[0])
+        if kind in ("replay", "all"):
+            results = replay_scenario(scenario, None if fault is None else fault)
+            save(plot_replay(scenario, results), targets[-1])
+    _emit("".join(f"{printable(t)}\n" for t in targets))
