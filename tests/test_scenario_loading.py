@@ -56,6 +56,42 @@ def test_the_malformed_corpus_covers_every_required_mistake() -> None:
         "empty",
         "singular-a",
     }
+    # issue 17: one regression file per finding
+    required |= {
+        "control-characters-in-name",
+        "definitions-150-deep",
+        "definitions-1500-sin",
+        "definitions-repeated-squaring",
+        "division-by-zero",
+        "expression-400-digits",
+        "huge-b",
+        "huge-bound",
+        "integer-5000-digits",
+        "key-named-float",
+        "key-named-list-float",
+        "key-named-str",
+        "limit-cell-refinement",
+        "limit-cells",
+        "limit-definitions-count",
+        "limit-duration",
+        "limit-grid-points",
+        "limit-horizon",
+        "limit-input-pieces",
+        "limit-max-capture-steps",
+        "limit-max-steps",
+        "limit-parameters",
+        "limit-points",
+        "limit-witness-starts",
+        "literal-400-digits",
+        "nesting-2000",
+        "newline-in-parameter-name",
+        "pole-at-grid-point",
+        "quasi-lpv-zoh",
+        "sqrt-negative",
+        "tag-bad-bool",
+        "tag-bad-float",
+        "tag-bad-int",
+    }
     assert required <= names
 
 

@@ -131,7 +131,7 @@ def _budget_message(item: Any) -> str:
     ctx = item.get("ctx", {})
     if item["type"] == "too_long":
         return (
-            f"{ctx.get('actual_length')} entries, beyond the limit of "
+            f"{len(item['input'])} entries, beyond the limit of "
             f"{ctx.get('max_length')} (see Limits in scenarios/README.md)"
         )
     limit = ctx.get("le")
@@ -432,9 +432,12 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
             continue
         finally:
             allowed = allowed | {name}
-        costs[name] = expression_cost(expression, costs)
-        if _check_cost(c, path, costs[name]):
+        cost = expression_cost(expression, costs)
+        accepted = _check_cost(c, path, cost)
+        if accepted:
             definitions.append((name, expression))
+        # a refused definition counts as a plain name: its dependants are not refused again
+        costs[name] = cost if accepted else Cost(1, 1.0)
     a = _matrix(c, ("model", "A"), m.A, (n, n), allowed, costs, "A")
     b = _matrix(c, ("model", "B"), m.B, (n, nu), allowed, costs, "B")
     if nd and m.Bd is None:

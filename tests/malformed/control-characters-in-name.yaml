@@ -1,0 +1,13 @@
+# expect: 2:7: name: must not contain control characters (escapes, line breaks, NUL)
+name: "\e]0;pwn\a\e[31mred"
+model:
+  states: [x, y]
+  inputs: [u]
+  A: [[1, 0.1], [0, 1]]
+  B: [[0], [0.1]]
+constraints:
+  states: {lower: [-1, -1], upper: [1, 1]}
+  inputs: {lower: [-1], upper: [1]}
+target: {center: [0, 0], radius: 0.1}
+initial: {point: [0.5, 0]}
+specification: {max_steps: 5}
