@@ -147,7 +147,9 @@ def _collect(path: Path, future: Future[FileOutcome]) -> FileOutcome:
 def _stop(pool: ProcessPoolExecutor) -> None:
     """Cancel what has not started and kill the running workers (an interrupted run must
     not leave processes computing for minutes)."""
+    # ProcessPoolExecutor has no public way to stop running workers before Python 3.14; take
+    # them before shutdown, which forgets them
+    running = list((pool._processes or {}).values())
     pool.shutdown(wait=False, cancel_futures=True)
-    # ProcessPoolExecutor has no public way to stop running workers before Python 3.14
-    for process in list((pool._processes or {}).values()):
+    for process in running:
         process.kill()

@@ -410,8 +410,9 @@ def derivative(
     tree = _d(expression._tree, name, chain or {})
     if tree is None:
         return None
-    fixed = ast.fix_missing_locations(ast.Expression(tree)).body
-    return Expression(f"d({expression.text})/d{name}", expression.names | {name}, fixed)
+    # no ast.fix_missing_locations: it walks shared subtrees once per path (exponential in
+    # chained definitions), and the evaluator needs no source locations
+    return Expression(f"d({expression.text})/d{name}", expression.names | {name}, tree)
 
 
 def derivative_tree(
