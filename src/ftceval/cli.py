@@ -6,6 +6,8 @@ imported inside the commands, so ``ftceval --help`` starts fast.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Callable, Iterator
 from typing import Annotated, Any
 
 import typer
@@ -40,12 +42,159 @@ def main(
     """ftceval: actuator fault-tolerance evaluation with viability theory."""
 
 
-EXIT_OK, EXIT_UNEXPECTED, EXIT_INVALID = 0, 1, 2
+EXIT_OK, EXIT_UNEXPECTED, EXIT_INVALID, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 def _fail_usage(message: str) -> typer.Exit:
-    typer.echo(f"ftceval: {message}", err=True)
+    from .text import printable
+
+    typer.echo(printable(f"ftceval: {message}"), err=True)
     return typer.Exit(EXIT_INVALID)
+
+
+def _emit(text: str) -> None:
+    """Write the report to stdout; a closed or failing stdout is an error (exit 2), never a
+    report silently lost."""
+    import contextlib
+    import os
+    import sys
+
+    if sys.stdout is None:
+        raise _fail_usage("stdout is closed: the report cannot be written (use --output)")
+    try:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    except OSError as error:
+        # keep the interpreter's final flush from failing again on the same stream
+        with contextlib.suppress(OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        raise _fail_usage(f"cannot write the report to stdout: {error.strerror or error}") from None
+
+
+def _check_target(path: str) -> None:
+    """Refuse an output file that cannot be written, before any computation."""
+    import os
+    from pathlib import Path
+
+    target = Path(path)
+    folder = target.parent
+    if target.is_dir():
+        raise _fail_usage(f"{path} is a folder, not a file")
+    if not folder.is_dir():
+        raise _fail_usage(f"cannot write {path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK) or (
+        target.exists() and not os.access(target, os.W_OK)
+    ):
+        raise _fail_usage(f"cannot write {path}: permission denied")
+
+
+def _write_atomic(path: str, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename:
+    a failure (full disk, ...) leaves any previous file intact and is an error (exit 2)."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    target = Path(path)
+    handle = tempfile.NamedTemporaryFile(  # noqa: SIM115  (closed below, then renamed)
+        "w", dir=target.parent, prefix=f".{target.name}.", suffix=".tmp", delete=False
+    )
+    try:
+        with handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(handle.name, _file_mode(target))
+        os.replace(handle.name, target)
+    except OSError as error:
+        Path(handle.name).unlink(missing_ok=True)
+        raise _fail_usage(f"cannot write {path}: {error.strerror or error}") from None
+
+
+def _file_mode(target: Any) -> int:
+    """The mode a plain ``open(target, "w")`` would give: the existing file's, else 0o666
+    minus the umask (a temporary file is created 0o600)."""
+    import os
+    import stat
+
+    if target.exists():
+        return stat.S_IMODE(target.stat().st_mode)
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+def _json(data: Any) -> str:
+    """Indented JSON in which a non-finite float (never valid JSON) is ``null``."""
+    import json
+    import math
+
+    def finite(value: Any) -> Any:
+        if isinstance(value, float) and not math.isfinite(value):
+            return None
+        if isinstance(value, dict):
+            return {k: finite(v) for k, v in value.items()}
+        if isinstance(value, list | tuple):
+            return [finite(v) for v in value]
+        return value
+
+    return json.dumps(finite(data), indent=2, allow_nan=False) + "\n"
+
+
+def _rendered(render: Callable[[Any], None], to_terminal: bool) -> str:
+    """What ``render(console)`` prints, as text (coloured when it goes to a terminal)."""
+    import io
+
+    from rich.console import Console
+
+    buffer = io.StringIO()
+    width = Console().width if to_terminal else 160
+    render(Console(file=buffer, width=width, force_terminal=to_terminal))
+    return buffer.getvalue()
+
+
+@contextlib.contextmanager
+def _guard(file: str) -> Iterator[None]:
+    """Around the computation on a loaded scenario (replay, plot): a figure that cannot be
+    written is exit 2, any other exception one line naming the file and exit 3, runtime
+    warnings one note on stderr instead of numpy's raw lines."""
+    import warnings
+
+    from .text import printable
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            yield
+        except (typer.Exit, KeyboardInterrupt):
+            raise
+        except OSError as error:
+            where = error.filename or "the output"
+            raise _fail_usage(f"cannot write {where}: {error.strerror}") from None
+        except Exception as error:
+            typer.echo(_internal(file, error), err=True)
+            raise typer.Exit(EXIT_INTERNAL) from None
+    numerical = [w for w in caught if issubclass(w.category, RuntimeWarning)]
+    if numerical:
+        first = numerical[0].message
+        note = f"ftceval: note: {len(numerical)} numerical warning(s) on the way, first: {first}"
+        typer.echo(printable(note), err=True)
+
+
+def _internal(file: str, error: BaseException) -> str:
+    from .assess import internal_error
+
+    return internal_error(file, error).errors[0]
+
+
+def _cap_jobs(jobs: int) -> int:
+    """At most one process per CPU: more only competes for the same cores."""
+    import os
+
+    cpus = os.cpu_count() or 1
+    if jobs > cpus:
+        typer.echo(f"ftceval: note: --jobs {jobs} lowered to {cpus} (the number of CPUs)", err=True)
+    return min(jobs, cpus)
 
 
 @app.command()
@@ -58,7 +207,8 @@ def check(
     """Validate scenario files without computing anything.
 
     Prints one line per problem as FILE:LINE:COLUMN: FIELD: MESSAGE (warnings are marked)
-    and a summary. Exit code 0 when every file is valid, 2 otherwise.
+    and a summary. Exit code 0 when every file is valid, 2 otherwise (3 when ftceval itself
+    failed on a file: a bug, reported with the file's name).
     """
     from .scenario import ScenarioError, find_scenarios, load_scenario
 
@@ -68,19 +218,23 @@ def check(
         raise _fail_usage(f"no such file or folder: {error}") from None
     if not files:
         raise _fail_usage("no scenario files found")
-    invalid = 0
+    invalid = internal = 0
+    lines: list[str] = []
     for file in files:
         try:
             scenario = load_scenario(file)
         except ScenarioError as error:
             invalid += 1
-            for problem in error.problems:
-                typer.echo(str(problem))
+            lines.extend(str(problem) for problem in error.problems)
             continue
-        for warning in scenario.warnings:
-            typer.echo(warning)
-    typer.echo(f"{len(files) - invalid} valid, {invalid} invalid", err=True)
-    raise typer.Exit(EXIT_INVALID if invalid else EXIT_OK)
+        except Exception as error:  # a bug: say so, name the file, go on with the others
+            internal += 1
+            lines.append(_internal(str(file), error))
+            continue
+        lines.extend(scenario.warnings)
+    _emit("".join(f"{line}\n" for line in lines))
+    typer.echo(f"{len(files) - invalid - internal} valid, {invalid + internal} invalid", err=True)
+    raise typer.Exit(EXIT_INTERNAL if internal else EXIT_INVALID if invalid else EXIT_OK)
 
 
 @app.command()
@@ -114,7 +268,10 @@ def assess(
     output: Annotated[
         str | None, typer.Option("--output", "-o", help="Write the report to this file.")
     ] = None,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Parallel processes.")] = 1,
+    jobs: Annotated[
+        int,
+        typer.Option("--jobs", "-j", min=1, help="Parallel processes (at most the CPU count)."),
+    ] = 1,
     fail_on: Annotated[
         list[str] | None,
         typer.Option(
@@ -137,10 +294,12 @@ def assess(
     re-checked on the model), or inconclusive.
 
     Exit codes: 0 every file valid and every `expect` met; 1 an expectation failed (or a
-    --fail-on verdict appeared); 2 invalid input or usage.
+    --fail-on verdict appeared); 2 invalid input or usage, or the report could not be
+    written; 3 ftceval failed on a file (a bug: that file is reported as an error, the
+    others as usual); 130 interrupted (SIGINT or SIGTERM; the workers are stopped).
     """
-    import json
     import os
+    import signal
     import sys
 
     from rich.console import Console
@@ -153,8 +312,14 @@ def assess(
     bad = [v for v in fail_on or [] if v not in FAIL_ON]
     if bad:
         raise _fail_usage(f"--fail-on takes {' or '.join(FAIL_ON)}, not {', '.join(bad)}")
+    if output:
+        _check_target(output)
+    elif sys.stdout is None:
+        raise _fail_usage("stdout is closed: the report cannot be written (use --output)")
+    jobs = _cap_jobs(jobs)
     stderr = Console(stderr=True)
     show_progress = sys.stderr.isatty() and not os.environ.get("CI")
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         if show_progress:
             from rich.progress import Progress
@@ -169,33 +334,40 @@ def assess(
             outcomes = assess_paths(paths, jobs, replay=replay)
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
+    except KeyboardInterrupt:
+        typer.echo("ftceval: interrupted", err=True)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     if not outcomes:
         raise _fail_usage("no scenario files found")
     failing = frozenset(fail_on or [])
     if output_format == "json":
-        text = json.dumps(to_document(outcomes), indent=2) + "\n"
+        text = _json(to_document(outcomes))
     elif output_format == "junit":
         text = to_junit(outcomes, failing)
     elif output_format == "markdown":
         text = to_markdown(to_document(outcomes))
     else:
-        text = ""
-    if output_format == "table":
-        console = Console(file=open(output, "w"), width=160) if output else Console()  # noqa: SIM115
-        render_table(outcomes, console)
-        if output:
-            console.file.close()
-    elif output:
-        with open(output, "w") as handle:
-            handle.write(text)
+        terminal = output is None and sys.stdout.isatty()
+        text = _rendered(lambda console: render_table(outcomes, console), terminal)
+    if output:
+        _write_atomic(output, text)
     else:
-        typer.echo(text, nl=False)
+        _emit(text)
     cases = [c for o in outcomes if o.result for c in o.result.cases]
+    if any(o.internal for o in outcomes):
+        raise typer.Exit(EXIT_INTERNAL)
     if any(not o.ok for o in outcomes):
         raise typer.Exit(EXIT_INVALID)
     if any(c.as_expected is False for c in cases) or any(c.verdict in failing for c in cases):
         raise typer.Exit(EXIT_UNEXPECTED)
     raise typer.Exit(EXIT_OK)
+
+
+def _interrupt(signum: int, frame: Any) -> None:
+    """SIGTERM handled like SIGINT: unwind, stop the workers, exit 130."""
+    raise KeyboardInterrupt
 
 
 def _load_or_exit(path: str) -> Any:
@@ -233,15 +405,31 @@ def replay(
     Reports, per run, the step at which the target is entered after the fault onset, the
     closed-loop cost J and the check J_f <= (1 + alpha) J_0, and the solver statistics.
     """
-    import json
+    if output_format not in ("table", "json"):
+        raise _fail_usage("--format must be table or json")
+    if plot_file:
+        _check_target(plot_file)
+    scenario = _load_or_exit(scenario_file)
+    with _guard(scenario_file):
+        text = _replay_report(scenario, fault, detection_delay, output_format, plot_file)
+    _emit(text)
+
+
+def _replay_report(
+    scenario: Any,
+    fault: str | None,
+    detection_delay: float | None,
+    output_format: str,
+    plot_file: str | None,
+) -> str:
+    """The replay's report text (and figure, when asked)."""
+    import sys
 
     import numpy as np
 
     from .replay import replay_scenario
+    from .text import printable
 
-    if output_format not in ("table", "json"):
-        raise _fail_usage("--format must be table or json")
-    scenario = _load_or_exit(scenario_file)
     try:
         results = replay_scenario(scenario, fault, detection_delay)
     except KeyError as error:
@@ -269,30 +457,29 @@ def replay(
                 "warnings": list(r.warnings),
             }
         )
-    if output_format == "json":
-        typer.echo(json.dumps({"scenario": scenario.name, "runs": rows}, indent=2))
-    else:
-        from rich.console import Console
-        from rich.table import Table
-
-        table = Table(title=f"{scenario.name}: closed-loop replay")
-        for column in ("case", "target entered", "steps / max", "J", "J_f <= (1+a) J_0", "OSQP"):
-            table.add_column(column)
-        for row in rows:
-            steps = "-" if row["steps_after_onset"] is None else str(row["steps_after_onset"])
-            table.add_row(
-                str(row["case"]),
-                "-" if row["entered_target_step"] is None else f"step {row['entered_target_step']}",
-                f"{steps} / {row['max_steps']}",
-                f"{row['cost']:.4g}",
-                {None: "-", True: "yes", False: "no"}[row["cost_admissible"]],
-                ", ".join(f"{k}: {v}" for k, v in row["solver"]["statuses"].items()),
-            )
-        Console().print(table)
     if plot_file:
         from .plot import plot_replay, save
 
         save(plot_replay(scenario, results), plot_file)
+    if output_format == "json":
+        return _json({"scenario": scenario.name, "runs": rows})
+    from rich.table import Table
+    from rich.text import Text
+
+    table = Table(title=Text(printable(f"{scenario.name}: closed-loop replay")))
+    for column in ("case", "target entered", "steps / max", "J", "J_f <= (1+a) J_0", "OSQP"):
+        table.add_column(column)
+    for row in rows:
+        steps = "-" if row["steps_after_onset"] is None else str(row["steps_after_onset"])
+        table.add_row(
+            Text(printable(str(row["case"]))),
+            "-" if row["entered_target_step"] is None else f"step {row['entered_target_step']}",
+            f"{steps} / {row['max_steps']}",
+            f"{row['cost']:.4g}",
+            {None: "-", True: "yes", False: "no"}[row["cost_admissible"]],
+            ", ".join(f"{k}: {v}" for k, v in row["solver"]["statuses"].items()),
+        )
+    return _rendered(lambda console: console.print(table), sys.stdout.isatty())
 
 
 @app.command()
@@ -313,6 +500,7 @@ def plot(
 
     from .plot import plot_replay, plot_sets, save
     from .replay import replay_scenario
+    from .text import printable
     from .viability.evaluation import case_sets
 
     if kind not in ("sets", "replay", "all"):
@@ -333,13 +521,16 @@ def plot(
         str(Path(out).with_stem(Path(out).stem + "-sets")),
         str(Path(out).with_stem(Path(out).stem + "-replay")),
     ]
-    if kind in ("sets", "all"):
-        sets = [case_sets(scenario, c) for c in cases]
-        save(plot_sets(scenario, cases, sets, (pair[0], pair[1])), targets[0])
-    if kind in ("replay", "all"):
-        results = replay_scenario(scenario, None if fault is None else fault)
-        save(plot_replay(scenario, results), targets[-1])
-    typer.echo("\n".join(targets))
+    for target in targets:
+        _check_target(target)
+    with _guard(scenario_file):
+        if kind in ("sets", "all"):
+            sets = [case_sets(scenario, c) for c in cases]
+            save(plot_sets(scenario, cases, sets, (pair[0], pair[1])), targets[0])
+        if kind in ("replay", "all"):
+            results = replay_scenario(scenario, None if fault is None else fault)
+            save(plot_replay(scenario, results), targets[-1])
+    _emit("".join(f"{printable(t)}\n" for t in targets))
 
 
 @app.command()
@@ -389,6 +580,7 @@ def sweep(
     grid is assessed instead, and the report says so. With --max-steps A:B the verdict map
     over severity x max_steps is computed (one assessment per value).
     """
+    import io
     import json
     from pathlib import Path
 
@@ -406,6 +598,9 @@ def sweep(
         raise _fail_usage("--from and --to must be finite numbers")
     if plot_file and Path(plot_file).suffix.lower() not in (".png", ".svg", ".pdf"):
         raise _fail_usage("--plot must end in .png, .svg or .pdf")
+    for target in (output, plot_file):
+        if target:
+            _check_target(target)
     steps: list[int] | None = None
     if max_steps is not None:
         try:
@@ -418,32 +613,30 @@ def sweep(
     scenario = _load_or_exit(scenario_file)
     axis = SeverityAxis(fault, input_name, kind, mildest, harshest)  # type: ignore[arg-type]
     gap = resolution if resolution is not None else abs(harshest - mildest) / 64 or 1.0
-    try:
-        if steps is None:
-            result: Any = sweep_severity(scenario, axis, gap, points=points, jobs=jobs)
-        else:
-            values = list(np.linspace(mildest, harshest, points))
-            result = sweep_map(scenario, axis, values, steps, jobs)
-    except SweepError as error:
-        raise _fail_usage(str(error)) from None
+    result: Any
+    with _guard(scenario_file):
+        try:
+            if steps is None:
+                result = sweep_severity(scenario, axis, gap, points=points, jobs=jobs)
+            else:
+                values = list(np.linspace(mildest, harshest, points))
+                result = sweep_map(scenario, axis, values, steps, jobs)
+        except SweepError as error:
+            raise _fail_usage(str(error)) from None
+        if plot_file:
+            from .plot import save
+            from .plot.sweep import plot_sweep, plot_sweep_map
+
+            save(plot_sweep(result) if steps is None else plot_sweep_map(result), plot_file)
     if output_format == "json":
         text = json.dumps(sweep_document(result), indent=2, allow_nan=False) + "\n"
-    elif output_format == "csv":
+    elif output_format == "csv" or steps is not None:
         text = sweep_csv(result)
     else:
-        text = ""
-    if output_format == "table" and steps is None:
-        console = Console(file=open(output, "w", encoding="utf-8") if output else None)  # noqa: SIM115
+        console = Console(file=io.StringIO(), width=100, force_terminal=False)
         render_sweep(result, console)
-    elif output_format == "table":
-        text = sweep_csv(result)
-    if text:
-        if output:
-            Path(output).write_text(text, encoding="utf-8")
-        else:
-            typer.echo(text, nl=False)
-    if plot_file:
-        from .plot import save
-        from .plot.sweep import plot_sweep, plot_sweep_map
-
-        save(plot_sweep(result) if steps is None else plot_sweep_map(result), plot_file)
+        text = console.file.getvalue()  # type: ignore[attr-defined]
+    if output:
+        _write_atomic(output, text)
+    else:
+        _emit(text)

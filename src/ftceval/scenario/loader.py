@@ -6,7 +6,9 @@ Every problem of a file is reported at once, as ``file:line:column: field.path: 
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import math
+import stat
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
@@ -24,11 +26,21 @@ from ..model import (
     Parameter,
     compile_expression,
 )
+from ..model.expressions import Cost, expression_cost
+from ..text import printable
 from .scenario import Box, Case, Scenario
-from .schema import ModelSpec, ScenarioSpec, SetSpec
+from .schema import IDENTIFIER_PATTERN, TEXT_PATTERN, ModelSpec, ScenarioSpec, SetSpec
 from .yaml_nodes import Document, Path, Position, YamlError, parse_yaml
 
 MAX_FILE_BYTES = 1_000_000
+MAX_MAGNITUDE = 1e12  # numbers beyond this overflow the set arithmetic: rescale the units
+MAX_DEFINITIONS = 200
+MAX_EXPANDED_DEPTH = 100  # nesting with the definitions expanded (evaluation recursion)
+MAX_DEGREE = 64  # polynomial-degree estimate of an entry (repeated squaring doubles it)
+MAX_GRID_POINTS = 10_000  # product of the parameters' points
+MAX_CELLS = 10_000  # enclosure cells of the varying semantics: grid cells x cell_refinement
+MAX_REPLAY_STEPS = 10_000  # mpc.duration / sample_time
+EULER_STIFFNESS = 2.0  # sample_time * max|eig(A_c)| beyond which forward Euler is suspect
 
 
 @dataclass(frozen=True)
@@ -45,7 +57,7 @@ class Problem:
         where = ".".join(str(p) for p in self.path)
         prefix = f"{self.source}:{self.position.line}:{self.position.column}"
         label = "" if self.level == "error" else f"{self.level}: "
-        return f"{prefix}: {label}{where + ': ' if where else ''}{self.message}"
+        return printable(f"{prefix}: {label}{where + ': ' if where else ''}{self.message}")
 
 
 class ScenarioError(ValueError):
@@ -90,22 +102,85 @@ def _units(variables: Iterable[Any]) -> dict[str, str]:
 
 
 def _pydantic_problems(collector: _Collector, error: ValidationError) -> None:
+    data = collector.document.data
     for item in error.errors():
-        path: Path = tuple(item["loc"])
+        loc: Path = tuple(item["loc"])
         kind = item["type"]
-        # unions report one error per member: keep the message readable
-        path = tuple(p for p in path if not (isinstance(p, str) and p in _UNION_TAGS))
-        message = item["msg"]
-        if kind == "extra_forbidden":
-            message = f"unknown key {path[-1]!r}"
-            collector.error(path, message, key=True)
+        pattern = str(item.get("ctx", {}).get("pattern", ""))
+        message = _PATTERN_MESSAGES.get(pattern, item["msg"])
+        if kind in ("less_than_equal", "too_long"):
+            message = _budget_message(item)
+        if kind in ("missing", "extra_forbidden") and loc:
+            key, present = loc[-1], kind == "extra_forbidden"
+            path = (*_data_path(data, loc[:-1], _mapping_with(key, present)), key)
+        else:
+            path = _data_path(data, loc)
+        if loc and loc[-1] == "[key]":
+            path = _data_path(data, loc[:-1])
+            collector.error(path, _PATTERN_MESSAGES.get(pattern, message), key=True)
+        elif kind == "extra_forbidden":
+            collector.error(path, f"unknown key {path[-1]!r}", key=True)
         elif kind == "missing":
             collector.error(path[:-1], f"missing required key {path[-1]!r}")
         else:
             collector.error(path, message)
 
 
-_UNION_TAGS = {"str", "float", "NamedVariable", "list[float]", "constrained-str"}
+def _budget_message(item: Any) -> str:
+    """A budget of the schema exceeded: say which limit (scenarios/README.md, "Limits")."""
+    ctx = item.get("ctx", {})
+    if item["type"] == "too_long":
+        return (
+            f"{len(item['input'])} entries, beyond the limit of "
+            f"{ctx.get('max_length')} (see Limits in scenarios/README.md)"
+        )
+    limit = ctx.get("le")
+    return f"{item['input']!r} is beyond the limit of {limit} (see Limits in scenarios/README.md)"
+
+
+_PATTERN_MESSAGES = {
+    IDENTIFIER_PATTERN: "must be a name: letters, digits and _, not starting with a digit",
+    TEXT_PATTERN: "must not contain control characters (escapes, line breaks, NUL)",
+}
+
+# pydantic's labels of union members in an error's ``loc``: they name no key of the file
+_UNION_TAGS = {"str", "float", "int", "NamedVariable", "list[float]", "constrained-str"}
+
+
+def _mapping_with(key: str | int, present: bool) -> Callable[[Any], bool]:
+    """Accepts a mapping that has (``present``) or lacks ``key``."""
+    return lambda data: isinstance(data, dict) and (key in data) == present
+
+
+def _data_path(data: Any, loc: Path, accept: Callable[[Any], bool] = lambda _: True) -> Path:
+    """The part of a pydantic ``loc`` that names keys and indices of ``data``.
+
+    Union members add labels (``str``, ``list[float]``, ...) that a user's key may share, so
+    each label is read as a label first and as a key if the rest of ``loc`` then does not
+    resolve in ``data`` to a value that ``accept`` takes; ``loc`` minus the labels is the
+    fallback.
+    """
+    resolved = _resolve(data, loc, accept)
+    if resolved is not None:
+        return resolved
+    return tuple(p for p in loc if not (isinstance(p, str) and p in _UNION_TAGS))
+
+
+def _resolve(data: Any, loc: Path, accept: Callable[[Any], bool]) -> Path | None:
+    if not loc:
+        return () if accept(data) else None
+    head, rest = loc[0], loc[1:]
+    if isinstance(head, str) and head in _UNION_TAGS:
+        as_label = _resolve(data, rest, accept)
+        if as_label is not None:
+            return as_label
+    if isinstance(data, dict) and isinstance(head, str) and head in data:
+        inner = _resolve(data[head], rest, accept)
+        return None if inner is None else (head, *inner)
+    if isinstance(data, list) and isinstance(head, int) and 0 <= head < len(data):
+        inner = _resolve(data[head], rest, accept)
+        return None if inner is None else (head, *inner)
+    return None
 
 
 def _dedupe(problems: list[Problem]) -> list[Problem]:
@@ -129,6 +204,15 @@ def _check_vector(
             path, f"{what} must have {length} entries (one per {_kind(what)}), got {len(values)}"
         )
         return False
+    return _check_magnitudes(c, path, values)
+
+
+def _check_magnitudes(c: _Collector, path: Path, values: Iterable[float]) -> bool:
+    """Numbers within :data:`MAX_MAGNITUDE`: 1e300 is finite, but its square is not."""
+    for k, v in enumerate(values):
+        if abs(v) > MAX_MAGNITUDE:
+            c.error((*path, k), f"{v:g} is beyond the limit of {MAX_MAGNITUDE:g} in magnitude")
+            return False
     return True
 
 
@@ -188,6 +272,8 @@ def _set_box(c: _Collector, path: Path, spec: SetSpec, n: int) -> Box | None:
     if np.any(radius < 0):
         c.error((*path, "radius"), "radius must be >= 0")
         return None
+    if not _check_magnitudes(c, (*path, "radius"), radius.tolist()):
+        return None
     center = np.array(spec.center, dtype=float)
     return Box(center - radius, center + radius)
 
@@ -198,6 +284,7 @@ def _matrix(
     rows: list[list[float | str]],
     shape: tuple[int, int],
     allowed: frozenset[str],
+    costs: dict[str, Cost],
     what: str,
 ) -> MatrixFunction | None:
     if len(rows) != shape[0] or any(len(r) != shape[1] for r in rows):
@@ -218,14 +305,82 @@ def _matrix(
                     column = (
                         f" (at character {error.column + 1})" if error.column is not None else ""
                     )
-                    c.error((*path, i, j), f"bad expression {entry!r}: {error}{column}")
+                    c.error((*path, i, j), f"bad expression {_shown(entry)}: {error}{column}")
                     ok = False
                     continue
-                out_row.append(float(compiled.evaluate({})) if compiled.is_constant else compiled)
+                if not _check_cost(c, (*path, i, j), expression_cost(compiled, costs)):
+                    ok = False
+                    continue
+                out_row.append(_constant(compiled) if compiled.is_constant else compiled)
             else:
                 out_row.append(float(entry))
         entries.append(tuple(out_row))
     return MatrixFunction(tuple(entries)) if ok else None
+
+
+def _shown(text: str, limit: int = 60) -> str:
+    """``repr`` of a user's text, shortened for a one-line message."""
+    return repr(text if len(text) <= limit else text[:limit] + "...")
+
+
+def _constant(expression: Expression) -> float:
+    """The value of a constant entry; non-finite values are caught with the grid check."""
+    with np.errstate(all="ignore"):
+        return float(expression.evaluate({}))
+
+
+def _check_cost(c: _Collector, path: Path, cost: Cost) -> bool:
+    """Refuse an expression whose evaluation would recurse too deeply or blow up."""
+    if cost.depth > MAX_EXPANDED_DEPTH:
+        c.error(
+            path,
+            f"nested {cost.depth} levels deep with its definitions expanded, beyond the limit "
+            f"of {MAX_EXPANDED_DEPTH} (shorten the chain of definitions)",
+        )
+        return False
+    if cost.degree > MAX_DEGREE:
+        c.error(
+            path,
+            f"degree about {cost.degree:.3g} with its definitions expanded, beyond the limit "
+            f"of {MAX_DEGREE} (products of definitions multiply degrees)",
+        )
+        return False
+    return True
+
+
+def _check_grid_budget(c: _Collector, spec: ScenarioSpec, parameters: list[Parameter]) -> None:
+    """The grid (frozen semantics: one LTI system per point) and the enclosure cells (varying
+    semantics: grid cells times ``cell_refinement``) within :data:`MAX_GRID_POINTS` and
+    :data:`MAX_CELLS`: a few parameters of a few hundred points each multiply into millions."""
+    if not parameters:
+        return
+    sizes = [len(p.grid()) for p in parameters]
+    points = math.prod(sizes)
+    if points > MAX_GRID_POINTS:
+        c.error(
+            ("parameters",),
+            f"the parameter grid has {points} points ({' x '.join(map(str, sizes))}), beyond "
+            f"the limit of {MAX_GRID_POINTS}: use fewer points",
+        )
+        return
+    refinement = spec.analysis.cell_refinement
+    cells = math.prod((n - 1) * refinement if n > 1 else 1 for n in sizes)
+    if spec.analysis.semantics == "varying" and cells > MAX_CELLS:
+        c.error(
+            ("analysis", "cell_refinement"),
+            f"{cells} enclosure cells (grid cells x cell_refinement {refinement}), beyond the "
+            f"limit of {MAX_CELLS}: lower cell_refinement or the parameters' points",
+        )
+
+
+def _check_replay_budget(c: _Collector, spec: ScenarioSpec) -> None:
+    duration, sample_time = spec.mpc.duration, spec.model.sample_time or 1.0
+    if duration is not None and duration / sample_time > MAX_REPLAY_STEPS:
+        c.error(
+            ("mpc", "duration"),
+            f"{duration:g} s is {duration / sample_time:.3g} sample times, beyond the limit of "
+            f"{MAX_REPLAY_STEPS} replay steps",
+        )
 
 
 def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
@@ -258,18 +413,33 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
     n, nu, nd = len(states), len(inputs), len(disturbances)
     allowed = frozenset(m.constants) | frozenset(spec.parameters) | frozenset(states)
     definitions: list[tuple[str, Expression]] = []
+    costs: dict[str, Cost] = {}
+    if len(m.definitions) > MAX_DEFINITIONS:
+        c.error(
+            ("model", "definitions"),
+            f"{len(m.definitions)} definitions exceed the limit of {MAX_DEFINITIONS}",
+        )
+        return None
     for name, text in m.definitions.items():
         path = ("model", "definitions", name)
         if name in declared or name in FUNCTIONS_AND_CONSTANTS or name == "t":
             c.error(path, f"name {name!r} is already used or reserved", key=True)
             continue
         try:
-            definitions.append((name, compile_expression(text, allowed)))
+            expression = compile_expression(text, allowed)
         except ExpressionError as error:
-            c.error(path, f"bad expression {text!r}: {error}")
-        allowed = allowed | {name}
-    a = _matrix(c, ("model", "A"), m.A, (n, n), allowed, "A")
-    b = _matrix(c, ("model", "B"), m.B, (n, nu), allowed, "B")
+            c.error(path, f"bad expression {_shown(text)}: {error}")
+            continue
+        finally:
+            allowed = allowed | {name}
+        cost = expression_cost(expression, costs)
+        accepted = _check_cost(c, path, cost)
+        if accepted:
+            definitions.append((name, expression))
+        # a refused definition counts as a plain name: its dependants are not refused again
+        costs[name] = cost if accepted else Cost(1, 1.0)
+    a = _matrix(c, ("model", "A"), m.A, (n, n), allowed, costs, "A")
+    b = _matrix(c, ("model", "B"), m.B, (n, nu), allowed, costs, "B")
     if nd and m.Bd is None:
         c.error(("model",), "disturbances are declared: give Bd")
         return None
@@ -277,7 +447,7 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
         c.error(("model", "Bd"), "Bd is given but no disturbances are declared")
         return None
     bd = (
-        _matrix(c, ("model", "Bd"), m.Bd, (n, nd), allowed, "Bd")
+        _matrix(c, ("model", "Bd"), m.Bd, (n, nd), allowed, costs, "Bd")
         if m.Bd is not None
         else MatrixFunction(tuple(() for _ in range(n)))
     )
@@ -288,6 +458,7 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
                 ("parameters", name, "range"), "range must be [lower, upper] with lower <= upper"
             )
         parameters.append(Parameter(name, p.range[0], p.range[1], p.points, p.unit))
+    _check_grid_budget(c, spec, parameters)
     if a is None or b is None or bd is None or c.errors:
         return None
     used = set(a.names | b.names | bd.names)
@@ -313,10 +484,12 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
         sample_time=m.sample_time or 1.0,
         units=units,
     )
-    try:
-        model.check_invertible()
-    except ModelError as error:
-        c.error(("model", "A"), str(error))
+    if model.state_dependent and m.time == "continuous" and m.discretization == "zoh":
+        c.error(
+            ("model", "discretization"),
+            "zero-order hold is not supported for a quasi-LPV model (states appear in the "
+            "matrices): use euler, or discretise by hand and give time: discrete",
+        )
         return None
     return model
 
@@ -370,6 +543,8 @@ def _cases(
             if lo > hi:
                 c.error((*path, "inputs", name), f"lower bound {lo:g} exceeds upper bound {hi:g}")
                 continue
+            if not _check_magnitudes(c, (*path, "inputs", name), (lo, hi)):
+                continue
             if lo < inputs.lower[i] or hi > inputs.upper[i]:
                 c.warn((*path, "inputs", name), "faulty bounds are wider than the healthy ones")
             lower[i], upper[i] = lo, hi
@@ -419,6 +594,75 @@ def _cases(
             )
         )
     return cases
+
+
+def _check_model_values(c: _Collector, model: LPVModel, states: Box) -> None:
+    """Every matrix entry finite and at most :data:`MAX_MAGNITUDE` at every grid point, ``A``
+    invertible there, forward Euler plausible. Quasi-LPV models are evaluated with the states
+    at 0 (as :meth:`LPVModel.check_invertible`) and at the lower, centre and upper corner of
+    the state constraints. Grid points only: a pole between them is not seen here (the
+    enclosures say where they had to fall back to samples)."""
+    grid = model.parameter_grid()
+    count = model.grid_size()
+    state_points = (
+        [np.zeros(model.n_states), states.lower, states.center, states.upper]
+        if model.state_dependent
+        else [None]
+    )
+    with np.errstate(all="ignore"):
+        for point in state_points:
+            states_at = None if point is None else np.tile(point, (count, 1))
+            env = model._env(grid, states_at)  # the same environment the matrices will see
+            for what, function in (("A", model.a), ("B", model.b), ("Bd", model.bd)):
+                values = function.evaluate(env, count)
+                bad = ~np.isfinite(values) | (np.abs(values) > MAX_MAGNITUDE)
+                for k, i, j in np.argwhere(bad)[:1]:
+                    where = _where(grid, k, model, point)
+                    c.error(
+                        ("model", what, int(i), int(j)),
+                        f"evaluates to {values[k, i, j]:g}{where}: entries must be finite and "
+                        f"at most {MAX_MAGNITUDE:g} in magnitude",
+                    )
+        if c.errors:
+            return
+        try:
+            model.check_invertible()
+        except (ModelError, np.linalg.LinAlgError) as error:
+            c.error(("model", "A"), str(error))
+            return
+        if model.time == "continuous" and model.discretization == "euler":
+            _check_euler(c, model, grid, count, state_points)
+
+
+def _where(grid: dict[str, np.ndarray], k: int, model: LPVModel, point: Any) -> str:
+    parts = [f"{name}={float(values[k]):g}" for name, values in grid.items()]
+    if point is not None:
+        parts += [f"{name}={float(v):g}" for name, v in zip(model.states, point, strict=True)]
+    return f" at {', '.join(parts)}" if parts else ""
+
+
+def _check_euler(
+    c: _Collector,
+    model: LPVModel,
+    grid: dict[str, np.ndarray],
+    count: int,
+    state_points: list[Any],
+) -> None:
+    """Warn when ``T * max|eig(A_c)| > EULER_STIFFNESS``: forward Euler is then unstable or
+    steps far past the fastest time constant, and every verdict describes that artefact."""
+    worst = 0.0
+    for point in state_points:
+        states_at = None if point is None else np.tile(point, (count, 1))
+        continuous = model.a.evaluate(model._env(grid, states_at), count)
+        worst = max(worst, float(np.max(np.abs(np.linalg.eigvals(continuous)))))
+    ratio = model.sample_time * worst
+    if ratio > EULER_STIFFNESS:
+        c.warn(
+            ("model", "sample_time"),
+            f"forward Euler with sample_time {model.sample_time:g} steps {ratio:.3g} times past "
+            f"the fastest time constant (T * max|eig(A)| > {EULER_STIFFNESS:g}): the "
+            "discretised model may be unstable; use zoh or a smaller sample_time",
+        )
 
 
 def _inside(c: _Collector, path: Path, box: Box, states: Box, what: str) -> None:
@@ -471,11 +715,15 @@ def build_scenario(document: Document, source: str) -> Scenario:
     if reference is not None and reference.shape != (n,):
         c.error(("reference",), f"reference must have {n} entries")
     mpc = spec.mpc
+    _check_replay_budget(c, spec)
     if mpc.Q is not None:
         _check_vector(c, ("mpc", "Q"), mpc.Q, n, "Q diagonal")
     if mpc.R is not None:
         _check_vector(c, ("mpc", "R"), mpc.R, nu, "R diagonal (input)")
     if states is None or inputs is None or target is None or initial is None or c.errors:
+        raise ScenarioError(_dedupe(c.errors))
+    _check_model_values(c, model, states)
+    if c.errors:
         raise ScenarioError(_dedupe(c.errors))
     _inside(c, ("target",), target, states, "the target")
     _inside(c, ("initial",), initial, states, "the initial set")
@@ -518,7 +766,7 @@ def load_text(text: str, source: str = "<string>") -> Scenario:
         document = parse_yaml(text)
     except YamlError as error:
         raise ScenarioError(
-            [Problem(source, issue.position, (), issue.message) for issue in error.issues]
+            [Problem(source, issue.position, issue.path, issue.message) for issue in error.issues]
         ) from None
     return build_scenario(document, source)
 
@@ -529,10 +777,14 @@ def load_scenario(path: str | FsPath) -> Scenario:
     source = str(path)
     file = FsPath(path)
     try:
-        raw = file.read_bytes()
+        if not stat.S_ISREG(file.stat().st_mode):  # a FIFO or a device would block or never end
+            raise ScenarioError([Problem(source, Position(1, 1), (), "not a regular file")])
+        with file.open("rb") as handle:
+            raw = handle.read(MAX_FILE_BYTES + 1)
     except OSError as error:
+        reason = error.strerror or type(error).__name__
         raise ScenarioError(
-            [Problem(source, Position(1, 1), (), f"cannot read: {error.strerror}")]
+            [Problem(source, Position(1, 1), (), f"cannot read: {reason}")]
         ) from None
     if len(raw) > MAX_FILE_BYTES:
         raise ScenarioError(
@@ -550,6 +802,9 @@ def load_scenario(path: str | FsPath) -> Scenario:
 def find_scenarios(paths: Iterable[str | FsPath]) -> list[FsPath]:
     """Files as given, and ``*.yaml``/``*.yml`` below folders (recursive), sorted per folder.
 
+    Links and special files among them are kept (dangling or looping links, FIFOs), so that
+    loading reports them instead of skipping them silently.
+
     Raises:
         FileNotFoundError: for a path that does not exist.
     """
@@ -558,9 +813,13 @@ def find_scenarios(paths: Iterable[str | FsPath]) -> list[FsPath]:
         path = FsPath(p)
         if path.is_dir():
             found.extend(
-                sorted(f for f in path.rglob("*") if f.suffix in (".yaml", ".yml") and f.is_file())
+                sorted(
+                    f
+                    for f in path.rglob("*")
+                    if f.suffix in (".yaml", ".yml") and (f.is_symlink() or not f.is_dir())
+                )
             )
-        elif path.exists():
+        elif path.exists() or path.is_symlink():
             found.append(path)
         else:
             raise FileNotFoundError(str(path))
