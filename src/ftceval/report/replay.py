@@ -32,6 +32,7 @@ from rich.text import Text
 
 from ..replay import ReplayResult
 from ..scenario import Scenario
+from ..text import printable
 
 
 def finite(value: float, digits: int = 6) -> float | None:
@@ -110,15 +111,16 @@ def _entered(run: dict[str, Any]) -> str:
 
 
 def render_replay_table(document: dict[str, Any], console: Console) -> None:
-    """The runs as one table, then each run's violations and warnings (as plain text)."""
-    table = Table(title=Text(f"{document['scenario']}: closed-loop replay"))
+    """The runs as one table, then each run's violations and warnings; user-provided strings
+    through :func:`~ftceval.text.printable` (no control sequences) and plain ``Text``."""
+    table = Table(title=Text(printable(f"{document['scenario']}: closed-loop replay")))
     for column in ("case", "target entered", "steps / max", "J", "J_f <= (1+a) J_0", "OSQP"):
         table.add_column(column, overflow="fold")
     notes: list[Text] = []
     for run in document["runs"]:
         steps = "-" if run["steps_after_onset"] is None else str(run["steps_after_onset"])
         table.add_row(
-            Text(run["case"]),
+            Text(printable(run["case"])),
             Text(_entered(run)),
             Text(f"{steps} / {run['max_steps']}"),
             Text("-" if run["cost"] is None else f"{run['cost']:.4g}"),
@@ -128,15 +130,19 @@ def render_replay_table(document: dict[str, Any], console: Console) -> None:
         for v in run["constraint_violations"]:
             notes.append(
                 Text(
-                    f"  {run['case']}: {v['state']} outside its constraint at {v['steps']} "
-                    f"step(s) from step {v['first_step']} (worst {v['worst']:.4g}, "
-                    f"bound {v['bound']:.4g})",
+                    printable(
+                        f"  {run['case']}: {v['state']} outside its constraint at {v['steps']} "
+                        f"step(s) from step {v['first_step']} (worst {v['worst']:.4g}, "
+                        f"bound {v['bound']:.4g})"
+                    ),
                     style="red",
                 )
             )
-        notes.extend(Text(f"  {run['case']}: {w}", style="yellow") for w in run["warnings"])
+        notes.extend(
+            Text(printable(f"  {run['case']}: {w}"), style="yellow") for w in run["warnings"]
+        )
         if run["cost_note"]:
-            notes.append(Text(f"  {run['case']}: {run['cost_note']}", style="yellow"))
+            notes.append(Text(printable(f"  {run['case']}: {run['cost_note']}"), style="yellow"))
     console.print(table)
     for note in notes:
         console.print(note)

@@ -16,17 +16,40 @@ Entry = float | str
 Matrix = list[list[Entry]]
 PositiveInt = Annotated[int, Field(ge=1)]
 
+# Budgets: a small file must not exhaust the machine. Each limit is in the JSON Schema and in
+# scenarios/README.md; the products (grid points, enclosure cells, replay steps) are checked
+# by the loader (ftceval.scenario.loader.MAX_GRID_POINTS and friends).
+MAX_VARIABLES = 50
+MAX_PARAMETERS = 4
+MAX_POINTS = 1001
+MAX_STEPS = 500
+MAX_CAPTURE_STEPS = 1000
+MAX_ITERATIONS = 10_000
+MAX_ORDER = 1000
+MAX_HORIZON = 200
+MAX_WITNESS_STARTS = 64
+MAX_CELL_REFINEMENT = 64
+MAX_INPUT_PIECES = 256
+MAX_FAULTS = 100
+
 
 class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
+IDENTIFIER_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"
+# no C0/C1 controls (ESC, NUL, line breaks) nor bidirectional overrides: names reach terminals
+TEXT_PATTERN = r"^[^\x00-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]*$"
+Identifier = Annotated[str, Field(pattern=IDENTIFIER_PATTERN, max_length=64)]
+Label = Annotated[str, Field(pattern=TEXT_PATTERN, min_length=1, max_length=200)]
+
+
 class NamedVariable(Strict):
-    name: str = Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")
-    unit: str | None = None
+    name: Identifier
+    unit: Label | None = None
 
 
-Variable = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")] | NamedVariable
+Variable = Identifier | NamedVariable
 
 
 class ModelSpec(Strict):
@@ -37,11 +60,11 @@ class ModelSpec(Strict):
         None, description="required for continuous time"
     )
     sample_time: float | None = Field(None, gt=0)
-    states: list[Variable] = Field(min_length=1)
-    inputs: list[Variable] = Field(min_length=1)
-    disturbances: list[Variable] = Field(default_factory=list)
-    constants: dict[str, float] = Field(default_factory=dict)
-    definitions: dict[str, str] = Field(
+    states: list[Variable] = Field(min_length=1, max_length=MAX_VARIABLES)
+    inputs: list[Variable] = Field(min_length=1, max_length=MAX_VARIABLES)
+    disturbances: list[Variable] = Field(default_factory=list, max_length=MAX_VARIABLES)
+    constants: dict[Identifier, float] = Field(default_factory=dict)
+    definitions: dict[Identifier, str] = Field(
         default_factory=dict,
         description="named sub-expressions, evaluated in order, usable in later entries",
     )
@@ -54,8 +77,13 @@ class ParameterSpec(Strict):
     """An exogenous scheduling parameter: its range and the grid used over it."""
 
     range: tuple[float, float]
-    points: PositiveInt = 11
-    unit: str | None = None
+    points: PositiveInt = Field(
+        11,
+        le=MAX_POINTS,
+        description="grid points over the range (all parameters' product: "
+        "at most 10000; grid cells times analysis.cell_refinement: at most 10000)",
+    )
+    unit: Label | None = None
 
 
 class BoundsSpec(Strict):
@@ -93,7 +121,7 @@ Verdict = Literal["tolerant", "not_tolerant", "inconclusive"]
 class FaultSpec(Strict):
     """An actuator fault and the strategy applied (paper, Section 3.2)."""
 
-    name: str = Field(min_length=1)
+    name: Label
     description: str | None = None
     strategy: Literal["accommodation", "reconfiguration", "effectiveness"]
     inputs: dict[str, tuple[float, float]] | None = Field(
@@ -112,12 +140,12 @@ class FaultSpec(Strict):
         ),
     )
     initial: SetSpec | None = None
-    max_steps: int | None = Field(None, ge=0)
+    max_steps: int | None = Field(None, ge=0, le=MAX_STEPS)
     expect: Verdict | None = None
 
 
 class SpecificationSpec(Strict):
-    max_steps: int = Field(ge=0)
+    max_steps: int = Field(ge=0, le=MAX_STEPS)
     alpha: float = Field(0.2, ge=0)
     stay_viable: bool = Field(
         False,
@@ -125,7 +153,7 @@ class SpecificationSpec(Strict):
             "false: capture means entering the target within max_steps with every state in X; "
             "true: also end in a viable state (Definition 2.2): basins start from the target "
             "intersected with the over-approximated kernel, and witnesses must end in a "
-            "certified viable set (an admissible equilibrium)"
+            "certified viable set (a box that a constant admissible input keeps invariant)"
         ),
     )
 
@@ -133,20 +161,24 @@ class SpecificationSpec(Strict):
 class AnalysisSpec(Strict):
     semantics: Literal["varying", "frozen"] = "varying"
     reduction: Literal["girard", "combastel"] = "girard"
-    order: float = Field(20, ge=1)
-    max_iterations: PositiveInt = 100
+    order: float = Field(20, ge=1, le=MAX_ORDER)
+    max_iterations: PositiveInt = Field(100, le=MAX_ITERATIONS)
     tolerance: float = Field(1e-6, ge=0)
     basin: Literal["every_step", "end_only"] = "every_step"
-    max_capture_steps: PositiveInt | None = None
-    witness_starts: PositiveInt = 4
+    max_capture_steps: PositiveInt | None = Field(None, le=MAX_CAPTURE_STEPS)
+    witness_starts: PositiveInt = Field(4, le=MAX_WITNESS_STARTS)
     cell_refinement: PositiveInt = Field(
-        4, description="varying semantics: each grid cell is split into this many enclosure cells"
+        4,
+        le=MAX_CELL_REFINEMENT,
+        description="varying semantics: each grid cell is split into this many enclosure cells",
     )
     replay_witness: bool = Field(
         False, description="let a checked closed-loop MPC replay witness an inconclusive case"
     )
     input_pieces: PositiveInt = Field(
-        16, description="quasi-LPV: pieces of each state-dependent input in the backward step"
+        16,
+        le=MAX_INPUT_PIECES,
+        description="quasi-LPV: pieces of each state-dependent input in the backward step",
     )
     allow_sampled_enclosures: bool = Field(
         False,
@@ -158,10 +190,12 @@ class AnalysisSpec(Strict):
 
 
 class MPCSpec(Strict):
-    horizon: PositiveInt = 10
+    horizon: PositiveInt = Field(10, le=MAX_HORIZON)
     Q: list[float] | None = None
     R: list[float] | None = None
-    duration: float | None = Field(None, gt=0)
+    duration: float | None = Field(
+        None, gt=0, description="seconds; at most 10000 sample times (model.sample_time)"
+    )
     detection_delay: float = Field(
         0.0, ge=0, description="seconds between the fault onset and the MPC knowing its bounds"
     )
@@ -174,12 +208,14 @@ class HealthySpec(Strict):
 class ScenarioSpec(Strict):
     """A whole scenario file."""
 
-    name: str = Field(min_length=1)
+    name: Label
     description: str | None = None
     model: ModelSpec
-    parameters: dict[str, ParameterSpec] = Field(default_factory=dict)
+    parameters: dict[Identifier, ParameterSpec] = Field(
+        default_factory=dict, max_length=MAX_PARAMETERS
+    )
     constraints: ConstraintsSpec
-    faults: list[FaultSpec] = Field(default_factory=list)
+    faults: list[FaultSpec] = Field(default_factory=list, max_length=MAX_FAULTS)
     target: SetSpec
     initial: SetSpec
     reference: list[float] | None = None

@@ -24,12 +24,14 @@ from __future__ import annotations
 import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
-from scipy.optimize import linprog, minimize
+from scipy.optimize import minimize
 
 from ..model import EnclosureError, ModelError
 from ..sets import Zonotope
+from ..sets.lp import equilibrate_rows, solve_lp
 from .backward import Box, System
 
 
@@ -214,20 +216,66 @@ def _lti_lp(
     bounds.append((0.0, None))
     cost = np.zeros(steps * m + 1)
     cost[-1] = 1.0
-    result = linprog(cost, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs")
+    result = solve_lp(cost, A_ub=a_ub, b_ub=b_ub, bounds=bounds)
     if result.x is None:
         return None
     return np.asarray(result.x[:-1], dtype=np.float64).reshape(steps, m)
 
 
-def viable_end(system: System, witness: Witness, target: Box) -> str | None:
-    """Certificate that every end state of ``witness`` is viable (Definition 2.2): each is an
-    admissible equilibrium ``x = A x + B u + Bd d`` with ``u`` in U, ``x`` in X, so holding
-    ``u`` keeps it in X forever. Found by an LP (``min |(A - I) x + B u + Bd d|_inf``), believed
-    only after the residual is re-checked in numpy (``<= 1e-9 (1 + |x|_inf)``).
+def _exact(matrix: np.ndarray, vector: np.ndarray) -> list[Fraction]:
+    """``matrix @ vector`` in exact rational arithmetic on the floats given."""
+    values = [Fraction(float(v)) for v in vector]
+    return [
+        sum((Fraction(float(matrix[i, j])) * values[j] for j in range(len(values))), Fraction(0))
+        for i in range(matrix.shape[0])
+    ]
 
-    Only for an LTI system with a fixed disturbance and point starts (vertices of a box: a
-    convex combination of admissible equilibria is one); ``None`` (not certified) otherwise.
+
+def _invariant_radius(
+    a: np.ndarray, affine: list[Fraction], x: np.ndarray, states: Box
+) -> np.ndarray | None:
+    """A radius ``r`` with the box ``V = [x - r, x + r]`` invariant under ``v -> A v + c``
+    (``affine = c``, exact) and inside ``states``, checked in exact rational arithmetic on the
+    floats given: ``|A x + c - x| + |A| r <= r``. ``r = 0`` when ``x`` is an exact fixed
+    point; else ``r = (I - |A|)^-1 |res|`` (with 1 % slack) when ``|A|`` is a contraction.
+    ``None`` when neither is certified."""
+    n = x.size
+    image = _exact(a, x)
+    res = [image[i] + affine[i] - Fraction(float(x[i])) for i in range(n)]
+    if all(v == 0 for v in res):
+        radius = np.zeros(n)
+    else:
+        absolute = np.abs(a)
+        if not float(np.max(np.abs(np.linalg.eigvals(absolute)))) < 1.0:
+            return None
+        radius = np.linalg.solve(np.eye(n) - absolute, np.abs(np.array(res, dtype=float)))
+        radius = radius * 1.01 + 1e-300
+        if not np.all(np.isfinite(radius)):
+            return None
+    rad = [Fraction(float(v)) for v in radius]
+    for i in range(n):
+        spread = sum((abs(Fraction(float(a[i, j]))) * rad[j] for j in range(n)), Fraction(0))
+        if abs(res[i]) + spread > rad[i]:
+            return None
+        centre = Fraction(float(x[i]))
+        if centre - rad[i] < Fraction(float(states[0][i])):
+            return None
+        if centre + rad[i] > Fraction(float(states[1][i])):
+            return None
+    return radius
+
+
+def viable_end(system: System, witness: Witness, target: Box) -> str | None:
+    """Certificate that every end state of ``witness`` is viable (Definition 2.2): each lies
+    in a box ``V ⊆ X`` that one constant admissible input keeps invariant (an admissible
+    equilibrium when ``V`` is the point itself), so the trajectory can stay in X forever.
+    The input comes from an LP (``min |(A - I) x + B u + Bd d|_inf``, ``u`` in U); the
+    invariance ``A V + B u + Bd d ⊆ V`` is checked in exact rational arithmetic on the float
+    data (:func:`_invariant_radius`): a residual that drifts (however small) is refused.
+
+    Only for an LTI system with a fixed disturbance and point starts; for the vertices of a
+    box, a point inside ends in the convex combination of the vertices' invariant boxes,
+    which the same combination of their inputs keeps invariant. ``None`` otherwise.
     """
     model = system.model
     d_lo, d_hi = system.disturbances
@@ -244,19 +292,21 @@ def viable_end(system: System, witness: Witness, target: Box) -> str | None:
         # variables [u, t]: minimise t with -t <= rest + B u <= t
         a_ub = np.vstack([np.hstack([b, -np.ones((n, 1))]), np.hstack([-b, -np.ones((n, 1))])])
         bounds = [(float(lo), float(hi)) for lo, hi in zip(*system.inputs, strict=True)]
-        result = linprog(
+        result = solve_lp(
             np.r_[np.zeros(m), 1.0],
             A_ub=a_ub,
             b_ub=np.r_[-rest, rest],
             bounds=[*bounds, (0.0, None)],
-            method="highs",
         )
         if result.x is None:
             return None
         u = np.clip(np.asarray(result.x[:m], dtype=np.float64), *system.inputs)
-        if float(np.max(np.abs(rest + b @ u))) > 1e-9 * (1.0 + float(np.max(np.abs(x)))):
+        affine = _exact(b, u)
+        if model.n_disturbances:
+            affine = [p + q for p, q in zip(affine, _exact(bd, d_lo), strict=True)]
+        if _invariant_radius(a, affine, x, system.states) is None:
             return None
-    return "ends at an admissible equilibrium (LP, residual re-checked)"
+    return "ends in a box that a constant admissible input keeps invariant (exact rational check)"
 
 
 def lti_impossible(system: System, x0: np.ndarray, steps: int, target: Box) -> bool:
@@ -270,40 +320,48 @@ def lti_impossible(system: System, x0: np.ndarray, steps: int, target: Box) -> b
     ``G u <= h`` with ``lo <= u <= hi`` is infeasible iff some ``y >= 0`` has
     ``min_{lo<=u<=hi} y'G u > y'h``. The certificate comes from an LP
     (``max sum(w) - h'y``, ``w_i <= c_i lo_i``, ``w_i <= c_i hi_i``, ``c = G'y``,
-    ``sum(y) = 1``); only its numpy re-check counts. ``False`` means "not proven".
+    ``sum(y) = 1``) over the row-equilibrated system ``(R G) u <= R h`` (``R`` positive
+    diagonal, :func:`ftceval.sets.lp.equilibrate_rows`: same feasible set, and a scaled
+    certificate ``y`` maps back to ``R y``), so that states of very different magnitudes do
+    not stall HiGHS. Only the numpy re-check on the original, unscaled ``G, h`` counts, with
+    a tolerance that bounds the rounding of ``G'y`` and ``h'y``. ``False`` means "not proven"
+    (also when the LP hit its time limit). Cost: one LP of ``rows + steps m`` variables.
     """
     point = np.asarray(x0, dtype=np.float64)
     if steps == 0:
         return bool(np.any(point < target[0]) or np.any(point > target[1]))
     lp = _stacked(system, Zonotope.point(point), steps, target, 0.0, free_disturbances=True)
+    if not (np.all(np.isfinite(lp.g)) and np.all(np.isfinite(lp.h))):
+        return False
     rows, cols = lp.g.shape
+    row_scale = equilibrate_rows(np.hstack([lp.g, lp.h[:, None]]))
+    g, h = lp.g * row_scale[:, None], lp.h * row_scale
     # variables [y (rows), w (cols)]; minimise -(sum w - h'y)
-    cost = np.concatenate([lp.h, -np.ones(cols)])
+    cost = np.concatenate([h, -np.ones(cols)])
     # w - diag(lo) G'y <= 0 and w - diag(hi) G'y <= 0
     a_ub = np.vstack(
         [
-            np.hstack([-(lp.g * lp.u_lo[None, :]).T, np.eye(cols)]),
-            np.hstack([-(lp.g * lp.u_hi[None, :]).T, np.eye(cols)]),
+            np.hstack([-(g * lp.u_lo[None, :]).T, np.eye(cols)]),
+            np.hstack([-(g * lp.u_hi[None, :]).T, np.eye(cols)]),
         ]
     )
     a_eq = np.concatenate([np.ones(rows), np.zeros(cols)])[None, :]
     bounds = [(0.0, None)] * rows + [(None, None)] * cols
-    result = linprog(
-        cost,
-        A_ub=a_ub,
-        b_ub=np.zeros(2 * cols),
-        A_eq=a_eq,
-        b_eq=[1.0],
-        bounds=bounds,
-        method="highs",
+    result = solve_lp(
+        cost, A_ub=a_ub, b_ub=np.zeros(2 * cols), A_eq=a_eq, b_eq=[1.0], bounds=bounds
     )
     if result.x is None:
         return False
-    y = np.maximum(np.asarray(result.x[:rows], dtype=np.float64), 0.0)
+    y = np.maximum(np.asarray(result.x[:rows], dtype=np.float64), 0.0) * row_scale
+    total = float(np.sum(y))
+    if not (np.isfinite(total) and total > 0.0):
+        return False
+    y = y / total
     c = lp.g.T @ y
     gap = float(np.sum(np.minimum(c * lp.u_lo, c * lp.u_hi)) - lp.h @ y)
-    scale = 1.0 + float(np.max(np.abs(lp.h), initial=0.0)) * float(np.sum(y))
-    return gap > 1e-9 * scale
+    reach = np.maximum(np.abs(lp.u_lo), np.abs(lp.u_hi))
+    magnitude = float(np.abs(lp.h) @ y + (np.abs(lp.g).T @ y) @ reach)
+    return gap > 1e-9 * (1.0 + magnitude)
 
 
 VERTEX_LIMIT = 6  # up to 2**6 vertex LPs per k for a box initial set
