@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ctypes
 import json
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -91,36 +92,24 @@ def test_c_level_prints_are_captured_not_shown(capfd: pytest.CaptureFixture[str]
     assert capfd.readouterr().out == "after\n"
 
 
-DIVIDE_BY_ZERO = """
-name: divide-by-zero
-model:
-  time: discrete
-  states: [x]
-  inputs: [u]
-  A: [[1]]
-  B: [["1/x"]]
-constraints:
-  states: {lower: [-1], upper: [1]}
-  inputs: {lower: [-1], upper: [1]}
-target: {center: [0.5], radius: 0.1}
-initial: {point: [0]}
-specification: {max_steps: 3}
-mpc: {horizon: 3, duration: 5}
-"""
+def test_numpy_warnings_of_a_replay_go_into_its_warnings(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    s = load_scenario(DIVERGING)
+    plant = type(s.model)
+    step = plant.step
 
+    def noisy_step(self: Any, *args: Any, **kwargs: Any) -> Any:
+        np.log(np.zeros(1))  # RuntimeWarning: divide by zero encountered in log
+        return step(self, *args, **kwargs)
 
-def test_numpy_warnings_of_a_replay_go_into_its_warnings() -> None:
-    import warnings
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # loading evaluates 1/x too (not the replay's job)
-        s = load_text(DIVIDE_BY_ZERO)
+    monkeypatch.setattr(plant, "step", noisy_step)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # any warning escaping the replay fails the test
-        (run,) = replay_scenario(s)
-    assert run.status == "diverged" and run.diverged_step == 1
-    assert any(w.startswith("RuntimeWarning: divide by zero") for w in run.warnings)
-    assert run.statuses == {"invalid data (non-finite state or model values)": 1}
+        healthy, lost = replay_scenario(s)
+    expected = f"RuntimeWarning: divide by zero encountered in log (x{len(healthy.inputs)})"
+    assert expected in healthy.warnings
+    assert lost.status == "diverged"
 
 
 def test_state_violations_name_the_worst_value_and_its_bound() -> None:
