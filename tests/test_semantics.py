@@ -336,3 +336,25 @@ def test_plotted_basins_are_the_basins_of_the_verdict() -> None:
     assert basin is not None
     lo, hi = basin.interval_hull()
     assert np.allclose([lo[0], hi[0]], [2.0, 3.5], atol=1e-6)
+
+
+def test_every_piece_of_a_set_witness_is_in_the_json_and_rechecks() -> None:
+    import json
+
+    from ftceval.report.document import case_document
+    from ftceval.sets import Zonotope
+    from ftceval.viability import verify
+    from ftceval.viability.evaluation import case_system
+
+    scenario = load_text(textwrap.dedent(_integrators(5, [1.0] * 5, 0.25)))
+    result = assess_scenario(scenario).cases[0]
+    document = json.loads(json.dumps(case_document(result), allow_nan=False))
+    pieces = document["witness"]["pieces"]
+    assert len(pieces) == 2**5
+    system = case_system(scenario, scenario.cases[0])
+    target = (scenario.target.lower, scenario.target.upper)
+    for piece in pieces:
+        start = Zonotope(
+            np.array(piece["center"]), np.array(piece["generators"]).reshape(5, -1)
+        )
+        assert verify(system, start, np.array(piece["inputs"]), target) is not None

@@ -140,6 +140,16 @@ def _witness(capture: CaptureSteps) -> dict[str, Any] | None:
         "check": w.check,
         "starts": len(w.starts),
         "inputs": np.asarray(w.sequences[0]).round(12).tolist(),
+        # every piece of the cover (vertices, sub-zonotopes, or the set itself) with its own
+        # sequence, at full precision: the witness can be re-checked from the report
+        "pieces": [
+            {
+                "center": start.center.tolist(),
+                "generators": start.generators.tolist(),
+                "inputs": np.asarray(sequence).tolist(),
+            }
+            for start, sequence in zip(w.starts, w.sequences, strict=True)
+        ],
         "trajectory": np.asarray(w.trajectory).round(12).tolist(),
     }
 
