@@ -222,8 +222,14 @@ def plot_sets(
             _draw(
                 ax, initial.project(index).vertices_2d(), True, color="tab:red", alpha=0.9, zorder=4
             )
-        else:
-            ax.plot(*initial.center[index], "o", color="tab:red", zorder=4)
+        # the centre marked too: a small initial set would be a speck
+        ax.plot(
+            *initial.center[index],
+            "o",
+            color="tab:red",
+            ms=5 if initial.n_generators == 0 else 3,
+            zorder=4,
+        )
         _draw(ax, whole.project(index).vertices_2d(), zorder=5, **CONSTRAINT_STYLE)
         misleading = misleading_steps(s.basins, relations, initial, dims, box)
         if misleading:
