@@ -304,3 +304,24 @@ def test_euler_far_past_the_fastest_time_constant_is_a_warning() -> None:
     assert "e.yaml:2:" in warning and "forward Euler" in warning
     calm = text.replace("sample_time: 10000", "sample_time: 0.5")
     assert load_text(calm, "e.yaml").warnings == ()
+
+
+def test_a_dead_worker_is_an_internal_error_not_a_lost_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    for name in ("a", "b"):
+        _tiny(tmp_path, name)
+    original = ftceval.assess.assess_scenario
+
+    def dying(scenario: Any) -> Any:
+        if scenario.name == "b":
+            os._exit(9)  # as if killed for using too much memory
+        return original(scenario)
+
+    monkeypatch.setattr(ftceval.assess, "assess_scenario", dying)
+    result = runner.invoke(app, ["assess", str(tmp_path), "-f", "json", "-j", "2"])
+    assert result.exit_code == 3, result.output
+    scenarios = json.loads(result.stdout)["scenarios"]
+    assert scenarios[1]["status"] == "error"
+    assert "internal error" in scenarios[1]["errors"][0]
+    assert "BrokenProcessPool" in scenarios[1]["errors"][0]

@@ -109,9 +109,10 @@ def assess_paths(
     """Assess every scenario file in ``paths`` (folders searched recursively), in file order.
 
     ``jobs > 1`` uses a process pool (at most one process per file); the outcomes are the
-    same, in the same order. A worker that dies (killed, out of memory) costs its file an
-    internal error, not the run. On an interrupt (KeyboardInterrupt, SystemExit) the workers
-    are killed before the exception propagates.
+    same, in the same order. A worker that dies (killed, out of memory) breaks the pool: the
+    files not finished by then get an internal error each, the finished ones keep their
+    results. On an interrupt (KeyboardInterrupt, SystemExit) the workers are killed before the
+    exception propagates.
 
     Raises:
         FileNotFoundError: for a path that does not exist.
