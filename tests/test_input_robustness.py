@@ -325,3 +325,29 @@ def test_a_dead_worker_is_an_internal_error_not_a_lost_run(
     assert scenarios[1]["status"] == "error"
     assert "internal error" in scenarios[1]["errors"][0]
     assert "BrokenProcessPool" in scenarios[1]["errors"][0]
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_a_file_over_the_time_limit_is_an_error_and_the_others_are_reported(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, jobs: str
+) -> None:
+    for name in ("a", "slow"):
+        _tiny(tmp_path, name)
+    original = ftceval.assess.assess_scenario
+
+    def slow(scenario: Any) -> Any:
+        if scenario.name == "slow":
+            time.sleep(30)
+        return original(scenario)
+
+    monkeypatch.setattr(ftceval.assess, "assess_scenario", slow)
+    start = time.perf_counter()
+    arguments = ["assess", str(tmp_path), "-f", "json", "-j", jobs, "--time-limit", "1"]
+    result = runner.invoke(app, arguments)
+    assert time.perf_counter() - start < 20
+    assert result.exit_code == 2, result.output
+    scenarios = json.loads(result.stdout)["scenarios"]
+    assert [s["status"] for s in scenarios] == ["ok", "error"]
+    assert scenarios[1]["errors"] == [
+        f"{tmp_path / 'slow.yaml'}: time limit of 1 s exceeded (raise it with --time-limit)"
+    ]

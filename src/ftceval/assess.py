@@ -15,8 +15,11 @@ Notebook use::
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import warnings
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -27,6 +30,12 @@ from .text import printable
 from .viability.evaluation import ScenarioResult, assess_scenario
 
 MAX_NUMERICAL_WARNINGS = 5  # distinct numpy/scipy warnings kept per file
+DEFAULT_TIME_LIMIT = 600.0  # seconds of wall clock per file; None or 0: no limit
+
+
+class TimeLimitExceeded(BaseException):
+    """Raised by the alarm of :func:`_time_limit`. A BaseException, so that no ``except
+    Exception`` on the way swallows it."""
 
 
 @dataclass(frozen=True)
@@ -56,8 +65,14 @@ def internal_error(path: str | Path, error: BaseException, name: str | None = No
     return FileOutcome(str(path), name, None, (printable(line),), internal=True)
 
 
-def assess_file(path: str | Path, replay: bool = False) -> FileOutcome:
+def assess_file(
+    path: str | Path, replay: bool = False, time_limit: float | None = DEFAULT_TIME_LIMIT
+) -> FileOutcome:
     """Load and assess one file; never raises for a bad file or a failed computation.
+
+    ``time_limit`` (seconds of wall clock; None or 0 for none) bounds the assessment: a file
+    that runs longer gets an error naming the limit (the budgets of the schema bound each
+    size, not their product). Enforced with SIGALRM, so only in a main thread.
 
     ``replay`` (or the scenario's ``analysis.replay_witness``) lets a checked closed-loop
     MPC replay serve as the witness of a case the witness search left inconclusive.
@@ -69,7 +84,7 @@ def assess_file(path: str | Path, replay: bool = False) -> FileOutcome:
     except ScenarioError as error:
         return FileOutcome(str(path), None, None, tuple(str(p) for p in error.problems))
     try:
-        with warnings.catch_warnings(record=True) as caught:
+        with _time_limit(time_limit), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             result = assess_scenario(scenario)
             if replay or scenario.analysis.replay_witness:
@@ -80,6 +95,9 @@ def assess_file(path: str | Path, replay: bool = False) -> FileOutcome:
     except ModelError as error:
         line = printable(f"{path}: model: {error}")
         return FileOutcome(str(path), scenario.name, None, (line,))
+    except TimeLimitExceeded:
+        line = f"{path}: time limit of {time_limit:g} s exceeded (raise it with --time-limit)"
+        return FileOutcome(str(path), scenario.name, None, (printable(line),))
     except Exception as error:  # one file's failure must not lose the others' results
         return internal_error(path, error, scenario.name)
     numerical = _numerical_warnings(
@@ -88,6 +106,25 @@ def assess_file(path: str | Path, replay: bool = False) -> FileOutcome:
     if numerical:
         result = replace(result, warnings=(*result.warnings, *numerical))
     return FileOutcome(str(path), scenario.name, result)
+
+
+@contextlib.contextmanager
+def _time_limit(seconds: float | None) -> Iterator[None]:
+    """Raise :class:`TimeLimitExceeded` in this thread after ``seconds`` of wall clock."""
+    if not seconds or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def expire(signum: int, frame: object) -> None:
+        raise TimeLimitExceeded
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 def _numerical_warnings(messages: Sequence[str]) -> tuple[str, ...]:
@@ -105,14 +142,15 @@ def assess_paths(
     jobs: int = 1,
     progress: Callable[[FileOutcome], None] | None = None,
     replay: bool = False,
+    time_limit: float | None = DEFAULT_TIME_LIMIT,
 ) -> list[FileOutcome]:
     """Assess every scenario file in ``paths`` (folders searched recursively), in file order.
 
-    ``jobs > 1`` uses a process pool (at most one process per file); the outcomes are the
-    same, in the same order. A worker that dies (killed, out of memory) breaks the pool: the
-    files not finished by then get an internal error each, the finished ones keep their
-    results. On an interrupt (KeyboardInterrupt, SystemExit) the workers are killed before the
-    exception propagates.
+    ``time_limit`` applies to each file (:func:`assess_file`). ``jobs > 1`` uses a process
+    pool (at most one process per file); the outcomes are the same, in the same order. A
+    worker that dies (killed, out of memory) breaks the pool: the files not finished by then
+    get an internal error each, the finished ones keep their results. On an interrupt
+    (KeyboardInterrupt, SystemExit) the workers are killed before the exception propagates.
 
     Raises:
         FileNotFoundError: for a path that does not exist.
@@ -121,13 +159,13 @@ def assess_paths(
     outcomes: list[FileOutcome] = []
     if jobs <= 1 or len(files) <= 1:
         for f in files:
-            outcomes.append(assess_file(f, replay))
+            outcomes.append(assess_file(f, replay, time_limit))
             if progress:
                 progress(outcomes[-1])
         return outcomes
     with ProcessPoolExecutor(max_workers=min(jobs, len(files))) as pool:
         try:
-            futures = [pool.submit(assess_file, f, replay) for f in files]
+            futures = [pool.submit(assess_file, f, replay, time_limit) for f in files]
             for f, future in zip(files, futures, strict=True):
                 outcomes.append(_collect(f, future))
                 if progress:

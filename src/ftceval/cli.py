@@ -285,6 +285,14 @@ def assess(
             help="Let a checked closed-loop MPC replay witness a case left inconclusive.",
         ),
     ] = False,
+    time_limit: Annotated[
+        float,
+        typer.Option(
+            "--time-limit",
+            min=0.0,
+            help="Seconds of wall clock per file (0: none); a file over it is an error.",
+        ),
+    ] = 600.0,  # ftceval.assess.DEFAULT_TIME_LIMIT (not imported: --help stays fast)
 ) -> None:
     """Decide, for the healthy plant and each fault, whether the target is reachable in time.
 
@@ -329,9 +337,11 @@ def assess(
             total = len(find_scenarios(paths))
             with Progress(console=stderr, transient=True) as progress:
                 task = progress.add_task("assessing", total=total)
-                outcomes = assess_paths(paths, jobs, lambda _: progress.advance(task), replay)
+                outcomes = assess_paths(
+                    paths, jobs, lambda _: progress.advance(task), replay, time_limit
+                )
         else:
-            outcomes = assess_paths(paths, jobs, replay=replay)
+            outcomes = assess_paths(paths, jobs, replay=replay, time_limit=time_limit)
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
     except KeyboardInterrupt:
