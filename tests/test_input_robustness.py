@@ -351,3 +351,22 @@ def test_a_file_over_the_time_limit_is_an_error_and_the_others_are_reported(
     assert scenarios[1]["errors"] == [
         f"{tmp_path / 'slow.yaml'}: time limit of 1 s exceeded (raise it with --time-limit)"
     ]
+
+
+def test_strict_makes_the_euler_warning_an_error(tmp_path: Path) -> None:
+    path = tmp_path / "euler.yaml"
+    path.write_text(
+        TINY.format(name="e").replace(
+            "model: {states: [x], inputs: [u], A: [[1]], B: [[1]]}",
+            "model: {time: continuous, discretization: euler, sample_time: 10000, "
+            "states: [x], inputs: [u], A: [[-1]], B: [[1]]}",
+        )
+    )
+    assert runner.invoke(app, ["check", str(path)]).exit_code == 0
+    strict = runner.invoke(app, ["check", "--strict", str(path)])
+    assert strict.exit_code == 2
+    assert f"{path}:2:" in strict.stdout and "forward Euler" in strict.stdout
+    assert "warning:" not in strict.stdout
+    result = runner.invoke(app, ["assess", "--strict", "-f", "json", str(path)])
+    assert result.exit_code == 2
+    assert json.loads(result.stdout)["scenarios"][0]["status"] == "error"

@@ -66,13 +66,17 @@ def internal_error(path: str | Path, error: BaseException, name: str | None = No
 
 
 def assess_file(
-    path: str | Path, replay: bool = False, time_limit: float | None = DEFAULT_TIME_LIMIT
+    path: str | Path,
+    replay: bool = False,
+    time_limit: float | None = DEFAULT_TIME_LIMIT,
+    strict: bool = False,
 ) -> FileOutcome:
     """Load and assess one file; never raises for a bad file or a failed computation.
 
     ``time_limit`` (seconds of wall clock; None or 0 for none) bounds the assessment: a file
     that runs longer gets an error naming the limit (the budgets of the schema bound each
-    size, not their product). Enforced with SIGALRM, so only in a main thread.
+    size, not their product). Enforced with SIGALRM, so only in a main thread. ``strict``:
+    the scenario's warnings are errors.
 
     ``replay`` (or the scenario's ``analysis.replay_witness``) lets a checked closed-loop
     MPC replay serve as the witness of a case the witness search left inconclusive.
@@ -80,7 +84,7 @@ def assess_file(
     of the result instead of reaching the terminal; other library warnings are dropped.
     """
     try:
-        scenario = load_scenario(path)
+        scenario = load_scenario(path, strict)
     except ScenarioError as error:
         return FileOutcome(str(path), None, None, tuple(str(p) for p in error.problems))
     try:
@@ -143,14 +147,16 @@ def assess_paths(
     progress: Callable[[FileOutcome], None] | None = None,
     replay: bool = False,
     time_limit: float | None = DEFAULT_TIME_LIMIT,
+    strict: bool = False,
 ) -> list[FileOutcome]:
     """Assess every scenario file in ``paths`` (folders searched recursively), in file order.
 
-    ``time_limit`` applies to each file (:func:`assess_file`). ``jobs > 1`` uses a process
-    pool (at most one process per file); the outcomes are the same, in the same order. A
-    worker that dies (killed, out of memory) breaks the pool: the files not finished by then
-    get an internal error each, the finished ones keep their results. On an interrupt
-    (KeyboardInterrupt, SystemExit) the workers are killed before the exception propagates.
+    ``time_limit`` and ``strict`` apply to each file (:func:`assess_file`). ``jobs > 1``
+    uses a process pool (at most one process per file); the outcomes are the same, in the
+    same order. A worker that dies (killed, out of memory) breaks the pool: the files not
+    finished by then get an internal error each, the finished ones keep their results. On an
+    interrupt (KeyboardInterrupt, SystemExit) the workers are killed before the exception
+    propagates.
 
     Raises:
         FileNotFoundError: for a path that does not exist.
@@ -159,13 +165,13 @@ def assess_paths(
     outcomes: list[FileOutcome] = []
     if jobs <= 1 or len(files) <= 1:
         for f in files:
-            outcomes.append(assess_file(f, replay, time_limit))
+            outcomes.append(assess_file(f, replay, time_limit, strict))
             if progress:
                 progress(outcomes[-1])
         return outcomes
     with ProcessPoolExecutor(max_workers=min(jobs, len(files))) as pool:
         try:
-            futures = [pool.submit(assess_file, f, replay, time_limit) for f in files]
+            futures = [pool.submit(assess_file, f, replay, time_limit, strict) for f in files]
             for f, future in zip(files, futures, strict=True):
                 outcomes.append(_collect(f, future))
                 if progress:

@@ -197,12 +197,16 @@ def _cap_jobs(jobs: int) -> int:
     return min(jobs, cpus)
 
 
+STRICT_HELP = "Treat warnings (e.g. an implausible Euler step) as errors."
+
+
 @app.command()
 def check(
     paths: Annotated[
         list[str],
         typer.Argument(help="Scenario files, or folders searched recursively for *.yaml / *.yml."),
     ],
+    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
 ) -> None:
     """Validate scenario files without computing anything.
 
@@ -222,7 +226,7 @@ def check(
     lines: list[str] = []
     for file in files:
         try:
-            scenario = load_scenario(file)
+            scenario = load_scenario(file, strict)
         except ScenarioError as error:
             invalid += 1
             lines.extend(str(problem) for problem in error.problems)
@@ -293,6 +297,7 @@ def assess(
             help="Seconds of wall clock per file (0: none); a file over it is an error.",
         ),
     ] = 600.0,  # ftceval.assess.DEFAULT_TIME_LIMIT (not imported: --help stays fast)
+    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
 ) -> None:
     """Decide, for the healthy plant and each fault, whether the target is reachable in time.
 
@@ -338,10 +343,10 @@ def assess(
             with Progress(console=stderr, transient=True) as progress:
                 task = progress.add_task("assessing", total=total)
                 outcomes = assess_paths(
-                    paths, jobs, lambda _: progress.advance(task), replay, time_limit
+                    paths, jobs, lambda _: progress.advance(task), replay, time_limit, strict
                 )
         else:
-            outcomes = assess_paths(paths, jobs, replay=replay, time_limit=time_limit)
+            outcomes = assess_paths(paths, jobs, None, replay, time_limit, strict)
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
     except KeyboardInterrupt:

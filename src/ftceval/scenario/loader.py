@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import stat
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -670,8 +670,9 @@ def _inside(c: _Collector, path: Path, box: Box, states: Box, what: str) -> None
         c.warn(path, f"{what} is not inside the state constraints")
 
 
-def build_scenario(document: Document, source: str) -> Scenario:
-    """Validate a parsed document and build the :class:`Scenario`.
+def build_scenario(document: Document, source: str, strict: bool = False) -> Scenario:
+    """Validate a parsed document and build the :class:`Scenario`; ``strict`` makes every
+    warning an error.
 
     Raises:
         ScenarioError: with every error found (warnings are kept on the scenario).
@@ -736,6 +737,8 @@ def build_scenario(document: Document, source: str) -> Scenario:
         reference = target.center
     elif not Box(states.lower, states.upper).contains(reference):
         c.warn(("reference",), "the reference is outside the state constraints")
+    if strict:
+        c.problems = [replace(p, level="error") for p in c.problems]
     if c.errors:
         raise ScenarioError(_dedupe(c.errors))
     return Scenario(
@@ -758,18 +761,19 @@ def build_scenario(document: Document, source: str) -> Scenario:
     )
 
 
-def load_text(text: str, source: str = "<string>") -> Scenario:
-    """Parse and validate a scenario given as text. Raises :class:`ScenarioError`."""
+def load_text(text: str, source: str = "<string>", strict: bool = False) -> Scenario:
+    """Parse and validate a scenario given as text (``strict``: warnings are errors).
+    Raises :class:`ScenarioError`."""
     try:
         document = parse_yaml(text)
     except YamlError as error:
         raise ScenarioError(
             [Problem(source, issue.position, issue.path, issue.message) for issue in error.issues]
         ) from None
-    return build_scenario(document, source)
+    return build_scenario(document, source, strict)
 
 
-def load_scenario(path: str | FsPath) -> Scenario:
+def load_scenario(path: str | FsPath, strict: bool = False) -> Scenario:
     """Load and validate a scenario file. Raises :class:`ScenarioError` (never a bare
     traceback for a bad file: unreadable, too large, not UTF-8, invalid)."""
     source = str(path)
@@ -794,7 +798,7 @@ def load_scenario(path: str | FsPath) -> Scenario:
         raise ScenarioError(
             [Problem(source, Position(1, 1), (), f"not UTF-8 text: {error.reason}")]
         ) from None
-    return load_text(text, source)
+    return load_text(text, source, strict)
 
 
 def find_scenarios(paths: Iterable[str | FsPath]) -> list[FsPath]:
