@@ -208,10 +208,14 @@ def test_sigterm_stops_the_workers(tmp_path: Path) -> None:
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(4)  # the workers are computing
+    deadline = time.monotonic() + 90  # a loaded machine takes a while to start the pool
+    while len(_children(process.pid)) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(1)  # the workers are computing
     children = _children(process.pid)
+    assert len(children) >= 2, "the pool did not start"
     process.terminate()
-    _, err = process.communicate(timeout=30)
+    _, err = process.communicate(timeout=60)
     assert process.returncode == 130, err
     assert "Traceback" not in err
     time.sleep(0.5)
@@ -219,8 +223,11 @@ def test_sigterm_stops_the_workers(tmp_path: Path) -> None:
 
 
 def _children(pid: int) -> list[int]:
-    path = Path(f"/proc/{pid}/task/{pid}/children")
-    return [int(c) for c in path.read_text().split()] if path.exists() else []
+    tasks = Path(f"/proc/{pid}/task")
+    try:
+        return [int(c) for t in tasks.iterdir() for c in (t / "children").read_text().split()]
+    except OSError:
+        return []
 
 
 def _alive(pid: int) -> bool:
