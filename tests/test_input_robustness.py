@@ -208,10 +208,14 @@ def test_sigterm_stops_the_workers(tmp_path: Path) -> None:
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(4)  # the workers are computing
+    deadline = time.monotonic() + 90  # a loaded machine takes a while to start the pool
+    while len(_children(process.pid)) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(1)  # the workers are computing
     children = _children(process.pid)
+    assert len(children) >= 2, "the pool did not start"
     process.terminate()
-    _, err = process.communicate(timeout=30)
+    _, err = process.communicate(timeout=60)
     assert process.returncode == 130, err
     assert "Traceback" not in err
     time.sleep(0.5)
@@ -219,8 +223,11 @@ def test_sigterm_stops_the_workers(tmp_path: Path) -> None:
 
 
 def _children(pid: int) -> list[int]:
-    path = Path(f"/proc/{pid}/task/{pid}/children")
-    return [int(c) for c in path.read_text().split()] if path.exists() else []
+    tasks = Path(f"/proc/{pid}/task")
+    try:
+        return [int(c) for t in tasks.iterdir() for c in (t / "children").read_text().split()]
+    except OSError:
+        return []
 
 
 def _alive(pid: int) -> bool:
@@ -304,3 +311,69 @@ def test_euler_far_past_the_fastest_time_constant_is_a_warning() -> None:
     assert "e.yaml:2:" in warning and "forward Euler" in warning
     calm = text.replace("sample_time: 10000", "sample_time: 0.5")
     assert load_text(calm, "e.yaml").warnings == ()
+
+
+def test_a_dead_worker_is_an_internal_error_not_a_lost_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    for name in ("a", "b"):
+        _tiny(tmp_path, name)
+    original = ftceval.assess.assess_scenario
+
+    def dying(scenario: Any) -> Any:
+        if scenario.name == "b":
+            os._exit(9)  # as if killed for using too much memory
+        return original(scenario)
+
+    monkeypatch.setattr(ftceval.assess, "assess_scenario", dying)
+    result = runner.invoke(app, ["assess", str(tmp_path), "-f", "json", "-j", "2"])
+    assert result.exit_code == 3, result.output
+    scenarios = json.loads(result.stdout)["scenarios"]
+    assert scenarios[1]["status"] == "error"
+    assert "internal error" in scenarios[1]["errors"][0]
+    assert "BrokenProcessPool" in scenarios[1]["errors"][0]
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_a_file_over_the_time_limit_is_an_error_and_the_others_are_reported(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, jobs: str
+) -> None:
+    for name in ("a", "slow"):
+        _tiny(tmp_path, name)
+    original = ftceval.assess.assess_scenario
+
+    def slow(scenario: Any) -> Any:
+        if scenario.name == "slow":
+            time.sleep(30)
+        return original(scenario)
+
+    monkeypatch.setattr(ftceval.assess, "assess_scenario", slow)
+    start = time.perf_counter()
+    arguments = ["assess", str(tmp_path), "-f", "json", "-j", jobs, "--time-limit", "1"]
+    result = runner.invoke(app, arguments)
+    assert time.perf_counter() - start < 20
+    assert result.exit_code == 2, result.output
+    scenarios = json.loads(result.stdout)["scenarios"]
+    assert [s["status"] for s in scenarios] == ["ok", "error"]
+    assert scenarios[1]["errors"] == [
+        f"{tmp_path / 'slow.yaml'}: time limit of 1 s exceeded (raise it with --time-limit)"
+    ]
+
+
+def test_strict_makes_the_euler_warning_an_error(tmp_path: Path) -> None:
+    path = tmp_path / "euler.yaml"
+    path.write_text(
+        TINY.format(name="e").replace(
+            "model: {states: [x], inputs: [u], A: [[1]], B: [[1]]}",
+            "model: {time: continuous, discretization: euler, sample_time: 10000, "
+            "states: [x], inputs: [u], A: [[-1]], B: [[1]]}",
+        )
+    )
+    assert runner.invoke(app, ["check", str(path)]).exit_code == 0
+    strict = runner.invoke(app, ["check", "--strict", str(path)])
+    assert strict.exit_code == 2
+    assert f"{path}:2:" in strict.stdout and "forward Euler" in strict.stdout
+    assert "warning:" not in strict.stdout
+    result = runner.invoke(app, ["assess", "--strict", "-f", "json", str(path)])
+    assert result.exit_code == 2
+    assert json.loads(result.stdout)["scenarios"][0]["status"] == "error"

@@ -197,12 +197,16 @@ def _cap_jobs(jobs: int) -> int:
     return min(jobs, cpus)
 
 
+STRICT_HELP = "Treat warnings (e.g. an implausible Euler step) as errors."
+
+
 @app.command()
 def check(
     paths: Annotated[
         list[str],
         typer.Argument(help="Scenario files, or folders searched recursively for *.yaml / *.yml."),
     ],
+    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
 ) -> None:
     """Validate scenario files without computing anything.
 
@@ -222,7 +226,7 @@ def check(
     lines: list[str] = []
     for file in files:
         try:
-            scenario = load_scenario(file)
+            scenario = load_scenario(file, strict)
         except ScenarioError as error:
             invalid += 1
             lines.extend(str(problem) for problem in error.problems)
@@ -285,6 +289,15 @@ def assess(
             help="Let a checked closed-loop MPC replay witness a case left inconclusive.",
         ),
     ] = False,
+    time_limit: Annotated[
+        float,
+        typer.Option(
+            "--time-limit",
+            min=0.0,
+            help="Seconds of wall clock per file (0: none); a file over it is an error.",
+        ),
+    ] = 600.0,  # ftceval.assess.DEFAULT_TIME_LIMIT (not imported: --help stays fast)
+    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
 ) -> None:
     """Decide, for the healthy plant and each fault, whether the target is reachable in time.
 
@@ -329,9 +342,11 @@ def assess(
             total = len(find_scenarios(paths))
             with Progress(console=stderr, transient=True) as progress:
                 task = progress.add_task("assessing", total=total)
-                outcomes = assess_paths(paths, jobs, lambda _: progress.advance(task), replay)
+                outcomes = assess_paths(
+                    paths, jobs, lambda _: progress.advance(task), replay, time_limit, strict
+                )
         else:
-            outcomes = assess_paths(paths, jobs, replay=replay)
+            outcomes = assess_paths(paths, jobs, None, replay, time_limit, strict)
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
     except KeyboardInterrupt:
