@@ -1,0 +1,468 @@
+"""A forward branch-and-bound prover of capture-step lower bounds (NOTES §8).
+
+Claim for a point ``x0``, a target box T and a horizon N: *no* input sequence in ``U^N``
+brings ``x0`` into T at step N while the states ``x_0 .. x_{N-1}`` stay in X, for any
+disturbance sequence in D and any scheduling sequence in the parameter range (*exists d,
+exists rho*: the exclusion then also holds for feedback policies and for every realisation
+of d and rho). This is the question the capture basin ``C_N`` answers (NOTES §4), asked
+forward and independently of the backward sets: two provers that agree are worth more
+than one.
+
+Algorithm (interval branch and bound over the input-sequence box, Moore/Hansen style):
+
+1. take a batch of boxes from a stack (depth first: memory stays small);
+2. enclose the trajectories of every box (:func:`.prover_enclosure.enclose`: natural
+   interval evaluation ∩ a mean-value form over the whole sequence, both guaranteed);
+   discard boxes whose enclosure leaves X before N or misses T at N;
+3. *contract* the rest: the mean-value form ``x_k ∈ x̂_k + [S_k] δ + [r_k]`` is linear in
+   ``δ = u - û``, so every constraint row ``C_{k,i}`` gives, for each coordinate j with
+   ``0 ∉ [S_k]_{ij}``, ``δ_j ∈ (C_{k,i} - x̂_{k,i} - [r_{k,i}] - Σ_{l≠j} [S]_{il} Δ_l) / [S]_{ij}``
+   (interval Gauss-Seidel, Jacobi sweep). This is the structure the model exposes, derived
+   from the expressions and nothing else: an input that enters linearly through a
+   coefficient of fixed sign is bounded by that sign without any split (the robot's
+   ``omega`` sum that decides its heading, its ``v`` that decides ``e_x``), and a coordinate
+   that depends on few inputs contracts them strongly. A box that contracts by at least
+   ``contraction_gain`` in some coordinate is enclosed again as it is;
+4. otherwise split it at the midpoint of the coordinate of largest *smear*
+   ``w_j Σ |[S_k]_{ij}| / halfwidth(C_{k,i})`` over the undecided rows (the input whose
+   uncertainty moves the undecided states most);
+5. the centre of every surviving box whose reference trajectory satisfies the constraints
+   is re-simulated on the model (:func:`.witness.simulate`, disturbance at the centre of D,
+   parameters at the system's point) and checked against every bound: ``found``.
+
+Three answers: ``proved_impossible`` (no box left: a proof), ``found`` (a checked point
+sequence: N is not excluded, and for a fixed disturbance and no exogenous parameter it is
+a point witness), ``budget_exhausted`` (neither, within :class:`ProverBudget`). For a set
+(:func:`forward_lower_bound`) the centre and the corners are tried: one point that cannot
+be captured in N steps excludes N for the set.
+
+Soundness: only ``proved_impossible`` is a claim about all sequences, and it rests on the
+enclosures being guaranteed (outward rounding throughout, see :mod:`.prover_enclosure`);
+contraction never removes a feasible sequence. Cost: exponential in the worst case, bounded
+by the budget; see ``benchmarks/bench_prover.py`` for the robot figures.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ..model import EnclosureError
+from ..sets import Zonotope
+from .backward import Box, System
+from .prover_enclosure import (
+    Bounds,
+    Enclosures,
+    ForwardModel,
+    divide,
+    dot,
+    down,
+    enclose,
+    multiply,
+    up,
+)
+from .witness import simulate
+
+ProverStatus = Literal["proved_impossible", "found", "budget_exhausted"]
+METHOD = "forward branch and bound over the input sequence (interval and mean-value enclosures)"
+
+
+@dataclass(frozen=True)
+class ProverBudget:
+    """How much work one horizon may take, and how batches are formed.
+
+    - ``max_boxes``/``max_seconds``: per horizon N (shared by the points of a set); the
+      answer is ``budget_exhausted`` when either runs out.
+    - ``batch``: boxes enclosed together (numpy arrays of this length).
+    - ``contraction_gain``: a box whose contraction shrank some coordinate by at least this
+      fraction of its width is enclosed again instead of split.
+    - ``max_corners``: a set is tried at its centre and, if it has at most this many
+      generators, at its ``2^g`` corners.
+    """
+
+    max_boxes: int = 200_000
+    max_seconds: float = 30.0
+    batch: int = 512
+    contraction_gain: float = 0.2
+    max_corners: int = 4
+
+
+@dataclass(frozen=True)
+class ProverResult:
+    """The answer for one point and one horizon.
+
+    ``inputs`` (steps, m) and ``trajectory`` (steps+1, n): the checked sequence when
+    ``found``. ``best``: for ``budget_exhausted``, the centre (steps, m) of the box left
+    whose reference trajectory ended nearest the target (a warm start for a witness search).
+    """
+
+    status: ProverStatus
+    steps: int
+    start: np.ndarray
+    boxes: int
+    seconds: float
+    inputs: np.ndarray | None = None
+    trajectory: np.ndarray | None = None
+    best: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class ForwardBound:
+    """The scan ``first..last`` of :func:`forward_lower_bound`.
+
+    ``lower``: the first N not proven impossible (``None``: every N up to ``last`` is), so
+    the true minimum capture steps is ``>= lower`` (``> last`` for ``None``).
+    ``horizons``: per N scanned, the deciding result (for an excluded N, the point that was
+    proven uncapturable; at ``lower``, the centre's result).
+    """
+
+    lower: int | None
+    first: int
+    last: int
+    horizons: tuple[ProverResult, ...]
+    method: str = field(default=METHOD)
+
+    @property
+    def boxes(self) -> int:
+        return sum(h.boxes for h in self.horizons)
+
+    @property
+    def seconds(self) -> float:
+        return sum(h.seconds for h in self.horizons)
+
+
+# ------------------------------------------------------------------ constraints per step
+def _limits(system: System, target: Box, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """``C_k`` for k = 1..steps: X before the horizon, the target at it."""
+    x_lo, x_hi = (np.asarray(v, dtype=np.float64) for v in system.states)
+    lo = np.tile(x_lo, (steps, 1))
+    hi = np.tile(x_hi, (steps, 1))
+    lo[-1], hi[-1] = target[0], target[1]
+    return lo, hi
+
+
+def _inside(x: np.ndarray, box: Box) -> bool:
+    return bool(np.all(x >= box[0]) and np.all(x <= box[1]))
+
+
+# ------------------------------------------------------------------ contraction and split
+def _contract(
+    enclosures: Enclosures,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    limits: tuple[np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One Jacobi sweep of interval Gauss-Seidel on the mean-value rows that are not yet
+    decided (module docstring, step 3). Returns the contracted ``lo, hi`` and the mask of
+    boxes that stay non-empty. Sound: every feasible sequence of a box stays in it."""
+    assert enclosures.s is not None and enclosures.r is not None
+    rows = np.flatnonzero(~np.all(enclosures.inside, axis=0).ravel())
+    if rows.size == 0:
+        return lo, hi, np.ones(lo.shape[0], dtype=bool)
+    steps, n = enclosures.inside.shape[1:]
+    ks, js = np.unravel_index(rows, (steps, n))
+    s = Bounds(enclosures.s.lo[:, ks, js, :], enclosures.s.hi[:, ks, js, :])  # (B, R, P)
+    r = Bounds(enclosures.r.lo[:, ks, js], enclosures.r.hi[:, ks, js])  # (B, R)
+    x_hat = Bounds.point(enclosures.x_hat[:, ks, js])
+    centre = (lo + hi) / 2
+    delta = Bounds(down(lo - centre)[:, None, :], up(hi - centre)[:, None, :])
+    terms = multiply(s, delta)
+    total = dot(s, delta)
+    # the sum without term j, from the rounded total: total.lo <= the true sum, so
+    # fl_down(total.lo - t_j) <= the true sum of the others (and likewise upward)
+    rest = Bounds(down(total.lo[..., None] - terms.lo), up(total.hi[..., None] - terms.hi))
+    bound = Bounds(limits[0][ks, js], limits[1][ks, js])
+    residual = bound - x_hat - r  # (B, R)
+    q = Bounds(residual.lo[..., None], residual.hi[..., None]) - rest
+    mignitude = np.where((s.lo > 0) | (s.hi < 0), np.minimum(np.abs(s.lo), np.abs(s.hi)), 0.0)
+    usable = mignitude > 1e-12
+    ratio = divide(q, Bounds(np.where(usable, s.lo, 1.0), np.where(usable, s.hi, 1.0)))
+    d_lo = np.max(np.where(usable, ratio.lo, -np.inf), axis=1)
+    d_hi = np.min(np.where(usable, ratio.hi, np.inf), axis=1)
+    if np.isnan(d_lo).any() or np.isnan(d_hi).any():
+        return lo, hi, np.ones(lo.shape[0], dtype=bool)  # no contraction rather than a guess
+    new_lo = np.maximum(lo, down(centre + d_lo))
+    new_hi = np.minimum(hi, up(centre + d_hi))
+    return new_lo, new_hi, np.all(new_lo <= new_hi, axis=1)
+
+
+def _split_coordinate(
+    enclosures: Enclosures, lo: np.ndarray, hi: np.ndarray, limits: tuple[np.ndarray, np.ndarray]
+) -> np.ndarray:
+    """Per box, the coordinate of largest smear over the undecided rows (module docstring,
+    step 4); the widest coordinate where the model has no derivatives."""
+    width = hi - lo
+    if enclosures.s is None:
+        return np.asarray(np.argmax(width, axis=1))
+    halfwidth = np.maximum((limits[1] - limits[0]) / 2, 1e-300)  # (steps, n)
+    weight = np.where(enclosures.inside, 0.0, 1.0 / halfwidth)  # (B, steps, n)
+    magnitude = enclosures.s.magnitude
+    smear = np.einsum("bkip,bki->bp", magnitude, weight) * width
+    undecided = np.any(smear > 0, axis=1)
+    return np.asarray(np.where(undecided, np.argmax(smear, axis=1), np.argmax(width, axis=1)))
+
+
+def _bisect(
+    lo: np.ndarray, hi: np.ndarray, coordinate: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Both halves of every box, split at the midpoint of ``coordinate``."""
+    rows = np.arange(lo.shape[0])
+    middle = (lo[rows, coordinate] + hi[rows, coordinate]) / 2
+    left_hi, right_lo = hi.copy(), lo.copy()
+    left_hi[rows, coordinate] = middle
+    right_lo[rows, coordinate] = middle
+    return np.concatenate([lo, right_lo]), np.concatenate([left_hi, hi])
+
+
+# ------------------------------------------------------------------ the search
+@dataclass
+class _Search:
+    """Mutable state of one branch-and-bound run (local to :func:`prove_unreachable`)."""
+
+    stack: list[tuple[np.ndarray, np.ndarray]]
+    boxes: int = 0
+    best: np.ndarray | None = None
+    best_distance: float = np.inf
+
+    def pop(self, batch: int) -> tuple[np.ndarray, np.ndarray]:
+        """Up to ``batch`` boxes from the top of the stack (depth first)."""
+        taken: list[tuple[np.ndarray, np.ndarray]] = []
+        count = 0
+        while self.stack and count < batch:
+            lo, hi = self.stack.pop()
+            if count + lo.shape[0] > batch:
+                keep = batch - count
+                self.stack.append((lo[keep:], hi[keep:]))
+                lo, hi = lo[:keep], hi[:keep]
+            taken.append((lo, hi))
+            count += lo.shape[0]
+        if len(taken) == 1:
+            return taken[0]
+        return np.concatenate([t[0] for t in taken]), np.concatenate([t[1] for t in taken])
+
+    def push(self, lo: np.ndarray, hi: np.ndarray) -> None:
+        if lo.shape[0]:
+            self.stack.append((lo, hi))
+
+
+def _simulate_batch(system: System, x0: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+    """Float trajectories (B, steps+1, n) of the model for inputs (B, steps, m), disturbance
+    at the centre of D, parameters at the system's point: a filter only (:func:`_check`
+    re-simulates whatever it lets through)."""
+    count, steps, _ = inputs.shape
+    model = system.model
+    d = np.mean(system.disturbances, axis=0)
+    params = {k: np.full(count, v) for k, v in system.parameter_point.items()}
+    x = np.broadcast_to(x0, (count, x0.shape[0])).astype(np.float64)
+    path = [x]
+    with np.errstate(all="ignore"):
+        for k in range(steps):
+            a, b, bd = model.discrete_matrices(params, x, count)
+            x = (
+                np.einsum("bij,bj->bi", a, x)
+                + np.einsum("bij,bj->bi", b, inputs[:, k])
+                + np.einsum("bij,j->bi", bd, d)
+            )
+            path.append(x)
+    return np.stack(path, axis=1)
+
+
+def _candidates(
+    system: System,
+    x0: np.ndarray,
+    enclosures: Enclosures,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    target: Box,
+) -> np.ndarray:
+    """Point sequences worth re-simulating, (C, steps, m): the centres of the boxes still
+    alive and, where the mean-value form is known, one Gauss-Newton step from each centre
+    towards the target centre (``mid([S_N]) δ = t_c - x̂_N``, least norm, clipped to the
+    box); only those whose float trajectory meets every bound."""
+    steps = enclosures.x_hat.shape[1]
+    m = system.model.n_inputs
+    alive = np.flatnonzero(enclosures.alive)
+    centre = ((lo + hi) / 2)[alive]
+    points = [centre]
+    if enclosures.s is not None and alive.size:
+        s_final = ((enclosures.s.lo + enclosures.s.hi) / 2)[alive, -1]  # (A, n, P)
+        goal = (target[0] + target[1]) / 2 - enclosures.x_hat[alive, -1]
+        with np.errstate(all="ignore"):
+            step = np.einsum("bpn,bn->bp", np.linalg.pinv(s_final), goal)
+        newton = np.clip(centre + np.nan_to_num(step), lo[alive], hi[alive])
+        points.append(newton)
+    flat = np.concatenate(points)
+    inputs = flat.reshape(-1, steps, m)
+    path = _simulate_batch(system, x0, inputs)
+    x_lo, x_hi = system.states
+    ok = np.all((path >= x_lo) & (path <= x_hi), axis=(1, 2))
+    ok &= np.all((path[:, -1] >= target[0]) & (path[:, -1] <= target[1]), axis=1)
+    return inputs[ok]
+
+
+def _check(system: System, x0: np.ndarray, inputs: np.ndarray, target: Box) -> np.ndarray | None:
+    """The trajectory of ``inputs`` re-simulated on the model if it satisfies every bound
+    (inputs in U, states in X at every step, the last in the target), else ``None``."""
+    if not _inside(inputs, system.inputs):
+        return None
+    path = simulate(system, x0, inputs, np.mean(system.disturbances, axis=0))
+    if not np.all(np.isfinite(path)) or not all(_inside(x, system.states) for x in path):
+        return None
+    return path if _inside(path[-1], target) else None
+
+
+def prove_unreachable(
+    system: System,
+    x0: np.ndarray,
+    steps: int,
+    target: Box,
+    budget: ProverBudget | None = None,
+) -> ProverResult:
+    """Decide whether ``x0`` can be brought into ``target`` in exactly ``steps`` steps
+    through X (module docstring): ``proved_impossible`` / ``found`` / ``budget_exhausted``.
+
+    Raises:
+        ModelError: for a zero-order-hold model (no interval form).
+    """
+    chosen = budget or ProverBudget()
+    began = time.perf_counter()
+    point = np.asarray(x0, dtype=np.float64)
+    m = system.model.n_inputs
+    empty = np.zeros((0, m))
+
+    def result(status: ProverStatus, boxes: int, **extra: np.ndarray | None) -> ProverResult:
+        return ProverResult(status, steps, point, boxes, time.perf_counter() - began, **extra)
+
+    if steps == 0:
+        if _inside(point, target):
+            return result("found", 0, inputs=empty, trajectory=point[None, :])
+        return result("proved_impossible", 0)
+    if not _inside(point, system.states):
+        return result("proved_impossible", 0)
+    forward = ForwardModel.of(system)
+    limits = _limits(system, target, steps)
+    u_lo, u_hi = (np.asarray(v, dtype=np.float64) for v in system.inputs)
+    search = _Search([(np.tile(u_lo, steps)[None, :], np.tile(u_hi, steps)[None, :])])
+    centre_t = (target[0] + target[1]) / 2
+    scale_t = np.maximum((target[1] - target[0]) / 2, 1e-12)
+    while search.stack:
+        if search.boxes >= chosen.max_boxes or time.perf_counter() - began > chosen.max_seconds:
+            return result("budget_exhausted", search.boxes, best=search.best)
+        lo, hi = search.pop(chosen.batch)
+        search.boxes += lo.shape[0]
+        try:
+            enclosures = enclose(forward, point, lo, hi, limits)
+        except EnclosureError:
+            if lo.shape[0] > 1:  # one bad box must not stop the others: halve the batch
+                half = lo.shape[0] // 2
+                search.boxes -= lo.shape[0]
+                search.push(lo[half:], hi[half:])
+                search.push(lo[:half], hi[:half])
+            else:
+                search.push(*_bisect(lo, hi, np.argmax(hi - lo, axis=1)))
+            continue
+        for inputs in _candidates(system, point, enclosures, lo, hi, target)[:4]:
+            path = _check(system, point, inputs, target)
+            if path is not None:
+                return result("found", search.boxes, inputs=inputs, trajectory=path)
+        alive = enclosures.alive
+        if not np.any(alive):
+            continue
+        distance = np.max(np.abs(enclosures.x_hat[:, -1] - centre_t) / scale_t, axis=1)
+        distance = np.where(alive, distance, np.inf)
+        nearest = int(np.argmin(distance))
+        if distance[nearest] < search.best_distance:
+            search.best_distance = float(distance[nearest])
+            search.best = ((lo[nearest] + hi[nearest]) / 2).reshape(steps, m)
+        _branch(search, enclosures, lo, hi, limits, chosen)
+    return result("proved_impossible", search.boxes)
+
+
+def _branch(
+    search: _Search,
+    enclosures: Enclosures,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    limits: tuple[np.ndarray, np.ndarray],
+    budget: ProverBudget,
+) -> None:
+    """Contract the surviving boxes, then push them back whole (contracted enough) or
+    bisected."""
+    alive = enclosures.alive
+    new_lo, new_hi = lo, hi
+    if enclosures.s is not None:
+        new_lo, new_hi, non_empty = _contract(enclosures, lo, hi, limits)
+        alive = alive & non_empty
+    coordinate = _split_coordinate(enclosures, lo, hi, limits)
+    width = hi - lo
+    shrink = np.max(
+        np.where(width > 0, 1 - (new_hi - new_lo) / np.where(width > 0, width, 1.0), 0.0), axis=1
+    )
+    again = alive & (shrink >= budget.contraction_gain)
+    split = alive & ~again
+    search.push(*_bisect(new_lo[split], new_hi[split], coordinate[split]))
+    search.push(new_lo[again], new_hi[again])
+
+
+def _points(initial: Zonotope, max_corners: int) -> list[np.ndarray]:
+    """The centre, then the corners ``c + G s`` (``s`` in ``{-1, 1}^g``) when ``g`` is small."""
+    z = initial.remove_zero_generators()
+    points = [z.center]
+    if 0 < z.n_generators <= max_corners:
+        points += [
+            z.center + z.generators @ np.array(signs)
+            for signs in itertools.product((-1.0, 1.0), repeat=z.n_generators)
+        ]
+    return points
+
+
+def forward_lower_bound(
+    system: System,
+    initial: Zonotope,
+    target: Box,
+    first: int,
+    last: int,
+    budget: ProverBudget | None = None,
+) -> ForwardBound:
+    """Scan ``N = first..last`` upward (basins are not nested: no bisection) and return the
+    first N that no tried point of ``initial`` is proven unable to reach ``target`` in.
+
+    Sound lower bound on the minimum capture steps *provided* every N below ``first`` is
+    already excluded (the caller's backward bound, or ``first = 0``).
+
+    Raises:
+        ModelError: for a zero-order-hold model (no interval form).
+    """
+    chosen = budget or ProverBudget()
+    horizons: list[ProverResult] = []
+    for steps in range(max(first, 0), last + 1):
+        began = time.perf_counter()
+        used = 0
+        deciding: ProverResult | None = None
+        centre_result: ProverResult | None = None
+        for point in _points(initial, chosen.max_corners):
+            left = ProverBudget(
+                max(chosen.max_boxes - used, 1),
+                max(chosen.max_seconds - (time.perf_counter() - began), 0.0),
+                chosen.batch,
+                chosen.contraction_gain,
+                chosen.max_corners,
+            )
+            outcome = prove_unreachable(system, point, steps, target, left)
+            used += outcome.boxes
+            centre_result = centre_result or outcome
+            if outcome.status == "proved_impossible":
+                deciding = outcome
+                break
+            if outcome.status == "budget_exhausted" and used >= chosen.max_boxes:
+                break
+        if deciding is None:
+            assert centre_result is not None
+            horizons.append(centre_result)
+            return ForwardBound(steps, first, last, tuple(horizons))
+        horizons.append(deciding)
+    return ForwardBound(None, first, last, tuple(horizons))

@@ -1,0 +1,440 @@
+"""Batched forward enclosures of ``x_{k+1} = A(rho, x) x + B(rho, x) u + Bd(rho, x) d`` over
+boxes of input sequences (NOTES §8), the inner loop of :mod:`.prover`.
+
+For a batch of input-sequence boxes ``V_b = [lo_b, hi_b]`` (each ``steps * m`` coordinates)
+and one initial point ``x0``, every step computes two guaranteed enclosures of the reachable
+states and keeps their intersection:
+
+- **natural** interval evaluation ``[A](X_k) X_k + [B](X_k) U_k + [Bd](X_k) D``;
+- **mean value over the whole sequence** (a centred form, first order in the box width):
+  ``x_k ∈ x̂_k + [S_k] (u - û) + [r_k]`` with ``û`` the box centre, ``[S_k]`` enclosing
+  ``dx_k/du`` over the box and ``[r_k]`` the rest (rounding, ``d``, ``rho``). By the mean
+  value theorem row by row, with ``[J]`` the interval Jacobian ``df/dx`` over
+  ``hull(X_k, x̂_k) × U_k × D``:
+
+      S_{k+1} = [J] S_k + [B](X_k) E_k,
+      r_{k+1} = ([F_k] - x̂_{k+1}) + [J] r_k + [Bd](X_k) (D - d̂),
+
+  where ``[F_k] ∋ f(x̂_k, û_k, d̂, rho)`` for every ``rho`` of the range and ``x̂_{k+1}`` its
+  midpoint. The representation is linear in ``u - û``, so the prover can also *contract*
+  boxes with it (interval Gauss-Seidel on ``[S_k] δ ∈ C_k - x̂_k - [r_k]``).
+
+Exogenous parameters are free at every step within the system's cells (varying semantics:
+the hull over the cells, each evaluated on its own; frozen: the one degenerate cell).
+Disturbances are free in D at every step (*exists d*). Trajectories are only followed while
+they stay in the step's constraint box ``C_k`` (X before the horizon, the target at it):
+each enclosure is intersected with ``C_k`` before it is used for the Jacobians of the next
+step, which is sound for the question asked (trajectories that leave ``C_k`` do not count).
+
+Soundness: the matrix entries are enclosed by :class:`~ftceval.model.interval.Interval`
+evaluation of their expressions (one-ulp outward rounding per operation), then widened
+further by ``ENTRY_RELATIVE`` of their magnitude plus ``ENTRY_ABSOLUTE``: libm does not
+promise correctly rounded ``sin``, ``cos``, ``exp``..., and their errors (a few ulp) would
+otherwise be trusted as exact. The products and sums of the propagation work on raw
+``(lo, hi)`` pairs (:class:`Bounds`) instead of :class:`Interval` objects, whose validation
+on every construction dominated the run time; each dot product is rounded outward once
+with Higham's bound ``|fl(x'y) - x'y| <= gamma_K |x|'|y|`` (Higham 2002, Eq. (3.5)), valid
+for any summation order (numpy's pairwise sums included), plus an underflow term.
+
+Cost per batch of ``B`` boxes: ``steps`` × (two evaluations of the matrix entries and one of
+the ``n`` derivative matrices, on arrays of length ``B``, plus ``O(B n^2 steps m)`` array
+work for ``[S_k]``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import EnclosureError, Expression, LPVModel, MatrixFunction, ModelError
+from ..model.expressions import ExpressionError
+from ..model.interval import Interval
+from .backward import System
+
+ENTRY_RELATIVE = 1e-12
+ENTRY_ABSOLUTE = 1e-14
+_UNIT_ROUNDOFF = 2.0**-53
+_UNDERFLOW = 1e-300  # > the error of one product that underflows (half the least subnormal)
+
+Cell = Mapping[str, tuple[float, float]]
+
+
+# ------------------------------------------------------------------ raw interval pairs
+def down(x: np.ndarray) -> np.ndarray:
+    """The next float towards -inf (covers the rounding of one operation)."""
+    return np.asarray(np.nextafter(x, -np.inf), dtype=np.float64)
+
+
+def up(x: np.ndarray) -> np.ndarray:
+    """The next float towards +inf."""
+    return np.asarray(np.nextafter(x, np.inf), dtype=np.float64)
+
+
+@dataclass(frozen=True, slots=True)
+class Bounds:
+    """Elementwise intervals ``[lo, hi]`` as raw arrays (no validation: results of the
+    guaranteed operations below only; :func:`enclose` checks for NaN once per step)."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+
+    @classmethod
+    def point(cls, x: np.ndarray) -> Bounds:
+        return cls(x, x)
+
+    @classmethod
+    def of(cls, value: Interval) -> Bounds:
+        return cls(value.lo, value.hi)
+
+    def __add__(self, other: Bounds) -> Bounds:
+        return Bounds(down(self.lo + other.lo), up(self.hi + other.hi))
+
+    def __sub__(self, other: Bounds) -> Bounds:
+        return Bounds(down(self.lo - other.hi), up(self.hi - other.lo))
+
+    def take(self, rows: np.ndarray) -> Bounds:
+        return Bounds(self.lo[rows], self.hi[rows])
+
+    def hull(self, other: Bounds) -> Bounds:
+        return Bounds(np.minimum(self.lo, other.lo), np.maximum(self.hi, other.hi))
+
+    @property
+    def magnitude(self) -> np.ndarray:
+        return np.asarray(np.maximum(np.abs(self.lo), np.abs(self.hi)), dtype=np.float64)
+
+
+def product_bounds(a: Bounds, b: Bounds) -> tuple[np.ndarray, np.ndarray]:
+    """Elementwise float ``min``/``max`` of the four endpoint products (broadcast), *not yet
+    rounded*: callers add the rounding (one ulp, or the dot-product bound)."""
+    p1, p2, p3, p4 = a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi
+    return (
+        np.minimum(np.minimum(p1, p2), np.minimum(p3, p4)),
+        np.maximum(np.maximum(p1, p2), np.maximum(p3, p4)),
+    )
+
+
+def multiply(a: Bounds, b: Bounds) -> Bounds:
+    """Elementwise guaranteed product (rounding to nearest is monotone, so the min of the
+    rounded products is the rounded min: one ulp covers it)."""
+    lo, hi = product_bounds(a, b)
+    return Bounds(down(lo), up(hi))
+
+
+def dot(a: Bounds, b: Bounds, axis: int = -1) -> Bounds:
+    """Guaranteed ``sum_axis a * b`` (broadcast): float products and sums, widened by
+    ``gamma_{K+2} sum |.|`` (Higham's dot-product bound with a margin for computing the
+    bound itself) plus ``K`` underflow errors, then one ulp."""
+    lo, hi = product_bounds(a, b)
+    count = lo.shape[axis]
+    gamma = (count + 2) * _UNIT_ROUNDOFF / (1 - (count + 2) * _UNIT_ROUNDOFF)
+    slack = count * _UNDERFLOW
+    low = np.sum(lo, axis=axis) - (gamma * np.sum(np.abs(lo), axis=axis) + slack)
+    high = np.sum(hi, axis=axis) + (gamma * np.sum(np.abs(hi), axis=axis) + slack)
+    return Bounds(down(low), up(high))
+
+
+def matvec(matrix: Bounds, vector: Bounds) -> Bounds:
+    """Batched ``(..., n, k) @ (..., k)``."""
+    return dot(matrix, Bounds(vector.lo[..., None, :], vector.hi[..., None, :]))
+
+
+def matmul(left: Bounds, right: Bounds) -> Bounds:
+    """Batched ``(..., n, k) @ (..., k, p)``."""
+    a = Bounds(left.lo[..., :, :, None], left.hi[..., :, :, None])
+    b = Bounds(right.lo[..., None, :, :], right.hi[..., None, :, :])
+    return dot(a, b, axis=-2)
+
+
+def divide(a: Bounds, b: Bounds) -> Bounds:
+    """Elementwise guaranteed ``a / b`` for ``b`` not containing 0."""
+    q = (a.lo / b.lo, a.lo / b.hi, a.hi / b.lo, a.hi / b.hi)
+    lo = np.minimum(np.minimum(q[0], q[1]), np.minimum(q[2], q[3]))
+    hi = np.maximum(np.maximum(q[0], q[1]), np.maximum(q[2], q[3]))
+    return Bounds(down(lo), up(hi))
+
+
+def _widen(value: Interval) -> Bounds:
+    """Extra outward widening of expression results (see the module docstring)."""
+    return Bounds(
+        down(value.lo - (ENTRY_RELATIVE * np.abs(value.lo) + ENTRY_ABSOLUTE)),
+        up(value.hi + (ENTRY_RELATIVE * np.abs(value.hi) + ENTRY_ABSOLUTE)),
+    )
+
+
+# ------------------------------------------------------------------ matrices over boxes
+@dataclass(frozen=True)
+class PreparedMatrix:
+    """A :class:`MatrixFunction` split into its constant part (numbers and expressions of
+    constants only, enclosed once) and the entries that vary with states or parameters."""
+
+    shape: tuple[int, int]
+    constant: Bounds
+    varying: tuple[tuple[int, int, Expression], ...]
+
+    @classmethod
+    def of(cls, function: MatrixFunction, constants: Mapping[str, float]) -> PreparedMatrix:
+        rows, cols = function.shape
+        lo, hi = np.zeros((rows, cols)), np.zeros((rows, cols))
+        varying = []
+        env = {k: Interval.point(v) for k, v in constants.items()}
+        for i, row in enumerate(function.entries):
+            for j, entry in enumerate(row):
+                if not isinstance(entry, Expression):
+                    lo[i, j] = hi[i, j] = entry
+                elif entry.names <= set(constants):
+                    value = _widen(entry.enclose(env))
+                    lo[i, j], hi[i, j] = value.lo, value.hi
+                else:
+                    varying.append((i, j, entry))
+        return cls((rows, cols), Bounds(lo, hi), tuple(varying))
+
+    @property
+    def is_zero(self) -> bool:
+        return not self.varying and not np.any(self.constant.lo) and not np.any(self.constant.hi)
+
+    def enclose(self, env: Mapping[str, Interval], count: int) -> Bounds:
+        """Enclosure over ``count`` boxes (env arrays of length ``count``): (count, r, c)."""
+        shape = (count, *self.shape)
+        lo = np.broadcast_to(self.constant.lo, shape)
+        hi = np.broadcast_to(self.constant.hi, shape)
+        if not self.varying:
+            return Bounds(lo, hi)
+        lo, hi = lo.copy(), hi.copy()
+        for i, j, expression in self.varying:
+            value = _widen(expression.enclose(env))
+            lo[:, i, j] = value.lo
+            hi[:, i, j] = value.hi
+        return Bounds(lo, hi)
+
+
+def _hull(values: Sequence[Bounds]) -> Bounds:
+    out = values[0]
+    for v in values[1:]:
+        out = out.hull(v)
+    return out
+
+
+@dataclass(frozen=True)
+class ForwardModel:
+    """The discrete step of a :class:`System` evaluated over batches of state boxes.
+
+    ``derivatives[j]`` holds ``(dA/dx_j, dB/dx_j, dBd/dx_j)`` with identically zero matrices
+    as ``None``; ``derivatives`` is ``None`` when some entry is not differentiable (abs, min,
+    max of a state), and then only the natural enclosure is used.
+    """
+
+    model: LPVModel
+    cells: tuple[Cell, ...]
+    matrices_: tuple[PreparedMatrix, PreparedMatrix, PreparedMatrix]
+    disturbance: Bounds
+    disturbance_centre: np.ndarray
+    derivatives: tuple[tuple[PreparedMatrix | None, ...], ...] | None
+
+    @classmethod
+    def of(cls, system: System) -> ForwardModel:
+        """Prepare ``system``.
+
+        Raises:
+            ModelError: for a zero-order-hold model (no interval form).
+        """
+        model = system.model
+        if model.time == "continuous" and model.discretization == "zoh":
+            raise ModelError("zero-order hold has no interval form: the prover needs one")
+        d_lo, d_hi = (np.asarray(v, dtype=np.float64) for v in system.disturbances)
+
+        def prepare(function: MatrixFunction) -> PreparedMatrix:
+            return PreparedMatrix.of(function, model.constants)
+
+        derivatives: tuple[tuple[PreparedMatrix | None, ...], ...] | None
+        try:
+            # symbolic derivatives, chain rule through definitions (cached on the model)
+            raw = model._state_derivatives
+        except ExpressionError:
+            derivatives = None
+        else:
+            derivatives = tuple(
+                tuple(None if p.is_zero else p for p in map(prepare, triple)) for triple in raw
+            )
+        return cls(
+            model,
+            tuple(system.cells) or ({},),
+            (prepare(model.a), prepare(model.b), prepare(model.bd)),
+            Bounds(d_lo, d_hi),
+            (d_lo + d_hi) / 2,
+            derivatives,
+        )
+
+    def _env(self, cell: Cell, box: Bounds) -> dict[str, Interval]:
+        return self.model._interval_env(cell, (box.lo.T, box.hi.T))
+
+    def _discrete(self, a: Bounds, b: Bounds, bd: Bounds) -> tuple[Bounds, Bounds, Bounds]:
+        if self.model.time == "discrete":
+            return a, b, bd
+        t = Bounds.point(np.asarray(self.model.sample_time))
+        eye = Bounds.point(np.eye(self.model.n_states))
+        return eye + multiply(t, a), multiply(t, b), multiply(t, bd)
+
+    def matrices(self, box: Bounds) -> tuple[Bounds, Bounds, Bounds]:
+        """Discrete ``[A], [B], [Bd]`` over the state boxes ``box`` (B, n) and every cell:
+        shapes (B, n, n), (B, n, m), (B, n, q)."""
+        count = box.lo.shape[0]
+        parts = []
+        for cell in self.cells:
+            env = self._env(cell, box)
+            a, b, bd = (p.enclose(env, count) for p in self.matrices_)
+            parts.append(self._discrete(a, b, bd))
+        return (
+            _hull([p[0] for p in parts]),
+            _hull([p[1] for p in parts]),
+            _hull([p[2] for p in parts]),
+        )
+
+    def jacobian(self, box: Bounds, inputs: Bounds, a: Bounds) -> Bounds:
+        """``[df/dx]`` (B, n, n) over ``box`` × ``inputs`` × D and every cell, given the
+        discrete ``[A]`` over the same box: ``J_ij = A_ij + sum_k dA_ik/dx_j x_k +
+        sum_l dB_il/dx_j u_l + sum_l dBd_il/dx_j d_l`` (times T for a continuous model)."""
+        assert self.derivatives is not None
+        count = box.lo.shape[0]
+        d = Bounds(
+            np.broadcast_to(self.disturbance.lo, (count, self.disturbance.lo.shape[0])),
+            np.broadcast_to(self.disturbance.hi, (count, self.disturbance.hi.shape[0])),
+        )
+        lo, hi = a.lo.copy(), a.hi.copy()
+        t = Bounds.point(
+            np.asarray(self.model.sample_time if self.model.time == "continuous" else 1.0)
+        )
+        for j, triple in enumerate(self.derivatives):
+            if all(p is None for p in triple):
+                continue
+            per_cell = []
+            for cell in self.cells:
+                env = self._env(cell, box)
+                terms = [
+                    matvec(p.enclose(env, count), factor)
+                    for p, factor in zip(triple, (box, inputs, d), strict=True)
+                    if p is not None
+                ]
+                extra = terms[0]
+                for term in terms[1:]:
+                    extra = extra + term
+                per_cell.append(multiply(t, extra))
+            column = Bounds(a.lo[:, :, j], a.hi[:, :, j]) + _hull(per_cell)
+            lo[:, :, j], hi[:, :, j] = column.lo, column.hi
+        return Bounds(lo, hi)
+
+
+# ------------------------------------------------------------------ one batch of boxes
+@dataclass(frozen=True)
+class Enclosures:
+    """Forward enclosures of a batch of ``B`` input-sequence boxes over ``steps`` steps.
+
+    ``alive[b]``: box ``b`` may hold a sequence whose trajectory stays in every ``C_k``
+    (False: proven that none does). For the boxes still alive, per step ``k = 1..steps``
+    (index ``k - 1``): the reference ``x_hat`` (B, steps, n), the sensitivity ``s`` (B, steps,
+    n, P) and rest ``r`` (B, steps, n) of the mean-value form, and ``inside`` (B, steps, n):
+    the enclosure of coordinate i at step k lies inside ``C_k`` (that row decides nothing).
+    ``s`` and ``r`` are ``None`` when the model has no derivatives (natural enclosure only).
+    """
+
+    alive: np.ndarray
+    x_hat: np.ndarray
+    s: Bounds | None
+    r: Bounds | None
+    inside: np.ndarray
+
+
+def _stack(*parts: Bounds) -> Bounds:
+    return Bounds(
+        np.concatenate([p.lo for p in parts], axis=-1),
+        np.concatenate([p.hi for p in parts], axis=-1),
+    )
+
+
+def enclose(
+    forward: ForwardModel,
+    x0: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    limits: tuple[np.ndarray, np.ndarray],
+) -> Enclosures:
+    """Propagate the batch ``[lo, hi]`` (B, steps*m) from ``x0`` (module docstring).
+
+    ``limits`` (steps, n) each: the constraint box ``C_k`` of step ``k = 1..steps``.
+
+    Raises:
+        EnclosureError: when some entry has no finite enclosure over some box of the batch
+            (the caller splits the batch).
+    """
+    model = forward.model
+    n, m = model.n_states, model.n_inputs
+    count, width = lo.shape
+    steps = limits[0].shape[0]
+    centre = (lo + hi) / 2
+    delta = Bounds(down(lo - centre), up(hi - centre))
+    q = forward.disturbance.lo.shape[0]
+    d_box = Bounds(
+        np.broadcast_to(forward.disturbance.lo, (count, q)),
+        np.broadcast_to(forward.disturbance.hi, (count, q)),
+    )
+    d_hat = Bounds.point(np.broadcast_to(forward.disturbance_centre, (count, q)))
+    d_offset = d_box - d_hat
+    mean_value = forward.derivatives is not None
+
+    alive = np.ones(count, dtype=bool)
+    x_hat_all = np.zeros((count, steps, n))
+    inside = np.zeros((count, steps, n), dtype=bool)
+    s_all = Bounds(np.zeros((count, steps, n, width)), np.zeros((count, steps, n, width)))
+    r_all = Bounds(np.zeros((count, steps, n)), np.zeros((count, steps, n)))
+
+    rows = np.arange(count)
+    x_hat = np.broadcast_to(np.asarray(x0, dtype=np.float64), (count, n)).copy()
+    box = Bounds.point(x_hat)
+    s = Bounds(np.zeros((count, n, width)), np.zeros((count, n, width)))
+    r = Bounds(np.zeros((count, n)), np.zeros((count, n)))
+    for k in range(steps):
+        cols = slice(k * m, (k + 1) * m)
+        u = Bounds(lo[rows, cols], hi[rows, cols])
+        u_hat = Bounds.point(centre[rows, cols])
+        d_k, d_hat_k, d_off_k = d_box.take(rows), d_hat.take(rows), d_offset.take(rows)
+        jbox = box.hull(Bounds.point(x_hat))
+        a, b, bd = forward.matrices(jbox)
+        natural = matvec(_stack(a, b, bd), _stack(box, u, d_k))
+        lower, upper = natural.lo, natural.hi
+        if mean_value:
+            a0, b0, bd0 = forward.matrices(Bounds.point(x_hat))
+            f = matvec(_stack(a0, b0, bd0), _stack(Bounds.point(x_hat), u_hat, d_hat_k))
+            x_hat = (f.lo + f.hi) / 2
+            jacobian = forward.jacobian(jbox, u, a)
+            s = matmul(jacobian, s)
+            column = Bounds(s.lo[:, :, cols], s.hi[:, :, cols]) + b
+            s.lo[:, :, cols], s.hi[:, :, cols] = column.lo, column.hi
+            r = (f - Bounds.point(x_hat)) + matvec(_stack(jacobian, bd), _stack(r, d_off_k))
+            mv = Bounds.point(x_hat) + matvec(s, delta.take(rows)) + r
+            lower, upper = np.maximum(lower, mv.lo), np.minimum(upper, mv.hi)
+            s_all.lo[rows, k], s_all.hi[rows, k] = s.lo, s.hi
+            r_all.lo[rows, k], r_all.hi[rows, k] = r.lo, r.hi
+        else:
+            x_hat = (lower + upper) / 2
+        if np.isnan(lower).any() or np.isnan(upper).any():
+            raise EnclosureError("the forward enclosure produced NaN")
+        c_lo, c_hi = limits[0][k], limits[1][k]
+        inside[rows, k] = (lower >= c_lo) & (upper <= c_hi)
+        lower, upper = np.maximum(lower, c_lo), np.minimum(upper, c_hi)
+        x_hat_all[rows, k] = x_hat
+        keep = np.all(lower <= upper, axis=1)
+        alive[rows[~keep]] = False
+        rows = rows[keep]
+        if rows.size == 0:
+            break
+        box = Bounds(lower[keep], upper[keep])
+        x_hat = x_hat[keep]
+        s, r = s.take(keep), r.take(keep)
+    return Enclosures(
+        alive,
+        x_hat_all,
+        s_all if mean_value else None,
+        r_all if mean_value else None,
+        inside,
+    )

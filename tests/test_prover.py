@@ -1,0 +1,223 @@
+"""The forward branch-and-bound prover (NOTES §8) against independent evidence: sampled
+trajectories of random nonlinear systems (soundness), the exact LTI horizon LP, and the
+robot of the paper."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ftceval.model import LPVModel, MatrixFunction, Parameter, compile_expression
+from ftceval.scenario import load_scenario
+from ftceval.sets import Zonotope
+from ftceval.viability import System
+from ftceval.viability.evaluation import case_system
+from ftceval.viability.prover import (
+    ProverBudget,
+    forward_lower_bound,
+    prove_unreachable,
+)
+from ftceval.viability.prover_enclosure import Bounds, ForwardModel, enclose, matvec
+from ftceval.viability.witness import lti_impossible, lti_witness
+
+ROOT = Path(__file__).resolve().parent.parent
+ROBOT = ROOT / "scenarios" / "robot" / "omega-faults.yaml"
+SMALL = ProverBudget(max_boxes=3000, max_seconds=3.0, batch=256)
+
+
+# ------------------------------------------------------------------ random nonlinear systems
+@dataclasses.dataclass(frozen=True)
+class Problem:
+    system: System
+    rho: tuple[float, float] | None
+
+
+@st.composite
+def nonlinear_systems(draw: st.DrawFn) -> Problem:
+    """Two states, one or two inputs, a disturbance, optionally an exogenous ``rho`` that
+    varies per step; entries mix sin, cos, exp and products of states."""
+    c = [draw(st.floats(-0.3, 0.3)) for _ in range(8)]
+    m = draw(st.integers(1, 2))
+    with_rho = draw(st.booleans())
+    names = {"x0", "x1", "rho"} if with_rho else {"x0", "x1"}
+    rho = "rho" if with_rho else "0.5"
+
+    def e(text: str) -> object:
+        return compile_expression(text, names)
+
+    a = ((1.0, e(f"{c[0]}*sin(x1)")), (e(f"{c[1]}*cos(x0) + {c[2]}*{rho}"), 1.0))
+    b_rows = [[e(f"1 + {c[3]}*x1")], [e(f"{c[4]}*exp(-x0**2) + 0.5")]]
+    if m == 2:
+        b_rows[0].append(e(f"{c[5]}*{rho}"))
+        b_rows[1].append(e(f"1 + {c[6]}*x0*x1"))
+    bd = ((0.1,), (e(f"{c[7]}*cos(x1)"),))
+    model = LPVModel(
+        states=("x0", "x1"),
+        inputs=tuple(f"u{i}" for i in range(m)),
+        disturbances=("d0",),
+        a=MatrixFunction(a),  # type: ignore[arg-type]
+        b=MatrixFunction(tuple(tuple(r) for r in b_rows)),  # type: ignore[arg-type]
+        bd=MatrixFunction(bd),  # type: ignore[arg-type]
+        parameters=(Parameter("rho", 0.0, 1.0, 3),) if with_rho else (),
+    )
+    system = System(
+        model,
+        (-10 * np.ones(2), 10 * np.ones(2)),
+        (-np.ones(m), np.ones(m)),
+        (np.array([-0.2]), np.array([0.2])),
+        tuple(model.parameter_cells()),
+    )
+    return Problem(system, (0.0, 1.0) if with_rho else None)
+
+
+def _sample_path(
+    problem: Problem, x0: np.ndarray, inputs: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """A trajectory under ``inputs`` with d and rho drawn afresh at every step."""
+    system = problem.system
+    path = [x0]
+    for u in inputs:
+        d = rng.uniform(*system.disturbances)
+        params = {} if problem.rho is None else {"rho": float(rng.uniform(*problem.rho))}
+        path.append(system.model.step(path[-1], u, d, params))
+    return np.array(path)
+
+
+@settings(max_examples=20, deadline=None)
+@given(nonlinear_systems(), st.integers(1, 4), st.integers(0, 10**6))
+def test_forward_enclosure_contains_every_sampled_trajectory(
+    problem: Problem, steps: int, seed: int
+) -> None:
+    rng = np.random.default_rng(seed)
+    system = problem.system
+    m = system.model.n_inputs
+    x0 = rng.uniform(-1, 1, 2)
+    centre = rng.uniform(-0.5, 0.5, steps * m)
+    radius = rng.uniform(0.0, 0.5, steps * m)
+    lo, hi = (centre - radius)[None, :], (centre + radius)[None, :]
+    wide = (np.full((steps, 2), -1e6), np.full((steps, 2), 1e6))
+    enclosures = enclose(ForwardModel.of(system), x0, lo, hi, wide)
+    assert enclosures.alive.all()
+    assert enclosures.s is not None and enclosures.r is not None
+    for _ in range(20):
+        u = rng.uniform(lo[0], hi[0])
+        path = _sample_path(problem, x0, u.reshape(steps, m), rng)
+        if np.max(np.abs(path)) > 1e5:
+            continue
+        delta = Bounds.point(np.broadcast_to(u - centre, (steps, u.size)))
+        s = Bounds(enclosures.s.lo[0], enclosures.s.hi[0])
+        mv = Bounds.point(enclosures.x_hat[0]) + matvec(s, delta)
+        mv = mv + Bounds(enclosures.r.lo[0], enclosures.r.hi[0])
+        assert np.all(mv.lo <= path[1:]) and np.all(path[1:] <= mv.hi)
+
+
+@settings(max_examples=20, deadline=None)
+@given(nonlinear_systems(), st.integers(1, 4), st.integers(0, 10**6))
+def test_prover_never_rules_out_a_horizon_that_a_sampled_sequence_reaches(
+    problem: Problem, steps: int, seed: int
+) -> None:
+    rng = np.random.default_rng(seed)
+    system = problem.system
+    m = system.model.n_inputs
+    x0 = rng.uniform(-1, 1, 2)
+    inputs = rng.uniform(-1, 1, (steps, m))
+    path = _sample_path(problem, x0, inputs, rng)
+    if np.max(np.abs(path)) > 9:
+        return
+    # a tight target around the sampled end point: pruning is aggressive right next to it
+    target = (path[-1] - 0.01, path[-1] + 0.01)
+    outcome = prove_unreachable(system, x0, steps, target, SMALL)
+    assert outcome.status != "proved_impossible"
+    if outcome.status == "found":
+        assert outcome.inputs is not None and outcome.trajectory is not None
+        assert np.all(outcome.trajectory[-1] >= target[0] - 1e-12)
+        assert np.all(outcome.trajectory[-1] <= target[1] + 1e-12)
+
+
+def test_prover_proves_an_unreachable_target_and_finds_a_reachable_one() -> None:
+    """Scalar ``x+ = x + u``, |u| <= 1, from 0: the target [2.5, 3] needs 3 steps."""
+    model = LPVModel.from_matrices(np.eye(1), np.eye(1))
+    system = System(
+        model,
+        (np.array([-10.0]), np.array([10.0])),
+        (-np.ones(1), np.ones(1)),
+        (np.zeros(0), np.zeros(0)),
+    )
+    target = (np.array([2.5]), np.array([3.0]))
+    bound = forward_lower_bound(system, Zonotope.point(np.zeros(1)), target, 0, 5, SMALL)
+    assert bound.lower == 3
+    assert [h.status for h in bound.horizons] == ["proved_impossible"] * 3 + ["found"]
+    found = bound.horizons[-1]
+    assert found.inputs is not None and found.trajectory is not None
+    assert 2.5 <= found.trajectory[-1, 0] <= 3.0
+
+
+# ------------------------------------------------------------------ LTI: the exact LP
+def _random_lti(seed: int) -> tuple[System, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    rng = np.random.default_rng(seed)
+    n = 2
+    a = np.eye(n) + 0.3 * rng.standard_normal((n, n))
+    b = rng.standard_normal((n, 1))
+    model = LPVModel.from_matrices(a, b)
+    system = System(
+        model,
+        (-5 * np.ones(n), 5 * np.ones(n)),
+        (-np.ones(1), np.ones(1)),
+        (np.zeros(0), np.zeros(0)),
+    )
+    x0 = rng.uniform(-3, 3, n)
+    return system, x0, (-0.5 * np.ones(n), 0.5 * np.ones(n))
+
+
+def test_prover_agrees_with_the_exact_lti_lp() -> None:
+    decided = 0
+    cases = 0
+    for seed in range(12):
+        system, x0, target = _random_lti(seed)
+        for steps in (1, 2, 3, 4):
+            cases += 1
+            impossible = lti_impossible(system, x0, steps, target)
+            witness = lti_witness(system, Zonotope.point(x0), steps, target, 0.0)
+            outcome = prove_unreachable(system, x0, steps, target, SMALL)
+            if outcome.status == "proved_impossible":
+                assert witness is None, (seed, steps)
+                decided += impossible
+            elif outcome.status == "found":
+                assert not impossible, (seed, steps)
+                decided += witness is not None
+    assert decided >= 0.8 * cases  # agreement, not only consistency
+
+
+# ------------------------------------------------------------------ the robot of the paper
+def _robot(fault: str, heading_sign: float = 1.0) -> tuple[System, np.ndarray, tuple]:  # type: ignore[type-arg]
+    scenario = load_scenario(ROBOT)
+    case = scenario.case(fault)
+    system = case_system(scenario, case)
+    if heading_sign < 0:  # e_theta+ = e_theta - Ts omega: the model of issue 14's figures
+        rows = list(system.model.b.entries)
+        rows[2] = (0.0, compile_expression("-Ts", {"Ts"}))
+        model = dataclasses.replace(system.model, b=MatrixFunction(tuple(rows)))
+        system = dataclasses.replace(system, model=model)
+    return system, case.initial.zonotope().center, (scenario.target.lower, scenario.target.upper)
+
+
+def test_robot_first_e0_needs_more_than_four_steps_on_the_scenario_model() -> None:
+    system, x0, target = _robot("omega-0.2")
+    bound = forward_lower_bound(system, Zonotope.point(x0), target, 0, 4, ProverBudget())
+    assert bound.lower is None  # every N <= 4 proven impossible
+    assert all(h.status == "proved_impossible" for h in bound.horizons)
+
+
+@pytest.mark.parametrize("fault", ["omega-0.2"])
+def test_robot_first_e0_lower_bound_is_three_with_the_heading_sign_of_issue_14(
+    fault: str,
+) -> None:
+    system, x0, target = _robot(fault, heading_sign=-1.0)
+    bound = forward_lower_bound(system, Zonotope.point(x0), target, 0, 6, ProverBudget())
+    assert bound.lower == 3
+    assert bound.horizons[-1].status == "found"
