@@ -114,6 +114,8 @@ def test_forward_enclosure_contains_every_sampled_trajectory(
         mv = Bounds.point(enclosures.x_hat[0]) + matvec(s, delta)
         mv = mv + Bounds(enclosures.r.lo[0], enclosures.r.hi[0])
         assert np.all(mv.lo <= path[1:]) and np.all(path[1:] <= mv.hi)
+        box = enclosures.boxes  # what the pruning uses: natural ∩ mean value
+        assert np.all(box.lo[0] <= path[1:]) and np.all(path[1:] <= box.hi[0])
 
 
 @settings(max_examples=20, deadline=None)

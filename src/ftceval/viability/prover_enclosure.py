@@ -334,7 +334,8 @@ class Enclosures:
     (False: proven that none does). For the boxes still alive, per step ``k = 1..steps``
     (index ``k - 1``): the reference ``x_hat`` (B, steps, n), the sensitivity ``s`` (B, steps,
     n, P) and rest ``r`` (B, steps, n) of the mean-value form, and ``inside`` (B, steps, n):
-    the enclosure of coordinate i at step k lies inside ``C_k`` (that row decides nothing).
+    the enclosure of coordinate i at step k lies inside ``C_k`` (that row decides nothing);
+    ``boxes`` (B, steps, n): the enclosure itself (natural ∩ mean value, before ``C_k``).
     ``s`` and ``r`` are ``None`` when the model has no derivatives (natural enclosure only).
     """
 
@@ -343,6 +344,7 @@ class Enclosures:
     s: Bounds | None
     r: Bounds | None
     inside: np.ndarray
+    boxes: Bounds
 
 
 def _stack(*parts: Bounds) -> Bounds:
@@ -385,6 +387,7 @@ def enclose(
     alive = np.ones(count, dtype=bool)
     x_hat_all = np.zeros((count, steps, n))
     inside = np.zeros((count, steps, n), dtype=bool)
+    boxes = Bounds(np.zeros((count, steps, n)), np.zeros((count, steps, n)))
     s_all = Bounds(np.zeros((count, steps, n, width)), np.zeros((count, steps, n, width)))
     r_all = Bounds(np.zeros((count, steps, n)), np.zeros((count, steps, n)))
 
@@ -421,6 +424,7 @@ def enclose(
             raise EnclosureError("the forward enclosure produced NaN")
         c_lo, c_hi = limits[0][k], limits[1][k]
         inside[rows, k] = (lower >= c_lo) & (upper <= c_hi)
+        boxes.lo[rows, k], boxes.hi[rows, k] = lower, upper
         lower, upper = np.maximum(lower, c_lo), np.minimum(upper, c_hi)
         x_hat_all[rows, k] = x_hat
         keep = np.all(lower <= upper, axis=1)
@@ -437,4 +441,5 @@ def enclose(
         s_all if mean_value else None,
         r_all if mean_value else None,
         inside,
+        boxes,
     )
