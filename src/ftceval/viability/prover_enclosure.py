@@ -94,7 +94,7 @@ class Bounds:
     def __sub__(self, other: Bounds) -> Bounds:
         return Bounds(down(self.lo - other.hi), up(self.hi - other.lo))
 
-    def take(self, rows: np.ndarray) -> Bounds:
+    def take(self, rows: np.ndarray | slice) -> Bounds:
         return Bounds(self.lo[rows], self.hi[rows])
 
     def hull(self, other: Bounds) -> Bounds:
@@ -276,53 +276,70 @@ class ForwardModel:
         eye = Bounds.point(np.eye(self.model.n_states))
         return eye + multiply(t, a), multiply(t, b), multiply(t, bd)
 
-    def matrices(self, box: Bounds) -> tuple[Bounds, Bounds, Bounds]:
-        """Discrete ``[A], [B], [Bd]`` over the state boxes ``box`` (B, n) and every cell:
-        shapes (B, n, n), (B, n, m), (B, n, q)."""
+    def linearise(self, box: Bounds, x_hat: np.ndarray, inputs: Bounds) -> Linearisation:
+        """One step over the state boxes ``box`` (B, n) and at the reference points
+        ``x_hat`` (B, n), hulled over every cell, from a single evaluation of the entries
+        over the stacked rows: see :class:`Linearisation`."""
         count = box.lo.shape[0]
-        parts = []
-        for cell in self.cells:
-            env = self._env(cell, box)
-            a, b, bd = (p.enclose(env, count) for p in self.matrices_)
-            parts.append(self._discrete(a, b, bd))
-        return (
-            _hull([p[0] for p in parts]),
-            _hull([p[1] for p in parts]),
-            _hull([p[2] for p in parts]),
-        )
-
-    def jacobian(self, box: Bounds, inputs: Bounds, a: Bounds) -> Bounds:
-        """``[df/dx]`` (B, n, n) over ``box`` × ``inputs`` × D and every cell, given the
-        discrete ``[A]`` over the same box: ``J_ij = A_ij + sum_k dA_ik/dx_j x_k +
-        sum_l dB_il/dx_j u_l + sum_l dBd_il/dx_j d_l`` (times T for a continuous model)."""
-        assert self.derivatives is not None
-        count = box.lo.shape[0]
+        stacked = Bounds(np.concatenate([box.lo, x_hat]), np.concatenate([box.hi, x_hat]))
         d = Bounds(
             np.broadcast_to(self.disturbance.lo, (count, self.disturbance.lo.shape[0])),
             np.broadcast_to(self.disturbance.hi, (count, self.disturbance.hi.shape[0])),
         )
-        lo, hi = a.lo.copy(), a.hi.copy()
         t = Bounds.point(
             np.asarray(self.model.sample_time if self.model.time == "continuous" else 1.0)
         )
-        for j, triple in enumerate(self.derivatives):
-            if all(p is None for p in triple):
-                continue
-            per_cell = []
-            for cell in self.cells:
-                env = self._env(cell, box)
+        parts: list[tuple[Bounds, Bounds, Bounds]] = []
+        extras: list[list[Bounds]] = []
+        for cell in self.cells:
+            env = self._env(cell, stacked)
+            a, b, bd = (p.enclose(env, 2 * count) for p in self.matrices_)
+            parts.append(self._discrete(a, b, bd))
+            extras.append([])
+            for triple in self.derivatives or ():
                 terms = [
-                    matvec(p.enclose(env, count), factor)
+                    matvec(p.enclose(env, 2 * count).take(slice(0, count)), factor)
                     for p, factor in zip(triple, (box, inputs, d), strict=True)
                     if p is not None
                 ]
-                extra = terms[0]
+                extra = terms[0] if terms else Bounds.point(np.zeros_like(box.lo))
                 for term in terms[1:]:
                     extra = extra + term
-                per_cell.append(multiply(t, extra))
-            column = Bounds(a.lo[:, :, j], a.hi[:, :, j]) + _hull(per_cell)
-            lo[:, :, j], hi[:, :, j] = column.lo, column.hi
-        return Bounds(lo, hi)
+                extras[-1].append(multiply(t, extra))
+        a, b, bd = (_hull([p[i] for p in parts]) for i in range(3))
+        top, bottom = slice(0, count), slice(count, 2 * count)
+        jacobian = None
+        if self.derivatives is not None:
+            lo, hi = a.lo[top].copy(), a.hi[top].copy()
+            for j in range(self.model.n_states):
+                column = Bounds(lo[:, :, j], hi[:, :, j]) + _hull([e[j] for e in extras])
+                lo[:, :, j], hi[:, :, j] = column.lo, column.hi
+            jacobian = Bounds(lo, hi)
+        return Linearisation(
+            a.take(top),
+            b.take(top),
+            bd.take(top),
+            a.take(bottom),
+            b.take(bottom),
+            bd.take(bottom),
+            jacobian,
+        )
+
+
+@dataclass(frozen=True)
+class Linearisation:
+    """``[A], [B], [Bd]`` over the state boxes; ``a0, b0, bd0`` at the reference points;
+    ``jacobian``: ``[df/dx]`` over the boxes × the inputs × D, ``J_ij = A_ij +
+    sum_k dA_ik/dx_j x_k + sum_l dB_il/dx_j u_l + sum_l dBd_il/dx_j d_l`` (derivative
+    terms times T for a continuous model); ``None`` without derivatives."""
+
+    a: Bounds
+    b: Bounds
+    bd: Bounds
+    a0: Bounds
+    b0: Bounds
+    bd0: Bounds
+    jacobian: Bounds | None
 
 
 # ------------------------------------------------------------------ one batch of boxes
@@ -402,14 +419,16 @@ def enclose(
         u_hat = Bounds.point(centre[rows, cols])
         d_k, d_hat_k, d_off_k = d_box.take(rows), d_hat.take(rows), d_offset.take(rows)
         jbox = box.hull(Bounds.point(x_hat))
-        a, b, bd = forward.matrices(jbox)
+        step = forward.linearise(jbox, x_hat, u)
+        a, b, bd = step.a, step.b, step.bd
         natural = matvec(_stack(a, b, bd), _stack(box, u, d_k))
         lower, upper = natural.lo, natural.hi
-        if mean_value:
-            a0, b0, bd0 = forward.matrices(Bounds.point(x_hat))
-            f = matvec(_stack(a0, b0, bd0), _stack(Bounds.point(x_hat), u_hat, d_hat_k))
+        if step.jacobian is not None:
+            jacobian = step.jacobian
+            f = matvec(
+                _stack(step.a0, step.b0, step.bd0), _stack(Bounds.point(x_hat), u_hat, d_hat_k)
+            )
             x_hat = (f.lo + f.hi) / 2
-            jacobian = forward.jacobian(jbox, u, a)
             s = matmul(jacobian, s)
             column = Bounds(s.lo[:, :, cols], s.hi[:, :, cols]) + b
             s.lo[:, :, cols], s.hi[:, :, cols] = column.lo, column.hi
