@@ -19,6 +19,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from bench_prover import prover_figures
 from bench_replay import osqp_figures, replay_benchmarks
 from bench_sets import set_benchmarks
 from bench_viability import viability_benchmarks
@@ -62,6 +63,8 @@ def main() -> None:
         results["tightness"] = tightness()
         for case, row in results["tightness"].items():
             print(f"{'tightness/' + case:60s} {row}")
+    if not args.only or "prover" in args.only:
+        results["prover"] = prover_figures()
     report = {
         "python": platform.python_version(),
         "numpy": np.__version__,
