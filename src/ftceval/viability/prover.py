@@ -44,6 +44,7 @@ by the budget; see ``benchmarks/bench_prover.py`` for the robot figures.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import time
 from dataclasses import dataclass, field
@@ -78,6 +79,7 @@ class ProverBudget:
     - ``max_boxes``/``max_seconds``: per horizon N (shared by the points of a set); the
       answer is ``budget_exhausted`` when either runs out.
     - ``batch``: boxes enclosed together (numpy arrays of this length).
+    - ``sweeps``: Jacobi sweeps of the contraction per enclosure.
     - ``contraction_gain``: a box whose contraction shrank some coordinate by at least this
       fraction of its width is enclosed again instead of split.
     - ``max_corners``: a set is tried at its centre and, if it has at most this many
@@ -87,6 +89,7 @@ class ProverBudget:
     max_boxes: int = 200_000
     max_seconds: float = 30.0
     batch: int = 512
+    sweeps: int = 3
     contraction_gain: float = 0.2
     max_corners: int = 4
 
@@ -155,39 +158,47 @@ def _contract(
     lo: np.ndarray,
     hi: np.ndarray,
     limits: tuple[np.ndarray, np.ndarray],
+    sweeps: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One Jacobi sweep of interval Gauss-Seidel on the mean-value rows that are not yet
-    decided (module docstring, step 3). Returns the contracted ``lo, hi`` and the mask of
-    boxes that stay non-empty. Sound: every feasible sequence of a box stays in it."""
+    """``sweeps`` Jacobi sweeps of interval Gauss-Seidel on the mean-value rows that are not
+    yet decided (module docstring, step 3), each on the box the previous one left (the
+    mean-value form stays valid on any sub-box: same centre, same ``[S]``, ``[r]``).
+    Returns the contracted ``lo, hi`` and the mask of boxes that stay non-empty. Sound:
+    every feasible sequence of a box stays in it."""
     assert enclosures.s is not None and enclosures.r is not None
+    non_empty = np.ones(lo.shape[0], dtype=bool)
     rows = np.flatnonzero(~np.all(enclosures.inside, axis=0).ravel())
     if rows.size == 0:
-        return lo, hi, np.ones(lo.shape[0], dtype=bool)
+        return lo, hi, non_empty
     steps, n = enclosures.inside.shape[1:]
     ks, js = np.unravel_index(rows, (steps, n))
     s = Bounds(enclosures.s.lo[:, ks, js, :], enclosures.s.hi[:, ks, js, :])  # (B, R, P)
     r = Bounds(enclosures.r.lo[:, ks, js], enclosures.r.hi[:, ks, js])  # (B, R)
-    x_hat = Bounds.point(enclosures.x_hat[:, ks, js])
-    centre = (lo + hi) / 2
-    delta = Bounds(down(lo - centre)[:, None, :], up(hi - centre)[:, None, :])
-    terms = multiply(s, delta)
-    total = dot(s, delta)
-    # the sum without term j, from the rounded total: total.lo <= the true sum, so
-    # fl_down(total.lo - t_j) <= the true sum of the others (and likewise upward)
-    rest = Bounds(down(total.lo[..., None] - terms.lo), up(total.hi[..., None] - terms.hi))
     bound = Bounds(limits[0][ks, js], limits[1][ks, js])
-    residual = bound - x_hat - r  # (B, R)
-    q = Bounds(residual.lo[..., None], residual.hi[..., None]) - rest
+    residual = bound - Bounds.point(enclosures.x_hat[:, ks, js]) - r  # (B, R)
     mignitude = np.where((s.lo > 0) | (s.hi < 0), np.minimum(np.abs(s.lo), np.abs(s.hi)), 0.0)
     usable = mignitude > 1e-12
-    ratio = divide(q, Bounds(np.where(usable, s.lo, 1.0), np.where(usable, s.hi, 1.0)))
-    d_lo = np.max(np.where(usable, ratio.lo, -np.inf), axis=1)
-    d_hi = np.min(np.where(usable, ratio.hi, np.inf), axis=1)
-    if np.isnan(d_lo).any() or np.isnan(d_hi).any():
-        return lo, hi, np.ones(lo.shape[0], dtype=bool)  # no contraction rather than a guess
-    new_lo = np.maximum(lo, down(centre + d_lo))
-    new_hi = np.minimum(hi, up(centre + d_hi))
-    return new_lo, new_hi, np.all(new_lo <= new_hi, axis=1)
+    divisor = Bounds(np.where(usable, s.lo, 1.0), np.where(usable, s.hi, 1.0))
+    centre = (lo + hi) / 2
+    new_lo, new_hi = lo, hi
+    for _ in range(sweeps):
+        safe_hi = np.maximum(new_hi, new_lo)  # emptied boxes: keep the arithmetic finite
+        delta = Bounds(down(new_lo - centre)[:, None, :], up(safe_hi - centre)[:, None, :])
+        terms = multiply(s, delta)
+        total = dot(s, delta)
+        # the sum without term j, from the rounded total: total.lo <= the true sum, so
+        # fl_down(total.lo - t_j) <= the true sum of the others (and likewise upward)
+        rest = Bounds(down(total.lo[..., None] - terms.lo), up(total.hi[..., None] - terms.hi))
+        q = Bounds(residual.lo[..., None], residual.hi[..., None]) - rest
+        ratio = divide(q, divisor)
+        d_lo = np.max(np.where(usable, ratio.lo, -np.inf), axis=1)
+        d_hi = np.min(np.where(usable, ratio.hi, np.inf), axis=1)
+        if np.isnan(d_lo).any() or np.isnan(d_hi).any():
+            break  # no further contraction rather than a guess
+        new_lo = np.maximum(new_lo, down(centre + d_lo))
+        new_hi = np.minimum(new_hi, up(centre + d_hi))
+        non_empty = np.all(new_lo <= new_hi, axis=1)
+    return new_lo, new_hi, non_empty
 
 
 def _split_coordinate(
@@ -249,26 +260,36 @@ class _Search:
             self.stack.append((lo, hi))
 
 
-def _simulate_batch(system: System, x0: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+def _simulate_batch(
+    system: System, x0: np.ndarray, inputs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Float trajectories (B, steps+1, n) of the model for inputs (B, steps, m), disturbance
-    at the centre of D, parameters at the system's point: a filter only (:func:`_check`
-    re-simulates whatever it lets through)."""
-    count, steps, _ = inputs.shape
+    at the centre of D, parameters at the system's point, with the sensitivity of the last
+    state ``dx_N/du`` (B, n, steps*m) by the forward recursion ``S <- J S + B E_k``
+    (:meth:`~ftceval.model.LPVModel.jacobian_at`): a search aid only (:func:`_check`
+    re-simulates whatever it proposes)."""
+    count, steps, m = inputs.shape
     model = system.model
     d = np.mean(system.disturbances, axis=0)
-    params = {k: np.full(count, v) for k, v in system.parameter_point.items()}
+    params: dict[str, np.ndarray | float] = {
+        k: np.full(count, v) for k, v in system.parameter_point.items()
+    }
     x = np.broadcast_to(x0, (count, x0.shape[0])).astype(np.float64)
+    sensitivity = np.zeros((count, x0.shape[0], steps * m))
     path = [x]
     with np.errstate(all="ignore"):
         for k in range(steps):
             a, b, bd = model.discrete_matrices(params, x, count)
+            jacobian = model.jacobian_at(params, x, inputs[:, k], d)
+            sensitivity = np.einsum("bij,bjp->bip", jacobian, sensitivity)
+            sensitivity[:, :, k * m : (k + 1) * m] += b
             x = (
                 np.einsum("bij,bj->bi", a, x)
                 + np.einsum("bij,bj->bi", b, inputs[:, k])
                 + np.einsum("bij,j->bi", bd, d)
             )
             path.append(x)
-    return np.stack(path, axis=1)
+    return np.stack(path, axis=1), sensitivity
 
 
 def _candidates(
@@ -278,26 +299,32 @@ def _candidates(
     lo: np.ndarray,
     hi: np.ndarray,
     target: Box,
+    iterations: int = 3,
+    starts: int = 32,
 ) -> np.ndarray:
     """Point sequences worth re-simulating, (C, steps, m): the centres of the boxes still
-    alive and, where the mean-value form is known, one Gauss-Newton step from each centre
-    towards the target centre (``mid([S_N]) δ = t_c - x̂_N``, least norm, clipped to the
-    box); only those whose float trajectory meets every bound."""
+    alive and Gauss-Newton iterates from the ``starts`` whose reference trajectory ends
+    nearest the target centre (``u <- clip(u + pinv(dx_N/du) (t_c - x_N))`` to ``U^N``,
+    free to leave the box); only those whose float trajectory meets every bound."""
     steps = enclosures.x_hat.shape[1]
     m = system.model.n_inputs
     alive = np.flatnonzero(enclosures.alive)
-    centre = ((lo + hi) / 2)[alive]
-    points = [centre]
-    if enclosures.s is not None and alive.size:
-        s_final = ((enclosures.s.lo + enclosures.s.hi) / 2)[alive, -1]  # (A, n, P)
-        goal = (target[0] + target[1]) / 2 - enclosures.x_hat[alive, -1]
+    t_c = (target[0] + target[1]) / 2
+    scale = np.maximum((target[1] - target[0]) / 2, 1e-12)
+    miss = np.max(np.abs(enclosures.x_hat[alive, -1] - t_c) / scale, axis=1)
+    chosen = alive[np.argsort(miss)[:starts]]
+    u_lo, u_hi = (np.tile(v, steps) for v in system.inputs)
+    u = ((lo + hi) / 2)[chosen].reshape(-1, steps, m)
+    proposals = [((lo + hi) / 2)[alive].reshape(-1, steps, m)]
+    for _ in range(iterations):
+        path, sensitivity = _simulate_batch(system, x0, u)
         with np.errstate(all="ignore"):
-            step = np.einsum("bpn,bn->bp", np.linalg.pinv(s_final), goal)
-        newton = np.clip(centre + np.nan_to_num(step), lo[alive], hi[alive])
-        points.append(newton)
-    flat = np.concatenate(points)
-    inputs = flat.reshape(-1, steps, m)
-    path = _simulate_batch(system, x0, inputs)
+            step = np.einsum("bpn,bn->bp", np.linalg.pinv(sensitivity), t_c - path[:, -1])
+        flat = np.clip(u.reshape(u.shape[0], -1) + np.nan_to_num(step), u_lo, u_hi)
+        u = flat.reshape(-1, steps, m)
+        proposals.append(u)
+    inputs = np.concatenate(proposals)
+    path, _ = _simulate_batch(system, x0, inputs)
     x_lo, x_hi = system.states
     ok = np.all((path >= x_lo) & (path <= x_hi), axis=(1, 2))
     ok &= np.all((path[:, -1] >= target[0]) & (path[:, -1] <= target[1]), axis=1)
@@ -395,7 +422,7 @@ def _branch(
     alive = enclosures.alive
     new_lo, new_hi = lo, hi
     if enclosures.s is not None:
-        new_lo, new_hi, non_empty = _contract(enclosures, lo, hi, limits)
+        new_lo, new_hi, non_empty = _contract(enclosures, lo, hi, limits, budget.sweeps)
         alive = alive & non_empty
     coordinate = _split_coordinate(enclosures, lo, hi, limits)
     width = hi - lo
@@ -445,12 +472,10 @@ def forward_lower_bound(
         deciding: ProverResult | None = None
         centre_result: ProverResult | None = None
         for point in _points(initial, chosen.max_corners):
-            left = ProverBudget(
-                max(chosen.max_boxes - used, 1),
-                max(chosen.max_seconds - (time.perf_counter() - began), 0.0),
-                chosen.batch,
-                chosen.contraction_gain,
-                chosen.max_corners,
+            left = dataclasses.replace(
+                chosen,
+                max_boxes=max(chosen.max_boxes - used, 1),
+                max_seconds=max(chosen.max_seconds - (time.perf_counter() - began), 0.0),
             )
             outcome = prove_unreachable(system, point, steps, target, left)
             used += outcome.boxes
