@@ -309,6 +309,8 @@ def _candidates(
     steps = enclosures.x_hat.shape[1]
     m = system.model.n_inputs
     alive = np.flatnonzero(enclosures.alive)
+    if alive.size == 0:
+        return np.zeros((0, steps, m))
     t_c = (target[0] + target[1]) / 2
     scale = np.maximum((target[1] - target[0]) / 2, 1e-12)
     miss = np.max(np.abs(enclosures.x_hat[alive, -1] - t_c) / scale, axis=1)
