@@ -27,7 +27,7 @@ from ftceval.viability.witness import lti_impossible, lti_witness
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOT = ROOT / "scenarios" / "robot" / "omega-faults.yaml"
-SMALL = ProverBudget(max_boxes=3000, max_seconds=3.0, batch=256)
+SMALL = ProverBudget(max_boxes=2000, max_seconds=2.0, batch=256)
 
 
 # ------------------------------------------------------------------ random nonlinear systems

@@ -299,8 +299,8 @@ def _candidates(
     lo: np.ndarray,
     hi: np.ndarray,
     target: Box,
-    iterations: int = 3,
-    starts: int = 32,
+    iterations: int = 2,
+    starts: int = 8,
 ) -> np.ndarray:
     """Point sequences worth re-simulating, (C, steps, m): the centres of the boxes still
     alive and Gauss-Newton iterates from the ``starts`` whose reference trajectory ends
