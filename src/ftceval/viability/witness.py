@@ -22,7 +22,7 @@ A witness that fails the check is discarded.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -281,6 +281,39 @@ def lti_witness(
 
 
 # ------------------------------------------------------------------------ quasi-LPV search
+class _Rollout:
+    """Trajectory (k+1, n) of the model from ``x0`` under a flat input sequence, with the
+    sensitivities ``dx_j/du`` (k+1, n, k*m) by the forward recursion
+    ``S_{j+1} = J_j S_j + B_j E_j`` (:meth:`ftceval.model.LPVModel.jacobian_at`), for the
+    SLSQP gradients. Remembers the last sequence: SLSQP asks for values and gradients of
+    the same iterate."""
+
+    def __init__(self, system: System, x0: np.ndarray, steps: int, d: np.ndarray) -> None:
+        self.system, self.x0, self.steps, self.d = system, x0, steps, d
+        self.last: tuple[bytes, np.ndarray, np.ndarray] | None = None
+
+    def __call__(self, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        key = np.asarray(flat, dtype=np.float64).tobytes()
+        if self.last is not None and self.last[0] == key:
+            return self.last[1], self.last[2]
+        model, params = self.system.model, self.system.parameter_point
+        m, n = model.n_inputs, self.x0.shape[0]
+        inputs = np.asarray(flat, dtype=np.float64).reshape(self.steps, m)
+        states = [np.asarray(self.x0, dtype=np.float64)]
+        sensitivity = np.zeros((self.steps + 1, n, self.steps * m))
+        with np.errstate(all="ignore"):
+            for j, u in enumerate(inputs):
+                x = states[-1]
+                jacobian = model.jacobian_at(params, x[None, :], u[None, :], self.d)[0]
+                _, b, _ = model.discrete_matrices(params, x[None, :], 1)
+                sensitivity[j + 1] = jacobian @ sensitivity[j]
+                sensitivity[j + 1][:, j * m : (j + 1) * m] += b[0]
+                states.append(model.step(x, u, self.d, params))
+        path = np.array(states)
+        self.last = (key, path, sensitivity)
+        return path, sensitivity
+
+
 def nonlinear_witness(
     system: System,
     initial: Zonotope,
@@ -289,8 +322,15 @@ def nonlinear_witness(
     margin: float,
     starts: int = 4,
     seed: int = 0,
+    warm_starts: Sequence[np.ndarray] = (),
 ) -> Witness | None:
-    """A checked witness found by SLSQP on the model's own dynamics, or ``None``."""
+    """A checked witness found by SLSQP on the model's own dynamics, or ``None``.
+
+    Starts: ``warm_starts`` (e.g. a replayed MPC sequence, or the forward prover's ``found``
+    or ``best`` sequence, each (steps, m)), the centre of U, then random sequences. The
+    gradients of the objective and of the state constraints are analytic: forward
+    sensitivities of the model's own step (:class:`_Rollout`), exact up to rounding, one
+    rollout per iterate instead of ``steps * m`` finite differences."""
     if steps == 0:
         check = verify(system, initial, np.zeros((0, system.model.n_inputs)), target)
         if check is None:
@@ -313,27 +353,42 @@ def nonlinear_witness(
     d = np.mean(system.disturbances, axis=0)
     x0 = initial.center
 
+    rollout = _Rollout(system, x0, steps, d)
+
     def path(flat: np.ndarray) -> np.ndarray:
-        return simulate(system, x0, flat.reshape(steps, m), d)
+        return rollout(flat)[0]
 
     def objective(flat: np.ndarray) -> float:
         return float(np.sum(((path(flat)[-1] - t_c) / t_r) ** 2))
+
+    def objective_gradient(flat: np.ndarray) -> np.ndarray:
+        p, sensitivity = rollout(flat)
+        return np.asarray(2 * ((p[-1] - t_c) / t_r**2) @ sensitivity[-1], dtype=np.float64)
 
     def state_margins(flat: np.ndarray) -> np.ndarray:
         p = path(flat)[1:]
         return np.concatenate([(p - x_lo).ravel(), (x_hi - p).ravel()])
 
+    def state_margins_jacobian(flat: np.ndarray) -> np.ndarray:
+        sensitivity = rollout(flat)[1][1:].reshape(steps * x0.shape[0], steps * m)
+        return np.vstack([sensitivity, -sensitivity])
+
     rng = np.random.default_rng(seed)
-    guesses = [np.tile((u_lo + u_hi) / 2, steps)]
+    guesses = [
+        np.clip(np.asarray(w, dtype=np.float64).ravel(), np.tile(u_lo, steps), np.tile(u_hi, steps))
+        for w in warm_starts
+    ]
+    guesses.append(np.tile((u_lo + u_hi) / 2, steps))
     guesses += [rng.uniform(np.tile(u_lo, steps), np.tile(u_hi, steps)) for _ in range(starts - 1)]
     bounds = list(zip(np.tile(u_lo, steps), np.tile(u_hi, steps), strict=True))
     for guess in guesses:
         result = minimize(
             objective,
             guess,
+            jac=objective_gradient,
             method="SLSQP",
             bounds=bounds,
-            constraints=[{"type": "ineq", "fun": state_margins}],
+            constraints=[{"type": "ineq", "fun": state_margins, "jac": state_margins_jacobian}],
             options={"maxiter": 200, "ftol": 1e-12},
         )
         inputs = np.clip(np.asarray(result.x).reshape(steps, m), u_lo, u_hi)
