@@ -223,3 +223,22 @@ def test_robot_first_e0_lower_bound_is_three_with_the_heading_sign_of_issue_14(
     bound = forward_lower_bound(system, Zonotope.point(x0), target, 0, 6, ProverBudget())
     assert bound.lower == 3
     assert bound.horizons[-1].status == "found"
+
+
+def test_one_uncapturable_corner_excludes_a_horizon_for_the_set() -> None:
+    """x+ = x + u, |u| <= 1, E0 = [-1, 0], target [2.5, 3]: the centre reaches it in 3
+    steps, the corner -1 needs 4, so 3 is ruled out for the set by that corner."""
+    model = LPVModel.from_matrices(np.eye(1), np.eye(1))
+    system = System(
+        model,
+        (np.array([-10.0]), np.array([10.0])),
+        (-np.ones(1), np.ones(1)),
+        (np.zeros(0), np.zeros(0)),
+    )
+    target = (np.array([2.5]), np.array([3.0]))
+    initial = Zonotope.from_bounds([-1.0], [0.0])
+    bound = forward_lower_bound(system, initial, target, 0, 6, SMALL)
+    assert bound.lower == 4
+    assert bound.horizons[3].status == "proved_impossible"
+    assert bound.horizons[3].start[0] == pytest.approx(-1.0)
+    assert bound.horizons[3].boxes >= 2  # the centre's search counts too

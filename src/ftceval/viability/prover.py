@@ -120,7 +120,8 @@ class ForwardBound:
     ``lower``: the first N not proven impossible (``None``: every N up to ``last`` is), so
     the true minimum capture steps is ``>= lower`` (``> last`` for ``None``).
     ``horizons``: per N scanned, the deciding result (for an excluded N, the point that was
-    proven uncapturable; at ``lower``, the centre's result).
+    proven uncapturable; at ``lower``, the centre's result), with ``boxes`` and ``seconds``
+    of all the work at that N (every point tried).
     """
 
     lower: int | None
@@ -487,9 +488,10 @@ def forward_lower_bound(
                 break
             if outcome.status == "budget_exhausted" and used >= chosen.max_boxes:
                 break
+        elapsed = time.perf_counter() - began
         if deciding is None:
             assert centre_result is not None
-            horizons.append(centre_result)
+            horizons.append(dataclasses.replace(centre_result, boxes=used, seconds=elapsed))
             return ForwardBound(steps, first, last, tuple(horizons))
-        horizons.append(deciding)
+        horizons.append(dataclasses.replace(deciding, boxes=used, seconds=elapsed))
     return ForwardBound(None, first, last, tuple(horizons))

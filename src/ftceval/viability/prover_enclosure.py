@@ -84,10 +84,6 @@ class Bounds:
     def point(cls, x: np.ndarray) -> Bounds:
         return cls(x, x)
 
-    @classmethod
-    def of(cls, value: Interval) -> Bounds:
-        return cls(value.lo, value.hi)
-
     def __add__(self, other: Bounds) -> Bounds:
         return Bounds(down(self.lo + other.lo), up(self.hi + other.hi))
 
