@@ -302,24 +302,28 @@ def _candidates(
     target: Box,
     iterations: int = 2,
     starts: int = 8,
+    reach: float = 4.0,
 ) -> np.ndarray:
-    """Point sequences worth re-simulating, (C, steps, m): the centres of the boxes still
-    alive and Gauss-Newton iterates from the ``starts`` whose reference trajectory ends
-    nearest the target centre (``u <- clip(u + pinv(dx_N/du) (t_c - x_N))`` to ``U^N``,
-    free to leave the box); only those whose float trajectory meets every bound."""
+    """Point sequences worth re-simulating, (C, steps, m): the centres of the boxes whose
+    reference trajectory ends in the target, and Gauss-Newton iterates from the ``starts``
+    whose reference ends nearest the target centre, within ``reach`` target half-widths
+    (``u <- clip(u + pinv(dx_N/du) (t_c - x_N))`` to ``U^N``, free to leave the box);
+    only those whose float trajectory meets every bound. Far from the target (the proof
+    phase) nothing is simulated."""
     steps = enclosures.x_hat.shape[1]
     m = system.model.n_inputs
     alive = np.flatnonzero(enclosures.alive)
-    if alive.size == 0:
-        return np.zeros((0, steps, m))
     t_c = (target[0] + target[1]) / 2
     scale = np.maximum((target[1] - target[0]) / 2, 1e-12)
     miss = np.max(np.abs(enclosures.x_hat[alive, -1] - t_c) / scale, axis=1)
-    chosen = alive[np.argsort(miss)[:starts]]
+    order = np.argsort(miss)
+    chosen = alive[order[miss[order] <= reach][:starts]]
+    proposals = [((lo + hi) / 2)[alive[miss <= 1.0]].reshape(-1, steps, m)]
+    if chosen.size == 0 and proposals[0].shape[0] == 0:
+        return np.zeros((0, steps, m))
     u_lo, u_hi = (np.tile(v, steps) for v in system.inputs)
     u = ((lo + hi) / 2)[chosen].reshape(-1, steps, m)
-    proposals = [((lo + hi) / 2)[alive].reshape(-1, steps, m)]
-    for _ in range(iterations):
+    for _ in range(iterations if chosen.size else 0):
         path, sensitivity = _simulate_batch(system, x0, u)
         with np.errstate(all="ignore"):
             step = np.einsum("bpn,bn->bp", np.linalg.pinv(sensitivity), t_c - path[:, -1])
