@@ -26,9 +26,14 @@ Algorithm (interval branch and bound over the input-sequence box, Moore/Hansen s
 4. otherwise split it at the midpoint of the coordinate of largest *smear*
    ``w_j Σ |[S_k]_{ij}| / halfwidth(C_{k,i})`` over the undecided rows (the input whose
    uncertainty moves the undecided states most);
-5. the centre of every surviving box whose reference trajectory satisfies the constraints
-   is re-simulated on the model (:func:`.witness.simulate`, disturbance at the centre of D,
-   parameters at the system's point) and checked against every bound: ``found``.
+5. near the target, candidate sequences (centres of surviving boxes whose reference ends
+   in T, Gauss-Newton iterates from the nearest ones) are re-simulated on the model
+   (:func:`.witness.simulate`, disturbance at the centre of D, parameters at the system's
+   point) and checked against every bound: ``found``.
+
+Measured (``benchmarks/bench_prover.py``, robot E0 centres): the paper's first E0 needs
+5 steps on the scenario's model (N <= 4 proven in 644 boxes, a 5-step sequence found); the
+second E0 has N <= 6 proven in about 3,200 boxes, N = 7 in about 120,000 (minutes).
 
 Three answers: ``proved_impossible`` (no box left: a proof), ``found`` (a checked point
 sequence: N is not excluded, and for a fixed disturbance and no exogenous parameter it is
