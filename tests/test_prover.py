@@ -40,10 +40,12 @@ class Problem:
 @st.composite
 def nonlinear_systems(draw: st.DrawFn) -> Problem:
     """Two states, one or two inputs, a disturbance, optionally an exogenous ``rho`` that
-    varies per step; entries mix sin, cos, exp and products of states."""
+    varies per step, discrete or Euler-discretised continuous time; entries mix sin, cos,
+    exp and products of states."""
     c = [draw(st.floats(-0.3, 0.3)) for _ in range(8)]
     m = draw(st.integers(1, 2))
     with_rho = draw(st.booleans())
+    continuous = draw(st.booleans())  # forward Euler of the same matrices, T = 0.5
     names = {"x0", "x1", "rho"} if with_rho else {"x0", "x1"}
     rho = "rho" if with_rho else "0.5"
 
@@ -64,6 +66,8 @@ def nonlinear_systems(draw: st.DrawFn) -> Problem:
         b=MatrixFunction(tuple(tuple(r) for r in b_rows)),  # type: ignore[arg-type]
         bd=MatrixFunction(bd),  # type: ignore[arg-type]
         parameters=(Parameter("rho", 0.0, 1.0, 3),) if with_rho else (),
+        time="continuous" if continuous else "discrete",
+        sample_time=0.5 if continuous else 1.0,
     )
     system = System(
         model,
