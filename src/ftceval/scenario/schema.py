@@ -158,6 +158,16 @@ class SpecificationSpec(Strict):
     )
 
 
+class ProverSpec(Strict):
+    """The forward branch-and-bound prover of lower bounds (nonlinear and varying plants)."""
+
+    enabled: bool = Field(
+        True, description="raise the backward lower bound by forward branch and bound"
+    )
+    max_boxes: PositiveInt = Field(200_000, le=10_000_000, description="boxes per horizon N")
+    max_seconds: float = Field(10.0, gt=0, le=3600, description="seconds per horizon N")
+
+
 class AnalysisSpec(Strict):
     semantics: Literal["varying", "frozen"] = "varying"
     reduction: Literal["girard", "combastel"] = "girard"
@@ -187,6 +197,7 @@ class AnalysisSpec(Strict):
             "(the proof then says it rests on samples); by default such a case is inconclusive"
         ),
     )
+    prover: ProverSpec = ProverSpec()
 
 
 class MPCSpec(Strict):

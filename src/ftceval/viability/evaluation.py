@@ -24,11 +24,13 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ..model import EnclosureError, ModelError
 from ..scenario import Case, Scenario
 from ..sets import Zonotope, point_membership
 from .backward import Box, System, backward_operator
 from .basin import iter_capture_basins
 from .kernel import KernelResult, viability_kernel
+from .prover import ProverBudget, forward_lower_bound
 from .settings import ViabilitySettings
 from .steps import CaptureSteps, LowerBound, capture_lower_bound, combine, shortest_witness
 from .witness import Witness, lti_impossible, viable_end
@@ -246,6 +248,16 @@ def _verdict(
             settings.witness_starts,
             _certify_viable(target) if scenario.stay_viable else None,
         )
+    if not system.is_lti and lower.value is not None and scenario.analysis.prover.enabled:
+        lower = _forward(
+            system,
+            initial,
+            target,
+            lower,
+            settings.max_capture_steps if witness is None else witness.steps,
+            scenario,
+            warnings,
+        )
     capture = combine(lower, witness)
     return (
         kernel,
@@ -262,6 +274,42 @@ def _verdict(
         ),
         tuple(warnings),
     )
+
+
+def _forward(
+    system: System,
+    initial: Zonotope,
+    target: Box,
+    lower: LowerBound,
+    last: int,
+    scenario: Scenario,
+    warnings: list[str],
+) -> LowerBound:
+    """The backward lower bound raised by the forward prover (design §8), scanning
+    ``lower.value .. last - 1`` (``last``: a witness's length, or past the scan cap): the
+    steps it proves impossible are recorded as ``"forward"``. The prover's figures (boxes,
+    seconds per N) go into the warnings list as a note."""
+    assert lower.value is not None
+    if last <= lower.value:
+        return lower
+    spec = scenario.analysis.prover
+    budget = ProverBudget(max_boxes=spec.max_boxes, max_seconds=spec.max_seconds)
+    try:
+        bound = forward_lower_bound(system, initial, target, lower.value, last - 1, budget)
+    except (ModelError, EnclosureError) as error:
+        warnings.append(f"forward prover not applicable: {error}")
+        return lower
+    figures = ", ".join(
+        f"N={h.steps}: {h.status} ({h.boxes} boxes, {h.seconds:.2f} s)" for h in bound.horizons
+    )
+    warnings.append(f"forward prover: {figures}")
+    new = bound.lower
+    if new is not None and new <= lower.value:
+        return lower
+    head = () if lower.evidence == ("sampled",) else lower.evidence[: lower.value]
+    if new is None:  # every N below ``last`` proven impossible: ``last`` itself is open
+        return LowerBound(last, head + ("forward",) * (last - lower.value) + ("unknown",), last)
+    return LowerBound(new, head + ("forward",) * (new - lower.value) + ("unknown",), new)
 
 
 def _certify_viable(target: Box) -> Callable[[System, Witness], Witness | None]:
@@ -302,6 +350,8 @@ def _capture_verdict(
         if start == "initial set":  # design §1: the whole set at one common step k
             needed += " for the whole set at one common step"
         farkas = " or has a certified infeasible horizon LP" if "farkas" in capture.evidence else ""
+        if "forward" in capture.evidence:
+            farkas += " or is ruled out by the forward branch-and-bound prover"
         samples = (
             " (the backward enclosures rest on grid samples, accepted by "
             "analysis.allow_sampled_enclosures: proven for the sampled values only)"
