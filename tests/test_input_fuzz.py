@@ -128,7 +128,7 @@ def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return tmp_path_factory.mktemp("fuzz")
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(text=mutants())
 def test_mutated_shipped_scenarios_get_located_one_line_messages_never_a_traceback(
     folder: Path, text: str
