@@ -1,11 +1,26 @@
 """Vectorised interval arithmetic with outward rounding, for guaranteed enclosures of matrix
 entries over a parameter box (NOTES §2: grid samples do not bound an entry between points).
 
-An :class:`Interval` holds arrays ``lo <= hi`` of one shape. Every operation widens its result
-outward by one ulp on each side (``numpy.nextafter``), which covers the rounding error of a
-single correctly rounded float operation; the enclosure is therefore guaranteed, not only
-approximate. Operations whose result is unbounded (division by an interval containing 0,
-``log`` of a non-positive interval) raise :class:`EnclosureError`.
+An :class:`Interval` holds arrays ``lo <= hi`` of one shape. Operations whose result is
+unbounded (division by an interval containing 0, ``log`` of a non-positive interval, ``tan``
+over a pole) raise :class:`EnclosureError`.
+
+Rounding rule (what makes the enclosures guaranteed, not only approximate):
+
+- ``+ - * /`` and ``sqrt`` are correctly rounded in IEEE 754, so their bounds are widened
+  outward by **one ulp** (``numpy.nextafter``), which covers the half-ulp rounding error.
+- The library functions ``exp log sin cos tan`` and ``**`` are *not* correctly rounded
+  (numpy's own accuracy tests allow errors of up to 2 ulp for float64), so their bounds are
+  widened by ``LIBRARY_ULPS = 4`` ulp, twice that allowance. ``exp`` is then clipped at 0,
+  ``sin``/``cos`` at ``[-1, 1]`` (clipping to the true range loses nothing).
+- The extrema of ``sin``/``cos`` and the poles of ``tan`` lie at ``phase + k pi`` with the
+  true ``pi``; the float ``k * pi`` can be off by a few ulp of the argument, so a critical
+  point within that error of the interval counts as inside (conservative). Beyond
+  ``|x| >= PERIODIC_LIMIT = 2**45`` the integer ``k`` itself is not reliable: ``sin``/``cos``
+  return ``[-1, 1]`` there and ``tan`` raises.
+- ``-x``, ``abs``, ``min``, ``max`` are exact and not widened.
+
+Checked against rigorous ball arithmetic (arb, python-flint) in the tests.
 """
 
 from __future__ import annotations
@@ -16,18 +31,56 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
+Mask = NDArray[np.bool_]
+
+LIBRARY_ULPS = 4
+PERIODIC_LIMIT = 2.0**45
+# relative error of a float critical point ``phase + k * period`` against the true one: the
+# constants pi/2, pi, 2 pi carry half an ulp each and the product and sum one rounding each
+_CRITICAL_POINT_ERROR = 4 * float(np.finfo(np.float64).eps)
 
 
 class EnclosureError(ArithmeticError):
     """The operation has no finite enclosure over the given intervals."""
 
 
-def _down(x: Array) -> Array:
-    return np.asarray(np.nextafter(x, -np.inf), dtype=np.float64)
+def _down(x: Array, ulps: int = 1) -> Array:
+    out = np.asarray(x, dtype=np.float64)
+    for _ in range(ulps):
+        out = np.nextafter(out, -np.inf)
+    return np.asarray(out, dtype=np.float64)
 
 
-def _up(x: Array) -> Array:
-    return np.asarray(np.nextafter(x, np.inf), dtype=np.float64)
+def _up(x: Array, ulps: int = 1) -> Array:
+    out = np.asarray(x, dtype=np.float64)
+    for _ in range(ulps):
+        out = np.nextafter(out, np.inf)
+    return np.asarray(out, dtype=np.float64)
+
+
+def _library(lo: Array, hi: Array) -> Interval:
+    """Bounds computed by a library function, widened by ``LIBRARY_ULPS`` each way."""
+    return Interval._trusted(_down(lo, LIBRARY_ULPS), _up(hi, LIBRARY_ULPS))
+
+
+def _reaches(lo: Array, hi: Array, phase: float, period: float) -> Mask:
+    """Where some ``phase + k period`` (k an integer, the constants taken exactly) may lie in
+    ``[lo, hi]``. Conservative: a point within the float error of ``[lo, hi]`` counts, so
+    ``True`` may be a false alarm (a looser enclosure), ``False`` is never wrong for
+    ``|x| < PERIODIC_LIMIT``, where ``(lo - phase) / period`` is within 1 of the true value
+    and one of the four integers tried below is the first critical point at or above ``lo``.
+    """
+    base = np.floor((lo - phase) / period)
+    found = np.zeros(np.shape(lo), dtype=bool)
+    for shift in (-1.0, 0.0, 1.0, 2.0):
+        point = phase + (base + shift) * period
+        error = _CRITICAL_POINT_ERROR * (np.abs(point) + 1.0)
+        found |= (point + error >= lo) & (point - error <= hi)
+    return found
+
+
+def _huge(lo: Array, hi: Array) -> Mask:
+    return np.asarray((np.abs(lo) >= PERIODIC_LIMIT) | (np.abs(hi) >= PERIODIC_LIMIT))
 
 
 @dataclass(frozen=True, eq=False, init=False)
@@ -93,7 +146,7 @@ class Interval:
 
     def power(self, exponent: float) -> Interval:
         """``x ** p`` for a constant ``p``: integer powers on any interval, others on
-        ``x >= 0``."""
+        ``x >= 0``. Bounds from ``numpy.power`` (a library function: ``LIBRARY_ULPS``)."""
         if float(exponent).is_integer():
             p = int(exponent)
             if p < 0:
@@ -102,28 +155,32 @@ class Interval:
                 return Interval(np.ones_like(self.lo))
             a, b = self.lo**p, self.hi**p
             if p % 2 == 1:
-                return Interval.rounded(a, b)
-            low = np.where((self.lo <= 0) & (self.hi >= 0), 0.0, np.minimum(a, b))
-            return Interval.rounded(low, np.maximum(a, b))
+                return _library(a, b)
+            straddles = (self.lo <= 0) & (self.hi >= 0)
+            even = _library(np.where(straddles, 0.0, np.minimum(a, b)), np.maximum(a, b))
+            return Interval._trusted(np.maximum(even.lo, 0.0), even.hi)
         if np.any(self.lo < 0):
             raise EnclosureError("non-integer power of an interval with negative values")
         if exponent < 0:
             return self.power(-exponent).reciprocal()
-        return Interval.rounded(self.lo**exponent, self.hi**exponent)
+        powered = _library(self.lo**exponent, self.hi**exponent)
+        return Interval._trusted(np.maximum(powered.lo, 0.0), powered.hi)
 
     # monotone elementary functions -----------------------------------------------------
     def exp(self) -> Interval:
-        return Interval.rounded(np.exp(self.lo), np.exp(self.hi))
+        bounds = _library(np.exp(self.lo), np.exp(self.hi))
+        return Interval._trusted(np.maximum(bounds.lo, 0.0), bounds.hi)
 
     def log(self) -> Interval:
         if np.any(self.lo <= 0):
             raise EnclosureError("log of an interval that reaches 0 or below")
-        return Interval.rounded(np.log(self.lo), np.log(self.hi))
+        return _library(np.log(self.lo), np.log(self.hi))
 
     def sqrt(self) -> Interval:
         if np.any(self.lo < 0):
             raise EnclosureError("sqrt of an interval with negative values")
-        return Interval.rounded(np.sqrt(self.lo), np.sqrt(self.hi))
+        root = Interval.rounded(np.sqrt(self.lo), np.sqrt(self.hi))
+        return Interval._trusted(np.maximum(root.lo, 0.0), root.hi)
 
     def abs(self) -> Interval:
         low = np.where((self.lo <= 0) & (self.hi >= 0), 0.0, np.minimum(abs(self.lo), abs(self.hi)))
@@ -136,27 +193,28 @@ class Interval:
         return Interval(np.maximum(self.lo, other.lo), np.maximum(self.hi, other.hi))
 
     # periodic functions: extrema where a critical point lies inside -----------------
+    def _periodic(self, function: np.ufunc, peak: float, trough: float) -> Interval:
+        """``function`` (sin or cos) with maxima at ``peak + 2k pi`` and minima at
+        ``trough + 2k pi``: the endpoint values, replaced by +-1 where :func:`_reaches`
+        finds a critical point inside, widened by ``LIBRARY_ULPS`` and clipped to [-1, 1]."""
+        lo, hi = self.lo, self.hi
+        at_lo, at_hi = function(lo), function(hi)
+        huge = _huge(lo, hi)
+        high = np.where(_reaches(lo, hi, peak, 2 * np.pi) | huge, 1.0, np.maximum(at_lo, at_hi))
+        low = np.where(_reaches(lo, hi, trough, 2 * np.pi) | huge, -1.0, np.minimum(at_lo, at_hi))
+        bounds = _library(low, high)
+        return Interval._trusted(np.maximum(bounds.lo, -1.0), np.minimum(bounds.hi, 1.0))
+
     def sin(self) -> Interval:
-        return (self - Interval(np.pi / 2)).cos()
+        return self._periodic(np.sin, np.pi / 2, -np.pi / 2)
 
     def cos(self) -> Interval:
-        lo, hi = self.lo, self.hi
-        values = np.stack([np.cos(lo), np.cos(hi)])
-        low, high = values.min(axis=0), values.max(axis=0)
-        # cos reaches +1 at 2k pi and -1 at (2k+1) pi
-        k_max = np.ceil(lo / (2 * np.pi))
-        has_max = k_max * 2 * np.pi <= hi
-        k_min = np.ceil((lo - np.pi) / (2 * np.pi))
-        has_min = k_min * 2 * np.pi + np.pi <= hi
-        wide = (hi - lo) >= 2 * np.pi
-        high = np.where(has_max | wide, 1.0, high)
-        low = np.where(has_min | wide, -1.0, low)
-        rounded = Interval.rounded(low, high)
-        return Interval(np.maximum(rounded.lo, -1.0), np.minimum(rounded.hi, 1.0))
+        return self._periodic(np.cos, 0.0, np.pi)
 
     def tan(self) -> Interval:
         # tan is increasing between its poles at pi/2 + k pi
-        k = np.ceil((self.lo - np.pi / 2) / np.pi)
-        if np.any(k * np.pi + np.pi / 2 <= self.hi):
+        if np.any(_huge(self.lo, self.hi)):
+            raise EnclosureError(f"tan beyond |x| >= {PERIODIC_LIMIT:g}: poles not excluded")
+        if np.any(_reaches(self.lo, self.hi, np.pi / 2, np.pi)):
             raise EnclosureError("tan over an interval that contains a pole")
-        return Interval.rounded(np.tan(self.lo), np.tan(self.hi))
+        return _library(np.tan(self.lo), np.tan(self.hi))

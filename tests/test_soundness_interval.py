@@ -1,0 +1,226 @@
+"""Sampled soundness of every :class:`~ftceval.model.Interval` operation (issue 11).
+
+For each operation: sample points of the argument boxes, compute the true result of each
+point *rigorously* — exact rationals (:class:`fractions.Fraction`) for the arithmetic,
+arb balls (python-flint, 128-bit) for the library functions — and require the interval to
+contain it. The boxes straddle the extrema of sin/cos and the poles of tan by a few ulp, sit
+on 0, are wider than 2 pi, or have tiny and huge magnitudes (:func:`interval_boxes`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from hypothesis import assume, given
+from hypothesis import strategies as st
+
+from ftceval.model import EnclosureError, Interval
+
+from .strategies import box_samples, interval_boxes
+
+flint = pytest.importorskip("flint")
+flint.ctx.prec = 128
+arb = flint.arb
+
+Box = tuple[float, float]
+
+
+def _encloses(result: Interval, value: Fraction) -> bool:
+    """``lo <= value <= hi`` in exact arithmetic (infinite bounds compare as such)."""
+    lo, hi = float(result.lo), float(result.hi)
+    above = lo == -math.inf or (lo != math.inf and Fraction(lo) <= value)
+    below = hi == math.inf or (hi != -math.inf and value <= Fraction(hi))
+    return above and below
+
+
+def _encloses_ball(result: Interval, ball: object, range_: Box = (-math.inf, math.inf)) -> bool:
+    """The whole arb ball lies in ``[lo, hi]`` (certain comparisons only). A bound equal to
+    the function's own range end (``range_``: +-1 for sin and cos) holds without a check:
+    arb cannot always decide it (cos(5e-324) is 1 - 1e-647, its ball straddles 1)."""
+    lo, hi = float(result.lo), float(result.hi)
+    if not ball.is_finite():  # beyond arb's exponent range (exp(2e77)): only +-inf bounds it
+        return bool(lo == -math.inf or hi == math.inf)
+    return bool((lo <= range_[0] or ball >= arb(lo)) and (hi >= range_[1] or ball <= arb(hi)))
+
+
+def _contains_zero(box: Box) -> bool:
+    return box[0] <= 0.0 <= box[1]
+
+
+ARITHMETIC: dict[str, tuple[Callable[[Interval, Interval], Interval], Callable[..., Fraction]]] = {
+    "add": (lambda a, b: a + b, lambda x, y: x + y),
+    "sub": (lambda a, b: a - b, lambda x, y: x - y),
+    "mul": (lambda a, b: a * b, lambda x, y: x * y),
+    "div": (lambda a, b: a / b, lambda x, y: x / y),
+    "min": (lambda a, b: a.minimum(b), min),
+    "max": (lambda a, b: a.maximum(b), max),
+}
+
+
+@given(
+    st.sampled_from(sorted(ARITHMETIC)),
+    interval_boxes(),
+    interval_boxes(),
+    st.integers(0, 10**6),
+)
+def test_arithmetic_contains_the_exact_result_of_every_sampled_pair(
+    name: str, first: Box, second: Box, seed: int
+) -> None:
+    interval_op, exact_op = ARITHMETIC[name]
+    a, b = Interval(*first), Interval(*second)
+    if name == "div" and _contains_zero(second):
+        with pytest.raises(EnclosureError):
+            interval_op(a, b)
+    else:
+        result = interval_op(a, b)
+        for x in box_samples(*first, 6, seed):
+            for y in box_samples(*second, 6, seed + 1):
+                exact = exact_op(Fraction(x), Fraction(y))
+                assert _encloses(result, exact), (name, first, second, x, y)
+
+
+@given(st.sampled_from(["neg", "abs", "reciprocal"]), interval_boxes(), st.integers(0, 10**6))
+def test_unary_arithmetic_contains_the_exact_result_of_every_sample(
+    name: str, box: Box, seed: int
+) -> None:
+    a = Interval(*box)
+    if name == "reciprocal" and _contains_zero(box):
+        with pytest.raises(EnclosureError):
+            a.reciprocal()
+    else:
+        result = {"neg": lambda: -a, "abs": a.abs, "reciprocal": a.reciprocal}[name]()
+        for x in box_samples(*box, 12, seed):
+            exact = {"neg": -Fraction(x), "abs": abs(Fraction(x))}.get(name)
+            assert _encloses(result, exact if exact is not None else 1 / Fraction(x))
+
+
+@given(st.integers(-5, 6), interval_boxes(), st.integers(0, 10**6))
+def test_integer_power_contains_the_exact_power_of_every_sample(
+    p: int, box: Box, seed: int
+) -> None:
+    a = Interval(*box)
+    if p < 0 and _contains_zero(box):
+        with pytest.raises(EnclosureError):
+            a.power(p)
+    else:
+        result = a.power(p)
+        for x in box_samples(*box, 12, seed):
+            assert _encloses(result, Fraction(x) ** p), (p, box, x)
+
+
+@given(st.sampled_from([0.5, 1.5, 2.5, -0.5, -1.5]), interval_boxes(), st.integers(0, 10**6))
+def test_fractional_power_contains_the_arb_power_of_every_sample(
+    p: float, box: Box, seed: int
+) -> None:
+    a = Interval(*box)
+    if box[0] < 0 or (p < 0 and box[0] <= 0):
+        with pytest.raises(EnclosureError):
+            a.power(p)
+    else:
+        result = a.power(p)
+        for x in box_samples(*box, 12, seed):
+            ball = arb(0) if x == 0 else arb(x) ** arb(p)
+            assert _encloses_ball(result, ball), (p, box, x)
+
+
+def _critical_points(box: Box, phase: object) -> list[float]:
+    """The floats next to the true ``phase + k pi`` inside the box, for the first few ``k``
+    at or above ``lo`` (boxes of moderate magnitude only: arb needs ``k`` exactly)."""
+    lo, hi = box
+    if abs(lo) > 1e12:
+        return []
+    first = math.floor(lo / math.pi) - 1
+    points: list[float] = []
+    for k in range(first, first + 12):
+        nearest = float((phase + k * arb.pi()).mid())
+        for v in (np.nextafter(nearest, -np.inf), nearest, np.nextafter(nearest, np.inf)):
+            if lo <= v <= hi:
+                points.append(float(v))
+    return points
+
+
+LIBRARY = {
+    "exp": (Interval.exp, lambda b: b.exp()),
+    "log": (Interval.log, lambda b: b.log()),
+    "sqrt": (Interval.sqrt, lambda b: b.sqrt()),
+    "sin": (Interval.sin, lambda b: b.sin()),
+    "cos": (Interval.cos, lambda b: b.cos()),
+    "tan": (Interval.tan, lambda b: b.tan()),
+}
+
+
+@given(
+    st.sampled_from(["exp", "log", "sqrt", "sin", "cos"]), interval_boxes(), st.integers(0, 10**6)
+)
+def test_library_functions_contain_the_arb_value_of_every_sample(
+    name: str, box: Box, seed: int
+) -> None:
+    interval_fn, ball_fn = LIBRARY[name]
+    a = Interval(*box)
+    if (name == "log" and box[0] <= 0) or (name == "sqrt" and box[0] < 0):
+        with pytest.raises(EnclosureError):
+            interval_fn(a)
+    else:
+        result = interval_fn(a)
+        points = box_samples(*box, 12, seed)
+        if name in ("sin", "cos"):
+            # the extrema: sin's at pi/2 + k pi, cos's at k pi (the true pi, not the float)
+            points += _critical_points(box, arb.pi() / 2 if name == "sin" else arb(0))
+        for x in points:
+            ball = arb(0) if (x == 0 and name == "sqrt") else ball_fn(arb(x))
+            range_ = (-1.0, 1.0) if name in ("sin", "cos") else (-math.inf, math.inf)
+            assert _encloses_ball(result, ball, range_), (name, box, x)
+
+
+@given(interval_boxes(kinds=("generic", "critical", "zero", "tiny")), st.integers(0, 10**6))
+def test_tan_contains_the_arb_value_or_refuses_a_pole(box: Box, seed: int) -> None:
+    lo, hi = box
+    poles = [
+        arb.pi() / 2 + k * arb.pi()
+        for k in range(math.floor(lo / math.pi) - 1, math.floor(hi / math.pi) + 2)
+    ]
+    inside = any(bool(arb(lo) <= p) and bool(p <= arb(hi)) for p in poles)
+    margin = 1e-12 * (abs(lo) + abs(hi) + 1.0)
+    near = any(bool(arb(lo - margin) <= p) and bool(p <= arb(hi + margin)) for p in poles)
+    if inside:
+        with pytest.raises(EnclosureError):
+            Interval(*box).tan()
+    else:
+        assume(not near)  # within float error of a pole refusing is allowed (conservative)
+        result = Interval(*box).tan()
+        for x in box_samples(*box, 12, seed):
+            assert _encloses_ball(result, arb(x).tan()), (box, x)
+
+
+def test_sin_and_cos_hit_the_extrema_of_the_true_pi() -> None:
+    # the float pi/2 is below the true pi/2: [fl(pi/2), next] still contains the peak of sin
+    half_pi = np.pi / 2
+    peak = Interval(half_pi, np.nextafter(half_pi, np.inf)).sin()
+    assert float(peak.hi) == 1.0
+    assert float(Interval(-0.1, 0.1).cos().hi) == 1.0
+    trough = Interval(np.pi - 1e-9, np.pi + 1e-9).cos()
+    assert float(trough.lo) == -1.0
+    assert float(Interval(0.1, 0.2).cos().hi) < 0.9951  # no interior maximum: endpoint value
+
+
+def test_huge_and_wide_arguments_give_the_whole_range() -> None:
+    for box in [(1e300, 1e300), (0.0, 7.0), (-1e20, -1e20)]:
+        for fn in (Interval.sin, Interval.cos):
+            result = fn(Interval(*box))
+            assert (float(result.lo), float(result.hi)) == (-1.0, 1.0)
+    with pytest.raises(EnclosureError):
+        Interval(1e300).tan()
+
+
+def test_enclosures_of_tiny_values_stay_tight() -> None:
+    tiny = Interval(1e-300)
+    for fn in (Interval.sin, Interval.sqrt, Interval.exp, Interval.log):
+        result = fn(tiny)
+        reference = {Interval.sin: 1e-300, Interval.sqrt: 1e-150, Interval.exp: 1.0}.get(
+            fn, math.log(1e-300)
+        )
+        assert abs(float(result.hi) - float(result.lo)) <= 1e-14 * abs(reference)
