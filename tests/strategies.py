@@ -1,11 +1,15 @@
-"""Hypothesis strategies for sets: random zonotopes, interval matrices, factor samples."""
+"""Hypothesis strategies and fixtures: random zonotopes, interval matrices, factor samples,
+interval boxes, and the small test plants of the soundness tests."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from ftceval.model import LPVModel, MatrixFunction, Parameter, compile_expression
 from ftceval.sets import IntervalMatrix, Zonotope
 
 finite = st.floats(min_value=-5.0, max_value=5.0, allow_nan=False, allow_infinity=False)
@@ -83,3 +87,118 @@ def box_samples(lo: float, hi: float, count: int, seed: int) -> list[float]:
     points = [lo, hi, *(v for v in inner if lo <= v <= hi)]
     points += [float(v) for v in rng.uniform(lo, hi, count)] if np.isfinite(hi - lo) else []
     return [min(max(v, lo), hi) for v in points]
+
+
+# ---------------------------------------------------------------- small models (issue 11)
+def lpv_model(
+    states: tuple[str, ...],
+    a: list[list[str | float]],
+    b: list[list[str | float]],
+    bd: list[list[str | float]] | None = None,
+    parameters: tuple[Parameter, ...] = (),
+    time: str = "discrete",
+    sample_time: float = 1.0,
+) -> LPVModel:
+    """An :class:`LPVModel` from entry texts over the states and the parameters."""
+    names = frozenset(states) | {p.name for p in parameters}
+
+    def matrix(rows: list[list[str | float]]) -> MatrixFunction:
+        return MatrixFunction(
+            tuple(
+                tuple(compile_expression(e, names) if isinstance(e, str) else float(e) for e in r)
+                for r in rows
+            )
+        )
+
+    bd_rows = bd if bd is not None else [[] for _ in states]
+    return LPVModel(
+        states=states,
+        inputs=tuple(f"u{i}" for i in range(len(b[0]))),
+        disturbances=tuple(f"d{i}" for i in range(len(bd_rows[0]))),
+        a=matrix(a),
+        b=matrix(b),
+        bd=matrix(bd_rows),
+        parameters=parameters,
+        time="continuous" if time == "continuous" else "discrete",
+        sample_time=sample_time,
+    )
+
+
+Box = tuple[np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True)
+class Plant:
+    """A test plant of the soundness tests: the model with its boxes X, U, D and its
+    parameter cells (varying semantics)."""
+
+    model: LPVModel
+    states: Box
+    inputs: Box
+    disturbances: Box
+
+    @property
+    def cells(self) -> list[dict[str, tuple[float, float]]]:
+        return self.model.parameter_cells() if self.model.parameters else [{}]
+
+
+def _box(lo: list[float], hi: list[float]) -> Box:
+    return np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
+
+
+def soundness_plants() -> dict[str, Plant]:
+    """Every structure the enclosures must handle: the robot's quasi-LPV ``B(x)`` and
+    ``Bd(x)``; a state-dependent ``A(x)`` with sin, cos, exp; an exogenous parameter in a
+    continuous-time Euler model (rational and trigonometric entries); and a quasi-LPV model
+    that is also scheduled by an exogenous parameter over two cells."""
+    pi = float(np.pi)
+    return {
+        "robot": Plant(
+            lpv_model(
+                ("ex", "ey", "eth"),
+                [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+                [[-0.1, "0.1*ey"], [0, "-0.1*ex"], [0, 0.1]],
+                [["0.1*cos(eth)", 0], ["0.1*sin(eth)", 0], [0, -0.1]],
+            ),
+            _box([-2, -2, -pi], [2, 2, pi]),
+            _box([0, -2], [3, 2]),
+            _box([0.9, -0.1], [1.1, 0.1]),
+        ),
+        "state_dependent_a": Plant(
+            lpv_model(
+                ("x", "y"),
+                [["1 + 0.1*cos(y)", "0.1*x"], ["-0.1*sin(x)", "0.9 + 0.02*x*y"]],
+                [["0.1*exp(0.2*y)"], [0.1]],
+                [[0.05], ["0.05*cos(x)"]],
+            ),
+            _box([-1, -1], [1, 1]),
+            _box([-1], [1]),
+            _box([-0.5], [0.5]),
+        ),
+        "exogenous_euler": Plant(
+            lpv_model(
+                ("x", "y"),
+                [["-0.2*p", "0.1*p**2"], [0, "-0.1 - 0.05*sin(p)"]],
+                [["0.2*p"], ["0.4/(1 + p)"]],
+                [[0.1], [0]],
+                parameters=(Parameter("p", 0.5, 1.5, 3),),
+                time="continuous",
+                sample_time=0.5,
+            ),
+            _box([-5, -5], [5, 5]),
+            _box([-1], [1]),
+            _box([-0.2], [0.2]),
+        ),
+        "state_and_parameter": Plant(
+            lpv_model(
+                ("x", "y"),
+                [[1, 0.1], ["-0.1*p", "1 - 0.05*p"]],
+                [["0.1*cos(x)*(1 + p)"], ["0.1*p + 0.05*y"]],
+                [[0.05], [0]],
+                parameters=(Parameter("p", 0.0, 1.0, 3),),
+            ),
+            _box([-1, -1], [1, 1]),
+            _box([-1], [1]),
+            _box([-0.2], [0.2]),
+        ),
+    }
