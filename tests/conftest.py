@@ -1,4 +1,8 @@
-"""Shared hypothesis settings: deterministic, CI-friendly."""
+"""Shared hypothesis settings: deterministic, CI-friendly. ``make mutate`` selects the
+smaller "mutation" profile through ``FTCEVAL_HYPOTHESIS_PROFILE`` (each mutant reruns the
+tests)."""
+
+import os
 
 from hypothesis import HealthCheck, settings
 
@@ -9,4 +13,5 @@ settings.register_profile(
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow],
 )
-settings.load_profile("ci")
+settings.register_profile("mutation", parent=settings.get_profile("ci"), max_examples=12)
+settings.load_profile(os.environ.get("FTCEVAL_HYPOTHESIS_PROFILE", "ci"))

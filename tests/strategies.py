@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from hypothesis import settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -192,8 +193,8 @@ def soundness_plants() -> dict[str, Plant]:
         "state_and_parameter": Plant(
             lpv_model(
                 ("x", "y"),
-                [[1, 0.1], ["-0.1*p", "1 - 0.05*p"]],
-                [["0.1*cos(x)*(1 + p)"], ["0.1*p + 0.05*y"]],
+                [[1, 0.1], ["-0.2*p", "1 - 0.1*p"]],
+                [["0.1*cos(x)*(1 + 2*p)"], ["0.3*p + 0.05*y"]],
                 [[0.05], [0]],
                 parameters=(Parameter("p", 0.0, 1.0, 3),),
             ),
@@ -202,3 +203,9 @@ def soundness_plants() -> dict[str, Plant]:
             _box([-0.2], [0.2]),
         ),
     }
+
+
+def at_most(examples: int) -> settings:
+    """Hypothesis settings with ``examples`` examples, or fewer when the loaded profile asks
+    for fewer (the "mutation" profile of ``make mutate``)."""
+    return settings(max_examples=min(examples, settings.default.max_examples))

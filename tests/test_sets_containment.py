@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from ftceval.sets import Zonotope, contains, sadraddini_tedrake
+from ftceval.sets import Zonotope, containment, contains, sadraddini_tedrake
 
 from .strategies import finite, sample_points, zonotopes
 
@@ -88,8 +89,10 @@ def test_containment_evidence_rechecks_against_the_polygon(
         assert w is not None
         assert inner.membership(w).status != "outside"
         assert np.min(_polygon_signed_distances(polygon, w)) < 1e-9
-    else:  # unknown is allowed only near the boundary
+    else:  # unknown is allowed only when inner touches the boundary of outer (tolerance)
         assert answer.status == "unknown"
+        gaps = [np.min(_polygon_signed_distances(polygon, v)) for v in inner.vertices_2d()]
+        assert abs(min(gaps)) <= 1e-6, gaps
 
 
 def test_containment_three_answers_on_simple_boxes() -> None:
@@ -103,13 +106,28 @@ def test_containment_three_answers_on_simple_boxes() -> None:
     assert big.contains(Zonotope.point([3.0, 0.0])).not_contained
 
 
-def test_vertex_check_proves_containment_the_sufficient_lp_misses() -> None:
-    # A square inside a rotated bigger square: the Sadraddini–Tedrake LP is sufficient only
-    # when the inner generators are combinations of the outer ones with small weights.
+def test_sufficient_lp_certifies_a_square_inside_a_diamond() -> None:
     diamond = Zonotope([0.0, 0.0], [[1.0, 1.0], [1.0, -1.0]])  # |x|+|y| <= 2
     square = Zonotope.from_bounds([-0.99, -0.99], [0.99, 0.99])
-    assert sadraddini_tedrake(diamond, square) is None or diamond.contains(square).contained
-    assert diamond.contains(square).contained
+    certificate = sadraddini_tedrake(diamond, square)
+    assert certificate is not None
+    assert diamond.contains(square).method == "sadraddini-tedrake"
+
+
+def test_vertex_check_proves_containment_when_the_sufficient_lp_gives_none(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # The Sadraddini–Tedrake LP is sufficient only; when it finds no certificate, the vertex
+    # check must still decide both ways. Simulate its miss on cases it would certify.
+    monkeypatch.setattr(containment, "sadraddini_tedrake", lambda outer, inner: None)
+    diamond = Zonotope([0.0, 0.0], [[1.0, 1.0], [1.0, -1.0]])
+    square = Zonotope.from_bounds([-0.99, -0.99], [0.99, 0.99])
+    answer = diamond.contains(square)
+    assert answer.contained and answer.method == "vertices"
+    too_big = Zonotope.from_bounds([-1.01, -1.01], [1.01, 1.01])
+    answer = diamond.contains(too_big)
+    assert answer.not_contained and answer.witness_point is not None
+    assert diamond.membership(answer.witness_point).outside
 
 
 def test_degenerate_outer_set_has_no_interior() -> None:

@@ -107,6 +107,9 @@ def test_integer_power_contains_the_exact_power_of_every_sample(
         with pytest.raises(EnclosureError):
             a.power(p)
     else:
+        # |x|^|p| below the least subnormal rounds to 0, and 1/[0, tiny] is refused (sound)
+        smallest = min(abs(Fraction(box[0])), abs(Fraction(box[1])))
+        assume(p >= 0 or smallest ** (-p) > Fraction(2) ** -1074)
         result = a.power(p)
         for x in box_samples(*box, 12, seed):
             assert _encloses(result, Fraction(x) ** p), (p, box, x)

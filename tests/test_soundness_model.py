@@ -13,7 +13,7 @@ from __future__ import annotations
 from fractions import Fraction
 
 import numpy as np
-from hypothesis import assume, given, settings
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from ftceval.model import Interval, LPVModel, ModelError, compile_expression
@@ -22,7 +22,7 @@ from ftceval.model.lpv import _interval_matmul
 from ftceval.sets import IntervalMatrix, Zonotope, point_membership
 from ftceval.viability import System, verify
 
-from .strategies import Plant, sample_points, soundness_plants
+from .strategies import Plant, at_most, sample_points, soundness_plants
 
 PLANTS = soundness_plants()
 MATRIX_TOL = 1e-9
@@ -203,7 +203,7 @@ def step_cases(
     return plant, start, u, cell, seed
 
 
-@settings(max_examples=30)
+@at_most(30)
 @given(step_cases(), st.booleans())
 def test_step_enclosure_contains_every_sampled_successor(
     case: tuple[Plant, Zonotope, np.ndarray, dict[str, tuple[float, float]], int],
