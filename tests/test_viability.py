@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
@@ -103,8 +103,7 @@ def _system(a, b, x_half=5.0, u_half=1.0):  # type: ignore[no-untyped-def]
 def test_frozen_lti_capture_steps_equal_the_lp_oracle(problem) -> None:  # type: ignore[no-untyped-def]
     a, b, x0 = problem
     n = a.shape[0]
-    if abs(np.linalg.det(a)) < 1e-3:
-        return
+    assume(abs(np.linalg.det(a)) >= 1e-3)
     system = _system(a, b)
     target = (-0.5 * np.ones(n), 0.5 * np.ones(n))
     operator = backward_operator(system, SETTINGS)
@@ -129,13 +128,11 @@ def test_frozen_lti_capture_steps_equal_the_lp_oracle(problem) -> None:  # type:
 @given(lti_problems(), st.integers(1, 4))
 def test_points_that_reach_the_target_in_k_steps_lie_in_the_k_step_basin(problem, k) -> None:  # type: ignore[no-untyped-def]
     a, b, x0 = problem
-    if abs(np.linalg.det(a)) < 1e-3:
-        return
+    assume(abs(np.linalg.det(a)) >= 1e-3)
     n = a.shape[0]
     system = _system(a, b)
     target = (-0.5 * np.ones(n), 0.5 * np.ones(n))
-    if not reach_lp(a, b, x0, system.states, system.inputs, target, k):
-        return
+    assume(reach_lp(a, b, x0, system.states, system.inputs, target, k))
     basins = capture_basins(
         backward_operator(system, SETTINGS),
         Zonotope.from_bounds(*target),
@@ -149,13 +146,11 @@ def test_points_that_reach_the_target_in_k_steps_lie_in_the_k_step_basin(problem
 @given(lti_problems())
 def test_states_that_reach_an_equilibrium_lie_in_the_kernel(problem) -> None:  # type: ignore[no-untyped-def]
     a, b, x0 = problem
-    if abs(np.linalg.det(a)) < 1e-3:
-        return
+    assume(abs(np.linalg.det(a)) >= 1e-3)
     n = a.shape[0]
     system = _system(a, b)
     # the origin with u = 0 is an equilibrium inside X: reaching it keeps the state viable
-    if not reach_lp(a, b, x0, system.states, system.inputs, (np.zeros(n), np.zeros(n)), 12):
-        return
+    assume(reach_lp(a, b, x0, system.states, system.inputs, (np.zeros(n), np.zeros(n)), 12))
     kernel = viability_kernel(backward_operator(system, SETTINGS))
     assert kernel.kernel is not None
     assert kernel.kernel.membership(x0).status != "outside"
