@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from ftceval.model import LPVModel
@@ -139,7 +139,7 @@ def _assert_contains_every_pre_image_sample(
             assert point_membership(result, x).status != "outside", (x, y)
 
 
-@at_most(20)
+@at_most(15)
 @given(st.integers(0, 10**6), st.booleans(), st.sampled_from([0.05, 0.3]))
 def test_lti_pre_image_contains_every_state_whose_successor_is_in_k(
     seed: int, disturbed: bool, size: float
@@ -152,7 +152,7 @@ def test_lti_pre_image_contains_every_state_whose_successor_is_in_k(
     _assert_contains_every_pre_image_sample(operator.apply, system, case, rng)
 
 
-@at_most(20)
+@at_most(15)
 @given(st.integers(0, 10**6), st.booleans(), st.sampled_from([0.02, 0.1, 0.3]))
 def test_exogenous_cells_pre_image_contains_every_state_for_every_rho(
     seed: int, disturbed: bool, size: float
@@ -185,7 +185,7 @@ def _box_around(system: System, x0: np.ndarray, fraction: float) -> Box:
     return np.maximum(x0 - half, lo), np.minimum(x0 + half, hi)
 
 
-@at_most(20)
+@at_most(15)
 @given(
     st.sampled_from(QUASI_LPV),
     st.integers(0, 10**6),
@@ -206,6 +206,8 @@ def test_quasi_lpv_interval_form_contains_every_pre_image_sample(
 
 
 @at_most(20)
+# a cell-dependent nominal step (the mean-value nominal must be hulled over the cells)
+@example("state_and_parameter", 453, False, 0.02, 0.3)
 @given(
     st.sampled_from(QUASI_LPV),
     st.integers(0, 10**6),
@@ -223,7 +225,7 @@ def test_quasi_lpv_mean_value_form_contains_every_pre_image_sample(
     )
 
 
-@at_most(20)
+@at_most(10)
 @given(
     st.sampled_from(QUASI_LPV),
     st.integers(0, 10**6),

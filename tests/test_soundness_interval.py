@@ -9,6 +9,7 @@ on 0, are wider than 2 pi, or have tiny and huge magnitudes (:func:`interval_box
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Callable
 from fractions import Fraction
@@ -17,6 +18,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
+from hypothesis.errors import UnsatisfiedAssumption
 
 from ftceval.model import EnclosureError, Interval
 
@@ -227,3 +229,83 @@ def test_enclosures_of_tiny_values_stay_tight() -> None:
             fn, math.log(1e-300)
         )
         assert abs(float(result.hi) - float(result.lo)) <= 1e-14 * abs(reference)
+
+
+# Deterministic companions: every operation on the boxes where enclosures break, whatever
+# the hypothesis profile (the "mutation" profile of make mutate draws few examples).
+CRITICAL_BOXES: list[Box] = [
+    (-1.0, 2.0),
+    (0.0, 1.0),
+    (-1.0, 0.0),
+    (0.0, 0.0),
+    (-3.0, -1e-300),
+    (1e-300, 2e-300),
+    (3.0, 3.1),
+    (np.pi / 2 - 1e-9, np.pi / 2 + 1e-9),
+    (np.pi - 0.5, np.pi + 0.5),
+    (-np.pi - 1e-3, -np.pi + 1e-3),
+    (0.5, 7.5),
+    (7e13, 7e13),
+    (1e15, 1.5e15),
+    (-2e300, -1e300),
+]
+
+
+def _inner(test: Callable[..., None]) -> Callable[..., None]:
+    """The undecorated body of a hypothesis test; an unsatisfiable case (``assume``) is
+    skipped, which only the underflowing powers and boxes at a pole of tan are."""
+
+    def run(*args: object) -> None:
+        with contextlib.suppress(UnsatisfiedAssumption):
+            test.hypothesis.inner_test(*args)  # type: ignore[attr-defined]
+
+    return run
+
+
+@pytest.mark.parametrize("name", sorted(ARITHMETIC))
+def test_arithmetic_on_every_pair_of_critical_boxes(name: str) -> None:
+    check = _inner(test_arithmetic_contains_the_exact_result_of_every_sampled_pair)
+    for first in CRITICAL_BOXES:
+        for second in CRITICAL_BOXES:
+            check(name, first, second, 1)
+
+
+@pytest.mark.parametrize("name", ["neg", "abs", "reciprocal"])
+def test_unary_arithmetic_on_every_critical_box(name: str) -> None:
+    for box in CRITICAL_BOXES:
+        _inner(test_unary_arithmetic_contains_the_exact_result_of_every_sample)(name, box, 1)
+
+
+@pytest.mark.parametrize("p", [-3, -2, -1, 0, 1, 2, 3, 4, 5])
+def test_integer_power_on_every_critical_box(p: int) -> None:
+    for box in CRITICAL_BOXES:
+        _inner(test_integer_power_contains_the_exact_power_of_every_sample)(p, box, 1)
+
+
+@pytest.mark.parametrize("p", [0.5, 1.5, -0.5])
+def test_fractional_power_on_every_critical_box(p: float) -> None:
+    for box in CRITICAL_BOXES:
+        _inner(test_fractional_power_contains_the_arb_power_of_every_sample)(p, box, 1)
+
+
+@pytest.mark.parametrize("name", ["exp", "log", "sqrt", "sin", "cos"])
+def test_library_functions_on_every_critical_box(name: str) -> None:
+    for box in CRITICAL_BOXES:
+        _inner(test_library_functions_contain_the_arb_value_of_every_sample)(name, box, 1)
+
+
+def test_tan_on_every_critical_box_of_moderate_magnitude() -> None:
+    for box in CRITICAL_BOXES:
+        if max(abs(box[0]), abs(box[1])) < 1e3:
+            _inner(test_tan_contains_the_arb_value_or_refuses_a_pole)(box, 1)
+
+
+def test_beyond_the_periodic_limit_sin_cos_are_whole_and_tan_refuses() -> None:
+    # 7e13 > 2**45: the float k of k pi is still right there, but the rule is [-1, 1]
+    for fn in (Interval.sin, Interval.cos):
+        result = fn(Interval(7e13))
+        assert (float(result.lo), float(result.hi)) == (-1.0, 1.0)
+    with pytest.raises(EnclosureError):
+        Interval(7e13).tan()
+    finite = Interval(3e13).tan()  # below the limit and away from a pole: a finite enclosure
+    assert np.isfinite(finite.lo) and np.isfinite(finite.hi)
