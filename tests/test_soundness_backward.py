@@ -207,7 +207,8 @@ def test_quasi_lpv_interval_form_contains_every_pre_image_sample(
 
 @at_most(20)
 # a cell-dependent nominal step (the mean-value nominal must be hulled over the cells)
-@example("state_and_parameter", 453, False, 0.02, 0.3)
+@example("state_and_parameter", 0, True, 0.02, 0.3)
+@example("state_and_parameter", 6, False, 0.02, 0.3)
 @given(
     st.sampled_from(QUASI_LPV),
     st.integers(0, 10**6),
@@ -226,6 +227,7 @@ def test_quasi_lpv_mean_value_form_contains_every_pre_image_sample(
 
 
 @at_most(10)
+@example("state_and_parameter", 0, True, 0.02)
 @given(
     st.sampled_from(QUASI_LPV),
     st.integers(0, 10**6),
