@@ -79,10 +79,11 @@ def test_containment_evidence_rechecks_against_the_polygon(
             assert np.min(_polygon_signed_distances(polygon, v)) > -1e-7
         if answer.method == "sadraddini-tedrake":
             gamma, beta = answer.certificate  # type: ignore[misc]
-            np.testing.assert_allclose(outer.generators @ gamma, inner.generators, atol=1e-7)
-            np.testing.assert_allclose(
-                outer.generators @ beta, inner.center - outer.center, atol=1e-7
-            )
+            # the certificate is for the sets without zero generators (contains drops them)
+            kept_outer = outer.remove_zero_generators().generators
+            kept_inner = inner.remove_zero_generators().generators
+            np.testing.assert_allclose(kept_outer @ gamma, kept_inner, atol=1e-7)
+            np.testing.assert_allclose(kept_outer @ beta, inner.center - outer.center, atol=1e-7)
             assert np.max(np.abs(np.hstack([gamma, beta[:, None]])).sum(axis=1)) <= 1 + 1e-9
     elif answer.not_contained:
         w = answer.witness_point

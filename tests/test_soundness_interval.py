@@ -309,3 +309,14 @@ def test_beyond_the_periodic_limit_sin_cos_are_whole_and_tan_refuses() -> None:
         Interval(7e13).tan()
     finite = Interval(3e13).tan()  # below the limit and away from a pole: a finite enclosure
     assert np.isfinite(finite.lo) and np.isfinite(finite.hi)
+
+
+def test_abs_is_exact_on_either_side_of_zero_and_zero_when_straddling() -> None:
+    for box, expected in [
+        ((0.5, 2.0), (0.5, 2.0)),
+        ((-3.0, -2.0), (2.0, 3.0)),
+        ((-1.0, 0.5), (0.0, 1.0)),
+        ((-0.25, 2.0), (0.0, 2.0)),
+    ]:
+        result = Interval(*box).abs()
+        assert (float(result.lo), float(result.hi)) == expected, box

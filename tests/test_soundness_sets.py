@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftceval.sets import Zonotope, point_membership, reduce_order
+from ftceval.sets import IntervalMatrix, Zonotope, point_membership, reduce_order
 
 CORA_CENTER = [-1.3, 2.9, 4 - 2, 3.2]
 # fmt: off
@@ -127,3 +127,20 @@ def test_hull_vertices_and_boundary_membership_of_a_hexagon() -> None:
     # the edge midpoint between (1, 0) and (3, 2): inside at norm 1; (2, 0.9) is outside
     assert point_membership(HEXAGON, [2.0, 1.0]).status == "inside"
     assert point_membership(HEXAGON, [2.0, 0.9]).status == "outside"
+
+
+def test_contains_matrix_is_the_elementwise_bound_check_with_tolerance() -> None:
+    # the oracle of the matrix soundness tests: it must be able to say no
+    m = IntervalMatrix([[0.0, 1.0]], [[1.0, 2.0]])
+    assert m.contains_matrix([[0.5, 1.5]]) and m.contains_matrix([[0.0, 2.0]])
+    assert not m.contains_matrix([[1.5, 1.5]])
+    assert not m.contains_matrix([[0.5, 2.5]])
+    assert not m.contains_matrix([[-0.1, 2.1]])
+    assert not m.contains_matrix([[1.05, 1.5]])
+    assert m.contains_matrix([[1.05, 1.5]], tol=0.1)
+
+
+def test_from_samples_of_one_matrix_is_that_matrix() -> None:
+    single = IntervalMatrix.from_samples([[[1.0, -2.0], [3.0, 4.0]]])
+    np.testing.assert_array_equal(single.lower, [[1.0, -2.0], [3.0, 4.0]])
+    np.testing.assert_array_equal(single.upper, single.lower)
