@@ -48,3 +48,13 @@ reproduce: $(STAMP)
 
 schema: $(STAMP)
 	$(BIN)/ftceval schema > scenarios/ftceval.schema.json
+
+# Mutation testing of the enclosure and certificate code (issue 11; not part of make test).
+# Configured in pyproject.toml [tool.mutmut]; MUTANTS narrows it, e.g.
+# make mutate MUTANTS='ftceval.model.interval*'. Results: build/mutation.md.
+MUTANTS ?=
+.PHONY: mutate
+mutate: $(STAMP)
+	mkdir -p build
+	env -u PYTHONPATH FTCEVAL_HYPOTHESIS_PROFILE=mutation OPENBLAS_NUM_THREADS=1 $(BIN)/mutmut run $(MUTANTS)
+	$(BIN)/python benchmarks/mutation_report.py --output build/mutation.md

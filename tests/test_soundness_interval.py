@@ -237,6 +237,7 @@ CRITICAL_BOXES: list[Box] = [
     (-1.0, 2.0),
     (0.0, 1.0),
     (-1.0, 0.0),
+    (-0.5, 0.25),
     (0.0, 0.0),
     (-3.0, -1e-300),
     (1e-300, 2e-300),
@@ -320,3 +321,10 @@ def test_abs_is_exact_on_either_side_of_zero_and_zero_when_straddling() -> None:
     ]:
         result = Interval(*box).abs()
         assert (float(result.lo), float(result.hi)) == expected, box
+
+
+def test_operations_keep_the_shape_of_array_intervals() -> None:
+    box = Interval(np.array([[1.0, -2.0]]), np.array([[2.0, 3.0]]))
+    for result in (box.power(0), box.power(2), box.abs(), box.cos(), box.exp()):
+        assert result.lo.shape == result.hi.shape == (1, 2)
+    np.testing.assert_array_equal(box.power(0).lo, [[1.0, 1.0]])

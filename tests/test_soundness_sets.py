@@ -144,3 +144,9 @@ def test_from_samples_of_one_matrix_is_that_matrix() -> None:
     single = IntervalMatrix.from_samples([[[1.0, -2.0], [3.0, 4.0]]])
     np.testing.assert_array_equal(single.lower, [[1.0, -2.0], [3.0, 4.0]])
     np.testing.assert_array_equal(single.upper, single.lower)
+
+
+def test_negated_interval_matrix_swaps_and_negates_the_bounds() -> None:
+    m = -IntervalMatrix([[1.0, -2.0]], [[3.0, 4.0]])
+    np.testing.assert_array_equal(m.lower, [[-3.0, -4.0]])
+    np.testing.assert_array_equal(m.upper, [[-1.0, 2.0]])
