@@ -150,3 +150,10 @@ def test_negated_interval_matrix_swaps_and_negates_the_bounds() -> None:
     m = -IntervalMatrix([[1.0, -2.0]], [[3.0, 4.0]])
     np.testing.assert_array_equal(m.lower, [[-3.0, -4.0]])
     np.testing.assert_array_equal(m.upper, [[-1.0, 2.0]])
+
+
+def test_reduction_defaults_to_girard_and_keeps_a_zonotope_at_the_cap() -> None:
+    z = Zonotope([0.0, 0.0], [[2.0, 1.0, 1.0, 0.0], [0.0, 1.0, 0.5, 3.0]])
+    default = reduce_order(z, 1.5)
+    np.testing.assert_array_equal(default.generators, reduce_order(z, 1.5, "girard").generators)
+    assert reduce_order(z, 2.0) is z  # 4 generators = 2 * dim: nothing to reduce
