@@ -1,9 +1,15 @@
-"""Set core: zonotopes, interval matrices, order reduction, certified LP tests.
+"""Set core: zonotopes, constrained zonotopes, interval matrices, order reduction, certified
+LP tests.
 
 Every over-approximation here contains the true set; every exact test returns a proven
 answer or says ``unknown``. Nothing in this package knows about scenarios or models.
 """
 
+from .constrained import ConstrainedZonotope
+from .constrained_containment import AffineCertificate, ConstrainedContainment, affine_certificate
+from .constrained_lp import Emptiness, Support
+from .constrained_polygon import Polygon, polygon
+from .constrained_reduction import ConstraintReduction
 from .containment import (
     NORM_TOL,
     RESIDUAL_TOL,
@@ -27,12 +33,20 @@ __all__ = [
     "NORM_TOL",
     "RESIDUAL_TOL",
     "SOLVER",
+    "AffineCertificate",
+    "ConstrainedContainment",
+    "ConstrainedZonotope",
+    "ConstraintReduction",
     "ContainmentResult",
+    "Emptiness",
     "InconclusiveTestError",
     "IntervalMatrix",
     "PointMembership",
+    "Polygon",
     "ReductionMethod",
+    "Support",
     "Zonotope",
+    "affine_certificate",
     "contains",
     "contains_point",
     "intersect",
@@ -41,6 +55,7 @@ __all__ = [
     "intersection_membership",
     "is_disjoint",
     "point_membership",
+    "polygon",
     "reduce_order",
     "sadraddini_tedrake",
 ]

@@ -1,0 +1,200 @@
+"""Certified LP tests on constrained zonotopes: emptiness, point membership, support function,
+interval hull (scipy's HiGHS; NOTES §3 and §6).
+
+Same discipline as :mod:`.containment`: an LP status is never believed; a *yes* needs a
+primal point re-checked in numpy (residual and bound), a *no* a dual vector whose bound is
+recomputed in numpy. The tolerances are :data:`.containment.NORM_TOL` and
+:data:`.containment.RESIDUAL_TOL`.
+
+Emptiness and membership are the zonotope-norm LP of :mod:`.containment` on the lifted
+zonotope ``<[c; -b], [G; A]>`` (Scott 2016, §4.3): ``x ∈ <c, G, A, b>`` iff
+``[x - c; b] ∈ <0, [G; A]>``, and the CZ is non-empty iff ``b ∈ <0, A>``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.optimize import linprog
+
+from ._arrays import FloatArray, as_vector
+from .constrained import ConstrainedZonotope
+from .containment import (
+    HIGHS_OPTIONS,
+    RESIDUAL_TOL,
+    InconclusiveTestError,
+    PointMembership,
+    zonotope_norm_membership,
+)
+
+EmptinessStatus = Literal["empty", "nonempty", "unknown"]
+
+
+@dataclass(frozen=True)
+class Emptiness:
+    """Certified emptiness of a CZ: ``nonempty`` with ``factors`` (``A xi = b``,
+    ``||xi||_inf <= 1 + NORM_TOL``), ``empty`` with ``direction`` ``w`` (``|w'b| >
+    (1 + NORM_TOL) ||A'w||_1``: no ``xi`` in the box solves the rows), or ``unknown``."""
+
+    status: EmptinessStatus
+    factors: FloatArray | None = field(default=None, repr=False)
+    direction: FloatArray | None = field(default=None, repr=False)
+
+    @property
+    def empty(self) -> bool:
+        return self.status == "empty"
+
+    @property
+    def nonempty(self) -> bool:
+        return self.status == "nonempty"
+
+
+def emptiness(cz: ConstrainedZonotope) -> Emptiness:
+    """Certified emptiness test: the zonotope-norm membership of ``b`` in ``<0, A>``.
+
+    Exact up to the module tolerances; a set without rows is non-empty without an LP.
+    Cost: one LP with ``g + 1`` variables and ``r`` equality rows.
+    """
+    if cz.n_constraints == 0:
+        return Emptiness("nonempty", np.zeros(cz.n_generators))
+    answer = zonotope_norm_membership(cz.A, cz.b)
+    status: EmptinessStatus = {"inside": "nonempty", "outside": "empty", "unknown": "unknown"}[
+        answer.status
+    ]  # type: ignore[assignment]
+    return Emptiness(status, answer.factors, answer.direction)
+
+
+def is_empty(cz: ConstrainedZonotope) -> bool:
+    """Whether ``cz`` is empty.
+
+    Raises:
+        InconclusiveTestError: when neither answer could be certified.
+    """
+    answer = emptiness(cz)
+    if answer.status == "unknown":
+        raise InconclusiveTestError("emptiness undecided (rows feasible only within tolerance)")
+    return answer.empty
+
+
+def membership(cz: ConstrainedZonotope, x: ArrayLike) -> PointMembership:
+    """Certified three-valued membership of ``x`` in ``cz`` (exact up to the tolerances).
+
+    The result is that of the lifted problem: ``factors`` solve ``G xi = x - c`` and
+    ``A xi = b``; ``direction`` (length ``n + r``) is the lifted dual vector ``w`` with
+    ``w'[x - c; b] > ||[G; A]'w||_1`` when ``outside``. Cost: one LP with ``g + 1``
+    variables and ``n + r`` equality rows.
+    """
+    point = as_vector(x, "point", cz.dim)
+    lifted = np.vstack([cz.generators, cz.A])
+    return zonotope_norm_membership(lifted, np.concatenate([point - cz.center, cz.b]))
+
+
+def contains_point(cz: ConstrainedZonotope, x: ArrayLike) -> bool:
+    """Whether ``x`` lies in ``cz``.
+
+    Raises:
+        InconclusiveTestError: when neither answer could be certified (a point within about
+            ``NORM_TOL`` of the boundary, or a solver failure).
+    """
+    answer = membership(cz, x)
+    if answer.status == "unknown":
+        raise InconclusiveTestError(
+            f"membership undecided: norm in [{answer.norm_lower}, {answer.norm_upper}]"
+        )
+    return answer.inside
+
+
+@dataclass(frozen=True)
+class Support:
+    """Certified bounds ``lower <= h(d) <= upper`` on the support function ``h(d) =
+    max {d'x : x in CZ}``.
+
+    ``upper`` is ``d'c + lambda'b + ||G'd - A'lambda||_1`` for the recorded ``multipliers``
+    ``lambda`` (weak duality: valid for *every* ``lambda``), ``-inf`` when the set is
+    proven empty. ``lower`` is ``d'x*`` for the re-checked maximiser ``x* = c + G xi*``
+    (rows within ``RESIDUAL_TOL``), ``-inf`` when none was verified.
+    """
+
+    lower: float
+    upper: float
+    maximiser: FloatArray | None = field(default=None, repr=False)
+    multipliers: FloatArray | None = field(default=None, repr=False)
+
+    @property
+    def value(self) -> float:
+        """The sound (outer) value: ``upper``."""
+        return self.upper
+
+
+def _dual_upper(cz: ConstrainedZonotope, d: FloatArray, lam: FloatArray) -> float:
+    q = cz.generators.T @ d - cz.A.T @ lam
+    return float(d @ cz.center + lam @ cz.b + np.sum(np.abs(q)))
+
+
+def support(cz: ConstrainedZonotope, direction: ArrayLike) -> Support:
+    """Support function of ``cz`` in ``direction`` (Scott 2016, §3; NOTES §6), certified.
+
+    Algorithm: without rows, the closed form ``d'c + ||G'd||_1``. Otherwise the LP
+    ``max d'G xi s.t. A xi = b, -1 <= xi <= 1``; its equality marginals (both signs tried:
+    each gives a valid bound) give ``upper`` by weak duality, recomputed in numpy; the
+    primal ``xi`` re-checked gives ``lower``. If no primal is found the set is tested for
+    emptiness (a certified empty set has ``upper = -inf``). Soundness: ``upper`` is always
+    an upper bound (``lambda = 0`` gives the zonotope part's support). Cost: one LP with
+    ``g`` variables and ``r`` rows.
+    """
+    d = as_vector(direction, "direction", cz.dim)
+    q = cz.generators.T @ d
+    if cz.n_constraints == 0:
+        xi = np.sign(q)
+        value = float(d @ cz.center + np.sum(np.abs(q)))
+        return Support(value, value, cz.center + cz.generators @ xi, np.zeros(0))
+    result = linprog(
+        -q,
+        A_eq=cz.A,
+        b_eq=cz.b,
+        bounds=(-1.0, 1.0),
+        method="highs",
+        options=HIGHS_OPTIONS,
+    )
+    candidates = [np.zeros(cz.n_constraints)]
+    marginals = getattr(getattr(result, "eqlin", None), "marginals", None)
+    if marginals is not None:
+        y = np.asarray(marginals, dtype=np.float64)
+        candidates += [y, -y]
+    uppers = [_dual_upper(cz, d, lam) for lam in candidates]
+    best = int(np.argmin(uppers))
+    upper, lam = uppers[best], candidates[best]
+    if result.x is not None:
+        xi = np.clip(np.asarray(result.x, dtype=np.float64), -1.0, 1.0)
+        scale = 1.0 + float(np.max(np.abs(cz.b))) + float(np.max(np.abs(cz.A), initial=0.0))
+        if float(np.max(np.abs(cz.A @ xi - cz.b))) <= RESIDUAL_TOL * scale:
+            point = cz.center + cz.generators @ xi
+            return Support(min(float(d @ point), upper), upper, point, lam)
+        return Support(-np.inf, upper, None, lam)
+    if emptiness(cz).empty:
+        return Support(-np.inf, -np.inf, None, None)
+    return Support(-np.inf, upper, None, lam)
+
+
+def interval_hull(cz: ConstrainedZonotope) -> tuple[FloatArray, FloatArray]:
+    """A box ``[lower, upper]`` that contains ``cz``: ``upper_i = upper(h(e_i))``,
+    ``lower_i = -upper(h(-e_i))`` (sound; tight to the LP tolerances). Coordinates that no
+    constrained generator touches use the closed form ``c_i ± ||G_i||_1``. An empty set may
+    give ``lower_i > upper_i`` (``±inf``) or a box: either contains it. Cost: at most
+    ``2 n`` support LPs."""
+    lower = np.empty(cz.dim)
+    upper = np.empty(cz.dim)
+    touched = np.any(cz.generators[:, np.any(cz.A != 0, axis=0)] != 0, axis=1)
+    radius = np.sum(np.abs(cz.generators), axis=1)
+    for i in range(cz.dim):
+        if not touched[i]:
+            lower[i], upper[i] = cz.center[i] - radius[i], cz.center[i] + radius[i]
+            continue
+        e = np.zeros(cz.dim)
+        e[i] = 1.0
+        upper[i] = support(cz, e).upper
+        lower[i] = -support(cz, -e).upper
+    return lower, upper

@@ -1,0 +1,242 @@
+"""Exact operations of ``ConstrainedZonotope``: every sampled member of the true set is a
+member of the computed one (certified LP, never ``outside``), and where the operation is exact
+a sampled point certified outside the true set is outside the result too."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from scipy.linalg import null_space
+
+from ftceval.sets import ConstrainedZonotope, Zonotope
+
+from .strategies import finite, zonotopes
+
+FAST = settings(max_examples=25, deadline=None)
+# entries well away from the LP tolerances (|v| = 0 or >= 0.01): exactness is checked on
+# sampled points, so a 1e-9 coefficient would put every point at the tolerance boundary
+scaled = st.one_of(st.just(0.0), st.floats(0.01, 5.0), st.floats(-5.0, -0.01))
+
+
+@st.composite
+def constrained_zonotopes(
+    draw: st.DrawFn, dim: int | None = None, max_generators: int = 5, max_rows: int = 2
+) -> ConstrainedZonotope:
+    """A non-empty CZ: random ``<c, G>`` with rows ``A xi = A xi0`` for an interior ``xi0``."""
+    n = draw(st.integers(1, 3)) if dim is None else dim
+    g = draw(st.integers(1, max_generators))
+    r = draw(st.integers(0, min(max_rows, g)))
+    center = draw(arrays(np.float64, (n,), elements=finite))
+    gens = draw(arrays(np.float64, (n, g), elements=scaled))
+    a = draw(arrays(np.float64, (r, g), elements=scaled))
+    xi0 = draw(arrays(np.float64, (g,), elements=st.floats(-0.9, 0.9)))
+    return ConstrainedZonotope(center, gens, a, a @ xi0)
+
+
+def feasible_factors(cz: ConstrainedZonotope, count: int, seed: int) -> np.ndarray:
+    """Factors ``xi`` with ``A xi = b``, ``|xi| <= 1``: from a feasible one (found by the
+    emptiness LP) along random null-space directions of ``A``, half of them to the box's
+    boundary (boundary points of the set)."""
+    answer = cz.emptiness()
+    assert answer.nonempty and answer.factors is not None
+    xi0 = np.clip(answer.factors, -1.0, 1.0)
+    basis = null_space(cz.A) if cz.n_constraints else np.eye(cz.n_generators)
+    rng = np.random.default_rng(seed)
+    out = [xi0]
+    for k in range(count - 1):
+        if basis.shape[1] == 0:  # a single feasible factor
+            out.append(xi0)
+            continue
+        v = basis @ rng.standard_normal(basis.shape[1])
+        with np.errstate(divide="ignore", over="ignore"):
+            steps = np.concatenate([(1 - xi0) / v, (-1 - xi0) / v])
+        t_max = float(np.min(steps[steps > 0], initial=0.0))
+        t_min = float(np.max(steps[steps < 0], initial=0.0))
+        t = t_max if k % 2 else rng.uniform(t_min, t_max)
+        out.append(np.clip(xi0 + t * v, -1.0, 1.0))
+    return np.array(out)
+
+
+def members(cz: ConstrainedZonotope, count: int = 8, seed: int = 0) -> np.ndarray:
+    """Points of ``cz`` (rows), see :func:`feasible_factors`."""
+    return cz.center + feasible_factors(cz, count, seed) @ cz.generators.T
+
+
+def assert_member(cz: ConstrainedZonotope, x: np.ndarray) -> None:
+    assert cz.membership(x).status != "outside", (cz, x)
+
+
+@st.composite
+def cz_pairs(draw: st.DrawFn) -> tuple[ConstrainedZonotope, ConstrainedZonotope]:
+    n = draw(st.integers(1, 3))
+    return draw(constrained_zonotopes(dim=n)), draw(constrained_zonotopes(dim=n))
+
+
+# --------------------------------------------------------------------------- construction
+def test_validation_rejects_bad_shapes_and_nan() -> None:
+    with pytest.raises(ValueError, match="shape"):
+        ConstrainedZonotope([0.0, 0.0], np.eye(3))
+    with pytest.raises(ValueError, match="shape"):
+        ConstrainedZonotope([0.0], [[1.0, 2.0]], [[1.0]], [0.0])
+    with pytest.raises(ValueError, match="finite"):
+        ConstrainedZonotope([0.0], [[1.0]], [[np.nan]], [0.0])
+    cz = ConstrainedZonotope([0.0], [[1.0]])
+    assert cz.n_constraints == 0 and cz.n_generators == 1
+    with pytest.raises(ValueError):
+        cz.center[0] = 1.0  # read-only
+
+
+@given(zonotopes(max_generators=5), st.integers(0, 10**6))
+@FAST
+def test_zonotope_converts_losslessly(z: Zonotope, seed: int) -> None:
+    cz = ConstrainedZonotope.from_zonotope(z)
+    rng = np.random.default_rng(seed)
+    for d in rng.standard_normal((4, z.dim)):
+        answer = cz.support(d)
+        assert answer.lower == pytest.approx(z.support(d)) == answer.upper
+    np.testing.assert_allclose(cz.lifted().generators, z.generators)
+
+
+# --------------------------------------------------------------------------- exact maps
+@given(constrained_zonotopes(), st.data())
+@FAST
+def test_linear_map_contains_every_mapped_member(
+    cz: ConstrainedZonotope, data: st.DataObject
+) -> None:
+    rows = data.draw(st.integers(1, 3))
+    m = data.draw(arrays(np.float64, (rows, cz.dim), elements=scaled))
+    image = m @ cz
+    for x in members(cz):
+        assert_member(image, m @ x)
+
+
+@given(cz_pairs())
+@FAST
+def test_minkowski_sum_contains_every_sum_of_members(
+    pair: tuple[ConstrainedZonotope, ConstrainedZonotope],
+) -> None:
+    z, y = pair
+    total = z + y
+    for x, w in zip(members(z, 6, 1), members(y, 6, 2), strict=True):
+        assert_member(total, x + w)
+
+
+@given(cz_pairs())
+@FAST
+def test_cartesian_product_contains_every_pair_of_members(
+    pair: tuple[ConstrainedZonotope, ConstrainedZonotope],
+) -> None:
+    z, y = pair
+    product = z.cartesian_product(y)
+    assert product.dim == z.dim + y.dim
+    for x, w in zip(members(z, 6, 3), members(y, 6, 4), strict=True):
+        assert_member(product, np.concatenate([x, w]))
+
+
+@given(constrained_zonotopes(dim=3), st.integers(0, 2))
+@FAST
+def test_projection_contains_every_projected_member(cz: ConstrainedZonotope, drop: int) -> None:
+    dims = [i for i in range(3) if i != drop]
+    shadow = cz.project(dims)
+    for x in members(cz):
+        assert_member(shadow, x[dims])
+
+
+@given(constrained_zonotopes())
+@FAST
+def test_negation_is_the_point_reflection(cz: ConstrainedZonotope) -> None:
+    for x in members(cz):
+        assert_member(-cz, -x)
+
+
+# --------------------------------------------------------------------------- intersections
+def _decided(cz: ConstrainedZonotope, x: np.ndarray) -> str:
+    return cz.membership(x).status
+
+
+@given(cz_pairs(), st.integers(0, 10**6))
+@FAST
+def test_intersection_is_exact_on_sampled_points(
+    pair: tuple[ConstrainedZonotope, ConstrainedZonotope], seed: int
+) -> None:
+    z, y = pair
+    y = y + (members(z, 1, seed)[0] - y.center) * 0.5  # make the operands overlap often
+    both = z.intersect(y)
+    for x in members(z, 10, seed):
+        status = _decided(y, x)
+        if status == "inside":
+            assert_member(both, x)
+        elif status == "outside":
+            assert both.membership(x).status == "outside"
+
+
+@given(constrained_zonotopes(), st.data())
+@FAST
+def test_generalized_intersection_is_exact_on_sampled_points(
+    z: ConstrainedZonotope, data: st.DataObject
+) -> None:
+    y = data.draw(constrained_zonotopes(dim=2))
+    r = data.draw(arrays(np.float64, (2, z.dim), elements=scaled))
+    seed = data.draw(st.integers(0, 10**6))
+    y = y + (r @ members(z, 1, seed)[0] - y.center) * 0.5
+    cut = z.generalized_intersection(y, r)
+    for x in members(z, 10, seed):
+        status = _decided(y, r @ x)
+        if status == "inside":
+            assert_member(cut, x)
+        elif status == "outside":
+            assert cut.membership(x).status == "outside"
+
+
+@given(constrained_zonotopes(), st.data())
+@FAST
+def test_strip_and_halfspace_intersections_are_exact(
+    cz: ConstrainedZonotope, data: st.DataObject
+) -> None:
+    h = data.draw(arrays(np.float64, (cz.dim,), elements=scaled))
+    assume(np.linalg.norm(h) > 1e-3)
+    points = members(cz, 12, data.draw(st.integers(0, 10**6)))
+    values = points @ h
+    lower, upper = sorted(
+        data.draw(st.sampled_from(list(values)))
+        + np.array([0.0, 1.0]) * data.draw(st.floats(0.0, 3.0))
+    )
+    for cut, lo, hi in (
+        (cz.intersect_strip(h, lower, upper), lower, upper),
+        (cz.intersect_halfspace(h, upper), -np.inf, upper),
+    ):
+        margin = 1e-6 * (1 + np.max(np.abs(values)))
+        for x, v in zip(points, values, strict=True):
+            if lo + margin < v < hi - margin or v in (lo, hi):
+                assert_member(cut, x)
+            elif v < lo - margin or v > hi + margin:
+                assert cut.membership(x).status == "outside"
+
+
+@given(constrained_zonotopes(), st.data())
+@FAST
+def test_box_intersection_is_exact(cz: ConstrainedZonotope, data: st.DataObject) -> None:
+    points = members(cz, 12, data.draw(st.integers(0, 10**6)))
+    mid = points[0]
+    half = data.draw(arrays(np.float64, (cz.dim,), elements=st.floats(0.0, 2.0)))
+    lo, hi = mid - half, mid + half
+    cut = cz.intersect_bounds(lo, hi)
+    for x in points:
+        inside = np.all(x >= lo - 1e-12) and np.all(x <= hi + 1e-12)
+        outside = np.any(x < lo - 1e-6) or np.any(x > hi + 1e-6)
+        if inside:
+            assert_member(cut, x)
+        elif outside:
+            assert cut.membership(x).status == "outside"
+
+
+def test_disjoint_intersection_is_certified_empty() -> None:
+    box = ConstrainedZonotope.from_bounds([-1.0, -1.0], [1.0, 1.0])
+    assert box.intersect(box + np.array([2.5, 0.0])).is_empty()
+    assert not box.intersect(box + np.array([1.5, 0.0])).is_empty()
+    assert box.intersect_halfspace([1.0, 0.0], -2.0).is_empty()
+    assert box.intersect_strip([0.0, 1.0], -5.0, 5.0) is box
+    assert ConstrainedZonotope.empty(3).is_empty()
