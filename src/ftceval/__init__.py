@@ -9,6 +9,15 @@ Layers (each imports only the ones before it): ``sets`` -> ``model`` -> ``scenar
 ``viability`` -> ``report`` / ``replay`` / ``plot`` -> ``cli``.
 """
 
+import os
+
+# OpenBLAS threads cost more than they give on the small dense products of set operations:
+# with the default (one thread per core) the n = 64 basin benchmark ran 17.8x slower on a
+# 2-core machine, the time going to thread start-up in ``np.linalg.norm`` (issue 12). So one
+# thread, unless the user chose otherwise. It must be set before numpy is first imported
+# (OpenBLAS reads it when loaded): every ``ftceval`` module imports this package first.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 __version__ = "0.1.0"
 
 __all__ = ["__version__"]
