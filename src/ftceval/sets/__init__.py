@@ -6,7 +6,12 @@ answer or says ``unknown``. Nothing in this package knows about scenarios or mod
 """
 
 from .constrained import ConstrainedZonotope
-from .constrained_containment import AffineCertificate, ConstrainedContainment, affine_certificate
+from .constrained_containment import (
+    AffineCertificate,
+    ConstrainedContainment,
+    affine_certificate,
+    polygon_containment,
+)
 from .constrained_lp import Emptiness, Support
 from .constrained_polygon import Polygon, polygon
 from .constrained_reduction import ConstraintReduction
@@ -56,6 +61,7 @@ __all__ = [
     "is_disjoint",
     "point_membership",
     "polygon",
+    "polygon_containment",
     "reduce_order",
     "sadraddini_tedrake",
 ]

@@ -5,9 +5,13 @@
   AH-polytopes, written for equality-constrained factor sets): a map ``eta = Gamma xi + beta``
   that sends every factor ``xi`` of ``inner`` to a factor ``eta`` of ``outer`` giving the
   same point. Sufficient, not necessary.
+- in 2-D, *contained* is also proven by the certified outer polygon of ``inner``
+  (:mod:`.constrained_polygon`): its vertices inside ``outer`` (convexity). Complete up to
+  the LP tolerances, where the affine map is only sufficient.
 - *not contained* is proven by a point of ``inner`` certified outside ``outer``: a vertex
-  (inner zonotopes with few generators, which makes the test exact), or the maximiser of
-  ``inner`` along a direction ``d`` with ``h_inner(d) > h_outer(d)`` (certified bounds).
+  (inner zonotopes with few generators, or a 2-D polygon vertex, which make the test
+  exact), or the maximiser of ``inner`` along a direction ``d`` with
+  ``h_inner(d) > h_outer(d)`` (certified bounds).
 - otherwise *unknown*.
 """
 
@@ -23,6 +27,7 @@ from scipy.sparse import csr_matrix, hstack, identity, kron, vstack
 from ._arrays import FloatArray
 from .constrained import ConstrainedZonotope
 from .constrained_lp import membership, support
+from .constrained_polygon import polygon
 from .containment import (
     HIGHS_OPTIONS,
     NORM_TOL,
@@ -172,18 +177,44 @@ def _vertices(inner: ConstrainedZonotope) -> FloatArray | None:
     return np.asarray(inner.center + signs @ inner.generators.T, dtype=np.float64)
 
 
+def polygon_containment(
+    outer: ConstrainedZonotope, inner: ConstrainedZonotope
+) -> ConstrainedContainment:
+    """2-D ``inner ⊆ outer`` by polygons: *contained* when every vertex of the certified
+    outer polygon of ``inner`` is certified in ``outer``; *not contained* when a vertex of
+    its inner polygon (a point of ``inner``) is certified outside; else *unknown*.
+    Cost: O(edges) support LPs and one membership LP per vertex.
+
+    Raises:
+        ValueError: if the sets are not 2-D.
+    """
+    if inner.dim != 2 or outer.dim != 2:
+        raise ValueError("polygon containment needs 2-D sets")
+    shape = polygon(inner)
+    for vertex in shape.vertices:
+        if membership(outer, vertex).outside:
+            return ConstrainedContainment("not_contained", "polygon", None, vertex)
+    corners = shape.outer_vertices()
+    if shape.vertices.shape[0] and not corners.shape[0]:
+        return ConstrainedContainment("unknown", "polygon")
+    if all(membership(outer, v).inside for v in corners):
+        return ConstrainedContainment("contained", "polygon")
+    return ConstrainedContainment("unknown", "polygon")
+
+
 def contains(
     outer: ConstrainedZonotope, inner: ConstrainedZonotope | Zonotope
 ) -> ConstrainedContainment:
     """Three-valued ``inner ⊆ outer``, cheapest complete answer first.
 
     1. ``inner`` a point: certified membership (exact).
-    2. :func:`affine_certificate`: *contained*.
-    3. ``inner`` a zonotope with at most ``VERTEX_LIMIT`` generators: every vertex by
+    2. 2-D: :func:`polygon_containment` (exact up to the tolerances), when it decides.
+    3. :func:`affine_certificate`: *contained*.
+    4. ``inner`` a zonotope with at most ``VERTEX_LIMIT`` generators: every vertex by
        certified membership (exact both ways: ``outer`` is convex).
-    4. axes and seeded random directions: certified ``lower h_inner(d) > upper h_outer(d)``
+    5. axes and seeded random directions: certified ``lower h_inner(d) > upper h_outer(d)``
        proves *not contained*, with the maximiser of ``inner`` as the witness point.
-    5. else *unknown*.
+    6. else *unknown*.
     Cost: one certificate LP, then up to ``2^VERTEX_LIMIT`` membership LPs or ``2 (2 n + 16)``
     support LPs.
     """
@@ -200,6 +231,10 @@ def contains(
         }[answer.status]  # type: ignore[assignment]
         witness = points[0].copy() if answer.outside else None
         return ConstrainedContainment(status, "point", None, witness)
+    if small.dim == 2:
+        drawn = polygon_containment(outer, small)
+        if drawn.status != "unknown":
+            return drawn
     certificate = affine_certificate(outer, small)
     if certificate is not None:
         return ConstrainedContainment("contained", "affine-map", certificate)

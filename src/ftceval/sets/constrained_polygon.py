@@ -30,21 +30,44 @@ MAX_LPS = 400
 
 @dataclass(frozen=True)
 class Polygon:
-    """Counter-clockwise ``vertices`` (k, 2), the ``area`` (shoelace), and ``gap``: the
-    largest certified distance (along an edge normal) by which the set may extend beyond
-    the drawn polygon (``<= EDGE_TOL`` scale when every edge was certified), ``lps`` used."""
+    """Counter-clockwise ``vertices`` (k, 2) (points of the set), the ``area`` (shoelace),
+    ``gap``: the largest certified distance (along an edge normal) by which the set may
+    extend beyond the drawn polygon (``<= EDGE_TOL`` scale when every edge was certified),
+    ``lps`` used, and the certified half-planes ``normals @ x <= offsets`` (one per support
+    LP) whose intersection contains the set."""
 
     vertices: FloatArray
     area: float
     gap: float
     lps: int
+    normals: FloatArray
+    offsets: FloatArray
+
+    def outer_vertices(self) -> FloatArray:
+        """Vertices of the certified outer polygon ``{x : normals @ x <= offsets}``: every
+        pairwise intersection of the boundary lines that satisfies all half-planes (up to
+        rounding). O(h^3) for ``h`` half-planes; the set is in their convex hull."""
+        n, h = self.normals, self.offsets
+        i, j = np.triu_indices(n.shape[0], 1)
+        det = n[i, 0] * n[j, 1] - n[i, 1] * n[j, 0]
+        ok = np.abs(det) > 1e-12
+        i, j, det = i[ok], j[ok], det[ok]
+        x = (h[i] * n[j, 1] - h[j] * n[i, 1]) / det
+        y = (n[i, 0] * h[j] - n[j, 0] * h[i]) / det
+        points = np.stack([x, y], axis=1)
+        slack = 1e-9 * (1.0 + np.max(np.abs(points), axis=1, initial=0.0))
+        feasible = np.all(points @ n.T <= h[None, :] + slack[:, None], axis=1)
+        return np.asarray(points[feasible], dtype=np.float64)
 
 
-def _maximiser(cz: ConstrainedZonotope, d: FloatArray) -> tuple[FloatArray, float]:
+def _maximiser(
+    cz: ConstrainedZonotope, d: FloatArray, planes: list[tuple[FloatArray, float]]
+) -> FloatArray:
     answer = support(cz, d)
+    planes.append((d, answer.upper))
     if answer.maximiser is None:
         raise InconclusiveTestError(f"no verified support point in direction {d}")
-    return answer.maximiser, answer.upper
+    return answer.maximiser
 
 
 def _shoelace(vertices: FloatArray) -> float:
@@ -85,11 +108,12 @@ def polygon(cz: ConstrainedZonotope) -> Polygon:
         raise ValueError(f"polygon needs a 2-D set, got dim {cz.dim}")
     status = emptiness(cz).status
     if status == "empty":
-        return Polygon(np.zeros((0, 2)), 0.0, 0.0, 1)
+        return Polygon(np.zeros((0, 2)), 0.0, 0.0, 1, np.zeros((0, 2)), np.zeros(0))
     if status == "unknown":
         raise InconclusiveTestError("emptiness of the set to draw is undecided")
     axes = [np.array(v, dtype=np.float64) for v in ((1, 0), (0, 1), (-1, 0), (0, -1))]
-    points = [_maximiser(cz, d)[0] for d in axes]
+    planes: list[tuple[FloatArray, float]] = []
+    points = [_maximiser(cz, d, planes) for d in axes]
     lps = 5
     scale = 1.0 + float(np.max(np.abs(points)))
     tol = EDGE_TOL * scale
@@ -105,10 +129,13 @@ def polygon(cz: ConstrainedZonotope) -> Polygon:
             continue
         normal = np.array([edge[1], -edge[0]]) / length
         if lps >= MAX_LPS:
-            gap = max(gap, support(cz, normal).upper - float(normal @ p))
+            upper = support(cz, normal).upper
+            planes.append((normal, upper))
+            gap = max(gap, upper - float(normal @ p))
             i += 1
             continue
-        point, upper = _maximiser(cz, normal)
+        point = _maximiser(cz, normal, planes)
+        upper = planes[-1][1]
         lps += 1
         if float(normal @ point) > float(normal @ p) + tol:
             walk.insert(i + 1, point)
@@ -117,4 +144,6 @@ def polygon(cz: ConstrainedZonotope) -> Polygon:
         i += 1
     vertices = _without_repeats(walk, tol)
     area = _shoelace(vertices) if vertices.shape[0] >= 3 else 0.0
-    return Polygon(vertices, area, max(gap, 0.0), lps)
+    normals = np.array([d for d, _ in planes], dtype=np.float64)
+    offsets = np.array([u for _, u in planes], dtype=np.float64)
+    return Polygon(vertices, area, max(gap, 0.0), lps, normals, offsets)

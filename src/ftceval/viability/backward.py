@@ -25,6 +25,11 @@ one: over-approximations stay over-approximations for either reading.
 
 Soundness: every result contains the true ``Pre(K) ∩ X`` (for the LTI regime: equals
 ``Pre(K)``). The result is reduced to the configured order.
+
+On constrained zonotopes (``settings.sets == "constrained"``, :meth:`BackwardOperator.within`)
+the step returns ``Pre(K) ∩ S`` for a viability set ``S``: exact for LTI systems with any
+``A``, singular included (NOTES §6), and for the other regimes the zonotope step above on a
+zonotope enclosure of ``K`` with the intersection with ``S`` exact.
 """
 
 from __future__ import annotations
@@ -36,7 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model import BackwardEnclosure, EnclosureError, LPVModel, ModelError
-from ..sets import Zonotope
+from ..sets import ConstrainedZonotope, ConstraintReduction, Zonotope
 from .combine import smallest
 from .settings import ViabilitySettings
 
@@ -113,6 +118,7 @@ class BackwardOperator:
     system: System
     settings: ViabilitySettings
     lti: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    forward: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
     cell_enclosures: tuple[BackwardEnclosure, ...] = ()
     guaranteed: bool = True
     notes: tuple[str, ...] = field(default=())
@@ -120,9 +126,40 @@ class BackwardOperator:
     def __call__(self, k: Zonotope) -> Zonotope:
         return self.apply(k)
 
+    def within(self, k: ConstrainedZonotope, viable: ConstrainedZonotope) -> ConstraintReduction:
+        """``Pre(K) ∩ S`` on constrained zonotopes, reduced to ``settings.constraint_cap``
+        and ``settings.generator_cap`` (the reduction report says whether it stayed exact).
+
+        - LTI (NOTES §6): ``[I 0] ((S × U) ∩_[A B] (K ⊕ -Bd D))``, exact for any ``A``; the
+          Minkowski sum with ``-Bd D`` is the *exists-d* pre-image, as in :meth:`apply`.
+        - otherwise: :meth:`apply` on the zonotope enclosure of ``K`` (its rows eliminated,
+          Scott 2016 §4.2), which contains ``Pre(K) ∩ X``, intersected exactly with ``S``.
+        Soundness: contains ``Pre(K) ∩ S``. Cost (LTI): O((r + n)(g + n + m)) to build; the
+        result has ``n + r_S`` more rows and ``g_S + m`` more generators than ``K``.
+        """
+        settings = self.settings
+        if self.forward is not None:
+            a, b, bd = self.forward
+            goal = k
+            if self.system.model.n_disturbances:
+                goal = k + (-self.system.disturbance_zonotope().linear_map(bd))
+            joint = viable.cartesian_product(self.system.input_zonotope())
+            lifted = joint.generalized_intersection(goal, np.hstack([a, b]))
+            step = lifted.project(range(self.system.model.n_states))
+        else:
+            enclosure = k.reduce(max_constraints=0).set.zonotope_part()
+            step = ConstrainedZonotope.from_zonotope(self.apply(enclosure)).intersect(viable)
+        return step.reduce(settings.constraint_cap, settings.generator_cap)
+
     def apply(self, k: Zonotope) -> Zonotope:
-        """``Pre(K)`` (over-approximated, reduced), see the module docstring."""
+        """``Pre(K)`` (over-approximated, reduced), see the module docstring.
+
+        Raises:
+            ModelError: for an LTI system with singular ``A`` (use :meth:`within`).
+        """
         u, d = self.system.input_zonotope(), self.system.disturbance_zonotope()
+        if self.lti is None and self.forward is not None:
+            raise ModelError("A is singular: the zonotope backward step needs A^-1")
         if self.lti is not None:
             a_inv, neg_b, neg_bd = self.lti
             out = k.linear_map(a_inv) + u.linear_map(neg_b)
@@ -264,12 +301,24 @@ def _input_pieces(model: LPVModel, inputs: Box, pieces: int) -> list[Box]:
 
 
 def backward_operator(system: System, settings: ViabilitySettings) -> BackwardOperator:
-    """Prepare ``Pre`` for ``system``: exact LTI matrices, or cached cell enclosures."""
+    """Prepare ``Pre`` for ``system``: exact LTI matrices, or cached cell enclosures.
+
+    For LTI systems the forward matrices ``A, B, Bd`` are kept for the constrained-zonotope
+    step; the inverse is needed only by the zonotope step, so a singular ``A`` is accepted
+    with ``settings.sets == "constrained"`` (and raises ``LinAlgError`` otherwise).
+    """
     model = system.model
     if system.is_lti:
         a, b, bd = model.discrete_matrices(system.parameter_point)
-        a_inv = np.linalg.inv(a[0])
-        return BackwardOperator(system, settings, lti=(a_inv, -a_inv @ b[0], -a_inv @ bd[0]))
+        forward = (a[0], b[0], bd[0])
+        try:
+            a_inv = np.linalg.inv(a[0])
+        except np.linalg.LinAlgError:
+            if settings.sets != "constrained":
+                raise
+            return BackwardOperator(system, settings, forward=forward)
+        lti = (a_inv, -a_inv @ b[0], -a_inv @ bd[0])
+        return BackwardOperator(system, settings, lti=lti, forward=forward)
     if model.state_dependent:
         probe = model.backward_enclosures(system.states, list(system.cells) or None)
         guaranteed = all(e.guaranteed for e in probe)

@@ -7,16 +7,25 @@ viable at every step, as Definition 2.2 requires), or the paper's listing
 exactly ``k`` steps later while staying viable, so a state outside ``C_k`` proves that ``k``
 steps are impossible. ``None`` marks a basin proven empty (and all later ones with it, in the
 ``every_step`` mode).
+
+The basins take the representation of the viability set: a :class:`ConstrainedZonotope`
+``Viab`` gives constrained basins with exact intersections (NOTES §6),
+``C_{k+1} = Pre(C_k) ∩ Viab`` by :meth:`.BackwardOperator.within`; for an LTI system they are
+then the exact Definition 2.2 basins (up to the reduction caps). The ``end_only`` mode on
+constrained zonotopes intersects with X at every step (``Pre`` of a bounded set need not be
+bounded for a singular ``A``) and with ``Viab`` at the end: inside the paper's listing set,
+and still containing every Definition 2.2 basin.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import overload
 
 import numpy as np
 
-from ..sets import Zonotope, intersection_membership
+from ..sets import ConstrainedZonotope, Zonotope, intersection_membership
 from .backward import BackwardOperator
 from .combine import intersect_sets
 from .settings import BasinMode
@@ -26,7 +35,7 @@ from .settings import BasinMode
 class CaptureBasins:
     """``basins[k]`` over-approximates the ``k``-step capture basin (``None``: proven empty)."""
 
-    basins: tuple[Zonotope | None, ...]
+    basins: tuple[Zonotope | ConstrainedZonotope | None, ...]
     mode: BasinMode
 
     def __len__(self) -> int:
@@ -39,16 +48,49 @@ def _cut(first: Zonotope, second: Zonotope, scale: np.ndarray) -> Zonotope | Non
     return intersect_sets(first, second, scale)
 
 
+@overload
 def iter_capture_basins(
     operator: BackwardOperator,
     target: Zonotope,
     viable: Zonotope,
     steps: int,
     mode: BasinMode | None = None,
+) -> Iterator[Zonotope | None]: ...
+
+
+@overload
+def iter_capture_basins(
+    operator: BackwardOperator,
+    target: Zonotope,
+    viable: ConstrainedZonotope,
+    steps: int,
+    mode: BasinMode | None = None,
+) -> Iterator[ConstrainedZonotope | None]: ...
+
+
+def iter_capture_basins(
+    operator: BackwardOperator,
+    target: Zonotope,
+    viable: Zonotope | ConstrainedZonotope,
+    steps: int,
+    mode: BasinMode | None = None,
+) -> Iterator[Zonotope | None] | Iterator[ConstrainedZonotope | None]:
+    """Yield ``C_0 .. C_steps`` one at a time (callers that stop early save the rest), in the
+    representation of ``viable`` (a zonotope ``viable`` keeps the zonotope path)."""
+    chosen = operator.settings.basin if mode is None else mode
+    if isinstance(viable, ConstrainedZonotope):
+        return _constrained_basins(operator, target, viable, steps, chosen)
+    return _zonotope_basins(operator, target, viable, steps, chosen)
+
+
+def _zonotope_basins(
+    operator: BackwardOperator,
+    target: Zonotope,
+    viable: Zonotope,
+    steps: int,
+    chosen: BasinMode,
 ) -> Iterator[Zonotope | None]:
-    """Yield ``C_0 .. C_steps`` one at a time (callers that stop early save the rest)."""
     settings = operator.settings
-    chosen = settings.basin if mode is None else mode
     scale = operator.system.scale
     current = _cut(target, viable, scale)
     yield current
@@ -64,10 +106,40 @@ def iter_capture_basins(
         yield current
 
 
+def _nonempty(cz: ConstrainedZonotope) -> ConstrainedZonotope | None:
+    """``None`` when ``cz`` is certified empty (an undecided test keeps the set: sound)."""
+    return None if cz.emptiness().empty else cz
+
+
+def _constrained_basins(
+    operator: BackwardOperator,
+    target: Zonotope,
+    viable: ConstrainedZonotope,
+    steps: int,
+    chosen: BasinMode,
+) -> Iterator[ConstrainedZonotope | None]:
+    """The basins on constrained zonotopes (module docstring). Cost per step: one backward
+    step (linear in the current rows and generators) and one emptiness LP."""
+    goal = ConstrainedZonotope.from_zonotope(target)
+    states = ConstrainedZonotope.from_zonotope(operator.system.state_zonotope())
+    current = _nonempty(goal.intersect(viable))
+    yield current
+    backward: ConstrainedZonotope | None = goal
+    for _ in range(steps):
+        if chosen == "every_step":
+            if current is not None:
+                current = _nonempty(operator.within(current, viable).set)
+        else:
+            if backward is not None:
+                backward = _nonempty(operator.within(backward, states).set)
+            current = None if backward is None else _nonempty(backward.intersect(viable))
+        yield current
+
+
 def capture_basins(
     operator: BackwardOperator,
     target: Zonotope,
-    viable: Zonotope,
+    viable: Zonotope | ConstrainedZonotope,
     steps: int,
     mode: BasinMode | None = None,
 ) -> CaptureBasins:

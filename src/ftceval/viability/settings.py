@@ -9,6 +9,7 @@ from ..sets import ReductionMethod
 
 Semantics = Literal["varying", "frozen"]
 BasinMode = Literal["every_step", "end_only"]
+SetRepresentation = Literal["zonotope", "constrained"]
 
 
 @dataclass(frozen=True)
@@ -29,6 +30,10 @@ class ViabilitySettings:
     - ``witness_margin``: witnesses are searched with the target and the state and input
       bounds shrunk by this fraction of their widths, so that the re-simulated trajectory
       is strictly inside.
+    - ``sets``: ``zonotope`` (Eq. (27) intersections, over-approximated) or ``constrained``
+      (constrained zonotopes, NOTES §6: exact intersections, exact LTI steps for any ``A``).
+    - ``constraint_cap``/``generator_cap``: for ``constrained``, the rows and generators a
+      kernel iterate or basin may keep; above them the set is reduced (sound, reported).
     """
 
     reduction: ReductionMethod = "girard"
@@ -41,3 +46,6 @@ class ViabilitySettings:
     witness_starts: int = 4
     input_pieces: int = 16
     witness_margin: float = 1e-6
+    sets: SetRepresentation = "zonotope"
+    constraint_cap: int = 4000
+    generator_cap: int = 8000

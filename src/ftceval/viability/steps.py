@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
-from ..sets import Zonotope, point_membership
+from ..sets import ConstrainedZonotope, Zonotope
 from .backward import Box, System
 from .basin import CaptureBasins
 from .witness import Witness, find_witness
@@ -46,7 +46,7 @@ class CaptureSteps:
 
 
 def capture_lower_bound(
-    basins: CaptureBasins | Iterable[Zonotope | None],
+    basins: CaptureBasins | Iterable[Zonotope | ConstrainedZonotope | None],
     initial: Zonotope,
     exclude: Callable[[int], bool] | None = None,
 ) -> LowerBound:
@@ -66,7 +66,7 @@ def capture_lower_bound(
             continue
         status: str
         if point:
-            status = point_membership(basin, initial.center).status
+            status = basin.membership(initial.center).status
         else:
             status = {"contained": "inside", "not_contained": "outside", "unknown": "unknown"}[
                 basin.contains(initial).status

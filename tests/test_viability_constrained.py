@@ -1,0 +1,276 @@
+"""Viability on constrained zonotopes against independent oracles: the horizon LP over the
+input sequence (states eliminated, a different formulation from the CZ), the N-step viable
+set by LP, and ZonoOpt's constrained-zonotope basins (compared by support values with our
+HiGHS LP, never by its own ``contains_point``)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from ftceval.model import LPVModel
+from ftceval.scenario import load_scenario
+from ftceval.sets import ConstrainedZonotope, Zonotope
+from ftceval.viability import (
+    System,
+    ViabilitySettings,
+    backward_operator,
+    capture_lower_bound,
+    iter_capture_basins,
+    viability_kernel,
+)
+from ftceval.viability.evaluation import case_system
+
+ROOT = Path(__file__).resolve().parent.parent
+CONSTRAINED = ViabilitySettings(sets="constrained")
+
+
+def _system(a: np.ndarray, b: np.ndarray, x_box: float = 10.0) -> System:
+    n, m = b.shape
+    return System(
+        LPVModel.from_matrices(a, b),
+        (-x_box * np.ones(n), x_box * np.ones(n)),
+        (-np.ones(m), np.ones(m)),
+        (np.zeros(0), np.zeros(0)),
+    )
+
+
+def _random_system(n: int, seed: int) -> System:
+    rng = np.random.default_rng(seed)
+    a = np.eye(n) + 0.05 * rng.standard_normal((n, n))
+    return _system(a, rng.standard_normal((n, max(1, n // 2))))
+
+
+def _horizon_support(
+    system: System, steps: int, goal: tuple[np.ndarray, np.ndarray], d: np.ndarray
+) -> float:
+    """``max d'x0`` over x0 in X, inputs in U, ``x_j`` in X for ``j < steps`` and ``x_steps``
+    in ``goal`` — the exact basin's support, as one LP in ``(x0, u_0..u_{steps-1})`` with the
+    predictions ``x_j = A^j x0 + sum_i A^(j-1-i) B u_i`` written out (no CZ involved)."""
+    a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
+    n, m = b.shape
+    x_lo, x_hi = system.states
+    phi, gamma = np.eye(n), np.zeros((n, steps * m))
+    rows, rhs = [], []
+    for j in range(1, steps + 1):
+        phi, gamma = a @ phi, a @ gamma
+        gamma[:, (j - 1) * m : j * m] += b
+        lo, hi = goal if j == steps else (x_lo, x_hi)
+        block = np.hstack([phi, gamma])
+        rows += [block, -block]
+        rhs += [hi, -lo]
+    lo0, hi0 = (x_lo, x_hi) if steps else (np.maximum(goal[0], x_lo), np.minimum(goal[1], x_hi))
+    bounds = list(zip(lo0, hi0, strict=True)) + [(-1.0, 1.0)] * (steps * m)
+    cost = -np.concatenate([d, np.zeros(steps * m)])
+    result = linprog(
+        cost,
+        A_ub=np.vstack(rows) if rows else None,
+        b_ub=np.concatenate(rhs) if rhs else None,
+        bounds=bounds,
+        method="highs",
+    )
+    assert result.status == 0, result.message
+    return float(-result.fun)
+
+
+@pytest.mark.parametrize(("n", "seed", "steps"), [(2, 0, 30), (4, 1, 30), (8, 2, 12), (16, 3, 30)])
+def test_lti_basins_have_the_support_of_the_horizon_lp(n: int, seed: int, steps: int) -> None:
+    system = _random_system(n, seed)
+    operator = backward_operator(system, CONSTRAINED)
+    goal = (-0.5 * np.ones(n), 0.5 * np.ones(n))
+    viable = ConstrainedZonotope.from_zonotope(system.state_zonotope())
+    basins = list(iter_capture_basins(operator, Zonotope.from_bounds(*goal), viable, steps))
+    rng = np.random.default_rng(seed)
+    checked = {0, 1, steps}
+    for k in sorted(checked):
+        basin = basins[k]
+        assert basin is not None
+        for d in rng.standard_normal((3, n)):
+            ours = basin.support(d)
+            truth = _horizon_support(system, k, goal, d)
+            tol = 1e-7 * (1.0 + abs(truth))
+            assert ours.upper == pytest.approx(truth, abs=tol)
+            assert ours.lower == pytest.approx(truth, abs=tol)
+
+
+def test_kernel_iterates_are_the_n_step_viable_sets() -> None:
+    system = _random_system(3, 4)
+    # a tight state box: the N-step viable sets shrink at every step
+    system = System(system.model, (-np.ones(3), np.ones(3)), system.inputs, system.disturbances)
+    operator = backward_operator(system, CONSTRAINED)
+    steps = 5
+    kernel = viability_kernel(operator, max_iterations=steps, tolerance=0.0)
+    assert kernel.constrained is not None
+    rng = np.random.default_rng(5)
+    for d in rng.standard_normal((4, 3)):
+        # K_t: stay in X for t steps (x_t in X is the "goal")
+        truth = _horizon_support(system, kernel.iterations, system.states, d)
+        assert kernel.constrained.support(d).upper == pytest.approx(truth, abs=1e-7)
+
+
+def _n_step_viable(system: System, x: np.ndarray, steps: int, margin: float) -> bool:
+    """Is there an input sequence keeping ``x`` in X (shrunk by ``margin`` when > 0, grown
+    when < 0) for ``steps`` steps? (horizon LP feasibility)."""
+    a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
+    n, m = b.shape
+    lo, hi = system.states[0] + margin, system.states[1] - margin
+    phi, gamma = np.eye(n), np.zeros((n, steps * m))
+    rows, rhs = [], []
+    for j in range(1, steps + 1):
+        phi, gamma = a @ phi, a @ gamma
+        gamma[:, (j - 1) * m : j * m] += b
+        rows += [gamma, -gamma]
+        rhs += [hi - phi @ x, -(lo - phi @ x)]
+    result = linprog(
+        np.zeros(steps * m),
+        A_ub=np.vstack(rows),
+        b_ub=np.concatenate(rhs),
+        bounds=[(-1.0, 1.0)] * (steps * m),
+        method="highs",
+    )
+    return bool(result.status == 0)
+
+
+def test_double_integrator_kernel_is_strictly_inside_x_and_equals_the_truth() -> None:
+    scenario = load_scenario(ROOT / "scenarios" / "examples" / "double-integrator.yaml")
+    system = case_system(scenario, scenario.case("healthy"))
+    kernel = viability_kernel(backward_operator(system, CONSTRAINED))
+    assert kernel.stop == "converged"
+    cz = kernel.constrained
+    assert cz is not None
+    width = system.states[1] - system.states[0]
+    assert cz.area() < 0.95 * float(np.prod(width))  # the corners of X are not viable
+    # the zonotope path cannot represent X ∩ Pre(X): its kernel is X
+    assert viability_kernel(backward_operator(system, ViabilitySettings())).iterations == 1
+    decided = 0
+    for p in np.linspace(-10.0, 10.0, 9):
+        for s in np.linspace(-3.0, 3.0, 9):
+            x = np.array([p, s])
+            viable = _n_step_viable(system, x, 40, 1e-7)
+            maybe = _n_step_viable(system, x, 40, -1e-7)
+            if viable == maybe:  # not within 1e-7 of the boundary
+                decided += 1
+                assert cz.membership(x).status == ("inside" if viable else "outside"), x
+    assert decided >= 70
+
+
+def test_singular_a_is_accepted_and_exact() -> None:
+    # a pure delay state: x1+ = u, x2+ = x1 (A singular)
+    a = np.array([[0.0, 0.0], [1.0, 0.0]])
+    b = np.array([[1.0], [0.0]])
+    system = _system(a, b, 2.0)
+    with pytest.raises(np.linalg.LinAlgError):
+        backward_operator(system, ViabilitySettings())
+    operator = backward_operator(system, CONSTRAINED)
+    goal = (np.array([-0.1, 0.4]), np.array([0.1, 0.6]))
+    viable = ConstrainedZonotope.from_zonotope(system.state_zonotope())
+    basins = list(iter_capture_basins(operator, Zonotope.from_bounds(*goal), viable, 3))
+    for k in (1, 2, 3):
+        basin = basins[k]
+        assert basin is not None
+        for d in (np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([-1.0, 0.3])):
+            assert basin.support(d).upper == pytest.approx(
+                _horizon_support(system, k, goal, d), abs=1e-8
+            )
+    # x2 can only take x1's value: from x = (0.5, 0) the target's x2 = 0.5 needs 2 steps
+    lower = capture_lower_bound(
+        iter_capture_basins(operator, Zonotope.from_bounds(*goal), viable, 3),
+        Zonotope.point([0.0, 0.0]),
+    )
+    assert lower.value == 2
+
+
+def test_capture_steps_on_constrained_basins_match_the_horizon_lp() -> None:
+    system = _random_system(4, 6)
+    operator = backward_operator(system, CONSTRAINED)
+    goal = (-0.5 * np.ones(4), 0.5 * np.ones(4))
+    viable = ConstrainedZonotope.from_zonotope(system.state_zonotope())
+    x0 = np.full(4, 1.5)
+    lower = capture_lower_bound(
+        iter_capture_basins(operator, Zonotope.from_bounds(*goal), viable, 30),
+        Zonotope.point(x0),
+    )
+    assert lower.value is not None and lower.value > 0
+    assert set(lower.evidence[:-1]) == {"outside"}
+
+    # the first k with a feasible horizon LP (a target grown by 1e-7 for the "no" side)
+    assert _reach(system, x0, lower.value, goal)
+    grown = (goal[0] - 1e-7, goal[1] + 1e-7)
+    assert not any(_reach(system, x0, k, grown) for k in range(lower.value))
+
+
+def _reach(system: System, x0: np.ndarray, steps: int, goal: tuple[np.ndarray, np.ndarray]) -> bool:
+    """Is there an input sequence taking ``x0`` into ``goal`` in ``steps`` steps through X?"""
+    if steps == 0:
+        return bool(np.all(x0 >= goal[0]) and np.all(x0 <= goal[1]))
+    a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
+    n, m = b.shape
+    phi, gamma = np.eye(n), np.zeros((n, steps * m))
+    rows, rhs = [], []
+    for j in range(1, steps + 1):
+        phi, gamma = a @ phi, a @ gamma
+        gamma[:, (j - 1) * m : j * m] += b
+        lo, hi = goal if j == steps else system.states
+        rows += [gamma, -gamma]
+        rhs += [hi - phi @ x0, -(lo - phi @ x0)]
+    result = linprog(
+        np.zeros(steps * m),
+        A_ub=np.vstack(rows),
+        b_ub=np.concatenate(rhs),
+        bounds=[(-1.0, 1.0)] * (steps * m),
+        method="highs",
+    )
+    return bool(result.status == 0)
+
+
+def test_zonoopt_basins_have_our_support_values() -> None:
+    zonoopt = pytest.importorskip("zonoopt")
+    from scipy.sparse import csc_matrix
+
+    system = _random_system(4, 7)
+    a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
+    goal = Zonotope.from_bounds(-0.5 * np.ones(4), 0.5 * np.ones(4))
+    x, u = system.state_zonotope(), system.input_zonotope()
+
+    def zono(z: Zonotope) -> object:
+        return zonoopt.Zono(csc_matrix(z.generators), z.center)
+
+    joint = zonoopt.cartesian_product(zono(x), zono(u))
+    theirs = zonoopt.intersection(zono(goal), zono(x))
+    operator = backward_operator(system, CONSTRAINED)
+    viable = ConstrainedZonotope.from_zonotope(x)
+    ours = list(iter_capture_basins(operator, goal, viable, 10))
+    rng = np.random.default_rng(8)
+    for k in range(1, 11):
+        step = zonoopt.intersection(joint, theirs, csc_matrix(np.hstack([a, b])))
+        theirs = zonoopt.project_onto_dims(step, list(range(4)))
+        if k not in (1, 5, 10):
+            continue
+        if theirs.is_0_1_form():
+            theirs.convert_form()
+        cz = ConstrainedZonotope(
+            np.asarray(theirs.get_c()).ravel(),
+            np.asarray(theirs.get_G().todense()),
+            np.asarray(theirs.get_A().todense()),
+            np.asarray(theirs.get_b()).ravel(),
+        )
+        basin = ours[k]
+        assert basin is not None
+        for d in rng.standard_normal((3, 4)):
+            assert cz.support(d).upper == pytest.approx(basin.support(d).upper, abs=1e-7)
+
+
+def test_openblas_threads_default_to_one_unless_set() -> None:
+    code = "import ftceval, os; print(os.environ['OPENBLAS_NUM_THREADS'])"
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.strip() == "1"
+    env["OPENBLAS_NUM_THREADS"] = "3"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.strip() == "3"
