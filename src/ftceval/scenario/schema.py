@@ -139,6 +139,13 @@ class AnalysisSpec(Strict):
     input_pieces: PositiveInt = Field(
         16, description="quasi-LPV: pieces of each state-dependent input in the backward step"
     )
+    sets: Literal["zonotope", "constrained"] = Field(
+        "zonotope",
+        description=(
+            "set representation of kernels and basins: constrained zonotopes intersect exactly "
+            "(exact LTI basins, any A), zonotopes over-approximate every intersection"
+        ),
+    )
 
 
 class MPCSpec(Strict):
