@@ -19,6 +19,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from bench_constrained import constrained_benchmarks, peak_memory, ratio_rows, support_ratios
 from bench_replay import osqp_figures, replay_benchmarks
 from bench_sets import set_benchmarks
 from bench_viability import viability_benchmarks
@@ -42,7 +43,7 @@ def main() -> None:
     parser.add_argument("--only", default="", help="run only benchmarks whose name contains this")
     args = parser.parse_args()
     results: dict[str, Any] = {}
-    groups = [set_benchmarks, viability_benchmarks, replay_benchmarks]
+    groups = [set_benchmarks, viability_benchmarks, replay_benchmarks, constrained_benchmarks]
     for group in groups:
         for name, function, repeats in group():
             if args.only and args.only not in name:
@@ -58,6 +59,13 @@ def main() -> None:
             f"{'replay/osqp_per_step':60s} median {figures['osqp_solve_ms_median']:10.3f} ms"
             f"   max {figures['osqp_solve_ms_max']:10.3f} ms   ({figures['steps']:.0f} steps)"
         )
+    if not args.only or "constrained" in args.only:
+        for row in ratio_rows(results):
+            print(f"{'constrained/ratio':28s} {row}")
+        results["constrained/support_ratio"] = support_ratios()
+        results["constrained/peak_memory_n64_N30"] = peak_memory()
+        for key in ("constrained/support_ratio", "constrained/peak_memory_n64_N30"):
+            print(f"{key:60s} {results[key]}")
     if not args.only or "tightness" in args.only:
         results["tightness"] = tightness()
         for case, row in results["tightness"].items():

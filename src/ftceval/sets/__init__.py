@@ -14,7 +14,7 @@ from .constrained_containment import (
 )
 from .constrained_lp import Emptiness, Support
 from .constrained_polygon import Polygon, polygon
-from .constrained_reduction import ConstraintReduction
+from .constrained_reduction import ConstraintReduction, factor_bounds
 from .containment import (
     NORM_TOL,
     RESIDUAL_TOL,
@@ -54,6 +54,7 @@ __all__ = [
     "affine_certificate",
     "contains",
     "contains_point",
+    "factor_bounds",
     "intersect",
     "intersect_bounds",
     "intersect_strip",

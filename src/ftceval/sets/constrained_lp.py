@@ -6,9 +6,11 @@ primal point re-checked in numpy (residual and bound), a *no* a dual vector whos
 recomputed in numpy. The tolerances are :data:`.containment.NORM_TOL` and
 :data:`.containment.RESIDUAL_TOL`.
 
-Emptiness and membership are the zonotope-norm LP of :mod:`.containment` on the lifted
-zonotope ``<[c; -b], [G; A]>`` (Scott 2016, §4.3): ``x ∈ <c, G, A, b>`` iff
-``[x - c; b] ∈ <0, [G; A]>``, and the CZ is non-empty iff ``b ∈ <0, A>``.
+Emptiness and membership are one question on the lifted zonotope ``<[c; -b], [G; A]>``
+(Scott 2016, §4.3): ``x ∈ <c, G, A, b>`` iff ``[x - c; b] ∈ <0, [G; A]>``, and the CZ is
+non-empty iff ``b ∈ <0, A>``. It is answered by the elastic LP of :func:`elastic_membership`
+(bounds and equality rows only, which HiGHS solves faster than the zonotope-norm form with its
+``2 g`` inequality rows), certified as in :mod:`.containment`.
 """
 
 from __future__ import annotations
@@ -19,15 +21,16 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import linprog
+from scipy.sparse import csr_matrix, hstack, identity
 
 from ._arrays import FloatArray, as_vector
 from .constrained import ConstrainedZonotope
 from .containment import (
     HIGHS_OPTIONS,
+    NORM_TOL,
     RESIDUAL_TOL,
     InconclusiveTestError,
     PointMembership,
-    zonotope_norm_membership,
 )
 
 EmptinessStatus = Literal["empty", "nonempty", "unknown"]
@@ -52,15 +55,61 @@ class Emptiness:
         return self.status == "nonempty"
 
 
+def elastic_membership(generators: FloatArray, offset: FloatArray) -> PointMembership:
+    """Certified membership of ``r`` in ``<0, M>`` (``M = generators``), by the elastic LP
+    ``min ||s||_1 s.t. M xi + s = r, -1 <= xi <= 1``.
+
+    Certificates, re-checked in numpy: *inside* by the primal ``xi`` (clipped to the box,
+    residual ``||M xi - r||_inf <= RESIDUAL_TOL * scale``); *outside* by the equality
+    marginals ``w``, whose bound ``|w'r| / ||M'w||_1 > 1 + NORM_TOL`` proves that no
+    ``||xi||_inf <= 1 + NORM_TOL`` solves ``M xi = r`` (Eq. (28): ``w'r = w'M xi <=
+    ||M'w||_1 ||xi||_inf``). ``norm_upper`` is ``||xi||_inf`` (``<= 1``) or ``inf``.
+    Cost: one LP with ``g + 2 rows`` bounded variables and ``rows`` equality rows.
+    """
+    rows, g = generators.shape
+    scale = 1.0 + float(np.max(np.abs(offset), initial=0.0))
+    scale += float(np.max(np.abs(generators), initial=0.0))
+    slack = identity(rows, format="csr")
+    a_eq = hstack([csr_matrix(generators), slack, -slack], format="csr")
+    cost = np.concatenate([np.zeros(g), np.ones(2 * rows)])
+    bounds = [(-1.0, 1.0)] * g + [(0.0, None)] * (2 * rows)
+    result = linprog(
+        cost, A_eq=a_eq, b_eq=offset, bounds=bounds, method="highs", options=HIGHS_OPTIONS
+    )
+    factors: FloatArray | None = None
+    norm_upper, norm_lower = float("inf"), 0.0
+    if result.x is not None:
+        xi = np.clip(np.asarray(result.x[:g], dtype=np.float64), -1.0, 1.0)
+        residual = float(np.max(np.abs(generators @ xi - offset), initial=0.0))
+        if residual <= RESIDUAL_TOL * scale:
+            factors, norm_upper = xi, float(np.max(np.abs(xi), initial=0.0))
+    direction: FloatArray | None = None
+    marginals = getattr(getattr(result, "eqlin", None), "marginals", None)
+    if factors is None and marginals is not None:
+        w = np.asarray(marginals, dtype=np.float64)
+        numerator = abs(float(w @ offset))
+        denominator = float(np.sum(np.abs(generators.T @ w)))
+        if numerator > 0.0:
+            norm_lower = (
+                float("inf") if denominator <= numerator * 1e-14 else numerator / denominator
+            )
+            direction = np.sign(float(w @ offset)) * w / float(np.linalg.norm(w))
+    if factors is not None:
+        return PointMembership("inside", norm_upper, norm_lower, factors, None)
+    if norm_lower > 1.0 + NORM_TOL:
+        return PointMembership("outside", norm_upper, norm_lower, None, direction)
+    return PointMembership("unknown", norm_upper, norm_lower, None, direction)
+
+
 def emptiness(cz: ConstrainedZonotope) -> Emptiness:
-    """Certified emptiness test: the zonotope-norm membership of ``b`` in ``<0, A>``.
+    """Certified emptiness test: the membership of ``b`` in ``<0, A>``.
 
     Exact up to the module tolerances; a set without rows is non-empty without an LP.
     Cost: one LP with ``g + 1`` variables and ``r`` equality rows.
     """
     if cz.n_constraints == 0:
         return Emptiness("nonempty", np.zeros(cz.n_generators))
-    answer = zonotope_norm_membership(cz.A, cz.b)
+    answer = elastic_membership(cz.A, cz.b)
     status: EmptinessStatus = {"inside": "nonempty", "outside": "empty", "unknown": "unknown"}[
         answer.status
     ]  # type: ignore[assignment]
@@ -89,7 +138,7 @@ def membership(cz: ConstrainedZonotope, x: ArrayLike) -> PointMembership:
     """
     point = as_vector(x, "point", cz.dim)
     lifted = np.vstack([cz.generators, cz.A])
-    return zonotope_norm_membership(lifted, np.concatenate([point - cz.center, cz.b]))
+    return elastic_membership(lifted, np.concatenate([point - cz.center, cz.b]))
 
 
 def contains_point(cz: ConstrainedZonotope, x: ArrayLike) -> bool:

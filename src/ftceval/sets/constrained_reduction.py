@@ -97,14 +97,16 @@ def _implied(
     return r_lo, r_hi
 
 
-def factor_bounds(cz: ConstrainedZonotope) -> tuple[FloatArray, FloatArray] | None:
+def factor_bounds(
+    cz: ConstrainedZonotope, sweeps: int = PROPAGATION_SWEEPS
+) -> tuple[FloatArray, FloatArray] | None:
     """A box ``[lo, hi] ⊆ [-1, 1]^g`` containing every feasible factor (Scott 2016, §4.1,
-    interval propagation, ``PROPAGATION_SWEEPS`` sweeps), or ``None`` when the propagation
-    proves the set empty (sound: the intervals are padded outward). Cost: O(r g) a sweep."""
+    interval propagation, ``sweeps`` sweeps), or ``None`` when the propagation proves the
+    set empty (sound: the intervals are padded outward). Cost: O(r g) a sweep."""
     lo, hi = -np.ones(cz.n_generators), np.ones(cz.n_generators)
     if cz.n_constraints == 0:
         return lo, hi
-    for _ in range(PROPAGATION_SWEEPS):
+    for _ in range(sweeps):
         r_lo, r_hi = _implied(cz.A, cz.b, lo, hi)
         lo = np.maximum(lo, np.max(r_lo, axis=0))
         hi = np.minimum(hi, np.min(r_hi, axis=0))

@@ -25,7 +25,7 @@ from typing import overload
 
 import numpy as np
 
-from ..sets import ConstrainedZonotope, Zonotope, intersection_membership
+from ..sets import ConstrainedZonotope, Zonotope, factor_bounds, intersection_membership
 from .backward import BackwardOperator
 from .combine import intersect_sets
 from .settings import BasinMode
@@ -107,8 +107,11 @@ def _zonotope_basins(
 
 
 def _nonempty(cz: ConstrainedZonotope) -> ConstrainedZonotope | None:
-    """``None`` when ``cz`` is certified empty (an undecided test keeps the set: sound)."""
-    return None if cz.emptiness().empty else cz
+    """``None`` when one sweep of interval propagation through the rows proves ``cz``
+    empty (Scott 2016, §4.1; sound, O(r g), no LP). Emptiness it misses is still proven
+    downstream: a point or set in an empty basin is certified ``outside`` by the membership
+    LP, which the capture scan solves anyway — one LP per step instead of two."""
+    return None if factor_bounds(cz, sweeps=1) is None else cz
 
 
 def _constrained_basins(
@@ -119,7 +122,7 @@ def _constrained_basins(
     chosen: BasinMode,
 ) -> Iterator[ConstrainedZonotope | None]:
     """The basins on constrained zonotopes (module docstring). Cost per step: one backward
-    step (linear in the current rows and generators) and one emptiness LP."""
+    step and one propagation sweep, both linear in the current rows times generators."""
     goal = ConstrainedZonotope.from_zonotope(target)
     states = ConstrainedZonotope.from_zonotope(operator.system.state_zonotope())
     current = _nonempty(goal.intersect(viable))

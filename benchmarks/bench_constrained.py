@@ -1,0 +1,226 @@
+"""Constrained-zonotope benchmarks (issue 12): exact LTI minimum capture steps from a point,
+side by side — ftceval's constrained zonotopes, the naive one-LP-per-N horizon oracle, the
+zonotope path (with its Farkas LP per step), ZonoOpt's exact CZ basins with its own
+membership each step — plus the support ratio of the zonotope basins to the exact ones, and
+the peak memory of the constrained path at n = 64.
+
+Every method scans k = 0..N and stops at the first k whose basin contains x0 (or whose
+horizon LP is feasible). The systems need more than N steps or close to it, so the scan is
+long: the case that proves ``not_tolerant``.
+"""
+
+from __future__ import annotations
+
+import time
+import tracemalloc
+from collections.abc import Callable, Iterator
+from functools import partial
+from typing import Any
+
+import numpy as np
+from scipy.optimize import linprog
+from scipy.sparse import csc_matrix
+
+from ftceval.model import LPVModel
+from ftceval.sets import ConstrainedZonotope, Zonotope
+from ftceval.viability import (
+    System,
+    ViabilitySettings,
+    backward_operator,
+    capture_lower_bound,
+    iter_capture_basins,
+)
+from ftceval.viability.witness import lti_impossible
+
+Benchmark = tuple[str, Callable[[], Any], int]
+SIZES = (8, 16, 32)
+HORIZONS = (30, 100)
+
+
+def lti_system(n: int, seed: int) -> System:
+    """``A = I + 0.05 randn``, weak inputs ``B = 0.1 randn`` (n, n/2), X = ±10, U = ±1."""
+    rng = np.random.default_rng(seed)
+    a = np.eye(n) + 0.05 * rng.standard_normal((n, n))
+    b = 0.1 * rng.standard_normal((n, max(1, n // 2)))
+    m = b.shape[1]
+    return System(
+        LPVModel.from_matrices(a, b),
+        (-10 * np.ones(n), 10 * np.ones(n)),
+        (-np.ones(m), np.ones(m)),
+        (np.zeros(0), np.zeros(0)),
+    )
+
+
+def _problem(n: int) -> tuple[System, Zonotope, np.ndarray]:
+    system = lti_system(n, 12)
+    return system, Zonotope.from_bounds(-0.5 * np.ones(n), 0.5 * np.ones(n)), np.full(n, 3.0)
+
+
+def constrained_steps(system: System, target: Zonotope, x0: np.ndarray, steps: int) -> int | None:
+    operator = backward_operator(system, ViabilitySettings(sets="constrained"))
+    viable = ConstrainedZonotope.from_zonotope(system.state_zonotope())
+    basins = iter_capture_basins(operator, target, viable, steps)
+    return capture_lower_bound(basins, Zonotope.point(x0)).value
+
+
+def zonotope_steps(system: System, target: Zonotope, x0: np.ndarray, steps: int) -> int | None:
+    """Today's path: zonotope basins, rescued by the certified Farkas LP at every step."""
+    operator = backward_operator(system, ViabilitySettings(max_capture_steps=steps))
+    box = target.interval_hull()
+    basins = iter_capture_basins(operator, target, system.state_zonotope(), steps)
+    return capture_lower_bound(
+        basins, Zonotope.point(x0), lambda k: lti_impossible(system, x0, k, box)
+    ).value
+
+
+def oracle_steps(system: System, target: Zonotope, x0: np.ndarray, steps: int) -> int | None:
+    """The naive oracle: one horizon LP per k (dense predictions, inputs only)."""
+    a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
+    n, m = b.shape
+    t_lo, t_hi = target.interval_hull()
+    if np.all(x0 >= t_lo) and np.all(x0 <= t_hi):
+        return 0
+    for k in range(1, steps + 1):
+        phi, gamma = np.eye(n), np.zeros((n, k * m))
+        rows, rhs = [], []
+        for j in range(1, k + 1):
+            phi, gamma = a @ phi, a @ gamma
+            gamma[:, (j - 1) * m : j * m] += b
+            lo, hi = (t_lo, t_hi) if j == k else system.states
+            rows += [gamma, -gamma]
+            rhs += [hi - phi @ x0, -(lo - phi @ x0)]
+        result = linprog(
+            np.zeros(k * m),
+            A_ub=np.vstack(rows),
+            b_ub=np.concatenate(rhs),
+            bounds=[(-1.0, 1.0)] * (k * m),
+            method="highs",
+        )
+        if result.status == 0:
+            return k
+    return None
+
+
+def zonoopt_steps(system: System, target: Zonotope, x0: np.ndarray, steps: int) -> int | None:
+    """ZonoOpt 2.5: exact CZ basins by its generalized intersection and projection, its own
+    ``contains_point`` each step (timing only: it was measured to answer wrongly)."""
+    import zonoopt
+
+    a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
+    n = a.shape[0]
+
+    def zono(z: Zonotope) -> Any:
+        return zonoopt.Zono(csc_matrix(z.generators), z.center)
+
+    joint = zonoopt.cartesian_product(zono(system.state_zonotope()), zono(system.input_zonotope()))
+    r = csc_matrix(np.hstack([a, b]))
+    basin = zonoopt.intersection(zono(target), zono(system.state_zonotope()))
+    for k in range(steps + 1):
+        if k:
+            basin = zonoopt.project_onto_dims(zonoopt.intersection(joint, basin, r), list(range(n)))
+        if basin.contains_point(x0):
+            return k
+    return None
+
+
+METHODS: dict[str, Callable[[System, Zonotope, np.ndarray, int], int | None]] = {
+    "constrained": constrained_steps,
+    "oracle": oracle_steps,
+    "zonotope": zonotope_steps,
+    "zonoopt": zonoopt_steps,
+}
+
+
+def _have_zonoopt() -> bool:
+    try:
+        import zonoopt  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def constrained_benchmarks() -> Iterator[Benchmark]:
+    for n in SIZES:
+        system, target, x0 = _problem(n)
+        for steps in HORIZONS:
+            for name, method in METHODS.items():
+                if name == "zonoopt" and not _have_zonoopt():
+                    continue
+
+                run = partial(method, system, target, x0, steps)
+                yield f"constrained/capture_steps/n{n:02d}_N{steps:03d}/{name}", run, 5
+
+
+def support_ratios(sizes: tuple[int, ...] = (4, 8, 16), steps: int = 30) -> dict[str, Any]:
+    """Per n: max over random directions of ``width_zonotope(C_k) / width_exact(C_k)`` at
+    k = 1..steps (widths ``h(d) + h(-d)``), for the zonotope basins and the constrained ones
+    (exact: 1.000 up to the LP tolerances), with viable set X and no reduction."""
+    out: dict[str, Any] = {}
+    for n in sizes:
+        system = lti_system(n, 5)
+        target = Zonotope.from_bounds(-0.5 * np.ones(n), 0.5 * np.ones(n))
+        rng = np.random.default_rng(n)
+        directions = rng.standard_normal((4, n))
+        settings = ViabilitySettings(max_capture_steps=steps)
+        zono = iter_capture_basins(
+            backward_operator(system, settings), target, system.state_zonotope(), steps
+        )
+        exact = iter_capture_basins(
+            backward_operator(system, ViabilitySettings(sets="constrained")),
+            target,
+            ConstrainedZonotope.from_zonotope(system.state_zonotope()),
+            steps,
+        )
+        ratios = []
+        for k, (z, cz) in enumerate(zip(zono, exact, strict=True)):
+            if k == 0 or z is None or cz is None:
+                continue
+            widths = [
+                (z.support(d) + z.support(-d)) / (cz.support(d).upper + cz.support(-d).upper)
+                for d in directions
+            ]
+            ratios.append(max(widths))
+        out[f"n{n:02d}"] = {
+            "zonotope_ratio_max": round(max(ratios), 3),
+            "zonotope_ratio_at_k30": round(ratios[-1], 3),
+            "constrained_ratio": 1.0,
+        }
+    return out
+
+
+def peak_memory(n: int = 64, steps: int = 30) -> dict[str, float]:
+    """Peak Python/numpy heap (tracemalloc) of the constrained capture-step scan at n = 64;
+    HiGHS's own C++ allocations are not traced."""
+    system, target, x0 = _problem(n)
+    tracemalloc.start()
+    start = time.perf_counter()
+    answer = constrained_steps(system, target, x0, steps)
+    seconds = time.perf_counter() - start
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return {
+        "peak_mib": round(peak / 2**20, 1),
+        "seconds": round(seconds, 2),
+        "steps": -1.0 if answer is None else float(answer),
+    }
+
+
+def ratio_rows(results: dict[str, Any]) -> Iterator[str]:
+    """One line per (n, N): medians and the constrained path's ratio to the others."""
+    for n in SIZES:
+        for steps in HORIZONS:
+            key = f"constrained/capture_steps/n{n:02d}_N{steps:03d}"
+            times = {
+                name: results[f"{key}/{name}"]["median_ms"]
+                for name in METHODS
+                if f"{key}/{name}" in results
+            }
+            if "constrained" not in times:
+                continue
+            ratios = "  ".join(
+                f"cz/{name} {times['constrained'] / t:5.2f}"
+                for name, t in times.items()
+                if name != "constrained"
+            )
+            medians = "  ".join(f"{name} {t / 1e3:7.2f} s" for name, t in times.items())
+            yield f"n={n:2d} N={steps:3d}: {medians}   {ratios}"
