@@ -274,3 +274,31 @@ def test_openblas_threads_default_to_one_unless_set() -> None:
     env["OPENBLAS_NUM_THREADS"] = "3"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert out.stdout.strip() == "3"
+
+
+def test_varying_constrained_basins_contain_every_frozen_exact_basin() -> None:
+    # the non-LTI step: zonotope Eq. (5) step on an enclosure of K, exact ∩ Viab
+    from .test_sets_constrained import members
+
+    scenario = load_scenario(ROOT / "scenarios" / "pasteurization" / "heater-10steps.yaml")
+    case = scenario.case("P-max-1000")
+    cells = tuple(scenario.model.parameter_cells(scenario.analysis.cell_refinement))
+    varying = case_system(scenario, case, cells)
+    target = scenario.target.zonotope()
+    viable = ConstrainedZonotope.from_zonotope(varying.state_zonotope())
+    steps = 4
+    wide = list(iter_capture_basins(backward_operator(varying, CONSTRAINED), target, viable, steps))
+    grid = scenario.model.parameter_grid()["F_h"]
+    checked = 0
+    for value in (grid[0], grid[len(grid) // 2], grid[-1]):
+        frozen = case_system(scenario, case, ({"F_h": (float(value), float(value))},))
+        exact = iter_capture_basins(backward_operator(frozen, CONSTRAINED), target, viable, steps)
+        for k, basin in enumerate(exact):
+            if basin is None or basin.emptiness().empty:
+                continue
+            enclosure = wide[k]
+            assert enclosure is not None
+            for x in members(basin, 6, k):
+                assert enclosure.membership(x).status != "outside", (value, k, x)
+                checked += 1
+    assert checked >= 6 * 3 * steps
