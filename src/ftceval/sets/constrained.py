@@ -230,7 +230,8 @@ class ConstrainedZonotope:
         """``Z ∩ {x : lower <= h'x <= upper}`` (exact; bounds may be infinite, a half-space).
 
         Algorithm: the bounds are clipped to the range ``h'c ± ||G'h||_1`` of the zonotope
-        part, which contains every ``h'x`` of the set; if nothing is cut, ``Z`` itself;
+        part (padded by 1e-12 relative for rounding), which contains every ``h'x`` of the
+        set; if nothing is cut, ``Z`` itself;
         otherwise one row ``h'G xi - s xi_s = m - h'c`` and one slack generator ``xi_s``
         (``m``, ``s``: midpoint and half-width of the clipped bounds; Raghuraman & Koeln 2022
         use the same slack for a half-space). An empty clip gives :meth:`empty`.
@@ -239,7 +240,10 @@ class ConstrainedZonotope:
         if np.isnan(lower) or np.isnan(upper) or lower > upper:
             raise ValueError(f"strip bounds must be ordered numbers, got [{lower}, {upper}]")
         middle = float(h @ self.center)
+        # the range of h'x over the zonotope part, padded for the rounding of its two sums:
+        # an unpadded clip can invert by one ulp and wrongly declare a boundary set empty
         spread = float(np.sum(np.abs(h @ self.generators)))
+        spread += 1e-12 * (abs(middle) + spread) + 1e-300
         lo, hi = max(lower, middle - spread), min(upper, middle + spread)
         if lo > hi:
             return ConstrainedZonotope.empty(self.dim)

@@ -64,10 +64,13 @@ class ConstraintReduction:
 
 
 def clean(cz: ConstrainedZonotope) -> ConstrainedZonotope:
-    """Drop generators that are zero in ``G`` and ``A``, and rows ``0 = 0`` (exact). A row
-    ``0 = b_i`` with ``b_i != 0`` makes the set :meth:`ConstrainedZonotope.empty`."""
+    """Drop generators that are zero in ``G`` and ``A``, and rows ``0 = b_i`` with ``|b_i|``
+    at rounding level (``<= EXACT_EXCESS`` relative: exact, or a relaxation, which contains
+    the set). A zero row with a larger ``b_i`` makes the set :meth:`ConstrainedZonotope.empty`
+    (it was inconsistent before rounding could matter)."""
     zero_rows = ~np.any(cz.A != 0, axis=1)
-    if np.any(cz.b[zero_rows] != 0):
+    noise = EXACT_EXCESS * (1.0 + float(np.max(np.abs(cz.b), initial=0.0)))
+    if np.any(np.abs(cz.b[zero_rows]) > noise):
         return ConstrainedZonotope.empty(cz.dim)
     keep = np.any(cz.generators != 0, axis=0) | np.any(cz.A != 0, axis=0)
     if np.all(keep) and not np.any(zero_rows):
