@@ -302,3 +302,21 @@ def test_varying_constrained_basins_contain_every_frozen_exact_basin() -> None:
                 assert enclosure.membership(x).status != "outside", (value, k, x)
                 checked += 1
     assert checked >= 6 * 3 * steps
+
+
+def test_capped_kernel_is_reduced_and_contains_the_exact_kernel() -> None:
+    from .test_sets_constrained import members
+
+    scenario = load_scenario(ROOT / "scenarios" / "examples" / "double-integrator.yaml")
+    system = case_system(scenario, scenario.case("healthy"))
+    exact = viability_kernel(backward_operator(system, CONSTRAINED)).constrained
+    capped_settings = ViabilitySettings(sets="constrained", constraint_cap=4, generator_cap=12)
+    capped = viability_kernel(backward_operator(system, capped_settings), max_iterations=6)
+    assert exact is not None and capped.constrained is not None
+    assert capped.reduced
+    assert capped.constrained.n_constraints <= 4 and capped.constrained.n_generators <= 12
+    for x in members(exact, 16, 1):
+        assert capped.constrained.membership(x).status != "outside"
+    assert capped.kernel is not None  # the zonotope enclosure contains it too
+    for x in members(exact, 8, 2):
+        assert capped.kernel.membership(x).status != "outside"
