@@ -151,10 +151,38 @@ def constrained_benchmarks() -> Iterator[Benchmark]:
                 yield f"constrained/capture_steps/n{n:02d}_N{steps:03d}/{name}", run, 5
 
 
+def horizon_support(system: System, steps: int, target: Zonotope, d: np.ndarray) -> float:
+    """The exact ``k``-step basin's support ``max d'x0`` (x0 and ``x_j`` in X for ``j < k``,
+    ``x_k`` in the target, inputs in U) as one LP in ``(x0, u)`` with the predictions written
+    out: the reference for the support ratios, independent of the CZ code."""
+    a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
+    n, m = b.shape
+    t_lo, t_hi = target.interval_hull()
+    phi, gamma = np.eye(n), np.zeros((n, steps * m))
+    rows, rhs = [], []
+    for j in range(1, steps + 1):
+        phi, gamma = a @ phi, a @ gamma
+        gamma[:, (j - 1) * m : j * m] += b
+        lo, hi = (t_lo, t_hi) if j == steps else system.states
+        block = np.hstack([phi, gamma])
+        rows += [block, -block]
+        rhs += [hi, -lo]
+    bounds = list(zip(*system.states, strict=True)) + [(-1.0, 1.0)] * (steps * m)
+    result = linprog(
+        -np.concatenate([d, np.zeros(steps * m)]),
+        A_ub=np.vstack(rows),
+        b_ub=np.concatenate(rhs),
+        bounds=bounds,
+        method="highs",
+    )
+    return float(-result.fun)
+
+
 def support_ratios(sizes: tuple[int, ...] = (4, 8, 16), steps: int = 30) -> dict[str, Any]:
-    """Per n: max over random directions of ``width_zonotope(C_k) / width_exact(C_k)`` at
-    k = 1..steps (widths ``h(d) + h(-d)``), for the zonotope basins and the constrained ones
-    (exact: 1.000 up to the LP tolerances), with viable set X and no reduction."""
+    """Per n, over k = 1..steps and 4 random directions: the largest ratio of the zonotope
+    basins' widths ``h(d) + h(-d)`` to the exact ones (the constrained basins), and the
+    largest relative gap of the constrained supports to the horizon LP (every 5th k: the
+    exactness check), with viable set X and no reduction."""
     out: dict[str, Any] = {}
     for n in sizes:
         system = lti_system(n, 5)
@@ -171,7 +199,7 @@ def support_ratios(sizes: tuple[int, ...] = (4, 8, 16), steps: int = 30) -> dict
             ConstrainedZonotope.from_zonotope(system.state_zonotope()),
             steps,
         )
-        ratios = []
+        ratios, gaps = [], []
         for k, (z, cz) in enumerate(zip(zono, exact, strict=True)):
             if k == 0 or z is None or cz is None:
                 continue
@@ -180,10 +208,14 @@ def support_ratios(sizes: tuple[int, ...] = (4, 8, 16), steps: int = 30) -> dict
                 for d in directions
             ]
             ratios.append(max(widths))
+            if k % 5 == 0:
+                for d in directions:
+                    truth = horizon_support(system, k, target, d)
+                    gaps.append(abs(cz.support(d).upper - truth) / (1.0 + abs(truth)))
         out[f"n{n:02d}"] = {
             "zonotope_ratio_max": round(max(ratios), 3),
             "zonotope_ratio_at_k30": round(ratios[-1], 3),
-            "constrained_ratio": 1.0,
+            "constrained_vs_horizon_lp_max_rel_gap": float(f"{max(gaps):.1e}"),
         }
     return out
 

@@ -81,23 +81,26 @@ def clean(cz: ConstrainedZonotope) -> ConstrainedZonotope:
     )
 
 
-def _implied(
-    a: FloatArray, b: FloatArray, lo: FloatArray, hi: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """``R_ij ⊇ {xi_j : A_i xi = b_i, xi_k in [lo_k, hi_k] for k != j}`` for every entry with
-    ``A_ij != 0`` (``[-inf, inf]`` elsewhere), padded outward by ``PROPAGATION_PAD``."""
-    p1, p2 = a * lo, a * hi
+Implied = tuple[np.ndarray, np.ndarray, FloatArray, FloatArray]
+
+
+def _implied(a: FloatArray, b: FloatArray, lo: FloatArray, hi: FloatArray) -> Implied:
+    """For every non-zero ``A_ij`` (row indices ``i``, column indices ``j``): an interval
+    ``[r_lo, r_hi] ⊇ {xi_j : A_i xi = b_i, xi_k in [lo_k, hi_k] for k != j}``, padded
+    outward by ``PROPAGATION_PAD``. Works on the non-zeros only (the rows of a basin are
+    sparse): O(nnz) time and memory."""
+    rows, cols = np.nonzero(a)
+    v = a[rows, cols]
+    p1, p2 = v * lo[cols], v * hi[cols]
     p_lo, p_hi = np.minimum(p1, p2), np.maximum(p1, p2)
-    rest_lo = np.sum(p_lo, axis=1, keepdims=True) - p_lo
-    rest_hi = np.sum(p_hi, axis=1, keepdims=True) - p_hi
-    nonzero = a != 0
-    safe = np.where(nonzero, a, 1.0)
-    t1, t2 = (b[:, None] - rest_hi) / safe, (b[:, None] - rest_lo) / safe
-    magnitude = np.abs(b) + np.sum(np.abs(a) * np.maximum(np.abs(lo), np.abs(hi)), axis=1)
-    pad = PROPAGATION_PAD * magnitude[:, None] / np.abs(safe)
-    r_lo = np.where(nonzero, np.minimum(t1, t2) - pad, -np.inf)
-    r_hi = np.where(nonzero, np.maximum(t1, t2) + pad, np.inf)
-    return r_lo, r_hi
+    count = a.shape[0]
+    rest_lo = np.bincount(rows, p_lo, minlength=count)[rows] - p_lo
+    rest_hi = np.bincount(rows, p_hi, minlength=count)[rows] - p_hi
+    t1, t2 = (b[rows] - rest_hi) / v, (b[rows] - rest_lo) / v
+    size = np.abs(v) * np.maximum(np.abs(lo[cols]), np.abs(hi[cols]))
+    magnitude = np.abs(b) + np.bincount(rows, size, minlength=count)
+    pad = PROPAGATION_PAD * magnitude[rows] / np.abs(v)
+    return rows, cols, np.minimum(t1, t2) - pad, np.maximum(t1, t2) + pad
 
 
 def factor_bounds(
@@ -105,14 +108,14 @@ def factor_bounds(
 ) -> tuple[FloatArray, FloatArray] | None:
     """A box ``[lo, hi] ⊆ [-1, 1]^g`` containing every feasible factor (Scott 2016, §4.1,
     interval propagation, ``sweeps`` sweeps), or ``None`` when the propagation proves the
-    set empty (sound: the intervals are padded outward). Cost: O(r g) a sweep."""
+    set empty (sound: the intervals are padded outward). Cost: O(nnz(A)) a sweep."""
     lo, hi = -np.ones(cz.n_generators), np.ones(cz.n_generators)
     if cz.n_constraints == 0:
         return lo, hi
     for _ in range(sweeps):
-        r_lo, r_hi = _implied(cz.A, cz.b, lo, hi)
-        lo = np.maximum(lo, np.max(r_lo, axis=0))
-        hi = np.minimum(hi, np.min(r_hi, axis=0))
+        _, cols, r_lo, r_hi = _implied(cz.A, cz.b, lo, hi)
+        np.maximum.at(lo, cols, r_lo)
+        np.minimum.at(hi, cols, r_hi)
         if np.any(lo > hi):
             return None
     return lo, hi
@@ -161,21 +164,18 @@ def eliminate(cz: ConstrainedZonotope, row: int, column: int) -> ConstrainedZono
 def _best_pivot(cz: ConstrainedZonotope) -> tuple[int, int, bool]:
     """The pivot of least heuristic error (see the module docstring), and whether its
     elimination is exact. Requires at least one row with a non-zero entry."""
-    r_lo, r_hi = _implied(cz.A, cz.b, -np.ones(cz.n_generators), np.ones(cz.n_generators))
+    ones = np.ones(cz.n_generators)
+    rows, cols, r_lo, r_hi = _implied(cz.A, cz.b, -ones, ones)
     excess = np.maximum(np.maximum(-r_lo, r_hi) - 1.0, 0.0)
     # a factor absent from G still matters through the other rows: never weight 0
-    weight = np.maximum(np.linalg.norm(cz.generators, axis=0), 1e-12)[None, :]
-    error = excess * weight
-    magnitude = np.abs(cz.A)
-    admissible = magnitude >= PIVOT_RATIO * np.max(magnitude, axis=1, keepdims=True)
-    admissible &= magnitude > 0
-    error = np.where(admissible, error, np.inf)
-    error = np.where(excess <= EXACT_EXCESS, 0.0, error)
+    weight = np.maximum(np.linalg.norm(cz.generators, axis=0), 1e-12)[cols]
+    error = np.where(excess <= EXACT_EXCESS, 0.0, excess * weight)
+    magnitude = np.abs(cz.A[rows, cols])
+    relative = magnitude / np.max(np.abs(cz.A), axis=1)[rows]
+    error = np.where(relative >= PIVOT_RATIO, error, np.inf)
     # ties (e.g. every exact pivot has error 0): the largest relative pivot
-    relative = magnitude / np.max(magnitude, axis=1, keepdims=True)
-    order = np.lexsort((-relative.ravel(), error.ravel()))
-    row, column = np.unravel_index(int(order[0]), error.shape)
-    return int(row), int(column), bool(excess[row, column] <= EXACT_EXCESS)
+    best = int(np.lexsort((-relative, error))[0])
+    return int(rows[best]), int(cols[best]), bool(excess[best] <= EXACT_EXCESS)
 
 
 def reduce(
