@@ -198,6 +198,13 @@ class AnalysisSpec(Strict):
         ),
     )
     prover: ProverSpec = ProverSpec()
+    sets: Literal["zonotope", "constrained"] = Field(
+        "zonotope",
+        description=(
+            "set representation of kernels and basins: constrained zonotopes intersect exactly "
+            "(exact LTI basins, any A), zonotopes over-approximate every intersection"
+        ),
+    )
 
 
 class MPCSpec(Strict):
