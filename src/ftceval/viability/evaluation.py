@@ -26,7 +26,7 @@ import numpy as np
 
 from ..model import EnclosureError, ModelError
 from ..scenario import Case, Scenario
-from ..sets import Zonotope, point_membership
+from ..sets import ConstrainedZonotope, Zonotope
 from .backward import Box, System, backward_operator
 from .basin import iter_capture_basins
 from .kernel import KernelResult, viability_kernel
@@ -90,6 +90,7 @@ def settings_for(scenario: Scenario) -> ViabilitySettings:
         max_capture_steps=max(cap, max(c.max_steps for c in scenario.cases)),
         witness_starts=a.witness_starts,
         input_pieces=a.input_pieces,
+        sets=a.sets,
     )
 
 
@@ -109,10 +110,18 @@ def _held(parameters: dict[str, float], scenario: Scenario) -> str:
     return f" with {_at(parameters, scenario)} held constant" if parameters else ""
 
 
-def _basin_domain(scenario: Scenario, system: System, kernel: KernelResult) -> Zonotope | None:
+def _basin_domain(
+    scenario: Scenario, system: System, kernel: KernelResult, settings: ViabilitySettings
+) -> Zonotope | ConstrainedZonotope | None:
     """``V`` of design §4, the set every basin is intersected with: X (capture through X,
-    the default) or the over-approximated kernel (``stay_viable``; ``None``: empty)."""
-    return kernel.kernel if scenario.stay_viable else system.state_zonotope()
+    the default) or the over-approximated kernel (``stay_viable``; ``None``: empty), in the
+    set representation of ``settings.sets`` (the basins take the representation of V)."""
+    if scenario.stay_viable:
+        return kernel.viable
+    states = system.state_zonotope()
+    if settings.sets == "constrained":
+        return ConstrainedZonotope.from_zonotope(states)
+    return states
 
 
 def _snapped(lower: np.ndarray, upper: np.ndarray, states: Box) -> Zonotope:
@@ -182,7 +191,7 @@ def _verdict(
                 "analysis.allow_sampled_enclosures to accept samples)"
             )
         )
-    viable = kernel.kernel
+    viable = kernel.viable
     samples = (
         ""
         if operator.guaranteed
@@ -207,7 +216,7 @@ def _verdict(
         )
     achievable: bool | None = None
     if viable is not None and scenario.reference_given:
-        reference = point_membership(viable, scenario.reference)
+        reference = viable.membership(scenario.reference)
         if reference.outside and proven:
             proof = (
                 f"The reference {_fmt(scenario.reference)} lies outside the over-approximated "
@@ -216,7 +225,7 @@ def _verdict(
             return kernel, False, never, "not_tolerant", proof, tuple(warnings)
         achievable = True if reference.inside else None
     target = (scenario.target.lower, scenario.target.upper)
-    domain = _basin_domain(scenario, system, kernel)
+    domain = _basin_domain(scenario, system, kernel, settings)
     if proven and domain is not None:
         basins = iter_capture_basins(
             operator,
@@ -563,8 +572,9 @@ def case_sets(
     scenario: Scenario, case: Case, steps: int | None = None, grid_point: int | None = None
 ) -> CaseSets:
     """Kernel and basins ``C_0..C_steps`` of ``case`` (varying semantics over the cells, or
-    the frozen grid point ``grid_point``), for plots and notebooks."""
-    settings = settings_for(scenario)
+    the frozen grid point ``grid_point``), for plots and notebooks. Always on zonotopes (the
+    figures draw zonotope outlines; constrained basins are not drawn yet)."""
+    settings = replace(settings_for(scenario), sets="zonotope")
     model = scenario.model
     if grid_point is not None and model.parameters:
         system = _frozen_systems(scenario, case)[grid_point]
@@ -573,8 +583,8 @@ def case_sets(
     operator = backward_operator(system, settings)
     kernel = viability_kernel(operator)
     count = case.max_steps if steps is None else steps
-    domain = _basin_domain(scenario, system, kernel)
-    if domain is None:
+    domain = _basin_domain(scenario, system, kernel, settings)
+    if not isinstance(domain, Zonotope):  # proven empty (zonotope settings: never constrained)
         return CaseSets(kernel, ())
     basins = tuple(iter_capture_basins(operator, scenario.target.zonotope(), domain, count))
     return CaseSets(kernel, basins)
