@@ -1,4 +1,4 @@
-"""The forward branch-and-bound prover (NOTES §8) against independent evidence: sampled
+"""The forward branch-and-bound prover (design §8) against independent evidence: sampled
 trajectories of random nonlinear systems (soundness), the exact LTI horizon LP, and the
 robot of the paper."""
 

@@ -13,7 +13,7 @@ import os
 
 # OpenBLAS threads cost more than they give on the small dense products of set operations:
 # with the default (one thread per core) the n = 64 basin benchmark ran 17.8x slower on a
-# 2-core machine, the time going to thread start-up in ``np.linalg.norm`` (issue 12). So one
+# 2-core machine, the time going to thread start-up in ``np.linalg.norm``. So one
 # thread, unless the user chose otherwise. It must be set before numpy is first imported
 # (OpenBLAS reads it when loaded): every ``ftceval`` module imports this package first.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")

@@ -1,5 +1,5 @@
 """Vectorised interval arithmetic with outward rounding, for guaranteed enclosures of matrix
-entries over a parameter box (NOTES §2: grid samples do not bound an entry between points).
+entries over a parameter box (design §2: grid samples do not bound an entry between points).
 
 An :class:`Interval` holds arrays ``lo <= hi`` of one shape. Operations whose result is
 unbounded (division by an interval containing 0, ``log`` of a non-positive interval, ``tan``

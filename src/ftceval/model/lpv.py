@@ -1,7 +1,7 @@
 """The LPV model ``x(t+1) = A(rho) x + B(rho) u + Bd(rho) d`` (paper, Eq. (1)).
 
 ``rho`` collects the exogenous scheduling parameters (each with a range and a grid) and, for a
-quasi-LPV model, the states that appear in the entries (NOTES §2). Continuous-time models
+quasi-LPV model, the states that appear in the entries (design §2). Continuous-time models
 are discretised by forward Euler (``A = I + T Ac``, ``B = T Bc``) or exact zero-order hold
 (``expm`` of the block matrix, per point).
 
@@ -35,7 +35,7 @@ CONDITION_LIMIT = 1e12  # a midpoint matrix is not inverted above this condition
 # Models are refused above this scale-free condition number of A (the smaller of cond(A) and
 # cond of the balanced A, see scale_free_conditions): one step of A^-1 then
 # loses more than half of the 16 digits, and the intersections (pinv) and certified LP tests
-# (tolerances ~1e-9) work on rounding noise within a few steps (issue 19: cond 9e8 broke
+# (tolerances ~1e-9) work on rounding noise within a few steps (a condition number of 9e8 broke
 # end_only basins). Balancing keeps a mere rescaling of the states acceptable.
 BALANCED_CONDITION_LIMIT = 1e8
 MAX_PIECES = 256  # interval evaluation splits each parameter cell into this many pieces
@@ -164,7 +164,7 @@ class LPVModel:
 
     def __post_init__(self) -> None:
         """Normalise the entries once (:func:`prune_expression`): an LTI model written with
-        ``+ 0*rho`` terms is LTI (issue 19: it got [2, 13] instead of the exact [13, 13])."""
+        ``+ 0*rho`` terms is LTI (it got [2, 13] instead of the exact [13, 13] before)."""
         definitions: list[tuple[str, Expression]] = []
         partial: set[str] = set()
         for name, expression in self.definitions:

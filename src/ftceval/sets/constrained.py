@@ -1,5 +1,5 @@
 """The constrained zonotope ``<c, G, A, b> = {c + G xi : ||xi||_inf <= 1, A xi = b}``
-(Scott, Raimondo, Marseglia, Braatz, Automatica 69, 2016, Definition 3; NOTES §6).
+(Scott, Raimondo, Marseglia, Braatz, Automatica 69, 2016, Definition 3; design §6).
 
 A :class:`ConstrainedZonotope` is an immutable value like :class:`.Zonotope` (a zonotope is a
 CZ with no constraint rows, and converts losslessly). Every operation in this module is

@@ -1,5 +1,5 @@
 """Three-valued containment ``inner ⊆ outer`` with ``outer`` a constrained zonotope and
-``inner`` a box, zonotope or constrained zonotope (NOTES §6), each answer with its evidence.
+``inner`` a box, zonotope or constrained zonotope (design §6), each answer with its evidence.
 
 - *contained* is proven by an affine certificate (Sadraddini & Tedrake 2019, Thm. 1 for
   AH-polytopes, written for equality-constrained factor sets): a map ``eta = Gamma xi + beta``

@@ -1,5 +1,5 @@
 """Certified LP tests on constrained zonotopes: emptiness, point membership, support function,
-interval hull (scipy's HiGHS; NOTES §3 and §6).
+interval hull (scipy's HiGHS; design §3 and §6).
 
 Same discipline as :mod:`.containment`: an LP status is never believed; a *yes* needs a
 primal point re-checked in numpy (residual and bound), a *no* a dual vector whose bound is
@@ -184,7 +184,7 @@ def _dual_upper(cz: ConstrainedZonotope, d: FloatArray, lam: FloatArray) -> floa
 
 
 def support(cz: ConstrainedZonotope, direction: ArrayLike) -> Support:
-    """Support function of ``cz`` in ``direction`` (Scott 2016, §3; NOTES §6), certified.
+    """Support function of ``cz`` in ``direction`` (Scott 2016, §3; design §6), certified.
 
     Algorithm: without rows, the closed form ``d'c + ||G'd||_1``. Otherwise the LP
     ``max d'G xi s.t. A xi = b, -1 <= xi <= 1``; its equality marginals (both signs tried:

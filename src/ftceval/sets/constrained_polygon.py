@@ -1,5 +1,5 @@
 """The 2-D polygon of a constrained zonotope (of a projection on two coordinates), traced by
-support LPs with exact edges, never by sampling points (NOTES §6).
+support LPs with exact edges, never by sampling points (design §6).
 
 Algorithm (vertex walking between support points): the maximisers along the four axis
 directions are points of the boundary in counter-clockwise order. For two consecutive points

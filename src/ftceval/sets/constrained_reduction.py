@@ -1,5 +1,5 @@
 """Complexity reduction of constrained zonotopes that keeps an over-approximation
-(Scott, Raimondo, Marseglia, Braatz 2016, §4; NOTES §6).
+(Scott, Raimondo, Marseglia, Braatz 2016, §4; design §6).
 
 Exact and intersections add rows and generators linearly in the number of steps; the caps
 bound both. Three stages, each of which returns a set that **contains** its input:

@@ -2,7 +2,7 @@
 
 Every test returns *proven* answers only: a "yes" carries a primal certificate and a "no" a
 dual one, both re-checked here in plain numpy, independently of the solver's status. An LP
-status alone is never believed (see NOTES §3: HiGHS was seen to report *infeasible* for a
+status alone is never believed (see design §3: HiGHS was seen to report *infeasible* for a
 point that is inside). When neither certificate checks out, the answer is ``unknown``.
 
 Tolerances (module constants, recorded in the results):

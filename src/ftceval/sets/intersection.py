@@ -31,7 +31,7 @@ def intersect(first: Zonotope, second: Zonotope) -> Zonotope:
     any ``E`` is sound). ``E*`` does not change when both ``Gi`` are divided by one number,
     so they are first divided by their largest entry (``Pi`` of generators near 1e160
     would overflow). When ``E*`` or ``Ẑ(E*)`` still is not finite (an ill-conditioned
-    backward map, issue 19: "SVD did not converge", "zonotope center must be finite"), the
+    backward map: "SVD did not converge", "zonotope center must be finite"), the
     candidate is dropped: the smaller operand is returned, sound but not tightened.
     The result may be non-empty when the intersection is empty: test emptiness with
     :func:`ftceval.sets.containment.is_disjoint`.

@@ -1,10 +1,10 @@
 """The one place that calls the LP solver (scipy's HiGHS), with a time limit and row scaling.
 
 Every LP of the package goes through :func:`solve_lp`, so that none can run unbounded
-(issue 19: a state-scaled copy of a 2-second case ran 17 CPU-minutes inside HiGHS). An LP
+(a state-scaled copy of a 2-second case ran 17 CPU-minutes inside HiGHS). An LP
 stopped by the limit comes back with ``x = None`` and no duals: every caller reads that as
 "no certificate", i.e. ``unknown``, never as a proof either way. Callers still re-check any
-certificate they do get in plain numpy (NOTES §3: an LP status alone is never believed).
+certificate they do get in plain numpy (design §3: an LP status alone is never believed).
 
 :func:`equilibrate_rows` is the row scaling (divide each constraint row by its largest
 magnitude) used where the data spans many orders of magnitude; a positive row scaling

@@ -11,7 +11,7 @@ to zonotopes. Three regimes:
   (:meth:`ftceval.model.LPVModel.backward_enclosures`). The result is the Eq. (5) zonotope
   over the hull of all cells, intersected with the box hull of the per-cell zonotopes:
   both contain ``Pre(K)`` for every rho in the range, and the box removes most of the
-  wrapping that a single interval enclosure over the whole range adds (NOTES §3).
+  wrapping that a single interval enclosure over the whole range adds (design §3).
 - **quasi-LPV** (states in the matrices): the enclosures are taken over a state box ``S``
   that must contain every state of interest of the pre-image. We start from ``S = X`` and
   contract: ``S <- hull(Pre_S(K)) ∩ X`` while it shrinks (``contraction_rounds``). Each
@@ -28,7 +28,7 @@ Soundness: every result contains the true ``Pre(K) ∩ X`` (for the LTI regime: 
 
 On constrained zonotopes (``settings.sets == "constrained"``, :meth:`BackwardOperator.within`)
 the step returns ``Pre(K) ∩ S`` for a viability set ``S``: exact for LTI systems with any
-``A``, singular included (NOTES §6), and for the other regimes the zonotope step above on a
+``A``, singular included (design §6), and for the other regimes the zonotope step above on a
 zonotope enclosure of ``K`` with the intersection with ``S`` exact.
 """
 
@@ -130,7 +130,7 @@ class BackwardOperator:
         """``Pre(K) ∩ S`` on constrained zonotopes, reduced to ``settings.constraint_cap``
         and ``settings.generator_cap`` (the reduction report says whether it stayed exact).
 
-        - LTI (NOTES §6): ``[I 0] ((S × U) ∩_[A B] (K ⊕ -Bd D))``, exact for any ``A``; the
+        - LTI (design §6): ``[I 0] ((S × U) ∩_[A B] (K ⊕ -Bd D))``, exact for any ``A``; the
           Minkowski sum with ``-Bd D`` is the *exists-d* pre-image, as in :meth:`apply`.
         - otherwise: :meth:`apply` on the zonotope enclosure of ``K`` (its rows eliminated,
           Scott 2016 §4.2), which contains ``Pre(K) ∩ X``, intersected exactly with ``S``.

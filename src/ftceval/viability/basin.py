@@ -9,7 +9,7 @@ steps are impossible. ``None`` marks a basin proven empty (and all later ones wi
 ``every_step`` mode).
 
 The basins take the representation of the viability set: a :class:`ConstrainedZonotope`
-``Viab`` gives constrained basins with exact intersections (NOTES §6),
+``Viab`` gives constrained basins with exact intersections (design §6),
 ``C_{k+1} = Pre(C_k) ∩ Viab`` by :meth:`.BackwardOperator.within`; for an LTI system they are
 then the exact Definition 2.2 basins (up to the reduction caps). The ``end_only`` mode on
 constrained zonotopes intersects with X at every step (``Pre`` of a bounded set need not be

@@ -3,7 +3,7 @@
 For the healthy plant and each fault (with its strategy already applied to the input
 bounds): the viability kernel under those bounds (Algorithm 1), whether the reference is in
 it, the capture basins viable in it (Algorithm 2), ``capture_steps = [lower, upper]``, and a
-verdict with the sentence that proves it (NOTES §1):
+verdict with the sentence that proves it (design §1):
 
 - ``not_tolerant``: proven by an over-approximation — the kernel is empty, or the reference
   is outside it, or no basin ``C_k`` with ``k <= max_steps`` contains the initial condition;
@@ -147,7 +147,7 @@ def _verdict(
     witness_systems: Sequence[System],
     every_rho: str,
 ) -> tuple[KernelResult, bool | None, CaptureSteps, VerdictName, str, tuple[str, ...]]:
-    """One case's verdict under the semantics of the README table (NOTES §1, §4).
+    """One case's verdict under the semantics of the README table (design §1, §4).
 
     Capture means: every point of the initial set reaches the target at one common step
     ``k <= max_steps`` (the paper's ``E0 ⊆ C_k``), each with its own inputs, with every

@@ -1,10 +1,10 @@
-"""A forward branch-and-bound prover of capture-step lower bounds (NOTES §8).
+"""A forward branch-and-bound prover of capture-step lower bounds (design §8).
 
 Claim for a point ``x0``, a target box T and a horizon N: *no* input sequence in ``U^N``
 brings ``x0`` into T at step N while the states ``x_0 .. x_{N-1}`` stay in X, for any
 disturbance sequence in D and any scheduling sequence in the parameter range (*exists d,
 exists rho*: the exclusion then also holds for feedback policies and for every realisation
-of d and rho). This is the question the capture basin ``C_N`` answers (NOTES §4), asked
+of d and rho). This is the question the capture basin ``C_N`` answers (design §4), asked
 forward and independently of the backward sets: two provers that agree are worth more
 than one.
 

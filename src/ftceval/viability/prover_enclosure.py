@@ -1,5 +1,5 @@
 """Batched forward enclosures of ``x_{k+1} = A(rho, x) x + B(rho, x) u + Bd(rho, x) d`` over
-boxes of input sequences (NOTES §8), the inner loop of :mod:`.prover`.
+boxes of input sequences (design §8), the inner loop of :mod:`.prover`.
 
 For a batch of input-sequence boxes ``V_b = [lo_b, hi_b]`` (each ``steps * m`` coordinates)
 and one initial point ``x0``, every step computes two guaranteed enclosures of the reachable

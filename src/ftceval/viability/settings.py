@@ -31,7 +31,7 @@ class ViabilitySettings:
       bounds shrunk by this fraction of their widths, so that the re-simulated trajectory
       is strictly inside.
     - ``sets``: ``zonotope`` (Eq. (27) intersections, over-approximated) or ``constrained``
-      (constrained zonotopes, NOTES §6: exact intersections, exact LTI steps for any ``A``).
+      (constrained zonotopes, design §6: exact intersections, exact LTI steps for any ``A``).
     - ``constraint_cap``/``generator_cap``: for ``constrained``, the rows and generators a
       kernel iterate or basin may keep; above them the set is reduced (sound, reported).
     """

@@ -1,4 +1,4 @@
-"""Minimum capture steps as a proven interval ``[lower, upper]`` (NOTES §1, §4).
+"""Minimum capture steps as a proven interval ``[lower, upper]`` (design §1, §4).
 
 - **lower**: scan ``k = 0, 1, ...`` (basins are not nested: no bisection) for the first
   over-approximated basin ``C_k`` that may contain the initial condition. A ``k`` is ruled

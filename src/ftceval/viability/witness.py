@@ -1,5 +1,5 @@
 """Witnesses: input sequences that provably bring the initial set into the target in ``k``
-steps while every state and input stays within its bounds (NOTES §1: what proves
+steps while every state and input stays within its bounds (design §1: what proves
 ``tolerant``).
 
 Search, then check. The search may use any heuristic; only the check counts:

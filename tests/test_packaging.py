@@ -1,0 +1,42 @@
+"""Packaging: what a user installing ftceval gets besides the code."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import ftceval
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_python_dash_m_runs_the_command_line() -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "ftceval", "--version"], capture_output=True, text=True, check=False
+    )
+    assert done.returncode == 0
+    assert ftceval.__version__ in done.stdout
+
+
+def test_the_package_is_typed_and_licensed() -> None:
+    assert (Path(ftceval.__file__).parent / "py.typed").is_file()
+    assert "MIT License" in (ROOT / "LICENSE").read_text()
+    assert re.search(r'^license = "MIT"$', (ROOT / "pyproject.toml").read_text(), re.M)
+
+
+FOREIGN = ("NO" + "TES", "../" + "shared", "../" + "paper")  # spelt apart: not found here
+
+
+def test_nothing_in_the_repository_cites_files_outside_it() -> None:
+    """Docstrings cite ``docs/design.md`` (design §N), never the developers' notes."""
+    offenders = [
+        f"{path.relative_to(ROOT)}:{number}"
+        for folder in ("src", "tests", "benchmarks", "docs")
+        for path in sorted((ROOT / folder).rglob("*"))
+        if path.suffix in {".py", ".md"}
+        for number, line in enumerate(path.read_text().splitlines(), 1)
+        if any(word in line for word in FOREIGN)
+    ]
+    assert offenders == []
