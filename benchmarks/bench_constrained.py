@@ -11,6 +11,7 @@ long: the case that proves ``not_tolerant``.
 
 from __future__ import annotations
 
+import os
 import time
 import tracemalloc
 from collections.abc import Callable, Iterator
@@ -33,8 +34,13 @@ from ftceval.viability import (
 from ftceval.viability.witness import lti_impossible
 
 Benchmark = tuple[str, Callable[[], Any], int]
-SIZES = (8, 16, 32)
-HORIZONS = (30, 100)
+# The full table (n up to 32, N = 100, medians of 5) takes hours on 2 cores, mostly the
+# zonotope path at n = 16, N = 100: ``FTCEVAL_BENCH_FULL=1 make bench`` runs it; by default
+# ``make bench`` stays within minutes.
+FULL = os.environ.get("FTCEVAL_BENCH_FULL") == "1"
+SIZES = (8, 16, 32) if FULL else (8, 16)
+HORIZONS = (30, 100) if FULL else (30,)
+REPEATS = 5 if FULL else 3
 
 
 def lti_system(n: int, seed: int) -> System:
@@ -148,7 +154,7 @@ def constrained_benchmarks() -> Iterator[Benchmark]:
                     continue
 
                 run = partial(method, system, target, x0, steps)
-                yield f"constrained/capture_steps/n{n:02d}_N{steps:03d}/{name}", run, 5
+                yield f"constrained/capture_steps/n{n:02d}_N{steps:03d}/{name}", run, REPEATS
 
 
 def horizon_support(system: System, steps: int, target: Zonotope, d: np.ndarray) -> float:
@@ -220,8 +226,9 @@ def support_ratios(sizes: tuple[int, ...] = (4, 8, 16), steps: int = 30) -> dict
     return out
 
 
-def peak_memory(n: int = 64, steps: int = 30) -> dict[str, float]:
-    """Peak Python/numpy heap (tracemalloc) of the constrained capture-step scan at n = 64;
+def peak_memory(n: int = 64 if FULL else 32, steps: int = 30) -> dict[str, float]:
+    """Peak Python/numpy heap (tracemalloc) of the constrained capture-step scan (n = 64 with
+    FTCEVAL_BENCH_FULL=1, else 32);
     HiGHS's own C++ allocations are not traced."""
     system, target, x0 = _problem(n)
     tracemalloc.start()

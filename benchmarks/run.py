@@ -71,8 +71,8 @@ def main() -> None:
         for row in ratio_rows(results):
             print(f"{'constrained/ratio':28s} {row}")
         results["constrained/support_ratio"] = support_ratios()
-        results["constrained/peak_memory_n64_N30"] = peak_memory()
-        for key in ("constrained/support_ratio", "constrained/peak_memory_n64_N30"):
+        results["constrained/peak_memory_N30"] = peak_memory()
+        for key in ("constrained/support_ratio", "constrained/peak_memory_N30"):
             print(f"{key:60s} {results[key]}")
     if not args.only or "tightness" in args.only:
         results["tightness"] = tightness()
