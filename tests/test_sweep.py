@@ -115,3 +115,25 @@ def test_a_fault_assessed_after_it_clears_cannot_be_swept() -> None:
     )
     with pytest.raises(SweepError, match="phase: after"):
         sweep_severity(load_text(text), SeverityAxis("weak", "u", "upper", 4.0, 0.0), 0.1)
+
+
+def test_the_scenario_sweep_block_is_the_default_and_is_validated(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from ftceval.cli import app
+    from ftceval.scenario import ScenarioError
+
+    block = "sweep: {fault: weak, input: u, kind: upper, mildest: 4, harshest: 0, resolution: 0.5}\n"
+    path = tmp_path / "integrator.yaml"
+    path.write_text(INTEGRATOR + block)
+    done = CliRunner().invoke(app, ["sweep", str(path), "-f", "json"])
+    assert done.exit_code == 0, done.output
+    document = json.loads(done.stdout)
+    assert document["axis"]["fault"] == "weak" and document["method"] == "bisection"
+    assert document["tolerant_up_to"]["value"] >= 1.9 > document["not_tolerant_from"]["value"]
+    with pytest.raises(ScenarioError, match="sweep.fault: unknown fault 'nope'"):
+        load_text(INTEGRATOR + block.replace("fault: weak", "fault: nope"))
+    bare = tmp_path / "bare.yaml"
+    bare.write_text(INTEGRATOR)
+    missing = CliRunner().invoke(app, ["sweep", str(bare)])
+    assert missing.exit_code == 2 and "sweep: block" in missing.output

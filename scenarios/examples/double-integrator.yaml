@@ -29,3 +29,5 @@ initial: {point: [4, 0]}
 specification: {max_steps: 8}
 healthy: {expect: tolerant}
 mpc: {horizon: 10, Q: [1, 1], R: [0.1], duration: 20}
+# `ftceval sweep scenarios/examples/double-integrator.yaml`: how little effectiveness is enough?
+sweep: {fault: half-effective, input: f, kind: effectiveness, mildest: 1, harshest: 0, resolution: 0.02}

@@ -50,3 +50,6 @@ specification: {max_steps: 10, alpha: 0.2}
 analysis: {semantics: varying, reduction: girard, order: 20, max_iterations: 100}
 healthy: {expect: tolerant}
 mpc: {horizon: 10, Q: [1, 0], R: [1.0e-6], duration: 1800}
+# `ftceval sweep scenarios/pasteurization/heater-10steps.yaml`: the critical heater power
+# (add `--max-steps 1:20 --points 21` for the severity x max_steps map)
+sweep: {fault: P-max-500, input: P, kind: upper, mildest: 2000, harshest: 0, resolution: 25}

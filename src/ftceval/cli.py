@@ -530,16 +530,26 @@ def plot(
 @app.command()
 def sweep(
     scenario_file: Annotated[str, typer.Argument(metavar="SCENARIO", help="A scenario file.")],
-    fault: Annotated[str, typer.Option("--fault", help="The fault whose severity varies.")],
-    input_name: Annotated[str, typer.Option("--input", help="The input whose bound varies.")],
-    mildest: Annotated[float, typer.Option("--from", help="The mildest value of the bound.")],
-    harshest: Annotated[float, typer.Option("--to", help="The harshest value of the bound.")],
+    fault: Annotated[
+        str | None, typer.Option("--fault", help="The fault whose severity varies.")
+    ] = None,
+    input_name: Annotated[
+        str | None, typer.Option("--input", help="The input whose bound varies.")
+    ] = None,
+    mildest: Annotated[
+        float | None, typer.Option("--from", help="The mildest value of the bound.")
+    ] = None,
+    harshest: Annotated[
+        float | None, typer.Option("--to", help="The harshest value of the bound.")
+    ] = None,
     kind: Annotated[
-        str,
+        str | None,
         typer.Option(
-            "--kind", help="upper or lower (that bound of the input), or effectiveness (factor)."
+            "--kind",
+            help="upper or lower (that bound of the input), or effectiveness (factor); "
+            "default upper.",
         ),
-    ] = "upper",
+    ] = None,
     resolution: Annotated[
         float | None,
         typer.Option("--resolution", help="Bisection stops below this gap (default: range/64)."),
@@ -552,8 +562,9 @@ def sweep(
         ),
     ] = None,
     points: Annotated[
-        int, typer.Option("--points", min=2, max=200, help="Grid values (map or fallback).")
-    ] = 9,
+        int | None,
+        typer.Option("--points", min=2, max=200, help="Grid values (map or fallback); 9."),
+    ] = None,
     output_format: Annotated[
         str, typer.Option("--format", "-f", help="table, json or csv.")
     ] = "table",
@@ -572,7 +583,8 @@ def sweep(
     value proven not_tolerant, each with its proof, and the inconclusive band between. Where
     the boxes are not nested (an effectiveness factor with 0 outside the input box) a plain
     grid is assessed instead, and the report says so. With --max-steps A:B the verdict map
-    over severity x max_steps is computed (one assessment per value).
+    over severity x max_steps is computed (one assessment per value). Options left out are
+    taken from the scenario's `sweep:` block.
     """
     import io
     import json
@@ -584,17 +596,32 @@ def sweep(
     from .report.sweep import render_sweep, sweep_csv, sweep_document
     from .sweep import SeverityAxis, SweepError, sweep_map, sweep_severity
 
-    if kind not in ("upper", "lower", "effectiveness"):
-        raise _fail_usage("--kind must be upper, lower or effectiveness")
     if output_format not in ("table", "json", "csv"):
         raise _fail_usage("--format must be table, json or csv")
-    if not (np.isfinite(mildest) and np.isfinite(harshest)):
-        raise _fail_usage("--from and --to must be finite numbers")
     if plot_file and Path(plot_file).suffix.lower() not in (".png", ".svg", ".pdf"):
         raise _fail_usage("--plot must end in .png, .svg or .pdf")
     for target in (output, plot_file):
         if target:
             _check_target(target)
+    scenario = _load_or_exit(scenario_file)
+    block = scenario.sweep
+    fault = fault if fault is not None or block is None else block.fault
+    input_name = input_name if input_name is not None or block is None else block.input
+    mildest = mildest if mildest is not None or block is None else block.mildest
+    harshest = harshest if harshest is not None or block is None else block.harshest
+    if fault is None or input_name is None or mildest is None or harshest is None:
+        raise _fail_usage(
+            "give --fault, --input, --from and --to, or a sweep: block in the scenario"
+        )
+    kind = kind or (block.kind if block is not None else "upper")
+    if kind not in ("upper", "lower", "effectiveness"):
+        raise _fail_usage("--kind must be upper, lower or effectiveness")
+    if not (np.isfinite(mildest) and np.isfinite(harshest)):
+        raise _fail_usage("--from and --to must be finite numbers")
+    if resolution is None and block is not None:
+        resolution = block.resolution
+    if points is None:
+        points = block.points if block is not None else 9
     steps: list[int] | None = None
     if max_steps is not None:
         try:
@@ -604,7 +631,8 @@ def sweep(
         if not 0 <= first <= last <= 1000:
             raise _fail_usage("--max-steps needs 0 <= A <= B <= 1000")
         steps = list(range(first, last + 1))
-    scenario = _load_or_exit(scenario_file)
+    elif block is not None and block.max_steps is not None:
+        steps = list(range(block.max_steps[0], block.max_steps[1] + 1))
     axis = SeverityAxis(fault, input_name, kind, mildest, harshest)  # type: ignore[arg-type]
     gap = resolution if resolution is not None else abs(harshest - mildest) / 64 or 1.0
     result: Any

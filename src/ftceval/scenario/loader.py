@@ -670,6 +670,22 @@ def _inside(c: _Collector, path: Path, box: Box, states: Box, what: str) -> None
         c.warn(path, f"{what} is not inside the state constraints")
 
 
+def _check_sweep(c: _Collector, spec: ScenarioSpec, cases: list[Case], model: LPVModel) -> None:
+    """The ``sweep`` block names a fault and an input that exist, with a sane range."""
+    sweep = spec.sweep
+    if sweep is None:
+        return
+    names = [case.name for case in cases[1:]]
+    if sweep.fault not in names:
+        c.error(("sweep", "fault"), f"unknown fault {sweep.fault!r} (faults: {', '.join(names)})")
+    if sweep.input not in model.inputs:
+        c.error(
+            ("sweep", "input"), f"unknown input {sweep.input!r} (inputs: {', '.join(model.inputs)})"
+        )
+    if sweep.max_steps is not None and not 0 <= sweep.max_steps[0] <= sweep.max_steps[1] <= 500:
+        c.error(("sweep", "max_steps"), "max_steps needs 0 <= A <= B <= 500")
+
+
 def build_scenario(document: Document, source: str, strict: bool = False) -> Scenario:
     """Validate a parsed document and build the :class:`Scenario`; ``strict`` makes every
     warning an error.
@@ -733,6 +749,7 @@ def build_scenario(document: Document, source: str, strict: bool = False) -> Sce
         _inside(
             c, ("faults", k, "initial"), case.initial, states, f"fault {case.name!r} initial set"
         )
+    _check_sweep(c, spec, cases, model)
     if reference is None:
         reference = target.center
     elif not Box(states.lower, states.upper).contains(reference):
@@ -760,6 +777,7 @@ def build_scenario(document: Document, source: str, strict: bool = False) -> Sce
         warnings=tuple(str(p) for p in c.problems if p.level == "warning"),
         reference_given=spec.reference is not None,
         stay_viable=spec.specification.stay_viable,
+        sweep=spec.sweep,
     )
 
 

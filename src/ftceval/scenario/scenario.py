@@ -14,7 +14,7 @@ import numpy as np
 
 from ..model import LPVModel
 from ..sets import Zonotope
-from .schema import AnalysisSpec, MPCSpec, Verdict
+from .schema import AnalysisSpec, MPCSpec, SweepSpec, Verdict
 
 Strategy = Literal["none", "accommodation", "reconfiguration", "effectiveness"]
 
@@ -91,6 +91,8 @@ class Scenario:
     replay only: capture does not depend on a set-point nobody chose)."""
     stay_viable: bool = False
     """``specification.stay_viable``: capture must also end in a viable state."""
+    sweep: SweepSpec | None = None
+    """The file's default fault-severity sweep (``ftceval sweep``)."""
 
     def case(self, name: str) -> Case:
         for c in self.cases:

@@ -223,6 +223,23 @@ class HealthySpec(Strict):
     expect: Verdict | None = None
 
 
+class SweepSpec(Strict):
+    """The default fault-severity sweep of ``ftceval sweep`` (its options override it)."""
+
+    fault: str = Field(min_length=1, description="the fault whose severity varies")
+    input: str = Field(min_length=1, description="the input whose bound varies")
+    kind: Literal["upper", "lower", "effectiveness"] = "upper"
+    mildest: float = Field(description="the mildest value of the bound (or factor)")
+    harshest: float = Field(description="the harshest value of the bound (or factor)")
+    resolution: float | None = Field(
+        None, gt=0, description="bisection stops below this gap (default: range / 64)"
+    )
+    points: int = Field(9, ge=2, le=200, description="grid values of a map or a fallback")
+    max_steps: tuple[int, int] | None = Field(
+        None, description="[A, B]: a severity x max_steps map instead of the bisection"
+    )
+
+
 class ScenarioSpec(Strict):
     """A whole scenario file."""
 
@@ -241,3 +258,4 @@ class ScenarioSpec(Strict):
     analysis: AnalysisSpec = AnalysisSpec()
     mpc: MPCSpec = MPCSpec()
     healthy: HealthySpec = HealthySpec()
+    sweep: SweepSpec | None = None
