@@ -123,7 +123,9 @@ def test_the_scenario_sweep_block_is_the_default_and_is_validated(tmp_path: Path
     from ftceval.cli import app
     from ftceval.scenario import ScenarioError
 
-    block = "sweep: {fault: weak, input: u, kind: upper, mildest: 4, harshest: 0, resolution: 0.5}\n"
+    block = (
+        "sweep: {fault: weak, input: u, kind: upper, mildest: 4, harshest: 0, resolution: 0.5}\n"
+    )
     path = tmp_path / "integrator.yaml"
     path.write_text(INTEGRATOR + block)
     done = CliRunner().invoke(app, ["sweep", str(path), "-f", "json"])
@@ -131,7 +133,7 @@ def test_the_scenario_sweep_block_is_the_default_and_is_validated(tmp_path: Path
     document = json.loads(done.stdout)
     assert document["axis"]["fault"] == "weak" and document["method"] == "bisection"
     assert document["tolerant_up_to"]["value"] >= 1.9 > document["not_tolerant_from"]["value"]
-    with pytest.raises(ScenarioError, match="sweep.fault: unknown fault 'nope'"):
+    with pytest.raises(ScenarioError, match=r"sweep\.fault: unknown fault 'nope'"):
         load_text(INTEGRATOR + block.replace("fault: weak", "fault: nope"))
     bare = tmp_path / "bare.yaml"
     bare.write_text(INTEGRATOR)
