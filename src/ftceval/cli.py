@@ -351,6 +351,12 @@ def assess(
         raise _fail_usage(f"no such file or folder: {error}") from None
     except KeyboardInterrupt:
         typer.echo("ftceval: interrupted", err=True)
+        if jobs > 1:
+            # the killed pool's manager thread would print a traceback from the interpreter's
+            # exit handlers (threading._shutdown): leave without them, streams flushed
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(EXIT_INTERRUPTED)
         raise typer.Exit(EXIT_INTERRUPTED) from None
     finally:
         signal.signal(signal.SIGTERM, previous)
