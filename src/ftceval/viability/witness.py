@@ -284,14 +284,15 @@ def viable_end(system: System, witness: Witness, target: Box) -> str | None:
     a, b, bd = (m[0] for m in model.discrete_matrices(system.parameter_point))
     n, m = model.n_states, model.n_inputs
     drift = np.zeros(n) if not model.n_disturbances else bd @ d_lo
+    exact_drift = _exact(bd, d_lo) if model.n_disturbances else [Fraction(0)] * n
+    # variables [u, t]: minimise t with -t <= rest + B u <= t
+    a_ub = np.vstack([np.hstack([b, -np.ones((n, 1))]), np.hstack([-b, -np.ones((n, 1))])])
+    bounds = [(float(lo), float(hi)) for lo, hi in zip(*system.inputs, strict=True)]
     for start, sequence in zip(witness.starts, witness.sequences, strict=True):
         x = simulate(system, start.center, sequence, d_lo)[-1]
         if not _inside((x, x), system.states) or not _inside((x, x), target):
             return None
         rest = (a - np.eye(n)) @ x + drift
-        # variables [u, t]: minimise t with -t <= rest + B u <= t
-        a_ub = np.vstack([np.hstack([b, -np.ones((n, 1))]), np.hstack([-b, -np.ones((n, 1))])])
-        bounds = [(float(lo), float(hi)) for lo, hi in zip(*system.inputs, strict=True)]
         result = solve_lp(
             np.r_[np.zeros(m), 1.0],
             A_ub=a_ub,
@@ -301,9 +302,7 @@ def viable_end(system: System, witness: Witness, target: Box) -> str | None:
         if result.x is None:
             return None
         u = np.clip(np.asarray(result.x[:m], dtype=np.float64), *system.inputs)
-        affine = _exact(b, u)
-        if model.n_disturbances:
-            affine = [p + q for p, q in zip(affine, _exact(bd, d_lo), strict=True)]
+        affine = [p + q for p, q in zip(_exact(b, u), exact_drift, strict=True)]
         if _invariant_radius(a, affine, x, system.states) is None:
             return None
     return "ends in a box that a constant admissible input keeps invariant (exact rational check)"
@@ -382,6 +381,16 @@ def _halves(piece: Zonotope) -> tuple[Zonotope, Zonotope]:
     return Zonotope(piece.center - g, generators), Zonotope(piece.center + g, generators)
 
 
+def _checked_lp(
+    system: System, piece: Zonotope, steps: int, target: Box, margin: float
+) -> tuple[Zonotope, np.ndarray, str] | None:
+    """``(piece, inputs, check)``: the robust LP's sequence for ``piece``, re-checked by
+    :func:`verify`; ``None`` when the LP is infeasible or the check fails."""
+    inputs = _lti_lp(system, piece, steps, target, margin)
+    check = None if inputs is None else verify(system, piece, inputs, target)
+    return None if inputs is None or check is None else (piece, inputs, check)
+
+
 def _robust_cover(
     system: System, initial: Zonotope, steps: int, target: Box, margin: float
 ) -> list[tuple[Zonotope, np.ndarray, str]] | None:
@@ -391,10 +400,9 @@ def _robust_cover(
     pending, done = [initial], []
     while pending:
         piece = pending.pop()
-        inputs = _lti_lp(system, piece, steps, target, margin)
-        check = None if inputs is None else verify(system, piece, inputs, target)
-        if inputs is not None and check is not None:
-            done.append((piece, inputs, check))
+        solved = _checked_lp(system, piece, steps, target, margin)
+        if solved is not None:
+            done.append(solved)
             continue
         if piece.n_generators == 0 or len(done) + len(pending) + 2 > COVER_LIMIT:
             return None
@@ -416,11 +424,10 @@ def lti_witness(
     if init.n_generators <= VERTEX_LIMIT:
         pieces = []
         for start in _vertices(init) if init.n_generators else (init,):
-            inputs = _lti_lp(system, start, steps, target, margin)
-            check = None if inputs is None else verify(system, start, inputs, target)
-            if inputs is None or check is None:
+            solved = _checked_lp(system, start, steps, target, margin)
+            if solved is None:
                 return None
-            pieces.append((start, inputs, check))
+            pieces.append(solved)
         method = "LP per vertex of the initial box" if init.n_generators else "LP"
     else:
         cover = _robust_cover(system, init, steps, target, margin)
