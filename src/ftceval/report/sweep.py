@@ -27,6 +27,7 @@ from rich.table import Table
 from rich.text import Text
 
 from ..sweep import SweepMap, SweepPoint, SweepResult
+from .document import steps_text
 from .table import COLOURS
 
 
@@ -109,13 +110,17 @@ def sweep_csv(result: SweepResult | SweepMap) -> str:
     return buffer.getvalue()
 
 
-def _bound(value: int | None, point: SweepPoint, lower: bool) -> str:
-    """``12``; ``never``; ``>24`` (a lower bound beyond the scan); ``-`` (no witness)."""
-    if value is not None:
-        return str(value)
-    if point.never:
-        return "never"
-    return f">{point.scanned}" if lower else "-"
+def _steps(point: SweepPoint) -> str:
+    """``[lower, upper]`` in the assess report's notation (``>24``, ``never``, ``-``)."""
+    kind = "never" if point.never else "scan_exhausted" if point.lower is None else "basin"
+    return steps_text(
+        {
+            "lower_bound": point.lower,
+            "upper_bound": point.upper,
+            "lower_bound_kind": kind,
+            "scanned": point.scanned,
+        }
+    )
 
 
 def render_sweep(result: SweepResult, console: Console) -> None:
@@ -129,7 +134,7 @@ def render_sweep(result: SweepResult, console: Console) -> None:
         table.add_row(
             Text(f"{p.value:g}"),
             Text(p.verdict, style=COLOURS[p.verdict]),
-            Text(f"[{_bound(p.lower, p, True)}, {_bound(p.upper, p, False)}] / {result.max_steps}"),
+            Text(f"{_steps(p)} / {result.max_steps}"),
         )
     console.print(table)
     for label, point in (
