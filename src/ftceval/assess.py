@@ -177,7 +177,7 @@ def assess_paths(
                 if progress:
                     progress(outcomes[-1])
         except BaseException:
-            _stop(pool)
+            stop_pool(pool)
             raise
     return outcomes
 
@@ -189,7 +189,7 @@ def _collect(path: Path, future: Future[FileOutcome]) -> FileOutcome:
         return internal_error(path, error)
 
 
-def _stop(pool: ProcessPoolExecutor) -> None:
+def stop_pool(pool: ProcessPoolExecutor) -> None:
     """Cancel what has not started and kill the running workers (an interrupted run must
     not leave processes computing for minutes)."""
     # ProcessPoolExecutor has no public way to stop running workers before Python 3.14; take

@@ -38,6 +38,7 @@ from typing import Literal
 
 import numpy as np
 
+from .assess import stop_pool
 from .scenario import Case, Scenario
 from .scenario.scenario import Box
 from .viability.evaluation import CaseResult, VerdictName, assess_case
@@ -299,8 +300,12 @@ def _map_points(
     if jobs <= 1 or len(values) <= 1:
         return [_point(scenario, axis, v, max_steps) for v in values]
     with ProcessPoolExecutor(max_workers=min(jobs, len(values))) as pool:
-        futures = [pool.submit(_point, scenario, axis, v, max_steps) for v in values]
-        return [f.result() for f in futures]
+        try:
+            futures = [pool.submit(_point, scenario, axis, v, max_steps) for v in values]
+            return [f.result() for f in futures]
+        except BaseException:  # an interrupt must not leave workers computing
+            stop_pool(pool)
+            raise
 
 
 @dataclass(frozen=True)
