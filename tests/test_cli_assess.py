@@ -32,8 +32,8 @@ GOLDEN = {
     ("pasteurization-heater-10-steps-frozen", "healthy"): ("tolerant", 4, 4),
     ("pasteurization-heater-10-steps-frozen", "P-max-500"): ("not_tolerant", None, None),
     ("pasteurization-heater-10-steps-frozen", "P-max-1000"): ("not_tolerant", None, None),
-    ("robot-omega-faults", "healthy"): ("tolerant", 5, 5),
-    ("robot-omega-faults", "omega-0.2"): ("tolerant", 5, 5),
+    ("robot-omega-faults", "healthy"): ("tolerant", 3, 3),
+    ("robot-omega-faults", "omega-0.2"): ("tolerant", 3, 3),
     ("robot-omega-faults", "omega-0.01"): ("not_tolerant", 7, None),
 }
 

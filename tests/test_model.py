@@ -166,7 +166,7 @@ def test_robot_is_quasi_lpv_and_its_step_is_the_nonlinear_plant() -> None:
         [
             x[0] + ts * (u[1] * x[1] + d[0] * np.cos(x[2]) - u[0]),
             x[1] + ts * (-u[1] * x[0] + d[0] * np.sin(x[2])),
-            x[2] + ts * (u[1] - d[1]),
+            x[2] + ts * (d[1] - u[1]),  # e_theta = theta_r - theta, Eq. (22)
         ]
     )
     np.testing.assert_allclose(m.step(x, u, d), expected)

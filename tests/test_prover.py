@@ -200,30 +200,30 @@ def test_prover_agrees_with_the_exact_lti_lp() -> None:
 
 
 # ------------------------------------------------------------------ the robot of the paper
-def _robot(fault: str, heading_sign: float = 1.0) -> tuple[System, np.ndarray, tuple]:  # type: ignore[type-arg]
+def _robot(fault: str, heading_sign: float = -1.0) -> tuple[System, np.ndarray, tuple]:  # type: ignore[type-arg]
     scenario = load_scenario(ROBOT)
     case = scenario.case(fault)
     system = case_system(scenario, case)
-    if heading_sign < 0:  # e_theta+ = e_theta - Ts omega: the model of issue 14's figures
+    if heading_sign > 0:  # e_theta+ = e_theta + Ts omega: the sign Eqs. (23)-(24) print
         rows = list(system.model.b.entries)
-        rows[2] = (0.0, compile_expression("-Ts", {"Ts"}))
+        rows[2] = (0.0, compile_expression("Ts", {"Ts"}))
         model = dataclasses.replace(system.model, b=MatrixFunction(tuple(rows)))
         system = dataclasses.replace(system, model=model)
     return system, case.initial.zonotope().center, (scenario.target.lower, scenario.target.upper)
 
 
-def test_robot_first_e0_needs_more_than_four_steps_on_the_scenario_model() -> None:
-    system, x0, target = _robot("omega-0.2")
+def test_robot_first_e0_needs_more_than_four_steps_with_the_printed_heading_sign() -> None:
+    """With the sign the paper prints (contradicting its Eq. (22)) the first E0 needs five
+    steps, not the paper's three: the reason the scenario uses omega_r - omega."""
+    system, x0, target = _robot("omega-0.2", heading_sign=1.0)
     bound = forward_lower_bound(system, Zonotope.point(x0), target, 0, 4, ProverBudget())
     assert bound.lower is None  # every N <= 4 proven impossible
     assert all(h.status == "proved_impossible" for h in bound.horizons)
 
 
 @pytest.mark.parametrize("fault", ["omega-0.2"])
-def test_robot_first_e0_lower_bound_is_three_with_the_heading_sign_of_issue_14(
-    fault: str,
-) -> None:
-    system, x0, target = _robot(fault, heading_sign=-1.0)
+def test_robot_first_e0_lower_bound_is_three_as_in_the_paper(fault: str) -> None:
+    system, x0, target = _robot(fault)
     bound = forward_lower_bound(system, Zonotope.point(x0), target, 0, 6, ProverBudget())
     assert bound.lower == 3
     assert bound.horizons[-1].status == "found"

@@ -20,9 +20,13 @@ model:
     - {name: vr, unit: m/s}      # reference linear velocity v_lr
     - {name: omegar, unit: rad/s}
   constants: {Ts: 0.1}           # T_s = 0.1 s
+  # Heading row: e_theta = theta_r - theta by Eq. (22), so d/dt e_theta = omega_r - omega. The
+  # paper's Eqs. (23)-(24) print omega - omega_r, which contradicts Eq. (22) and the paper's
+  # own "three sampling times" (with that sign the first E0 needs 5 steps); the rows for
+  # e_x and e_y are the paper's (Kanayama's tracking-error model).
   A: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
-  B: [["-Ts", "Ts*ey"], [0, "-Ts*ex"], [0, "Ts"]]
-  Bd: [["Ts*cos(eth)", 0], ["Ts*sin(eth)", 0], [0, "-Ts"]]
+  B: [["-Ts", "Ts*ey"], [0, "-Ts*ex"], [0, "-Ts"]]
+  Bd: [["Ts*cos(eth)", 0], ["Ts*sin(eth)", 0], [0, "Ts"]]
 constraints:
   # The paper does not state error bounds; these contain both E0 and leave room to manoeuvre.
   states: {lower: [-5, -5, -3.1416], upper: [5, 5, 3.1416]}
