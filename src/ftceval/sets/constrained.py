@@ -60,6 +60,16 @@ class ConstrainedZonotope:
     A CZ may be empty (no ``xi`` in the unit box solves ``A xi = b``): test it with
     :meth:`emptiness`.
 
+    An intersection a zonotope cannot represent (design §6):
+
+    >>> half = ConstrainedZonotope.from_bounds([-1, -1], [1, 1]).intersect_halfspace([1, 1], 0.0)
+    >>> half.n_constraints, half.is_empty()
+    (1, False)
+    >>> half.contains_point([-0.9, 0.5]), half.contains_point([0.9, 0.9])
+    (True, False)
+    >>> half.support([1, 1]).upper
+    0.0
+
     Raises:
         ValueError: on NaN/Inf entries or shapes that do not match.
     """

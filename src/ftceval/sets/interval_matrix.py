@@ -25,6 +25,16 @@ from .zonotope import Zonotope
 class IntervalMatrix:
     """An interval matrix with elementwise bounds ``lower <= upper`` (both (m, n)).
 
+    ``M @ Z`` encloses ``{A x : A in M, x in Z}`` (design §2, Eq. (5)):
+
+    >>> from ftceval.sets import Zonotope
+    >>> m = IntervalMatrix([[0.9, 0.0], [0.0, 1.0]], [[1.1, 0.1], [0.0, 1.0]])
+    >>> image = m @ Zonotope.from_bounds([-1, -1], [1, 1])
+    >>> [round(float(v), 12) for v in image.interval_hull()[1]]  # rounded outward
+    [1.2, 1.0]
+    >>> image.contains(Zonotope.from_bounds([-1, -1], [1, 1])).status
+    'contained'
+
     Raises:
         ValueError: on NaN/Inf, shape mismatch, or ``lower > upper`` anywhere.
     """

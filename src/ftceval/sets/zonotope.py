@@ -30,6 +30,16 @@ class Zonotope:
 
     ``g = 0`` is allowed: the zonotope is then the single point ``c``.
 
+    >>> import numpy as np
+    >>> box = Zonotope.from_bounds([-1, -1], [1, 1])
+    >>> box.support([1, 1])
+    2.0
+    >>> box.membership([2.0, 0.0]).status  # certified by a primal/dual LP pair
+    'outside'
+    >>> lower, upper = (np.array([[1, 1], [0, 1]]) @ box).interval_hull()
+    >>> lower.tolist(), upper.tolist()
+    ([-2.0, -1.0], [2.0, 1.0])
+
     Raises:
         ValueError: on NaN/Inf entries or shapes that do not match.
     """
