@@ -1,10 +1,12 @@
 """The library entry point behind ``ftceval assess``: load scenario files, run Algorithm 3,
-collect the outcomes in a stable order (whatever the parallelism).
+collect the outcomes in a stable order (whatever the backend: this process, a local
+process pool or a Dask cluster, :mod:`ftceval.execution`).
 
 Each file's outcome is independent: an invalid file gives its located errors, and an
 unexpected exception while assessing one file (a bug, or a numerical breakdown the loader
 could not foresee) becomes that file's one-line internal error; the other files are still
-assessed and reported.
+assessed and reported. A file whose worker died (killed, out of memory, a lost Dask
+worker) gets an internal error the same way.
 
 Notebook use::
 
@@ -16,14 +18,15 @@ Notebook use::
 from __future__ import annotations
 
 import contextlib
+import functools
 import signal
 import threading
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from .execution import SERIAL, Backend, Failure, describe, open_runner
 from .model import ModelError
 from .scenario import ScenarioError, find_scenarios, load_scenario
 from .text import printable
@@ -56,11 +59,12 @@ class FileOutcome:
         return self.result is not None
 
 
-def internal_error(path: str | Path, error: BaseException, name: str | None = None) -> FileOutcome:
-    """The outcome of a file whose assessment raised ``error``: one printable line naming
-    the file and the exception."""
-    detail = str(error).strip().splitlines()[0] if str(error).strip() else ""
-    what = type(error).__name__ + (f": {detail}" if detail else "")
+def internal_error(
+    path: str | Path, error: BaseException | Failure, name: str | None = None
+) -> FileOutcome:
+    """The outcome of a file whose assessment raised ``error`` (or failed on a worker):
+    one printable line naming the file and the exception."""
+    what = error.error if isinstance(error, Failure) else describe(error)
     line = f"{path}: internal error (a bug in ftceval, please report it with this file): {what}"
     return FileOutcome(str(path), name, None, (printable(line),), internal=True)
 
@@ -143,7 +147,7 @@ def _numerical_warnings(messages: Sequence[str]) -> tuple[str, ...]:
 
 def assess_paths(
     paths: Iterable[str | Path],
-    jobs: int = 1,
+    backend: Backend = SERIAL,
     progress: Callable[[FileOutcome], None] | None = None,
     replay: bool = False,
     time_limit: float | None = DEFAULT_TIME_LIMIT,
@@ -151,50 +155,30 @@ def assess_paths(
 ) -> list[FileOutcome]:
     """Assess every scenario file in ``paths`` (folders searched recursively), in file order.
 
-    ``time_limit`` and ``strict`` apply to each file (:func:`assess_file`). ``jobs > 1``
-    uses a process pool (at most one process per file); the outcomes are the same, in the
-    same order. A worker that dies (killed, out of memory) breaks the pool: the files not
-    finished by then get an internal error each, the finished ones keep their results. On an
-    interrupt (KeyboardInterrupt, SystemExit) the workers are killed before the exception
-    propagates.
+    ``time_limit`` and ``strict`` apply to each file (:func:`assess_file`; the time limit
+    is not enforced on Dask workers, whose tasks do not run in a main thread). The files
+    run on ``backend`` (:mod:`ftceval.execution`); the outcomes are the same, in the same
+    order. A file whose worker dies (killed, out of memory) gets an internal error, the
+    others keep their results. On an interrupt (KeyboardInterrupt, SystemExit) the workers
+    are stopped before the exception propagates. ``progress`` is called once per file as
+    it finishes.
 
     Raises:
         FileNotFoundError: for a path that does not exist.
+        BackendError: the backend cannot be used (:func:`ftceval.execution.connect`).
     """
     files: Sequence[Path] = find_scenarios(paths)
-    outcomes: list[FileOutcome] = []
-    if jobs <= 1 or len(files) <= 1:
-        for f in files:
-            outcomes.append(assess_file(f, replay, time_limit, strict))
-            if progress:
-                progress(outcomes[-1])
-        return outcomes
-    with ProcessPoolExecutor(max_workers=min(jobs, len(files))) as pool:
-        try:
-            futures = [pool.submit(assess_file, f, replay, time_limit, strict) for f in files]
-            for f, future in zip(files, futures, strict=True):
-                outcomes.append(_collect(f, future))
-                if progress:
-                    progress(outcomes[-1])
-        except BaseException:
-            stop_pool(pool)
-            raise
-    return outcomes
 
+    def outcome(path: Path, result: FileOutcome | Failure) -> FileOutcome:
+        return result if isinstance(result, FileOutcome) else internal_error(path, result)
 
-def _collect(path: Path, future: Future[FileOutcome]) -> FileOutcome:
-    try:
-        return future.result()
-    except Exception as error:  # BrokenProcessPool: the worker died with this file
-        return internal_error(path, error)
+    def done(i: int, result: FileOutcome | Failure) -> None:
+        if progress is not None:
+            progress(outcome(files[i], result))
 
-
-def stop_pool(pool: ProcessPoolExecutor) -> None:
-    """Cancel what has not started and kill the running workers (an interrupted run must
-    not leave processes computing for minutes)."""
-    # ProcessPoolExecutor has no public way to stop running workers before Python 3.14; take
-    # them before shutdown, which forgets them
-    running = list((pool._processes or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for process in running:
-        process.kill()
+    if not files:
+        return []
+    task = functools.partial(assess_file, replay=replay, time_limit=time_limit, strict=strict)
+    with open_runner(backend) as runner:
+        results = runner.map(task, files, done)
+    return [outcome(f, r) for f, r in zip(files, results, strict=True)]

@@ -197,7 +197,52 @@ def _cap_jobs(jobs: int) -> int:
     return min(jobs, cpus)
 
 
+def _backend(jobs: int, dask: str | None) -> Any:
+    """The :class:`ftceval.execution.Backend` of ``--jobs`` and ``--dask`` (an empty
+    address, e.g. an exported empty FTCEVAL_DASK_SCHEDULER, means none)."""
+    from .execution import Backend
+
+    if dask is None or not dask.strip():
+        return Backend(jobs=_cap_jobs(jobs))
+    if jobs > 1:
+        raise _fail_usage(
+            "--jobs and --dask (or FTCEVAL_DASK_SCHEDULER) exclude each other: "
+            "the cluster's workers run the tasks"
+        )
+    return Backend(dask=dask.strip())
+
+
+@contextlib.contextmanager
+def _progress(label: str, total: int | None) -> Iterator[Callable[[Any], None] | None]:
+    """A bar of items done / total (``?`` when unknown) on stderr, only when stderr is a
+    terminal and not in CI; never on stdout. Yields the callback to call per item."""
+    import os
+    import sys
+
+    if not sys.stderr.isatty() or os.environ.get("CI"):
+        yield None
+        return
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+    )
+
+    columns = (TextColumn(label), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task(label, total=total)
+        yield lambda _: bar.advance(task)
+
+
 STRICT_HELP = "Treat warnings (e.g. an implausible Euler step) as errors."
+DASK_HELP = (
+    "Run on the Dask cluster whose scheduler is at this address, e.g. tcp://host:8786 "
+    "(needs pip install 'ftceval[dask]', and ftceval on the workers)."
+)
+DASK_ENV = "FTCEVAL_DASK_SCHEDULER"  # ftceval.execution.DASK_ENV (not imported: fast --help)
 
 
 @app.command()
@@ -298,6 +343,7 @@ def assess(
         ),
     ] = 600.0,  # ftceval.assess.DEFAULT_TIME_LIMIT (not imported: --help stays fast)
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    dask: Annotated[str | None, typer.Option("--dask", envvar=DASK_ENV, help=DASK_HELP)] = None,
 ) -> None:
     """Decide, for the healthy plant and each fault, whether the target is reachable in time.
 
@@ -315,10 +361,10 @@ def assess(
     import signal
     import sys
 
-    from rich.console import Console
-
     from .assess import assess_paths
+    from .execution import BackendError
     from .report import render_table, to_document, to_junit, to_markdown
+    from .scenario import find_scenarios
 
     if output_format not in FORMATS:
         raise _fail_usage(f"--format must be one of {', '.join(FORMATS)}")
@@ -329,29 +375,18 @@ def assess(
         _check_target(output)
     elif sys.stdout is None:
         raise _fail_usage("stdout is closed: the report cannot be written (use --output)")
-    jobs = _cap_jobs(jobs)
-    stderr = Console(stderr=True)
-    show_progress = sys.stderr.isatty() and not os.environ.get("CI")
+    backend = _backend(jobs, dask)
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
-        if show_progress:
-            from rich.progress import Progress
-
-            from .scenario import find_scenarios
-
-            total = len(find_scenarios(paths))
-            with Progress(console=stderr, transient=True) as progress:
-                task = progress.add_task("assessing", total=total)
-                outcomes = assess_paths(
-                    paths, jobs, lambda _: progress.advance(task), replay, time_limit, strict
-                )
-        else:
-            outcomes = assess_paths(paths, jobs, None, replay, time_limit, strict)
+        with _progress("assessing", len(find_scenarios(paths))) as advance:
+            outcomes = assess_paths(paths, backend, advance, replay, time_limit, strict)
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
+    except BackendError as error:
+        raise _fail_usage(str(error)) from None
     except KeyboardInterrupt:
         typer.echo("ftceval: interrupted", err=True)
-        if jobs > 1:
+        if backend.jobs > 1:
             # the killed pool's manager thread would print a traceback from the interpreter's
             # exit handlers (threading._shutdown): leave without them, streams flushed
             sys.stdout.flush()
@@ -580,7 +615,11 @@ def sweep(
     plot_file: Annotated[
         str | None, typer.Option("--plot", help="Also write the figure (png/svg/pdf).")
     ] = None,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, max=64, help="Processes.")] = 1,
+    jobs: Annotated[
+        int,
+        typer.Option("--jobs", "-j", min=1, help="Parallel processes (at most the CPU count)."),
+    ] = 1,
+    dask: Annotated[str | None, typer.Option("--dask", envvar=DASK_ENV, help=DASK_HELP)] = None,
 ) -> None:
     """How much of an actuator can the plant lose? Bracket the critical fault severity.
 
@@ -591,6 +630,10 @@ def sweep(
     grid is assessed instead, and the report says so. With --max-steps A:B the verdict map
     over severity x max_steps is computed (one assessment per value). Options left out are
     taken from the scenario's `sweep:` block.
+
+    The points run in this process, on --jobs local processes or on a Dask cluster
+    (--dask); the report is the same. A point whose assessment fails is reported as such
+    (inconclusive, its proof says why) and the exit code is 3.
     """
     import io
     import json
@@ -599,8 +642,9 @@ def sweep(
     import numpy as np
     from rich.console import Console
 
+    from .execution import BackendError
     from .report.sweep import render_sweep, sweep_csv, sweep_document
-    from .sweep import SeverityAxis, SweepError, sweep_map, sweep_severity
+    from .sweep import SeverityAxis, SweepError, planned_points, sweep_map, sweep_severity
 
     if output_format not in ("table", "json", "csv"):
         raise _fail_usage("--format must be table, json or csv")
@@ -641,15 +685,20 @@ def sweep(
         steps = list(range(block.max_steps[0], block.max_steps[1] + 1))
     axis = SeverityAxis(fault, input_name, kind, mildest, harshest)  # type: ignore[arg-type]
     gap = resolution if resolution is not None else abs(harshest - mildest) / 64 or 1.0
+    backend = _backend(jobs, dask)
     result: Any
     with _guard(scenario_file):
         try:
             if steps is None:
-                result = sweep_severity(scenario, axis, gap, points=points, jobs=jobs)
+                with _progress("sweeping", planned_points(scenario, axis, points)) as advance:
+                    result = sweep_severity(
+                        scenario, axis, gap, points=points, backend=backend, progress=advance
+                    )
             else:
                 values = list(np.linspace(mildest, harshest, points))
-                result = sweep_map(scenario, axis, values, steps, jobs)
-        except SweepError as error:
+                with _progress("sweeping", len(values)) as advance:
+                    result = sweep_map(scenario, axis, values, steps, backend, advance)
+        except (SweepError, BackendError) as error:
             raise _fail_usage(str(error)) from None
         if plot_file:
             from .plot import save
@@ -668,3 +717,7 @@ def sweep(
         _write_atomic(output, text)
     else:
         _emit(text)
+    failed = [p for p in result.points if p.error is not None]
+    if failed:
+        typer.echo(f"ftceval: {len(failed)} point(s) failed, see their proofs", err=True)
+        raise typer.Exit(EXIT_INTERNAL)

@@ -29,16 +29,16 @@ Notebook use::
 
 from __future__ import annotations
 
+import functools
 import itertools
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
 
-from .assess import stop_pool
+from .execution import SERIAL, Backend, Failure, Runner, open_runner
 from .scenario import Case, Scenario
 from .scenario.scenario import Box
 from .viability.evaluation import CaseResult, VerdictName, assess_case
@@ -67,7 +67,9 @@ class SeverityAxis:
 
 @dataclass(frozen=True)
 class SweepPoint:
-    """The assessment at one severity value (``max_steps`` as the case's)."""
+    """The assessment at one severity value (``max_steps`` as the case's). ``error``: the
+    assessment failed (it raised, or its worker died); the point is inconclusive, proves
+    nothing, and its ``proof`` says why."""
 
     value: float
     verdict: VerdictName
@@ -77,9 +79,12 @@ class SweepPoint:
     never: bool
     proof: str
     seconds: float
+    error: str | None = None
 
     def verdict_at(self, max_steps: int) -> VerdictName:
         """The verdict for another ``max_steps`` from the same bracket (module docstring)."""
+        if self.error is not None:
+            return "inconclusive"
         if self.never:
             return "not_tolerant"
         if self.upper is not None and self.upper <= max_steps:
@@ -181,7 +186,18 @@ def nested(scenario: Scenario, axis: SeverityAxis) -> str | None:
     return None
 
 
-def _point(scenario: Scenario, axis: SeverityAxis, value: float, max_steps: int) -> SweepPoint:
+def planned_points(scenario: Scenario, axis: SeverityAxis, points: int) -> int | None:
+    """How many points :func:`sweep_severity` will assess: the grid's ``points`` when the
+    boxes are not nested, else ``None`` (a bisection chooses each probe from the last).
+
+    Raises:
+        SweepError: see :func:`severity_case`.
+    """
+    severity_case(scenario, axis, axis.mildest)
+    return max(points, 2) if nested(scenario, axis) is not None else None
+
+
+def _point(scenario: Scenario, axis: SeverityAxis, max_steps: int, value: float) -> SweepPoint:
     began = time.perf_counter()
     case = replace(severity_case(scenario, axis, value), max_steps=max_steps)
     result: CaseResult = assess_case(scenario, case)
@@ -242,17 +258,23 @@ def sweep_severity(
     resolution: float,
     max_steps: int | None = None,
     points: int = 9,
-    jobs: int = 1,
+    backend: Backend = SERIAL,
     progress: Callable[[SweepPoint], None] | None = None,
 ) -> SweepResult:
     """Bracket the critical severity of ``axis`` to within ``resolution`` (module docstring).
 
     Bisection when the nesting condition holds (:func:`nested`), else a plain grid of
-    ``points`` values (assessed in parallel with ``jobs`` processes). Cost: one Algorithm 3
-    case per point, about ``2 + log2(range / resolution)`` points per gap when bisecting.
+    ``points`` values. Cost: one Algorithm 3 case per point, about
+    ``2 + log2(range / resolution)`` points per gap when bisecting. The points run on
+    ``backend`` (:mod:`ftceval.execution`): a grid in parallel, a bisection's first two
+    points in parallel and then one probe at a time, each chosen from the points before, so
+    the points and the result do not depend on the backend. ``progress`` is called once
+    per assessed point. A point that fails is reported (:class:`SweepPoint` ``error``,
+    and a note) and proves nothing.
 
     Raises:
         SweepError: see :func:`severity_case`; ``resolution`` must be positive.
+        BackendError: the backend cannot be used (:func:`ftceval.execution.connect`).
     """
     if not resolution > 0:
         raise SweepError("resolution must be positive")
@@ -261,22 +283,21 @@ def sweep_severity(
     steps = first.max_steps if max_steps is None else max_steps
     why = nested(scenario, axis)
     done: list[SweepPoint] = []
+    with open_runner(backend) as runner:
 
-    def run(values: Sequence[float]) -> None:
-        for point in _map_points(scenario, axis, values, steps, jobs):
-            done.append(point)
-            if progress is not None:
-                progress(point)
+        def run(values: Sequence[float]) -> None:
+            done.extend(_map_points(runner, scenario, axis, values, steps, progress))
 
-    if why is not None:
-        run(list(np.linspace(axis.mildest, axis.harshest, max(points, 2))))
-        method: Literal["bisection", "grid"] = "grid"
-        notes: tuple[str, ...] = (f"no bisection: {why}; a plain grid was assessed",)
-    else:
-        run([axis.mildest, axis.harshest])
-        while (probe := _next_probe(axis, done, resolution)) is not None:
-            run([probe])
-        method, notes = "bisection", ()
+        if why is not None:
+            run(list(np.linspace(axis.mildest, axis.harshest, max(points, 2))))
+            method: Literal["bisection", "grid"] = "grid"
+            notes: tuple[str, ...] = (f"no bisection: {why}; a plain grid was assessed",)
+        else:
+            run([axis.mildest, axis.harshest])
+            while (probe := _next_probe(axis, done, resolution)) is not None:
+                run([probe])
+            method, notes = "bisection", ()
+    notes = (*notes, *(f"{p.value:g}: {p.proof}" for p in done if p.error is not None))
     ordered = tuple(sorted(done, key=lambda p: _severity(axis, p.value)))
     best, worst = _critical(axis, ordered) if method == "bisection" else (None, None)
     if (
@@ -295,17 +316,28 @@ def sweep_severity(
 
 
 def _map_points(
-    scenario: Scenario, axis: SeverityAxis, values: Sequence[float], max_steps: int, jobs: int
+    runner: Runner,
+    scenario: Scenario,
+    axis: SeverityAxis,
+    values: Sequence[float],
+    max_steps: int,
+    progress: Callable[[SweepPoint], None] | None,
 ) -> list[SweepPoint]:
-    if jobs <= 1 or len(values) <= 1:
-        return [_point(scenario, axis, v, max_steps) for v in values]
-    with ProcessPoolExecutor(max_workers=min(jobs, len(values))) as pool:
-        try:
-            futures = [pool.submit(_point, scenario, axis, v, max_steps) for v in values]
-            return [f.result() for f in futures]
-        except BaseException:  # an interrupt must not leave workers computing
-            stop_pool(pool)
-            raise
+    """The points at ``values``, in that order; a failed assessment is a failed point."""
+
+    def as_point(value: float, result: SweepPoint | Failure) -> SweepPoint:
+        if isinstance(result, SweepPoint):
+            return result
+        proof = f"the assessment failed ({result.error}): no proof at this value"
+        return SweepPoint(value, "inconclusive", None, None, 0, False, proof, 0.0, result.error)
+
+    def done(i: int, result: SweepPoint | Failure) -> None:
+        if progress is not None:
+            progress(as_point(values[i], result))
+
+    task = functools.partial(_point, scenario, axis, max_steps)
+    results = runner.map(task, values, done)
+    return [as_point(v, r) for v, r in zip(values, results, strict=True)]
 
 
 @dataclass(frozen=True)
@@ -325,11 +357,21 @@ def sweep_map(
     axis: SeverityAxis,
     values: Sequence[float],
     steps: Sequence[int],
-    jobs: int = 1,
+    backend: Backend = SERIAL,
+    progress: Callable[[SweepPoint], None] | None = None,
 ) -> SweepMap:
     """The verdict map over severity values and specifications (module docstring): one
-    assessment per value, searched up to ``max(steps)``."""
-    points = _map_points(scenario, axis, list(values), max(steps), jobs)
+    assessment per value, searched up to ``max(steps)``, run on ``backend`` (a failed
+    point is inconclusive everywhere; its ``proof`` says why).
+
+    Raises:
+        SweepError: see :func:`severity_case`.
+        BackendError: the backend cannot be used (:func:`ftceval.execution.connect`).
+    """
+    for value in values:  # validate before any work
+        severity_case(scenario, axis, value)
+    with open_runner(backend) as runner:
+        points = _map_points(runner, scenario, axis, list(values), max(steps), progress)
     verdicts = tuple(tuple(p.verdict_at(k) for k in steps) for p in points)
     return SweepMap(
         scenario.name, axis, tuple(float(v) for v in values), tuple(steps), tuple(points), verdicts
