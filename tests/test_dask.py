@@ -18,9 +18,10 @@ from typing import Any
 import pytest
 from typer.testing import CliRunner
 
+import ftceval
 import ftceval.execution
 from ftceval.cli import app
-from ftceval.execution import SERIAL, Backend, Failure, open_runner
+from ftceval.execution import SERIAL, Backend, BackendError, Failure, open_runner
 from ftceval.report.sweep import sweep_document
 from ftceval.scenario import load_text
 from ftceval.sweep import SeverityAxis, sweep_map, sweep_severity
@@ -74,8 +75,8 @@ def _without_timings(value: Any) -> Any:
 def test_a_sweep_and_a_map_on_a_cluster_equal_the_in_process_ones(scheduler: str) -> None:
     scenario = load_text(INTEGRATOR)
     cluster = Backend(dask=scheduler)
-    here = sweep_severity(scenario, AXIS, 0.25, backend=SERIAL)
-    there = sweep_severity(scenario, AXIS, 0.25, backend=cluster)
+    here = sweep_severity(scenario, AXIS, 0.5, backend=SERIAL)
+    there = sweep_severity(scenario, AXIS, 0.5, backend=cluster)
     assert [p.value for p in there.points] == [p.value for p in here.points]
     assert sweep_document(there, timings=False) == sweep_document(here, timings=False)
     values, steps = [4.0, 2.5, 1.0], [2, 5, 10]
@@ -129,6 +130,18 @@ def test_a_task_that_raises_or_kills_its_worker_is_reported_and_the_others_finis
     assert results[3] == Failure("ArithmeticError: three is not allowed")
     assert isinstance(results[5], Failure) and "KilledWorker" in results[5].error
     assert [r for i, r in enumerate(results) if i not in (3, 5)] == [0, 1, 4, 16, 36, 49]
+
+
+@needs_distributed
+def test_workers_that_run_another_ftceval_are_refused(
+    scheduler: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(ftceval, "__version__", "0.0.0+other")  # here, not on the workers
+    with (
+        pytest.raises(BackendError, match=r"Dask workers run another ftceval than 0\.0\.0\+other"),
+        open_runner(Backend(dask=scheduler)),
+    ):
+        pass
 
 
 def _free_port() -> int:

@@ -19,10 +19,11 @@ from typer.testing import CliRunner
 
 import ftceval.sweep
 from ftceval.cli import app
-from ftceval.execution import SERIAL, Backend
+from ftceval.execution import SERIAL, Backend, Failure, open_runner
 from ftceval.report.sweep import sweep_document
 from ftceval.scenario import load_text
 from ftceval.sweep import SeverityAxis, sweep_map, sweep_severity
+from tests.test_input_robustness import _alive, _children
 from tests.test_sweep import INTEGRATOR
 
 AXIS = SeverityAxis("weak", "u", "upper", 4.0, 0.0)
@@ -39,6 +40,23 @@ def test_a_process_pool_assesses_the_same_points_as_this_process() -> None:
     assert sweep_document(
         sweep_map(scenario, AXIS, values, steps, pool), timings=False
     ) == sweep_document(sweep_map(scenario, AXIS, values, steps, SERIAL), timings=False)
+
+
+def _slow_first(item: int) -> int:
+    """Item 0 finishes last; item 3 raises."""
+    if item == 0:
+        time.sleep(1.0)
+    if item == 3:
+        raise ArithmeticError("three is not allowed")
+    return item * item
+
+
+def test_pool_results_come_in_item_order_with_the_failure_in_its_place() -> None:
+    finished: list[int] = []
+    with open_runner(Backend(jobs=2)) as pool:
+        results = pool.map(_slow_first, list(range(6)), lambda i, _: finished.append(i))
+    assert finished[-1] == 0 and sorted(finished) == list(range(6))  # completion order
+    assert results == [0, 1, 4, Failure("ArithmeticError: three is not allowed"), 16, 25]
 
 
 def _failing_at(monkeypatch: pytest.MonkeyPatch, bad: str) -> None:
@@ -118,3 +136,26 @@ def test_the_progress_bar_is_drawn_on_a_terminal_stderr_only_outside_ci(
     stdout, stderr = _run_with_terminal_stderr([*arguments, "-f", "json"], env)
     assert json.loads(stdout)["kind"] == "severity_map"  # the bar never reaches stdout
     assert ("sweeping" in stderr and "/5" in stderr) is not ci, stderr
+
+
+def test_sigterm_stops_a_sweep_and_its_workers(tmp_path: Path) -> None:
+    heater = Path(__file__).resolve().parent.parent / "scenarios" / "pasteurization"
+    command = [sys.executable, "-m", "ftceval", "sweep", str(heater / "heater-10steps.yaml")]
+    process = subprocess.Popen(
+        [*command, "--points", "4", "--max-steps", "1:20", "-j", "2", "-f", "json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 90  # a loaded machine takes a while to start the pool
+    while len(_children(process.pid)) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(1)  # the workers are computing
+    children = _children(process.pid)
+    assert len(children) >= 2, "the pool did not start"
+    process.terminate()
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    assert "Traceback" not in err and out == ""
+    time.sleep(0.5)
+    assert not [c for c in children if Path(f"/proc/{c}").exists() and _alive(c)]

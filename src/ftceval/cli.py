@@ -357,8 +357,6 @@ def assess(
     written; 3 ftceval failed on a file (a bug: that file is reported as an error, the
     others as usual); 130 interrupted (SIGINT or SIGTERM; the workers are stopped).
     """
-    import os
-    import signal
     import sys
 
     from .assess import assess_paths
@@ -376,25 +374,13 @@ def assess(
     elif sys.stdout is None:
         raise _fail_usage("stdout is closed: the report cannot be written (use --output)")
     backend = _backend(jobs, dask)
-    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
-        with _progress("assessing", len(find_scenarios(paths))) as advance:
-            outcomes = assess_paths(paths, backend, advance, replay, time_limit, strict)
+        with _interruptible(backend), _progress("assessing", len(find_scenarios(paths))) as bar:
+            outcomes = assess_paths(paths, backend, bar, replay, time_limit, strict)
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
     except BackendError as error:
         raise _fail_usage(str(error)) from None
-    except KeyboardInterrupt:
-        typer.echo("ftceval: interrupted", err=True)
-        if backend.jobs > 1:
-            # the killed pool's manager thread would print a traceback from the interpreter's
-            # exit handlers (threading._shutdown): leave without them, streams flushed
-            sys.stdout.flush()
-            sys.stderr.flush()
-            os._exit(EXIT_INTERRUPTED)
-        raise typer.Exit(EXIT_INTERRUPTED) from None
-    finally:
-        signal.signal(signal.SIGTERM, previous)
     if not outcomes:
         raise _fail_usage("no scenario files found")
     failing = frozenset(fail_on or [])
@@ -424,6 +410,30 @@ def assess(
 def _interrupt(signum: int, frame: Any) -> None:
     """SIGTERM handled like SIGINT: unwind, stop the workers, exit 130."""
     raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _interruptible(backend: Any) -> Iterator[None]:
+    """SIGINT or SIGTERM during the block: the backend's workers are stopped (local
+    processes killed, Dask tasks cancelled) on the way out, then exit 130."""
+    import os
+    import signal
+    import sys
+
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        yield
+    except KeyboardInterrupt:
+        typer.echo("ftceval: interrupted", err=True)
+        if backend.jobs > 1:
+            # the killed pool's manager thread would print a traceback from the interpreter's
+            # exit handlers (threading._shutdown): leave without them, streams flushed
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(EXIT_INTERRUPTED)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _load_or_exit(path: str) -> Any:
@@ -687,7 +697,7 @@ def sweep(
     gap = resolution if resolution is not None else abs(harshest - mildest) / 64 or 1.0
     backend = _backend(jobs, dask)
     result: Any
-    with _guard(scenario_file):
+    with _interruptible(backend), _guard(scenario_file):
         try:
             if steps is None:
                 with _progress("sweeping", planned_points(scenario, axis, points)) as advance:
