@@ -26,6 +26,7 @@ from pathlib import Path
 
 from .model import ModelError
 from .scenario import ScenarioError, find_scenarios, load_scenario
+from .scenario.limits import with_case_time_limit
 from .text import printable
 from .viability.evaluation import ScenarioResult, assess_scenario
 
@@ -70,13 +71,16 @@ def assess_file(
     replay: bool = False,
     time_limit: float | None = DEFAULT_TIME_LIMIT,
     strict: bool = False,
+    case_time_limit: float | None = None,
 ) -> FileOutcome:
     """Load and assess one file; never raises for a bad file or a failed computation.
 
     ``time_limit`` (seconds of wall clock; None or 0 for none) bounds the assessment: a file
-    that runs longer gets an error naming the limit (the budgets of the schema bound each
-    size, not their product). Enforced with SIGALRM, so only in a main thread. ``strict``:
-    the scenario's warnings are errors.
+    that runs longer gets an error naming the limit: a backstop, enforced with SIGALRM (so
+    only in a main thread). ``case_time_limit`` (seconds per case; None: the scenario's
+    ``analysis.time_limit``) makes a case that runs longer ``inconclusive`` with reason
+    "time limit", the other cases still assessed. ``strict``: the scenario's warnings are
+    errors.
 
     ``replay`` (or the scenario's ``analysis.replay_witness``) lets a checked closed-loop
     MPC replay serve as the witness of a case the witness search left inconclusive.
@@ -87,6 +91,7 @@ def assess_file(
         scenario = load_scenario(path, strict)
     except ScenarioError as error:
         return FileOutcome(str(path), None, None, tuple(str(p) for p in error.problems))
+    scenario = with_case_time_limit(scenario, case_time_limit)
     try:
         with _time_limit(time_limit), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -148,10 +153,12 @@ def assess_paths(
     replay: bool = False,
     time_limit: float | None = DEFAULT_TIME_LIMIT,
     strict: bool = False,
+    case_time_limit: float | None = None,
 ) -> list[FileOutcome]:
     """Assess every scenario file in ``paths`` (folders searched recursively), in file order.
 
-    ``time_limit`` and ``strict`` apply to each file (:func:`assess_file`). ``jobs > 1``
+    ``time_limit``, ``strict`` and ``case_time_limit`` apply to each file
+    (:func:`assess_file`). ``jobs > 1``
     uses a process pool (at most one process per file); the outcomes are the same, in the
     same order. A worker that dies (killed, out of memory) breaks the pool: the files not
     finished by then get an internal error each, the finished ones keep their results. On an
@@ -165,13 +172,16 @@ def assess_paths(
     outcomes: list[FileOutcome] = []
     if jobs <= 1 or len(files) <= 1:
         for f in files:
-            outcomes.append(assess_file(f, replay, time_limit, strict))
+            outcomes.append(assess_file(f, replay, time_limit, strict, case_time_limit))
             if progress:
                 progress(outcomes[-1])
         return outcomes
     with ProcessPoolExecutor(max_workers=min(jobs, len(files))) as pool:
         try:
-            futures = [pool.submit(assess_file, f, replay, time_limit, strict) for f in files]
+            futures = [
+                pool.submit(assess_file, f, replay, time_limit, strict, case_time_limit)
+                for f in files
+            ]
             for f, future in zip(files, futures, strict=True):
                 outcomes.append(_collect(f, future))
                 if progress:

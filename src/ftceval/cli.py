@@ -198,6 +198,13 @@ def _cap_jobs(jobs: int) -> int:
 
 
 STRICT_HELP = "Treat warnings (e.g. an implausible Euler step) as errors."
+CASE_TIME_LIMIT = typer.Option(
+    "--case-time-limit",
+    min=0.0,
+    help="Seconds of wall clock per case (default: the scenario's analysis.time_limit, else "
+    "none): a case still running then is inconclusive with reason 'time limit'; the other "
+    "cases are assessed as usual.",
+)
 
 
 @app.command()
@@ -294,9 +301,11 @@ def assess(
         typer.Option(
             "--time-limit",
             min=0.0,
-            help="Seconds of wall clock per file (0: none); a file over it is an error.",
+            help="Seconds of wall clock per file (0: none); a file over it is an error. "
+            "A backstop: --case-time-limit makes a slow case inconclusive instead.",
         ),
     ] = 600.0,  # ftceval.assess.DEFAULT_TIME_LIMIT (not imported: --help stays fast)
+    case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
 ) -> None:
     """Decide, for the healthy plant and each fault, whether the target is reachable in time.
@@ -343,10 +352,16 @@ def assess(
             with Progress(console=stderr, transient=True) as progress:
                 task = progress.add_task("assessing", total=total)
                 outcomes = assess_paths(
-                    paths, jobs, lambda _: progress.advance(task), replay, time_limit, strict
+                    paths,
+                    jobs,
+                    lambda _: progress.advance(task),
+                    replay,
+                    time_limit,
+                    strict,
+                    case_time_limit,
                 )
         else:
-            outcomes = assess_paths(paths, jobs, None, replay, time_limit, strict)
+            outcomes = assess_paths(paths, jobs, None, replay, time_limit, strict, case_time_limit)
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
     except KeyboardInterrupt:
@@ -581,6 +596,7 @@ def sweep(
         str | None, typer.Option("--plot", help="Also write the figure (png/svg/pdf).")
     ] = None,
     jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, max=64, help="Processes.")] = 1,
+    case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
 ) -> None:
     """How much of an actuator can the plant lose? Bracket the critical fault severity.
 
@@ -609,7 +625,9 @@ def sweep(
     for target in (output, plot_file):
         if target:
             _check_target(target)
-    scenario = _load_or_exit(scenario_file)
+    from .scenario.limits import with_case_time_limit
+
+    scenario = with_case_time_limit(_load_or_exit(scenario_file), case_time_limit)
     block = scenario.sweep
     fault = fault if fault is not None or block is None else block.fault
     input_name = input_name if input_name is not None or block is None else block.input

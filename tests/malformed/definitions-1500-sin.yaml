@@ -1,4 +1,4 @@
-# expect: 7:5: model.definitions: 1500 definitions exceed the limit of 200
+# expect: 7:5: model.definitions: 1500 definitions, beyond the limit of 200 (raise it with analysis.limits.definitions, up to 2000; see Limits in scenarios/README.md)
 name: base
 model:
   states: [x, y]

@@ -1,4 +1,4 @@
-# expect: 50:29: analysis.cell_refinement: 64000 enclosure cells (grid cells x cell_refinement 64), beyond the limit of 10000: lower cell_refinement or the parameters' points
+# expect: 50:29: analysis.cell_refinement: 64000 enclosure cells (grid cells x cell_refinement 64), beyond the limit of 10000 (raise it with analysis.limits.cells, up to 1000000; see Limits in scenarios/README.md)
 # Water heater of the pasteurization plant (paper, Section 5.1, Eq. (19)).
 # Every number is the paper's unless a comment says otherwise.
 name: pasteurization-heater-10-steps

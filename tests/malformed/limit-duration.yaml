@@ -1,4 +1,4 @@
-# expect: 52:54: mpc.duration: 1e+09 s is 1.67e+07 sample times, beyond the limit of 10000 replay steps
+# expect: 52:54: mpc.duration: 1e+09 s is 1.67e+07 sample times, beyond the limit of 10000 (raise it with analysis.limits.replay_steps, up to 1000000; see Limits in scenarios/README.md)
 # Water heater of the pasteurization plant (paper, Section 5.1, Eq. (19)).
 # Every number is the paper's unless a comment says otherwise.
 name: pasteurization-heater-10-steps

@@ -1,4 +1,4 @@
-# expect: 11:13: parameters: the parameter grid has 104060401 points (101 x 101 x 101 x 101), beyond the limit of 10000: use fewer points
+# expect: 11:13: parameters: the parameter grid has 104060401 points (101 x 101 x 101 x 101), beyond the limit of 10000 (raise it with analysis.limits.grid_points, up to 1000000; see Limits in scenarios/README.md)
 name: base
 model:
   states: [x, y]

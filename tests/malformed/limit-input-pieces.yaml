@@ -1,4 +1,4 @@
-# expect: 50:26: analysis.input_pieces: 1000000 is beyond the limit of 256 (see Limits in scenarios/README.md)
+# expect: 50:26: analysis.input_pieces: 1000000 is beyond the hard limit of 65536 (see Limits in scenarios/README.md)
 # Water heater of the pasteurization plant (paper, Section 5.1, Eq. (19)).
 # Every number is the paper's unless a comment says otherwise.
 name: pasteurization-heater-10-steps

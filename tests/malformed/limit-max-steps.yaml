@@ -1,4 +1,4 @@
-# expect: 49:28: specification.max_steps: 1000000 is beyond the limit of 500 (see Limits in scenarios/README.md)
+# expect: 49:28: specification.max_steps: 1000000 is beyond the hard limit of 10000 (see Limits in scenarios/README.md)
 # Water heater of the pasteurization plant (paper, Section 5.1, Eq. (19)).
 # Every number is the paper's unless a comment says otherwise.
 name: pasteurization-heater-10-steps

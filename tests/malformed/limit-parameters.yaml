@@ -1,4 +1,4 @@
-# expect: 11:13: parameters: 6 entries, beyond the limit of 4 (see Limits in scenarios/README.md)
+# expect: 11:13: parameters: 6 entries, beyond the limit of 4 (raise it with analysis.limits.parameters, up to 8; see Limits in scenarios/README.md)
 name: base
 model:
   states: [x, y]

@@ -1,4 +1,4 @@
-# expect: 30:36: parameters.F_h.points: 100000000 is beyond the limit of 1001 (see Limits in scenarios/README.md)
+# expect: 30:36: parameters.F_h.points: 100000000 is beyond the hard limit of 100001 (see Limits in scenarios/README.md)
 # Water heater of the pasteurization plant (paper, Section 5.1, Eq. (19)).
 # Every number is the paper's unless a comment says otherwise.
 name: pasteurization-heater-10-steps

@@ -6,7 +6,6 @@ Every problem of a file is reported at once, as ``file:line:column: field.path: 
 
 from __future__ import annotations
 
-import math
 import stat
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
@@ -28,18 +27,15 @@ from ..model import (
 )
 from ..model.expressions import Cost, expression_cost
 from ..text import printable
+from .limits import size_problems, work_problems
 from .scenario import Box, Case, Scenario
 from .schema import IDENTIFIER_PATTERN, TEXT_PATTERN, ModelSpec, ScenarioSpec, SetSpec
 from .yaml_nodes import Document, Path, Position, YamlError, parse_yaml
 
 MAX_FILE_BYTES = 1_000_000
 MAX_MAGNITUDE = 1e12  # numbers beyond this overflow the set arithmetic: rescale the units
-MAX_DEFINITIONS = 200
 MAX_EXPANDED_DEPTH = 100  # nesting with the definitions expanded (evaluation recursion)
 MAX_DEGREE = 64  # polynomial-degree estimate of an entry (repeated squaring doubles it)
-MAX_GRID_POINTS = 10_000  # product of the parameters' points
-MAX_CELLS = 10_000  # enclosure cells of the varying semantics: grid cells x cell_refinement
-MAX_REPLAY_STEPS = 10_000  # mpc.duration / sample_time
 EULER_STIFFNESS = 2.0  # sample_time * max|eig(A_c)| beyond which forward Euler is suspect
 
 
@@ -131,11 +127,13 @@ def _budget_message(item: Any) -> str:
     ctx = item.get("ctx", {})
     if item["type"] == "too_long":
         return (
-            f"{len(item['input'])} entries, beyond the limit of "
+            f"{len(item['input'])} entries, beyond the hard limit of "
             f"{ctx.get('max_length')} (see Limits in scenarios/README.md)"
         )
     limit = ctx.get("le")
-    return f"{item['input']!r} is beyond the limit of {limit} (see Limits in scenarios/README.md)"
+    return (
+        f"{item['input']!r} is beyond the hard limit of {limit} (see Limits in scenarios/README.md)"
+    )
 
 
 _PATTERN_MESSAGES = {
@@ -348,41 +346,6 @@ def _check_cost(c: _Collector, path: Path, cost: Cost) -> bool:
     return True
 
 
-def _check_grid_budget(c: _Collector, spec: ScenarioSpec, parameters: list[Parameter]) -> None:
-    """The grid (frozen semantics: one LTI system per point) and the enclosure cells (varying
-    semantics: grid cells times ``cell_refinement``) within :data:`MAX_GRID_POINTS` and
-    :data:`MAX_CELLS`: a few parameters of a few hundred points each multiply into millions."""
-    if not parameters:
-        return
-    sizes = [len(p.grid()) for p in parameters]
-    points = math.prod(sizes)
-    if points > MAX_GRID_POINTS:
-        c.error(
-            ("parameters",),
-            f"the parameter grid has {points} points ({' x '.join(map(str, sizes))}), beyond "
-            f"the limit of {MAX_GRID_POINTS}: use fewer points",
-        )
-        return
-    refinement = spec.analysis.cell_refinement
-    cells = math.prod((n - 1) * refinement if n > 1 else 1 for n in sizes)
-    if spec.analysis.semantics == "varying" and cells > MAX_CELLS:
-        c.error(
-            ("analysis", "cell_refinement"),
-            f"{cells} enclosure cells (grid cells x cell_refinement {refinement}), beyond the "
-            f"limit of {MAX_CELLS}: lower cell_refinement or the parameters' points",
-        )
-
-
-def _check_replay_budget(c: _Collector, spec: ScenarioSpec) -> None:
-    duration, sample_time = spec.mpc.duration, spec.model.sample_time or 1.0
-    if duration is not None and duration / sample_time > MAX_REPLAY_STEPS:
-        c.error(
-            ("mpc", "duration"),
-            f"{duration:g} s is {duration / sample_time:.3g} sample times, beyond the limit of "
-            f"{MAX_REPLAY_STEPS} replay steps",
-        )
-
-
 def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
     m: ModelSpec = spec.model
     states, inputs, disturbances = _names(m.states), _names(m.inputs), _names(m.disturbances)
@@ -414,12 +377,6 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
     allowed = frozenset(m.constants) | frozenset(spec.parameters) | frozenset(states)
     definitions: list[tuple[str, Expression]] = []
     costs: dict[str, Cost] = {}
-    if len(m.definitions) > MAX_DEFINITIONS:
-        c.error(
-            ("model", "definitions"),
-            f"{len(m.definitions)} definitions exceed the limit of {MAX_DEFINITIONS}",
-        )
-        return None
     for name, text in m.definitions.items():
         path = ("model", "definitions", name)
         if name in declared or name in FUNCTIONS_AND_CONSTANTS or name == "t":
@@ -458,7 +415,6 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
                 ("parameters", name, "range"), "range must be [lower, upper] with lower <= upper"
             )
         parameters.append(Parameter(name, p.range[0], p.range[1], p.points, p.unit))
-    _check_grid_budget(c, spec, parameters)
     if a is None or b is None or bd is None or c.errors:
         return None
     used = set(a.names | b.names | bd.names)
@@ -699,9 +655,17 @@ def build_scenario(document: Document, source: str, strict: bool = False) -> Sce
     except ValidationError as error:
         _pydantic_problems(c, error)
         raise ScenarioError(_dedupe(c.problems)) from None
+    # budgets (ftceval.scenario.limits): the sizes before any expression is compiled
+    for where, message in size_problems(spec):
+        c.error(where, message)
+    if c.errors:
+        raise ScenarioError(_dedupe(c.errors))
     model = _build_model(c, spec)
     if model is None:
         raise ScenarioError(_dedupe(c.errors))
+    for where, message in work_problems(spec, model.state_dependent):
+        c.error(where, message)
+    # end of budgets
     n, nu, nd = model.n_states, model.n_inputs, model.n_disturbances
     cons = spec.constraints
     states = _check_bounds(
@@ -732,7 +696,6 @@ def build_scenario(document: Document, source: str, strict: bool = False) -> Sce
     if reference is not None and reference.shape != (n,):
         c.error(("reference",), f"reference must have {n} entries")
     mpc = spec.mpc
-    _check_replay_budget(c, spec)
     if mpc.Q is not None:
         _check_vector(c, ("mpc", "Q"), mpc.Q, n, "Q diagonal")
     if mpc.R is not None:

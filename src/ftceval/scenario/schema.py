@@ -11,26 +11,29 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from .limits import LimitsSpec, ceiling
+
 Number = float
 Entry = float | str
 Matrix = list[list[Entry]]
 PositiveInt = Annotated[int, Field(ge=1)]
 
-# Budgets: a small file must not exhaust the machine. Each limit is in the JSON Schema and in
-# scenarios/README.md; the products (grid points, enclosure cells, replay steps) are checked
-# by the loader (ftceval.scenario.loader.MAX_GRID_POINTS and friends).
+# Budgets: a small file must not exhaust the machine (scenarios/README.md, "Limits"). The
+# fields below are bounded by hard ceilings; the default limits under them, which a file may
+# raise in analysis.limits, and their products are checked by ftceval.scenario.limits.
 MAX_VARIABLES = 50
-MAX_PARAMETERS = 4
-MAX_POINTS = 1001
-MAX_STEPS = 500
-MAX_CAPTURE_STEPS = 1000
-MAX_ITERATIONS = 10_000
 MAX_ORDER = 1000
-MAX_HORIZON = 200
-MAX_WITNESS_STARTS = 64
-MAX_CELL_REFINEMENT = 64
-MAX_INPUT_PIECES = 256
 MAX_FAULTS = 100
+MAX_PARAMETERS = ceiling("parameters")
+MAX_POINTS = ceiling("points")
+MAX_STEPS = ceiling("max_steps")
+MAX_CAPTURE_STEPS = ceiling("max_capture_steps")
+MAX_ITERATIONS = ceiling("max_iterations")
+MAX_HORIZON = ceiling("horizon")
+MAX_WITNESS_STARTS = ceiling("witness_starts")
+MAX_CELL_REFINEMENT = ceiling("cell_refinement")
+MAX_INPUT_PIECES = ceiling("input_pieces")
+MAX_TIME_LIMIT = 86_400.0  # seconds per case
 
 
 class Strict(BaseModel):
@@ -198,6 +201,18 @@ class AnalysisSpec(Strict):
         ),
     )
     prover: ProverSpec = ProverSpec()
+    time_limit: float | None = Field(
+        None,
+        gt=0,
+        le=MAX_TIME_LIMIT,
+        description=(
+            "seconds of wall clock per case: a case still running then is inconclusive with "
+            "reason 'time limit' (ftceval assess --case-time-limit overrides it)"
+        ),
+    )
+    limits: LimitsSpec = Field(
+        LimitsSpec(), description="raise the default limits (scenarios/README.md, Limits)"
+    )
     sets: Literal["zonotope", "constrained"] = Field(
         "zonotope",
         description=(

@@ -10,6 +10,10 @@ certificate they do get in plain numpy (design §3: an LP status alone is never 
 magnitude) used where the data spans many orders of magnitude; a positive row scaling
 changes neither the feasible set nor the sign of a Farkas multiplier, so certificates are
 mapped back and re-checked on the original, unscaled data.
+
+Under a case deadline (:mod:`ftceval.deadline`) each solve first checks it and gets at most
+the time left: a solve cut short by it is again "no certificate", and the next check stops
+the case (design §1: ``inconclusive``).
 """
 
 from __future__ import annotations
@@ -21,9 +25,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import OptimizeResult, linprog
 
+from .. import deadline
 from ._arrays import FloatArray
 
 LP_TIME_LIMIT = 20.0  # seconds of wall-clock time per LP (HiGHS ``time_limit``)
+MIN_TIME_LIMIT = 1e-3  # the smallest time limit handed to HiGHS (a passed deadline leaves 0 s)
 SOLVER_LIMIT_STATUS = 1  # scipy's status for "iteration or time limit reached"
 
 Bound = tuple[float | None, float | None]
@@ -41,15 +47,22 @@ def solve_lp(
     time_limit: float | None = None,
 ) -> OptimizeResult:
     """``min cost'x`` s.t. ``A_ub x <= b_ub``, ``A_eq x = b_eq``, ``bounds`` by HiGHS, stopped
-    after ``time_limit`` seconds (default :data:`LP_TIME_LIMIT`, read at call time).
+    after ``time_limit`` seconds (default :data:`LP_TIME_LIMIT`, read at call time) or at
+    the case deadline, whichever comes first.
 
     Output: scipy's result; when the solver hit its time (or iteration) limit, a result with
     ``x = None``, ``success = False``, ``status = 1`` and no ``eqlin``/``ineqlin`` duals, so
     that no caller can take a partial solve for a certificate. Soundness: the caller's, from
     re-checking whatever certificate it reads. Cost: one HiGHS solve, at most ``time_limit``.
+
+    Raises:
+        DeadlineExceeded: the case deadline has passed before the solve.
     """
+    deadline.check()
+    own = float(LP_TIME_LIMIT if time_limit is None else time_limit)
+    left = deadline.remaining()
     settings = dict(options or {})
-    settings["time_limit"] = float(LP_TIME_LIMIT if time_limit is None else time_limit)
+    settings["time_limit"] = own if left is None else max(min(own, left), MIN_TIME_LIMIT)
     result = linprog(
         cost,
         A_ub=A_ub,

@@ -25,6 +25,7 @@ from typing import overload
 
 import numpy as np
 
+from .. import deadline
 from ..sets import ConstrainedZonotope, Zonotope, factor_bounds, intersection_membership
 from .backward import BackwardOperator
 from .combine import intersect_sets
@@ -96,6 +97,7 @@ def _zonotope_basins(
     yield current
     backward = target
     for _ in range(steps):
+        deadline.check()
         if chosen == "every_step":
             if current is not None:
                 nxt = _cut(operator(current), viable, scale)
@@ -129,6 +131,7 @@ def _constrained_basins(
     yield current
     backward: ConstrainedZonotope | None = goal
     for _ in range(steps):
+        deadline.check()
         if chosen == "every_step":
             if current is not None:
                 current = _nonempty(operator.within(current, viable).set)

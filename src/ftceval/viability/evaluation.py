@@ -24,6 +24,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from .. import deadline
 from ..model import EnclosureError, ModelError
 from ..scenario import Case, Scenario
 from ..sets import ConstrainedZonotope, Zonotope
@@ -64,6 +65,7 @@ class CaseResult:
     warnings: tuple[str, ...] = ()
     grid: tuple[PointVerdict, ...] = ()
     basin_mode: str = "every_step"
+    reason: str | None = None  # why an inconclusive case stopped early: "time limit"
 
     @property
     def as_expected(self) -> bool | None:
@@ -242,6 +244,7 @@ def _verdict(
         lower = capture_lower_bound(basins, initial, exclude)
     else:
         lower = LowerBound(0, ("sampled",), 0)
+    deadline.note(_Proven(kernel, lower))
     # LTI witnesses are one LP per k: search up to the cap for an informative upper bound.
     # Trajectory optimisation is costlier: search only as far as the specification needs.
     last = settings.max_capture_steps if system_is_lti(witness_systems) else case.max_steps
@@ -302,7 +305,9 @@ def _forward(
     if last <= lower.value:
         return lower
     spec = scenario.analysis.prover
-    budget = ProverBudget(max_boxes=spec.max_boxes, max_seconds=spec.max_seconds)
+    left = deadline.remaining()
+    seconds = spec.max_seconds if left is None else min(spec.max_seconds, left)
+    budget = ProverBudget(max_boxes=spec.max_boxes, max_seconds=seconds)
     try:
         bound = forward_lower_bound(system, initial, target, lower.value, last - 1, budget)
     except (ModelError, EnclosureError) as error:
@@ -525,7 +530,80 @@ def _assess_frozen(
     )
 
 
+# ------------------------------------------------------------------- the per-case time limit
+@dataclass(frozen=True)
+class _Proven:
+    """What a case had proven when its deadline passed: the kernel and the lower bound."""
+
+    kernel: KernelResult
+    lower: LowerBound
+
+
 def assess_case(
+    scenario: Scenario, case: Case, settings: ViabilitySettings | None = None
+) -> CaseResult:
+    """Algorithm 3 for one case of ``scenario``, within ``analysis.time_limit`` seconds of
+    wall clock (design §1): a case that runs out of time is ``inconclusive`` with reason
+    ``"time limit"`` and the bounds proven before the stop."""
+    seconds = scenario.analysis.time_limit
+    began = time.perf_counter()
+    try:
+        with deadline.limit(seconds):
+            return _assess_case(scenario, case, settings)
+    except deadline.DeadlineExceeded as stop:
+        proven = stop.progress if isinstance(stop.progress, _Proven) else None
+        return _timed_out(scenario, case, stop.seconds, proven, time.perf_counter() - began)
+
+
+def _timed_out(
+    scenario: Scenario, case: Case, seconds: float, proven: _Proven | None, elapsed: float
+) -> CaseResult:
+    """The ``inconclusive`` result of a case stopped by its time limit: the lower bound of
+    the last completed basin scan (of one frozen grid point: a lower bound of the worst
+    point too), no witness; without a scan, no bound and X as the kernel enclosure. Even a
+    lower bound beyond ``max_steps`` stays ``inconclusive`` here: the proof sentence states
+    it, the verdict only says the case did not finish."""
+    system = case_system(scenario, case)
+    kernel = (
+        proven.kernel
+        if proven is not None
+        else KernelResult(system.state_zonotope(), "max_iterations", 0, 0)
+    )
+    capture = (
+        combine(proven.lower, None) if proven is not None else CaptureSteps(None, None, 0, (), None)
+    )
+    lower = (
+        "no bound (stopped before the basin scan)"
+        if proven is None
+        else f"more than {capture.scanned} steps"
+        if capture.lower is None
+        else f"at least {capture.lower} steps"
+    )
+    proof = (
+        f"Time limit of {seconds:g} s per case reached (analysis.time_limit, or "
+        f"--case-time-limit) before a proof either way; proven so far: {lower}."
+    )
+    return CaseResult(
+        case.name,
+        case.strategy,
+        scenario.analysis.semantics,
+        kernel,
+        None,
+        capture,
+        case.max_steps,
+        "inconclusive",
+        proof,
+        case.expect,
+        elapsed,
+        (f"time limit: stopped after {elapsed:.3g} s (limit {seconds:g} s)",),
+        (),
+        scenario.analysis.basin,
+        reason="time limit",
+    )
+
+
+# ------------------------------------------------------------------------------------------
+def _assess_case(
     scenario: Scenario, case: Case, settings: ViabilitySettings | None = None
 ) -> CaseResult:
     """Algorithm 3 for one case of ``scenario``."""

@@ -20,6 +20,7 @@ from typing import Literal
 
 import numpy as np
 
+from .. import deadline
 from ..sets import (
     ConstrainedZonotope,
     Zonotope,
@@ -90,6 +91,7 @@ def viability_kernel(
     scale = operator.system.scale
     current = x
     for iteration in range(1, cap + 1):
+        deadline.check()
         pre = operator(current)
         if intersection_membership(current, pre).outside:
             return KernelResult(None, "empty", iteration, 0)
@@ -144,6 +146,7 @@ def _constrained_kernel(operator: BackwardOperator, cap: int, tol: float) -> Ker
     x = ConstrainedZonotope.from_zonotope(system.state_zonotope())
     current, reduced = x, False
     for iteration in range(1, cap + 1):
+        deadline.check()
         step = operator.within(current, x)
         reduced = reduced or not step.exact
         nxt = step.set
