@@ -143,3 +143,27 @@ def test_a_stop_during_the_witness_search_keeps_the_proven_lower_bound(
         assert (case.verdict, case.reason) == ("inconclusive", "time limit")
         assert case.capture.lower == full.capture.lower and case.capture.upper is None
         assert f"proven so far: at least {full.capture.lower} steps" in case.proof
+
+
+SLOW_WITNESS = """
+name: slow-witness
+model: {states: [x, y], inputs: [u], A: [[1, 0], [0, 1]], B: [[1 + x*y], [1 + x*y]]}
+constraints: {states: {lower: [-1, -1], upper: [1, 1]}, inputs: {lower: [-1], upper: [1]}}
+target: {center: [0, 0], radius: 0.1}
+initial: {center: [0, 0], radius: 0.5}
+specification: {max_steps: 500}
+"""
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the nonlinear witness search (viability.steps.shortest_witness, one SLSQP run per "
+    "horizon) does not check the case deadline yet: the per-file --time-limit stops it",
+)
+def test_a_long_nonlinear_witness_search_stops_at_the_case_time_limit(tmp_path: Path) -> None:
+    path = tmp_path / "slow.yaml"
+    path.write_text(SLOW_WITNESS)
+    arguments = ["assess", str(path), "-f", "json", "--case-time-limit", "2", "--time-limit", "8"]
+    result = runner.invoke(app, arguments)
+    (case,) = json.loads(result.stdout)["scenarios"][0]["cases"]
+    assert case["verdict"] == "inconclusive" and "Time limit of 2 s" in case["proof"]
