@@ -29,6 +29,7 @@ from pathlib import Path
 from .execution import SERIAL, Backend, Failure, describe, open_runner
 from .model import ModelError
 from .scenario import ScenarioError, find_scenarios, load_scenario
+from .scenario.limits import with_case_time_limit
 from .text import printable
 from .viability.evaluation import ScenarioResult, assess_scenario
 
@@ -74,13 +75,16 @@ def assess_file(
     replay: bool = False,
     time_limit: float | None = DEFAULT_TIME_LIMIT,
     strict: bool = False,
+    case_time_limit: float | None = None,
 ) -> FileOutcome:
     """Load and assess one file; never raises for a bad file or a failed computation.
 
     ``time_limit`` (seconds of wall clock; None or 0 for none) bounds the assessment: a file
-    that runs longer gets an error naming the limit (the budgets of the schema bound each
-    size, not their product). Enforced with SIGALRM, so only in a main thread. ``strict``:
-    the scenario's warnings are errors.
+    that runs longer gets an error naming the limit: a backstop, enforced with SIGALRM (so
+    only in a main thread). ``case_time_limit`` (seconds per case; None: the scenario's
+    ``analysis.time_limit``) makes a case that runs longer ``inconclusive`` with reason
+    "time limit", the other cases still assessed. ``strict``: the scenario's warnings are
+    errors.
 
     ``replay`` (or the scenario's ``analysis.replay_witness``) lets a checked closed-loop
     MPC replay serve as the witness of a case the witness search left inconclusive.
@@ -91,6 +95,7 @@ def assess_file(
         scenario = load_scenario(path, strict)
     except ScenarioError as error:
         return FileOutcome(str(path), None, None, tuple(str(p) for p in error.problems))
+    scenario = with_case_time_limit(scenario, case_time_limit)
     try:
         with _time_limit(time_limit), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -152,11 +157,13 @@ def assess_paths(
     replay: bool = False,
     time_limit: float | None = DEFAULT_TIME_LIMIT,
     strict: bool = False,
+    case_time_limit: float | None = None,
 ) -> list[FileOutcome]:
     """Assess every scenario file in ``paths`` (folders searched recursively), in file order.
 
-    ``time_limit`` and ``strict`` apply to each file (:func:`assess_file`; the time limit
-    is not enforced on Dask workers, whose tasks do not run in a main thread). The files
+    ``time_limit``, ``strict`` and ``case_time_limit`` apply to each file
+    (:func:`assess_file`; the per-file time limit is not enforced on Dask workers, whose
+    tasks do not run in a main thread; the per-case one is). The files
     run on ``backend`` (:mod:`ftceval.execution`); the outcomes are the same, in the same
     order. A file whose worker dies (killed, out of memory) gets an internal error, the
     others keep their results. On an interrupt (KeyboardInterrupt, SystemExit) the workers
@@ -178,7 +185,13 @@ def assess_paths(
 
     if not files:
         return []
-    task = functools.partial(assess_file, replay=replay, time_limit=time_limit, strict=strict)
+    task = functools.partial(
+        assess_file,
+        replay=replay,
+        time_limit=time_limit,
+        strict=strict,
+        case_time_limit=case_time_limit,
+    )
     with open_runner(backend) as runner:
         results = runner.map(task, files, done)
     return [outcome(f, r) for f, r in zip(files, results, strict=True)]

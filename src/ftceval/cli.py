@@ -243,6 +243,13 @@ DASK_HELP = (
     "(needs pip install 'ftceval[dask]', and ftceval on the workers)."
 )
 DASK_ENV = "FTCEVAL_DASK_SCHEDULER"  # ftceval.execution.DASK_ENV (not imported: fast --help)
+CASE_TIME_LIMIT = typer.Option(
+    "--case-time-limit",
+    min=0.0,
+    help="Seconds of wall clock per case (default: the scenario's analysis.time_limit, else "
+    "none): a case still running then is inconclusive with reason 'time limit'; the other "
+    "cases are assessed as usual.",
+)
 
 
 @app.command()
@@ -339,9 +346,11 @@ def assess(
         typer.Option(
             "--time-limit",
             min=0.0,
-            help="Seconds of wall clock per file (0: none); a file over it is an error.",
+            help="Seconds of wall clock per file (0: none); a file over it is an error. "
+            "A backstop: --case-time-limit makes a slow case inconclusive instead.",
         ),
     ] = 600.0,  # ftceval.assess.DEFAULT_TIME_LIMIT (not imported: --help stays fast)
+    case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     dask: Annotated[str | None, typer.Option("--dask", envvar=DASK_ENV, help=DASK_HELP)] = None,
 ) -> None:
@@ -376,7 +385,9 @@ def assess(
     backend = _backend(jobs, dask)
     try:
         with _interruptible(backend), _progress("assessing", len(find_scenarios(paths))) as bar:
-            outcomes = assess_paths(paths, backend, bar, replay, time_limit, strict)
+            outcomes = assess_paths(
+                paths, backend, bar, replay, time_limit, strict, case_time_limit
+            )
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
     except BackendError as error:
@@ -630,6 +641,7 @@ def sweep(
         typer.Option("--jobs", "-j", min=1, help="Parallel processes (at most the CPU count)."),
     ] = 1,
     dask: Annotated[str | None, typer.Option("--dask", envvar=DASK_ENV, help=DASK_HELP)] = None,
+    case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
 ) -> None:
     """How much of an actuator can the plant lose? Bracket the critical fault severity.
 
@@ -663,7 +675,9 @@ def sweep(
     for target in (output, plot_file):
         if target:
             _check_target(target)
-    scenario = _load_or_exit(scenario_file)
+    from .scenario.limits import with_case_time_limit
+
+    scenario = with_case_time_limit(_load_or_exit(scenario_file), case_time_limit)
     block = scenario.sweep
     fault = fault if fault is not None or block is None else block.fault
     input_name = input_name if input_name is not None or block is None else block.input

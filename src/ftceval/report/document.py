@@ -170,6 +170,7 @@ def case_document(case: CaseResult) -> dict[str, Any]:
         "capture_steps": capture_steps_document(case),
         "max_steps": case.max_steps,
         "verdict": case.verdict,
+        "reason": case.reason,
         "proof": case.proof,
         "expected": case.expected,
         "as_expected": case.as_expected,
