@@ -1,4 +1,5 @@
-"""LPV models: safe expressions, interval enclosures, discretisation (paper, Eq. (1))."""
+"""Plant models: safe expressions, interval enclosures, the LPV form of Eq. (1) and the step
+as a map with guaranteed graph enclosures (design §7)."""
 
 from .expressions import (
     CONSTANTS,
@@ -10,6 +11,7 @@ from .expressions import (
 )
 from .interval import Interval
 from .lpv import BackwardEnclosure, LPVModel, MatrixFunction, ModelError, Parameter
+from .plant import GraphEnclosure, MapError, ModelStructure, StepMap
 
 FUNCTIONS_AND_CONSTANTS = FUNCTIONS | frozenset(CONSTANTS)
 
@@ -19,10 +21,14 @@ __all__ = [
     "EnclosureError",
     "Expression",
     "ExpressionError",
+    "GraphEnclosure",
     "Interval",
     "LPVModel",
+    "MapError",
     "MatrixFunction",
     "ModelError",
+    "ModelStructure",
     "Parameter",
+    "StepMap",
     "compile_expression",
 ]

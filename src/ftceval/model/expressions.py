@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import ast
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -59,6 +59,20 @@ _UNARY: dict[str, tuple[Callable[[Any], Any], Callable[[Interval], Interval]]] =
 }
 _BINARY_FUNCTIONS = {"min", "max"}
 FUNCTIONS = frozenset(_UNARY) | _BINARY_FUNCTIONS
+
+
+def _slope_sign(x: Interval) -> Interval:
+    """The hull of the slopes of ``abs`` over ``x``: ``(|a'| - |a|) / (a' - a)`` for ``a,
+    a'`` in ``x`` is 1 where ``x >= 0``, -1 where ``x <= 0``, in [-1, 1] otherwise."""
+    lo = np.where(x.lo >= 0, 1.0, -1.0)
+    hi = np.where(x.hi <= 0, -1.0, 1.0)
+    return Interval._trusted(np.minimum(lo, hi), np.maximum(lo, hi))
+
+
+# functions that only derivative trees call (never a user: not in FUNCTIONS)
+_INTERNAL: dict[str, tuple[Callable[[Any], Any], Callable[[Interval], Interval]]] = {
+    "_slope_sign": (np.sign, _slope_sign),
+}
 
 
 @dataclass(frozen=True)
@@ -237,7 +251,7 @@ def _evaluate_node(
                 a, b = (_as_interval(v) for v in arguments)
                 return a.minimum(b) if name == "min" else a.maximum(b)
             return (np.minimum if name == "min" else np.maximum)(*arguments)
-        point_function, interval_function = _UNARY[name]
+        point_function, interval_function = _UNARY.get(name) or _INTERNAL[name]
         if interval:
             return interval_function(_as_interval(arguments[0]))
         return point_function(arguments[0])
@@ -293,6 +307,14 @@ def _as_interval(value: Any) -> Interval:
     return value if isinstance(value, Interval) else Interval.point(value)
 
 
+def evaluate_trees(trees: Sequence[ast.expr], env: Mapping[str, Any], interval: bool) -> list[Any]:
+    """Values of several trees over one environment, every shared subtree (a definition's
+    derivative, ``cos(eth)`` in two rows) evaluated once for all of them. Interval results
+    are :class:`Interval`; constant trees give scalars (broadcast by the caller)."""
+    memo: dict[int, Any] = {}
+    return [_evaluate(tree, env, interval, memo) for tree in trees]
+
+
 __all__ = [
     "FUNCTIONS",
     "Cost",
@@ -300,13 +322,19 @@ __all__ = [
     "Expression",
     "ExpressionError",
     "compile_expression",
+    "evaluate_trees",
     "expression_cost",
 ]
 
 
 # ------------------------------------------------------------------ symbolic derivatives
 class NotDifferentiableError(ExpressionError):
-    """The expression uses abs, min or max, which have no derivative everywhere."""
+    """The expression uses a function without a derivative or slope hull.
+
+    ``abs``, ``min`` and ``max`` are differentiated by the hull of their slopes (an internal
+    function that is 1, -1 or [-1, 1] over an interval), which is what a mean-value
+    enclosure needs (design §7): ``f(z') - f(z) = S (z' - z)`` with ``S`` in the interval
+    evaluation of the derivative over any box holding ``z`` and ``z'``."""
 
 
 def _num(value: float) -> ast.expr:
@@ -368,15 +396,36 @@ def _d(node: ast.expr, name: str, chain: Mapping[str, ast.expr | None]) -> ast.e
         function = node.func.id
         argument = node.args[0]
         inner = _d(argument, name, chain)
-        if function in ("abs", "min", "max"):
-            if inner is None and all(_d(a, name, chain) is None for a in node.args):
-                return None
-            raise NotDifferentiableError(f"{function} has no derivative everywhere")
+        if function in ("min", "max"):
+            return _min_max_slope(function, node.args[0], node.args[1], name, chain)
         if inner is None:
             return None
+        if function == "abs":
+            return _mul(_call("_slope_sign", argument), inner)
+        if function in _INTERNAL:
+            raise NotDifferentiableError(f"{function} is not differentiable")
         outer = _outer_derivative(function, argument)
         return _mul(outer, inner)
     raise ExpressionError(f"cannot differentiate {type(node).__name__}")
+
+
+def _min_max_slope(
+    function: str,
+    a: ast.expr,
+    b: ast.expr,
+    name: str,
+    chain: Mapping[str, ast.expr | None],
+) -> ast.expr | None:
+    """Slopes of ``min``/``max`` from ``min(a, b) = (a + b - |a - b|) / 2`` (and ``+`` for
+    ``max``): ``(da + db -+ s (da - db)) / 2`` with ``s`` the slope sign of ``a - b``."""
+    da, db = _d(a, name, chain), _d(b, name, chain)
+    if da is None and db is None:
+        return None
+    sign = _call("_slope_sign", ast.BinOp(a, ast.Sub(), b))
+    spread = _mul(sign, _add(da, db, subtract=True))
+    total = _add(_add(da, db), spread, subtract=function == "min")
+    assert total is not None
+    return ast.BinOp(_num(0.5), ast.Mult(), total)
 
 
 def _outer_derivative(function: str, a: ast.expr) -> ast.expr:
@@ -403,9 +452,7 @@ def derivative(
     chain rule. The result is an :class:`Expression` over the same names, evaluable on
     numbers and intervals like any other.
 
-    Raises:
-        NotDifferentiableError: for ``abs``, ``min`` or ``max`` of an argument that depends
-            on ``name``.
+    ``abs``, ``min`` and ``max`` get slope hulls (:class:`NotDifferentiableError`).
     """
     tree = _d(expression._tree, name, chain or {})
     if tree is None:
@@ -416,7 +463,9 @@ def derivative(
 
 
 def derivative_tree(
-    expression: Expression, name: str, chain: Mapping[str, ast.expr | None]
+    expression: Expression | ast.expr, name: str, chain: Mapping[str, ast.expr | None]
 ) -> ast.expr | None:
-    """The raw tree of :func:`derivative`, to build ``chain`` for later definitions."""
-    return _d(expression._tree, name, chain)
+    """The raw tree of :func:`derivative` (of an expression or a tree), to build ``chain``
+    for later definitions."""
+    tree = expression._tree if isinstance(expression, Expression) else expression
+    return _d(tree, name, chain)

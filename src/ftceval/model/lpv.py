@@ -26,6 +26,8 @@ import scipy.linalg
 from ..sets import IntervalMatrix, Zonotope
 from .expressions import EnclosureError, Expression, derivative, derivative_tree
 from .interval import Interval
+from .plant import GraphEnclosure, ModelStructure, StepMap, linear_rows
+from .simplify import is_total, prune_expression
 
 Entry = float | Expression
 TimeDomain = Literal["discrete", "continuous"]
@@ -171,7 +173,7 @@ class LPVModel:
             pruned = prune_expression(expression, frozenset(partial))
             if not isinstance(pruned, Expression):
                 pruned = Expression(expression.text, frozenset(), ast.Constant(pruned))
-            if not _total(pruned._tree, frozenset(partial)):
+            if not is_total(pruned._tree, frozenset(partial)):
                 partial.add(name)
             definitions.append((name, pruned))
         object.__setattr__(self, "definitions", tuple(definitions))
@@ -301,6 +303,105 @@ class LPVModel:
         """One step of Eq. (1) at a point: the (nonlinear) plant for a quasi-LPV model."""
         a, b, bd = self.discrete_matrices(params or {}, np.asarray(x)[None, :], 1)
         return np.asarray(a[0] @ x + b[0] @ u + bd[0] @ d, dtype=np.float64)
+
+    # ------------------------------------------------------------------ the step as a map
+    @cached_property
+    def step_map(self) -> StepMap:
+        """The discrete step ``f(x, u, d) = A x + B u + Bd d`` (Euler: ``x + T (...)``) as
+        expression trees (:class:`~ftceval.model.plant.StepMap`, design §7).
+
+        Raises:
+            ModelError: for zero-order hold (``expm`` has no expression form).
+        """
+        if self.time == "continuous" and self.discretization == "zoh":
+            raise ModelError("zero-order hold has no interval form")
+        rows = linear_rows(
+            self.states,
+            [
+                (self.states, self.a.entries),
+                (self.inputs, self.b.entries),
+                (self.disturbances, self.bd.entries),
+            ],
+            self.sample_time if self.time == "continuous" else None,
+        )
+        return StepMap(
+            self.states,
+            self.inputs,
+            self.disturbances,
+            self.scheduling_parameters,
+            dict(self.constants),
+            self.definitions,
+            rows,
+        )
+
+    def graph_enclosure(
+        self,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        cell: Mapping[str, tuple[float, float]],
+    ) -> GraphEnclosure:
+        """Guaranteed mean-value enclosures of one step over boxes of ``z = (x, u, d)``
+        (shape (count, n+m+p)) and the parameter ``cell`` (design §7,
+        :meth:`StepMap.graph_enclosure`): vectorised over the boxes, cached where they
+        repeat.
+
+        Raises:
+            ModelError: for zero-order hold; EnclosureError: where a box has no finite
+                enclosure.
+        """
+        return self.step_map.graph_enclosure(lower, upper, cell)
+
+    def step_batch(
+        self,
+        params: Mapping[str, np.ndarray | float],
+        x: np.ndarray,
+        u: np.ndarray,
+        d: np.ndarray,
+    ) -> np.ndarray:
+        """One step of Eq. (1) at ``count`` points in floats, vectorised: x (count, n), u
+        (count, m), d (count, p) or (p,); result (count, n). The same arithmetic as
+        :meth:`step` (a search aid; witnesses are checked on :meth:`step`)."""
+        x = np.atleast_2d(np.asarray(x, dtype=np.float64))
+        count = x.shape[0]
+        u = np.broadcast_to(np.asarray(u, dtype=np.float64), (count, self.n_inputs))
+        d = np.broadcast_to(np.asarray(d, dtype=np.float64), (count, self.n_disturbances))
+        a, b, bd = self.discrete_matrices(params, x, count)
+        return np.asarray(
+            np.einsum("kij,kj->ki", a, x)
+            + np.einsum("kij,kj->ki", b, u)
+            + np.einsum("kij,kj->ki", bd, d),
+            dtype=np.float64,
+        )
+
+    def jacobians_at(
+        self,
+        params: Mapping[str, np.ndarray | float],
+        x: np.ndarray,
+        u: np.ndarray,
+        d: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``df/dx`` (count, n, n) and ``df/du`` (count, n, m) of the discrete step at
+        ``count`` points (float arithmetic, vectorised; a search aid: use
+        :meth:`graph_enclosure` for guaranteed enclosures)."""
+        x = np.atleast_2d(np.asarray(x, dtype=np.float64))
+        count, n = x.shape[0], self.n_states
+        if self.time == "continuous" and self.discretization == "zoh":
+            a, b, _ = self.discrete_matrices(params, None, count)
+            return a, b
+        jacobian = self.step_map.jacobians(params, x, u, d)
+        return jacobian[:, :, :n], jacobian[:, :, n : n + self.n_inputs]
+
+    @cached_property
+    def structure(self) -> ModelStructure:
+        """Which variables each row of the step reads, and how
+        (:class:`~ftceval.model.plant.ModelStructure`). Zero-order hold (LTI per parameter
+        value, since a state-dependent model cannot use it): affine in everything, dense,
+        constant when no parameter schedules the matrices."""
+        if self.time == "continuous" and self.discretization == "zoh":
+            shape = (self.n_states, self.n_states + self.n_inputs + self.n_disturbances)
+            constant = np.full(shape, not self.scheduling_parameters)
+            return ModelStructure(np.ones(shape, dtype=bool), np.ones(shape, dtype=bool), constant)
+        return self.step_map.structure
 
     def check_invertible(self, state_box: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         """Raise :class:`ModelError` where ``A`` is singular or ill-conditioned, at a grid
@@ -471,39 +572,34 @@ class LPVModel:
         cell: Mapping[str, tuple[float, float]],
     ) -> Zonotope:
         """Guaranteed enclosure of ``{f(x, u, d) : x in X, d in D}`` for one step of Eq. (1)
-        with a fixed input (mean-value form, first-order Taylor with interval Jacobian):
+        with a fixed input (mean-value form over the box hull of ``X`` times ``D``,
+        :meth:`graph_enclosure`, design §7):
 
-            f(x, d) ∈ f(c, d_c) + [J](x - c) + [Bd](d - d_c),
+            f(x, d) ∈ [f(ĉ, u, d̂)] + [J_x](x - ĉ) + [J_d](d - d̂),
 
-        ``J = df/dx`` enclosed over the interval hull of ``X`` by interval evaluation of the
-        symbolic derivatives. Exact for a map affine in ``x`` with constant ``J``; far tighter
-        than boxing ``B(x) u`` when ``B`` depends on the state. Discrete or Euler models.
+        ``ĉ, d̂`` the box centres. Exact for a map affine in ``x`` with constant ``J``; far
+        tighter than boxing ``B(x) u`` when ``B`` depends on the state. Discrete or Euler.
 
         Raises:
             ModelError: for ZOH; EnclosureError: where an entry has no interval enclosure.
         """
         lo, hi = x.interval_hull()
-        c = x.center
-        d_lo, d_hi = d
-        d_c = (d_lo + d_hi) / 2
+        d_lo, d_hi = (np.asarray(v, dtype=np.float64) for v in d)
         u = np.asarray(u, dtype=np.float64)
-        jacobian = self.jacobian_enclosure((lo, hi), cell, (u, u), (d_c, d_c))
-        ui = Interval(u.reshape(-1, 1))
-        di = Interval(d_c.reshape(-1, 1))
-        # f(c, d_c), guaranteed by interval evaluation at the point
-        pa, pb, pbd = self._discrete_intervals(cell, (c, c))
-        fc = _interval_matmul(pa, Interval(c.reshape(-1, 1)))
-        if self.n_inputs:
-            fc = fc + _interval_matmul(pb, ui)
-        if self.n_disturbances:
-            fc = fc + _interval_matmul(pbd, di)
-        out = Zonotope.from_bounds(fc.lo[:, 0], fc.hi[:, 0])
-        out = out + (jacobian @ (x + (-c)))
+        graph = self.graph_enclosure(
+            np.concatenate([lo, u, d_lo])[None], np.concatenate([hi, u, d_hi])[None], cell
+        )
+        n, m = self.n_states, self.n_inputs
+        centre: np.ndarray = graph.centre[0]
+        jacobian_x = IntervalMatrix(graph.jacobian_lo[0, :, :n], graph.jacobian_hi[0, :, :n])
+        shifted: Zonotope = x + (-centre[:n])
+        out = Zonotope.from_bounds(graph.value_lo[0], graph.value_hi[0]) + (jacobian_x @ shifted)
         if self.n_disturbances and np.any(d_hi > d_lo):
-            _, _, bd = self._discrete_intervals(cell, (lo, hi))
-            out = out + (
-                IntervalMatrix(bd.lo, bd.hi) @ Zonotope.from_bounds(d_lo - d_c, d_hi - d_c)
+            d_c = centre[n + m :]
+            jacobian_d = IntervalMatrix(
+                graph.jacobian_lo[0, :, n + m :], graph.jacobian_hi[0, :, n + m :]
             )
+            out = out + (jacobian_d @ Zonotope.from_bounds(d_lo - d_c, d_hi - d_c))
         return out
 
     def jacobian_enclosure(
@@ -513,37 +609,19 @@ class LPVModel:
         input_box: tuple[np.ndarray, np.ndarray],
         disturbance_box: tuple[np.ndarray, np.ndarray],
     ) -> IntervalMatrix:
-        """Guaranteed enclosure of ``df/dx`` of the discrete step
-        ``f(x, u, d) = A(x) x + B(x) u + Bd(x) d`` over the boxes:
-        ``J_ij = A_ij + sum_k dA_ik/dx_j x_k + sum_l dB_il/dx_j u_l + sum_l dBd_il/dx_j d_l``
-        by interval evaluation of the symbolic derivatives.
+        """Guaranteed enclosure of ``df/dx`` of the discrete step over the boxes: the state
+        columns of :meth:`graph_enclosure` (symbolic derivatives evaluated in interval
+        arithmetic, cached where the boxes repeat).
 
         Raises:
             ModelError: for ZOH; EnclosureError: where an entry has no interval enclosure.
         """
-        if self.time == "continuous" and self.discretization == "zoh":
-            raise ModelError("zero-order hold has no interval form")
-        lo, hi = state_box
-        a, _, _ = self._discrete_intervals(cell, (lo, hi))
-        xs = Interval(lo.reshape(-1, 1), hi.reshape(-1, 1))
-        ui = Interval(input_box[0].reshape(-1, 1), input_box[1].reshape(-1, 1))
-        di = Interval(disturbance_box[0].reshape(-1, 1), disturbance_box[1].reshape(-1, 1))
-        env = self._interval_env(cell, (lo, hi))
+        boxes = (state_box, input_box, disturbance_box)
+        lower = np.concatenate([np.asarray(b[0], dtype=np.float64) for b in boxes])
+        upper = np.concatenate([np.asarray(b[1], dtype=np.float64) for b in boxes])
+        graph = self.graph_enclosure(lower[None], upper[None], cell)
         n = self.n_states
-        t = Interval(self.sample_time)
-        j_lo, j_hi = np.empty((n, n)), np.empty((n, n))
-        for j, (da, db, dbd) in enumerate(self._state_derivatives):
-            column = Interval(a.lo[:, j : j + 1], a.hi[:, j : j + 1])
-            extra = _interval_matmul(_hull(da.enclose(env, 1)), xs)
-            if self.n_inputs:
-                extra = extra + _interval_matmul(_hull(db.enclose(env, 1)), ui)
-            if self.n_disturbances:
-                extra = extra + _interval_matmul(_hull(dbd.enclose(env, 1)), di)
-            if self.time == "continuous":
-                extra = t * extra
-            column = column + extra
-            j_lo[:, j], j_hi[:, j] = column.lo[:, 0], column.hi[:, 0]
-        return IntervalMatrix(j_lo, j_hi)
+        return IntervalMatrix(graph.jacobian_lo[0, :, :n], graph.jacobian_hi[0, :, :n])
 
     def jacobian_at(
         self,
@@ -552,25 +630,9 @@ class LPVModel:
         inputs: np.ndarray,
         disturbance: np.ndarray,
     ) -> np.ndarray:
-        """``df/dx`` of the discrete step at ``count`` points (vectorised, float arithmetic;
-        use :meth:`jacobian_enclosure` for a guaranteed enclosure). Shapes: states (count, n),
-        inputs (count, m); result (count, n, n)."""
-        count = states.shape[0]
-        a, _, _ = self.discrete_matrices(params, states, count)
-        if not self.state_dependent:
-            return a
-        env = self._env(params, states)
-        out = a.copy()
-        for j, (da, db, dbd) in enumerate(self._state_derivatives):
-            extra = np.einsum("kij,kj->ki", da.evaluate(env, count), states)
-            if self.n_inputs:
-                extra += np.einsum("kij,kj->ki", db.evaluate(env, count), inputs)
-            if self.n_disturbances:
-                extra += np.einsum("kij,j->ki", dbd.evaluate(env, count), disturbance)
-            if self.time == "continuous":
-                extra *= self.sample_time
-            out[:, :, j] += extra
-        return out
+        """``df/dx`` of the discrete step at ``count`` points: the first part of
+        :meth:`jacobians_at` (count, n, n)."""
+        return self.jacobians_at(params, states, inputs, disturbance)[0]
 
     def point_intervals(
         self, x: np.ndarray, cell: Mapping[str, tuple[float, float]]
@@ -706,106 +768,6 @@ class LPVModel:
             guaranteed=False,
             cell=dict(cell),
         )
-
-
-# ------------------------------------------------------------------ exact simplification
-# real functions defined (finite) for every finite real argument
-_TOTAL_FUNCTIONS = frozenset({"sin", "cos", "exp", "abs", "min", "max"})
-
-
-def _total(node: ast.expr, partial: frozenset[str]) -> bool:
-    """True when the subtree is a finite real number for every finite real value of the
-    names it reads: numbers, names not in ``partial`` (definitions that may be undefined),
-    ``+ - *``, powers with a non-negative integer exponent, and the functions
-    ``sin cos exp abs min max``. Division, ``log``, ``sqrt``, ``tan`` and other powers are
-    not total (they can be infinite or undefined). Conservative: False when unsure."""
-    if isinstance(node, ast.Constant):
-        return True
-    if isinstance(node, ast.Name):
-        return node.id not in partial
-    if isinstance(node, ast.UnaryOp):
-        return _total(node.operand, partial)
-    if isinstance(node, ast.BinOp):
-        if isinstance(node.op, ast.Pow):
-            exponent = node.right.value if isinstance(node.right, ast.Constant) else None
-            return (
-                isinstance(exponent, (int, float))
-                and float(exponent).is_integer()
-                and exponent >= 0
-                and _total(node.left, partial)
-            )
-        return isinstance(node.op, (ast.Add, ast.Sub, ast.Mult)) and (
-            _total(node.left, partial) and _total(node.right, partial)
-        )
-    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
-        return node.func.id in _TOTAL_FUNCTIONS and all(_total(a, partial) for a in node.args)
-    return False
-
-
-def _is_zero(node: ast.expr, partial: frozenset[str]) -> bool:
-    """True only when the subtree is 0 for every value of its names: the number 0, ``-z``,
-    ``z ± z'``, ``z * x`` or ``x * z`` with ``x`` total (:func:`_total`: ``0 * x = 0`` needs
-    ``x`` finite, which a division could break), ``z ** p`` with ``p > 0``."""
-    if isinstance(node, ast.Constant):
-        return float(node.value) == 0.0  # type: ignore[arg-type]  # numbers only
-    if isinstance(node, ast.UnaryOp):
-        return _is_zero(node.operand, partial)
-    if not isinstance(node, ast.BinOp):
-        return False
-    left, right = node.left, node.right
-    if isinstance(node.op, (ast.Add, ast.Sub)):
-        return _is_zero(left, partial) and _is_zero(right, partial)
-    if isinstance(node.op, ast.Mult):
-        return (_is_zero(left, partial) and _total(right, partial)) or (
-            _is_zero(right, partial) and _total(left, partial)
-        )
-    if isinstance(node.op, ast.Pow):
-        exponent = right.value if isinstance(right, ast.Constant) else None
-        return isinstance(exponent, (int, float)) and exponent > 0 and _is_zero(left, partial)
-    return False
-
-
-def _prune_tree(node: ast.expr, partial: frozenset[str]) -> ast.expr:
-    """The tree with every identically zero subtree (:func:`_is_zero`) replaced by 0."""
-    if _is_zero(node, partial):
-        return ast.Constant(0.0)
-    if isinstance(node, ast.UnaryOp):
-        return ast.UnaryOp(node.op, _prune_tree(node.operand, partial))
-    if isinstance(node, ast.BinOp):
-        right = node.right if isinstance(node.op, ast.Pow) else _prune_tree(node.right, partial)
-        return ast.BinOp(_prune_tree(node.left, partial), node.op, right)
-    if isinstance(node, ast.Call):
-        return ast.Call(node.func, [_prune_tree(a, partial) for a in node.args], [])
-    return node
-
-
-def prune_expression(expression: Expression, partial: frozenset[str] = frozenset()) -> Entry:
-    """``expression`` with its identically zero parts removed: the number it equals when it
-    then reads no name, else the pruned :class:`Expression` (fewer ``names``).
-
-    Exact, in real arithmetic: a subtree is replaced only when it is 0 for *every* value of
-    its names (:func:`_is_zero`), and ``0 * x`` counts only when ``x`` is finite wherever
-    the names are finite reals (:func:`_total`; parameters, constants and states are
-    finite, definitions in ``partial`` may not be). So ``1 + 0*rho`` is the number 1, while
-    ``0/rho``, ``0*log(rho)`` or ``0*k`` with ``k = 1/rho`` keep their names (undefined at
-    ``rho = 0``: folding them would hide that). The number is computed by the expression's
-    own evaluator, so a simulation gets the same float as before. Conservative: anything
-    not recognised stays as it is, which is only slower, never wrong. Cost: linear in the
-    expression size (times its depth).
-    """
-    tree = _prune_tree(expression._tree, partial)
-    names = frozenset(
-        n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id in expression.names
-    )
-    pruned = Expression(expression.text, names, tree)
-    if names:
-        return pruned
-    try:
-        with np.errstate(all="ignore"):
-            value = float(pruned.evaluate({}))
-    except (ArithmeticError, ValueError):
-        return pruned
-    return value if np.isfinite(value) else pruned
 
 
 def _hull(values: Interval) -> Interval:
