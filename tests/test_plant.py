@@ -80,11 +80,16 @@ def arb_value(node: ast.expr, env: Env) -> Any:
     return ARB_FUNCTIONS[node.func.id](*(arb_value(a, env) for a in node.args))
 
 
-def arb_step(step: StepMap, z: np.ndarray, rho: Mapping[str, float]) -> list[Any]:
-    """``f(z)`` of the step map in arb, the definitions evaluated in order."""
+def _ball(value: Any) -> Any:
+    return value if isinstance(value, arb) else arb(float(value))
+
+
+def arb_step(step: StepMap, z: Any, rho: Mapping[str, float]) -> list[Any]:
+    """``f(z)`` of the step map in arb (``z`` floats or arb balls), the definitions
+    evaluated in order."""
     env: dict[str, Any] = {k: arb(float(v)) for k, v in step.constants.items()}
     env.update({k: arb(float(v)) for k, v in rho.items()})
-    env.update({name: arb(float(v)) for name, v in zip(step.variables, z, strict=True)})
+    env.update({name: _ball(v) for name, v in zip(step.variables, z, strict=True)})
     for name, expression in step.definitions:
         env[name] = arb_value(expression._tree, env)
     return [arb_value(row, env) for row in step.rows]

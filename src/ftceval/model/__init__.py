@@ -1,6 +1,8 @@
 """Plant models: safe expressions, interval enclosures, the LPV form of Eq. (1) and the step
 as a map with guaranteed graph enclosures (design §7)."""
 
+from .base import OperatingPoint, SteppedModel
+from .dynamics import DynamicsModel, linear_form
 from .expressions import (
     CONSTANTS,
     FUNCTIONS,
@@ -18,6 +20,7 @@ FUNCTIONS_AND_CONSTANTS = FUNCTIONS | frozenset(CONSTANTS)
 __all__ = [
     "FUNCTIONS_AND_CONSTANTS",
     "BackwardEnclosure",
+    "DynamicsModel",
     "EnclosureError",
     "Expression",
     "ExpressionError",
@@ -28,7 +31,10 @@ __all__ = [
     "MatrixFunction",
     "ModelError",
     "ModelStructure",
+    "OperatingPoint",
     "Parameter",
     "StepMap",
+    "SteppedModel",
     "compile_expression",
+    "linear_form",
 ]

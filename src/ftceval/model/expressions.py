@@ -3,7 +3,8 @@ whitelist, never passed to ``eval``.
 
 Allowed: numbers, names given by the caller (constants, parameters, states, ``t``), ``pi``
 and ``e``, the operators ``+ - * / **``, unary ``+``/``-``, parentheses, and the functions
-``sin cos tan exp log sqrt abs min max`` with positional arguments. Anything else —
+``sin cos tan exp log sqrt abs tanh sinc min max`` with positional arguments (``sinc(x)``
+is ``sin(x)/x``, 1 at 0). Anything else —
 attribute access, subscripts, lambdas, comprehensions, keyword arguments, strings, unknown
 names — is an :class:`ExpressionError` naming what was found, raised before anything runs.
 The exponent of ``**`` must be a number literal with ``|p| <= MAX_EXPONENT``, so that
@@ -41,6 +42,21 @@ class ExpressionError(ValueError):
         self.column = column
 
 
+def _sinc(x: Any) -> Any:
+    """``sin(x) / x``, 1 at 0 (floats; the interval form is :meth:`Interval.sinc`)."""
+    x = np.asarray(x, dtype=np.float64)
+    safe = np.where(x == 0, 1.0, x)
+    return np.where(x == 0, 1.0, np.sin(safe) / safe)[()]
+
+
+def _sinc_slope(x: Any) -> Any:
+    """sinc'(x) in floats, by its series near 0 (the closed form cancels there)."""
+    x = np.asarray(x, dtype=np.float64)
+    safe = np.where(np.abs(x) < 1e-3, 1.0, x)
+    closed = (safe * np.cos(safe) - np.sin(safe)) / safe**2
+    return np.where(np.abs(x) < 1e-3, -x / 3 + x**3 / 30, closed)[()]
+
+
 def _interval_only(name: str) -> Callable[[Interval], Interval]:
     def apply(x: Interval) -> Interval:
         return getattr(x, name)()  # type: ignore[no-any-return]
@@ -56,6 +72,8 @@ _UNARY: dict[str, tuple[Callable[[Any], Any], Callable[[Interval], Interval]]] =
     "log": (np.log, _interval_only("log")),
     "sqrt": (np.sqrt, _interval_only("sqrt")),
     "abs": (np.abs, _interval_only("abs")),
+    "tanh": (np.tanh, _interval_only("tanh")),
+    "sinc": (_sinc, _interval_only("sinc")),
 }
 _BINARY_FUNCTIONS = {"min", "max"}
 FUNCTIONS = frozenset(_UNARY) | _BINARY_FUNCTIONS
@@ -72,6 +90,7 @@ def _slope_sign(x: Interval) -> Interval:
 # functions that only derivative trees call (never a user: not in FUNCTIONS)
 _INTERNAL: dict[str, tuple[Callable[[Any], Any], Callable[[Interval], Interval]]] = {
     "_slope_sign": (np.sign, _slope_sign),
+    "_sinc_slope": (_sinc_slope, _interval_only("sinc_slope")),
 }
 
 
@@ -440,6 +459,10 @@ def _outer_derivative(function: str, a: ast.expr) -> ast.expr:
         return _call("exp", a)
     if function == "log":
         return ast.BinOp(_num(1.0), ast.Div(), a)
+    if function == "tanh":
+        return ast.BinOp(_num(1.0), ast.Sub(), ast.BinOp(_call("tanh", a), ast.Pow(), _num(2.0)))
+    if function == "sinc":
+        return _call("_sinc_slope", a)
     return ast.BinOp(_num(0.5), ast.Div(), _call("sqrt", a))  # sqrt
 
 

@@ -218,3 +218,83 @@ class Interval:
         if np.any(_reaches(self.lo, self.hi, np.pi / 2, np.pi)):
             raise EnclosureError("tan over an interval that contains a pole")
         return _library(np.tan(self.lo), np.tan(self.hi))
+
+    # ---------------------------------------------------------------- smooth extras
+    def tanh(self) -> Interval:
+        bounds = _library(np.tanh(self.lo), np.tanh(self.hi))
+        return Interval._trusted(np.maximum(bounds.lo, -1.0), np.minimum(bounds.hi, 1.0))
+
+    def sinc(self) -> Interval:
+        """``sin(x) / x`` (1 at 0). sinc is even and decreasing on ``[0, 4.49]``, so over
+        ``|x|`` in ``[m, M]`` the part up to ``SINC_SPLIT = 3`` is bounded by its endpoint
+        values (widened by ``SINC_ULPS``: the library error of sin, relative, can be up to
+        twice as many ulp of the quotient, plus the division's) and the part
+        beyond by ``sin(x) * (1 / x)`` in interval arithmetic; clipped to the true range
+        ``[SINC_MIN, 1]``."""
+        m, big = _magnitudes(self.lo, self.hi)
+        inner = m <= SINC_SPLIT
+        near, far = np.where(inner, m, 0.0), np.where(inner, np.minimum(big, SINC_SPLIT), 0.0)
+        inner_hi = _up(_sinc_float(near), SINC_ULPS)
+        inner_lo = _down(_sinc_float(far), SINC_ULPS)
+        outer = big > SINC_SPLIT
+        start = np.where(outer, np.maximum(m, SINC_SPLIT), SINC_SPLIT)
+        tail = Interval._trusted(start, np.where(outer, big, SINC_SPLIT))
+        tail_value = tail.sin() * tail.reciprocal()
+        lo = np.where(inner, inner_lo, np.inf)
+        hi = np.where(inner, inner_hi, -np.inf)
+        lo = np.where(outer, np.minimum(lo, tail_value.lo), lo)
+        hi = np.where(outer, np.maximum(hi, tail_value.hi), hi)
+        return Interval._trusted(np.maximum(lo, SINC_MIN), np.minimum(hi, 1.0))
+
+    def sinc_slope(self) -> Interval:
+        """The derivative of sinc, ``(x cos x - sin x) / x^2`` (0 at 0), an odd function:
+        from ``sinc(x) = int_0^1 cos(t x) dt``, ``|sinc'(x)| <= 1 / 2`` (the clip); on
+        ``[0, 1]`` the alternating series gives ``-x/3 <= sinc'(x) <= -x/3 + x^3/30`` (both
+        decreasing), beyond 1 interval evaluation of the closed form. The positive and the
+        negative part of the interval are enclosed separately and hulled."""
+        positive = self.hi >= 0
+        negative = self.lo < 0
+        p_lo, p_hi = _sinc_slope_nonnegative(
+            np.where(positive, np.maximum(self.lo, 0.0), 0.0), np.where(positive, self.hi, 0.0)
+        )
+        n_lo, n_hi = _sinc_slope_nonnegative(
+            np.where(negative, np.maximum(-self.hi, 0.0), 0.0), np.where(negative, -self.lo, 0.0)
+        )
+        lo = np.minimum(np.where(positive, p_lo, np.inf), np.where(negative, -n_hi, np.inf))
+        hi = np.maximum(np.where(positive, p_hi, -np.inf), np.where(negative, -n_lo, -np.inf))
+        return Interval._trusted(lo, hi)
+
+
+SINC_SPLIT = 3.0
+SINC_ULPS = 2 * LIBRARY_ULPS + 1
+SINC_MIN = -0.2173  # below the global minimum of sinc, -0.21723362821 at x = 4.4934
+
+
+def _magnitudes(lo: Array, hi: Array) -> tuple[Array, Array]:
+    """``min |x|`` and ``max |x|`` over ``[lo, hi]``."""
+    straddles = (lo <= 0) & (hi >= 0)
+    small = np.where(straddles, 0.0, np.minimum(np.abs(lo), np.abs(hi)))
+    return small, np.maximum(np.abs(lo), np.abs(hi))
+
+
+def _sinc_float(x: Array) -> Array:
+    """sinc in floats (1 at 0)."""
+    safe = np.where(x == 0, 1.0, x)
+    return np.asarray(np.where(x == 0, 1.0, np.sin(safe) / safe), dtype=np.float64)
+
+
+def _sinc_slope_nonnegative(m: Array, big: Array) -> tuple[Array, Array]:
+    """Bounds of sinc' over ``[m, big]``, ``0 <= m <= big`` (:meth:`Interval.sinc_slope`)."""
+    series = m <= 1.0
+    near = Interval.point(np.where(series, m, 0.0))
+    far = Interval.point(np.where(series, np.minimum(big, 1.0), 0.0))
+    third = Interval.point(np.float64(3.0))
+    lo = np.where(series, (-(far / third)).lo, np.inf)
+    upper = -(near / third) + near.power(3) / Interval.point(np.float64(30.0))
+    hi = np.where(series, upper.hi, -np.inf)
+    closed = big > 1.0
+    x = Interval._trusted(np.where(closed, np.maximum(m, 1.0), 1.0), np.where(closed, big, 1.0))
+    value = (x * x.cos() - x.sin()) * x.power(2).reciprocal()
+    lo = np.where(closed, np.minimum(lo, value.lo), lo)
+    hi = np.where(closed, np.maximum(hi, value.hi), hi)
+    return np.maximum(lo, -0.5), np.minimum(hi, 0.5)

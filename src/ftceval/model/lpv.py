@@ -23,10 +23,13 @@ from typing import Literal
 import numpy as np
 import scipy.linalg
 
-from ..sets import IntervalMatrix, Zonotope
+from ..sets import IntervalMatrix
+from .base import ModelError as ModelError
+from .base import OperatingPoint, SteppedModel, map_sentence
+from .base import Parameter as Parameter
 from .expressions import EnclosureError, Expression, derivative, derivative_tree
 from .interval import Interval
-from .plant import GraphEnclosure, ModelStructure, StepMap, linear_rows
+from .plant import ModelStructure, StepMap, linear_rows, split_range
 from .simplify import is_total, prune_expression
 
 Entry = float | Expression
@@ -41,30 +44,6 @@ CONDITION_LIMIT = 1e12  # a midpoint matrix is not inverted above this condition
 # end_only basins). Balancing keeps a mere rescaling of the states acceptable.
 BALANCED_CONDITION_LIMIT = 1e8
 MAX_PIECES = 256  # interval evaluation splits each parameter cell into this many pieces
-
-
-class ModelError(ValueError):
-    """The model cannot be used as given (e.g. ``A`` singular at a grid point)."""
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """An exogenous scheduling parameter with its range and grid."""
-
-    name: str
-    lower: float
-    upper: float
-    points: int = 11
-    unit: str | None = None
-
-    def grid(self) -> np.ndarray:
-        if self.points <= 1 or self.lower == self.upper:
-            return (
-                np.array([self.lower])
-                if self.lower == self.upper
-                else np.array([self.lower, self.upper])
-            )
-        return np.linspace(self.lower, self.upper, self.points)
 
 
 @dataclass(frozen=True)
@@ -147,8 +126,9 @@ class BackwardEnclosure:
 
 
 @dataclass(frozen=True)
-class LPVModel:
-    """A (quasi-)LPV model with named states, inputs and disturbances."""
+class LPVModel(SteppedModel):
+    """A (quasi-)LPV model with named states, inputs and disturbances: the step map is
+    ``A x + B u + Bd d`` (Eq. (1)), one way of writing ``f`` (design §7)."""
 
     states: tuple[str, ...]
     inputs: tuple[str, ...]
@@ -163,6 +143,10 @@ class LPVModel:
     discretization: Discretization = "euler"
     sample_time: float = 1.0
     units: Mapping[str, str] = field(default_factory=dict)
+    operating_point: OperatingPoint | None = None
+    origin: str | None = None
+    """How the matrices were obtained when not written as A/B/Bd (e.g. a linear
+    ``model.dynamics``), for :attr:`description_of_map`."""
 
     def __post_init__(self) -> None:
         """Normalise the entries once (:func:`prune_expression`): an LTI model written with
@@ -206,18 +190,6 @@ class LPVModel:
         )
 
     # ------------------------------------------------------------------ structure
-    @property
-    def n_states(self) -> int:
-        return len(self.states)
-
-    @property
-    def n_inputs(self) -> int:
-        return len(self.inputs)
-
-    @property
-    def n_disturbances(self) -> int:
-        return len(self.disturbances)
-
     @cached_property
     def _matrix_names(self) -> frozenset[str]:
         """Names the (pruned) matrices read, directly or through a definition."""
@@ -242,21 +214,6 @@ class LPVModel:
     @property
     def state_dependent(self) -> bool:
         return bool(self.scheduling_states)
-
-    @property
-    def parameter_names(self) -> tuple[str, ...]:
-        return tuple(p.name for p in self.parameters)
-
-    def parameter_grid(self) -> dict[str, np.ndarray]:
-        """Cartesian product of the parameter grids: name -> values (k,)."""
-        if not self.parameters:
-            return {}
-        grids = [p.grid() for p in self.parameters]
-        mesh = np.meshgrid(*grids, indexing="ij")
-        return {p.name: m.reshape(-1) for p, m in zip(self.parameters, mesh, strict=True)}
-
-    def grid_size(self) -> int:
-        return int(np.prod([len(p.grid()) for p in self.parameters])) if self.parameters else 1
 
     # ------------------------------------------------------------------ point evaluation
     def _env(
@@ -300,9 +257,24 @@ class LPVModel:
         d: np.ndarray,
         params: Mapping[str, float] | None = None,
     ) -> np.ndarray:
-        """One step of Eq. (1) at a point: the (nonlinear) plant for a quasi-LPV model."""
+        """One step of Eq. (1) at a point: the (nonlinear) plant for a quasi-LPV model
+        (matrix products as witnesses were always checked; :meth:`step_batch` may differ
+        from it in the last bit)."""
         a, b, bd = self.discrete_matrices(params or {}, np.asarray(x)[None, :], 1)
         return np.asarray(a[0] @ x + b[0] @ u + bd[0] @ d, dtype=np.float64)
+
+    @property
+    def description_of_map(self) -> str:
+        """The analysed map in one sentence, for reports."""
+        if self.origin is not None:
+            return map_sentence(self, self.origin, timing=False)
+        if self.time == "continuous" and self.discretization == "zoh":
+            form = "x' = A x + B u + Bd d as given, discretised by exact zero-order hold"
+        else:
+            form = "x+ = A x + B u + Bd d as given in model.A/B/Bd (Eq. (1))"
+        if self.time == "continuous" and self.discretization == "zoh":
+            return form + "."
+        return map_sentence(self, form)
 
     # ------------------------------------------------------------------ the step as a map
     @cached_property
@@ -334,23 +306,6 @@ class LPVModel:
             rows,
         )
 
-    def graph_enclosure(
-        self,
-        lower: np.ndarray,
-        upper: np.ndarray,
-        cell: Mapping[str, tuple[float, float]],
-    ) -> GraphEnclosure:
-        """Guaranteed mean-value enclosures of one step over boxes of ``z = (x, u, d)``
-        (shape (count, n+m+p)) and the parameter ``cell`` (design §7,
-        :meth:`StepMap.graph_enclosure`): vectorised over the boxes, cached where they
-        repeat.
-
-        Raises:
-            ModelError: for zero-order hold; EnclosureError: where a box has no finite
-                enclosure.
-        """
-        return self.step_map.graph_enclosure(lower, upper, cell)
-
     def step_batch(
         self,
         params: Mapping[str, np.ndarray | float],
@@ -359,8 +314,8 @@ class LPVModel:
         d: np.ndarray,
     ) -> np.ndarray:
         """One step of Eq. (1) at ``count`` points in floats, vectorised: x (count, n), u
-        (count, m), d (count, p) or (p,); result (count, n). The same arithmetic as
-        :meth:`step` (a search aid; witnesses are checked on :meth:`step`)."""
+        (count, m), d (count, p) or (p,); result (count, n), from the discrete matrices
+        (so zero-order hold too)."""
         x = np.atleast_2d(np.asarray(x, dtype=np.float64))
         count = x.shape[0]
         u = np.broadcast_to(np.asarray(u, dtype=np.float64), (count, self.n_inputs))
@@ -380,23 +335,19 @@ class LPVModel:
         u: np.ndarray,
         d: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """``df/dx`` (count, n, n) and ``df/du`` (count, n, m) of the discrete step at
-        ``count`` points (float arithmetic, vectorised; a search aid: use
-        :meth:`graph_enclosure` for guaranteed enclosures)."""
-        x = np.atleast_2d(np.asarray(x, dtype=np.float64))
-        count, n = x.shape[0], self.n_states
+        """As :meth:`SteppedModel.jacobians_at`; zero-order hold (never state-dependent):
+        the discrete ``A`` and ``B``."""
         if self.time == "continuous" and self.discretization == "zoh":
+            count = np.atleast_2d(np.asarray(x)).shape[0]
             a, b, _ = self.discrete_matrices(params, None, count)
             return a, b
-        jacobian = self.step_map.jacobians(params, x, u, d)
-        return jacobian[:, :, :n], jacobian[:, :, n : n + self.n_inputs]
+        return super().jacobians_at(params, x, u, d)
 
-    @cached_property
+    @property
     def structure(self) -> ModelStructure:
-        """Which variables each row of the step reads, and how
-        (:class:`~ftceval.model.plant.ModelStructure`). Zero-order hold (LTI per parameter
-        value, since a state-dependent model cannot use it): affine in everything, dense,
-        constant when no parameter schedules the matrices."""
+        """As :meth:`SteppedModel.structure`. Zero-order hold (LTI per parameter value, since
+        a state-dependent model cannot use it): affine in everything, dense, constant when no
+        parameter schedules the matrices."""
         if self.time == "continuous" and self.discretization == "zoh":
             shape = (self.n_states, self.n_states + self.n_inputs + self.n_disturbances)
             constant = np.full(shape, not self.scheduling_parameters)
@@ -489,25 +440,6 @@ class LPVModel:
         )
 
     # ------------------------------------------------------------------ enclosures
-    def parameter_cells(self, refinement: int = 1) -> list[dict[str, tuple[float, float]]]:
-        """The grid cells: consecutive grid values of every parameter, each split into
-        ``refinement`` equal sub-cells (a single degenerate cell per parameter whose grid has
-        one point). The cells cover the whole parameter range."""
-        per_parameter = []
-        for p in self.parameters:
-            g = p.grid()
-            pairs = (
-                [(float(g[0]), float(g[0]))]
-                if len(g) == 1
-                else [
-                    piece
-                    for lo, hi in zip(g[:-1].tolist(), g[1:].tolist(), strict=True)
-                    for piece in _split(lo, hi, refinement)
-                ]
-            )
-            per_parameter.append([(p.name, pair) for pair in pairs])
-        return [dict(combo) for combo in itertools.product(*per_parameter)]
-
     def backward_enclosures(
         self,
         state_box: tuple[np.ndarray, np.ndarray] | None = None,
@@ -564,76 +496,6 @@ class LPVModel:
             out.append((diff(self.a), diff(self.b), diff(self.bd)))
         return tuple(out)
 
-    def step_enclosure(
-        self,
-        x: Zonotope,
-        u: np.ndarray,
-        d: tuple[np.ndarray, np.ndarray],
-        cell: Mapping[str, tuple[float, float]],
-    ) -> Zonotope:
-        """Guaranteed enclosure of ``{f(x, u, d) : x in X, d in D}`` for one step of Eq. (1)
-        with a fixed input (mean-value form over the box hull of ``X`` times ``D``,
-        :meth:`graph_enclosure`, design §7):
-
-            f(x, d) ∈ [f(ĉ, u, d̂)] + [J_x](x - ĉ) + [J_d](d - d̂),
-
-        ``ĉ, d̂`` the box centres. Exact for a map affine in ``x`` with constant ``J``; far
-        tighter than boxing ``B(x) u`` when ``B`` depends on the state. Discrete or Euler.
-
-        Raises:
-            ModelError: for ZOH; EnclosureError: where an entry has no interval enclosure.
-        """
-        lo, hi = x.interval_hull()
-        d_lo, d_hi = (np.asarray(v, dtype=np.float64) for v in d)
-        u = np.asarray(u, dtype=np.float64)
-        graph = self.graph_enclosure(
-            np.concatenate([lo, u, d_lo])[None], np.concatenate([hi, u, d_hi])[None], cell
-        )
-        n, m = self.n_states, self.n_inputs
-        centre: np.ndarray = graph.centre[0]
-        jacobian_x = IntervalMatrix(graph.jacobian_lo[0, :, :n], graph.jacobian_hi[0, :, :n])
-        shifted: Zonotope = x + (-centre[:n])
-        out = Zonotope.from_bounds(graph.value_lo[0], graph.value_hi[0]) + (jacobian_x @ shifted)
-        if self.n_disturbances and np.any(d_hi > d_lo):
-            d_c = centre[n + m :]
-            jacobian_d = IntervalMatrix(
-                graph.jacobian_lo[0, :, n + m :], graph.jacobian_hi[0, :, n + m :]
-            )
-            out = out + (jacobian_d @ Zonotope.from_bounds(d_lo - d_c, d_hi - d_c))
-        return out
-
-    def jacobian_enclosure(
-        self,
-        state_box: tuple[np.ndarray, np.ndarray],
-        cell: Mapping[str, tuple[float, float]],
-        input_box: tuple[np.ndarray, np.ndarray],
-        disturbance_box: tuple[np.ndarray, np.ndarray],
-    ) -> IntervalMatrix:
-        """Guaranteed enclosure of ``df/dx`` of the discrete step over the boxes: the state
-        columns of :meth:`graph_enclosure` (symbolic derivatives evaluated in interval
-        arithmetic, cached where the boxes repeat).
-
-        Raises:
-            ModelError: for ZOH; EnclosureError: where an entry has no interval enclosure.
-        """
-        boxes = (state_box, input_box, disturbance_box)
-        lower = np.concatenate([np.asarray(b[0], dtype=np.float64) for b in boxes])
-        upper = np.concatenate([np.asarray(b[1], dtype=np.float64) for b in boxes])
-        graph = self.graph_enclosure(lower[None], upper[None], cell)
-        n = self.n_states
-        return IntervalMatrix(graph.jacobian_lo[0, :, :n], graph.jacobian_hi[0, :, :n])
-
-    def jacobian_at(
-        self,
-        params: Mapping[str, np.ndarray | float],
-        states: np.ndarray,
-        inputs: np.ndarray,
-        disturbance: np.ndarray,
-    ) -> np.ndarray:
-        """``df/dx`` of the discrete step at ``count`` points: the first part of
-        :meth:`jacobians_at` (count, n, n)."""
-        return self.jacobians_at(params, states, inputs, disturbance)[0]
-
     def point_intervals(
         self, x: np.ndarray, cell: Mapping[str, tuple[float, float]]
     ) -> tuple[IntervalMatrix, IntervalMatrix, IntervalMatrix]:
@@ -676,7 +538,7 @@ class LPVModel:
             raise ModelError("zero-order hold has no interval form: use grid samples")
         per_parameter = max(1, int(MAX_PIECES ** (1 / max(len(cell), 1))))
         combos = list(
-            itertools.product(*[_split(lo, hi, per_parameter) for lo, hi in cell.values()])
+            itertools.product(*[split_range(lo, hi, per_parameter) for lo, hi in cell.values()])
         ) or [()]
         count = len(combos)
         env: dict[str, Interval] = {k: Interval.point(v) for k, v in self.constants.items()}
@@ -773,14 +635,6 @@ class LPVModel:
 def _hull(values: Interval) -> Interval:
     """Hull over the leading (pieces) axis."""
     return Interval(values.lo.min(axis=0), values.hi.max(axis=0))
-
-
-def _split(lo: float, hi: float, pieces: int) -> list[tuple[float, float]]:
-    if lo == hi:
-        return [(lo, hi)]
-    edges = np.linspace(lo, hi, pieces + 1)
-    edges[0], edges[-1] = lo, hi
-    return list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
 
 
 def _zoh(

@@ -101,7 +101,7 @@ class StepMap:
     constants: Mapping[str, float]
     definitions: tuple[tuple[str, Expression], ...]
     rows: tuple[ast.expr, ...]
-    _cache: dict[bytes, GraphEnclosure] = field(
+    _cache: dict[bytes, GraphEnclosure | tuple[np.ndarray, np.ndarray]] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )
 
@@ -170,6 +170,17 @@ class StepMap:
         for name, expression in self.definitions:
             reads[name] = _expand(expression._tree, reads)
         return reads
+
+    @cached_property
+    def jacobian_reads(self) -> frozenset[str]:
+        """Variables and parameters that some Jacobian entry reads (through definitions)."""
+        free = set(self.variables) | set(self.parameters)
+        found: set[str] = set()
+        for row in self.jacobian:
+            for tree in row:
+                if tree is not None:
+                    found |= _expand(tree, self._reads) & free
+        return frozenset(found)
 
     @cached_property
     def structure(self) -> ModelStructure:
@@ -241,34 +252,55 @@ class StepMap:
                 containing 0, ``log`` of a non-positive interval, ...).
             MapError: for a cell that lacks a parameter the map reads.
         """
+        lower, upper = self._boxes(lower, upper)
+        key = b"graph|" + _key(lower, upper, cell)
+        cached = self._cache.get(key)
+        if isinstance(cached, GraphEnclosure):
+            return cached
+        jacobian_lo, jacobian_hi = self.jacobian_enclosure(lower, upper, cell)
+        centre = np.asarray((lower + upper) / 2, dtype=np.float64)
+        centre = np.clip(centre, lower, upper)  # (lo + hi) / 2 can overflow to inf
+        value = self._enclose(self._folded[0], self._parameter_pieces(cell), centre, centre)
+        out = GraphEnclosure(
+            _frozen(centre), _frozen(value.lo), _frozen(value.hi), jacobian_lo, jacobian_hi
+        )
+        self._remember(key, out)
+        return out
+
+    def jacobian_enclosure(
+        self, lower: np.ndarray, upper: np.ndarray, cell: Cell
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The interval Jacobian ``df/dz`` over each box and the cell alone (the part of
+        :meth:`graph_enclosure` that does not need ``f`` at the centre): read-only arrays
+        (count, n, n+m+p), cached likewise.
+
+        Raises:
+            EnclosureError, MapError: as :meth:`graph_enclosure`.
+        """
+        lower, upper = self._boxes(lower, upper)
+        key = b"jacobian|" + _key(lower, upper, cell)
+        cached = self._cache.get(key)
+        if isinstance(cached, tuple):
+            return cached
+        jacobian = self._enclose(self._folded[1], self._parameter_pieces(cell), lower, upper)
+        shape = (lower.shape[0], len(self.rows), len(self.variables))
+        out = (_frozen(jacobian.lo.reshape(shape)), _frozen(jacobian.hi.reshape(shape)))
+        self._remember(key, out)
+        return out
+
+    def _boxes(self, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         lower = np.atleast_2d(np.asarray(lower, dtype=np.float64))
         upper = np.atleast_2d(np.asarray(upper, dtype=np.float64))
         if lower.shape != upper.shape or lower.shape[1] != len(self.variables):
             raise MapError(f"boxes must have shape (count, {len(self.variables)})")
         if np.any(~(lower <= upper)):
             raise EnclosureError("box with lower > upper or NaN")
-        key = _key(lower, upper, cell)
-        cached = self._cache.get(key)
-        if cached is not None:
-            return cached
-        centre = np.asarray((lower + upper) / 2, dtype=np.float64)
-        centre = np.clip(centre, lower, upper)  # (lo + hi) / 2 can overflow to inf
-        pieces = self._parameter_pieces(cell)
-        rows, flat, _ = self._folded
-        value = self._enclose(rows, pieces, centre, centre)
-        jacobian = self._enclose(flat, pieces, lower, upper)
-        count, n, width = lower.shape[0], len(self.rows), len(self.variables)
-        out = GraphEnclosure(
-            _frozen(centre),
-            _frozen(value.lo),
-            _frozen(value.hi),
-            _frozen(jacobian.lo.reshape(count, n, width)),
-            _frozen(jacobian.hi.reshape(count, n, width)),
-        )
+        return lower, upper
+
+    def _remember(self, key: bytes, value: GraphEnclosure | tuple[np.ndarray, np.ndarray]) -> None:
         if len(self._cache) >= CACHE_SIZE:
             self._cache.pop(next(iter(self._cache)))
-        self._cache[key] = out
-        return out
+        self._cache[key] = value
 
     def _enclose(
         self,
@@ -309,7 +341,8 @@ class StepMap:
         wide = [p for p in self.parameters if cell[p][0] < cell[p][1]]
         per_parameter = max(1, int(PARAMETER_PIECES ** (1 / max(len(wide), 1))))
         splits = [
-            _split(*cell[p], per_parameter) if p in wide else [cell[p]] for p in self.parameters
+            split_range(*cell[p], per_parameter) if p in wide else [cell[p]]
+            for p in self.parameters
         ]
         combos = list(itertools.product(*splits))
         return {
@@ -448,7 +481,8 @@ def _key(lower: np.ndarray, upper: np.ndarray, cell: Cell) -> bytes:
     return b"|".join(parts)
 
 
-def _split(lo: float, hi: float, pieces: int) -> list[tuple[float, float]]:
+def split_range(lo: float, hi: float, pieces: int) -> list[tuple[float, float]]:
+    """``[lo, hi]`` cut into ``pieces`` equal pieces whose ends are exactly ``lo`` and ``hi``."""
     if lo == hi:
         return [(lo, hi)]
     edges = np.linspace(lo, hi, pieces + 1)
@@ -511,4 +545,5 @@ __all__ = [
     "ModelStructure",
     "StepMap",
     "linear_rows",
+    "split_range",
 ]

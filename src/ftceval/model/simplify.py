@@ -11,14 +11,14 @@ import numpy as np
 from .expressions import Expression
 
 # real functions defined (finite) for every finite real argument
-_TOTAL_FUNCTIONS = frozenset({"sin", "cos", "exp", "abs", "min", "max"})
+_TOTAL_FUNCTIONS = frozenset({"sin", "cos", "exp", "abs", "min", "max", "tanh", "sinc"})
 
 
 def is_total(node: ast.expr, partial: frozenset[str]) -> bool:
     """True when the subtree is a finite real number for every finite real value of the
     names it reads: numbers, names not in ``partial`` (definitions that may be undefined),
     ``+ - *``, powers with a non-negative integer exponent, and the functions
-    ``sin cos exp abs min max``. Division, ``log``, ``sqrt``, ``tan`` and other powers are
+    ``sin cos exp abs min max tanh sinc``. Division, ``log``, ``sqrt``, ``tan`` and other powers are
     not total (they can be infinite or undefined). Conservative: False when unsure."""
     if isinstance(node, ast.Constant):
         return True

@@ -18,13 +18,16 @@ from pydantic import ValidationError
 
 from ..model import (
     FUNCTIONS_AND_CONSTANTS,
+    DynamicsModel,
     Expression,
     ExpressionError,
     LPVModel,
     MatrixFunction,
     ModelError,
+    OperatingPoint,
     Parameter,
     compile_expression,
+    linear_form,
 )
 from ..model.expressions import Cost, expression_cost
 from ..text import printable
@@ -41,6 +44,7 @@ MAX_GRID_POINTS = 10_000  # product of the parameters' points
 MAX_CELLS = 10_000  # enclosure cells of the varying semantics: grid cells x cell_refinement
 MAX_REPLAY_STEPS = 10_000  # mpc.duration / sample_time
 EULER_STIFFNESS = 2.0  # sample_time * max|eig(A_c)| beyond which forward Euler is suspect
+Model = LPVModel | DynamicsModel
 
 
 @dataclass(frozen=True)
@@ -383,7 +387,7 @@ def _check_replay_budget(c: _Collector, spec: ScenarioSpec) -> None:
         )
 
 
-def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
+def _build_model(c: _Collector, spec: ScenarioSpec) -> Model | None:
     m: ModelSpec = spec.model
     states, inputs, disturbances = _names(m.states), _names(m.inputs), _names(m.disturbances)
     declared: dict[str, Path] = {}
@@ -410,8 +414,12 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
         c.error(("model",), "a continuous-time model needs discretization and sample_time")
     if m.time == "discrete" and m.discretization is not None:
         c.error(("model", "discretization"), "discretization applies to continuous time only")
-    n, nu, nd = len(states), len(inputs), len(disturbances)
-    allowed = frozenset(m.constants) | frozenset(spec.parameters) | frozenset(states)
+    written_as = _model_form(c, m)
+    if written_as is None:
+        return None
+    # the LPV matrices' columns are the inputs and disturbances; dynamics read them by name
+    variables = frozenset(inputs) | frozenset(disturbances) if written_as == "dynamics" else set()
+    allowed = frozenset(m.constants) | frozenset(spec.parameters) | frozenset(states) | variables
     definitions: list[tuple[str, Expression]] = []
     costs: dict[str, Cost] = {}
     if len(m.definitions) > MAX_DEFINITIONS:
@@ -438,6 +446,98 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
             definitions.append((name, expression))
         # a refused definition counts as a plain name: its dependants are not refused again
         costs[name] = cost if accepted else Cost(1, 1.0)
+    parameters = []
+    for name, p in spec.parameters.items():
+        if p.range[0] > p.range[1]:
+            c.error(
+                ("parameters", name, "range"), "range must be [lower, upper] with lower <= upper"
+            )
+        parameters.append(Parameter(name, p.range[0], p.range[1], p.points, p.unit))
+    _check_grid_budget(c, spec, parameters)
+    point = _operating_point(c, m, len(states), len(inputs))
+    units = {**_units(m.states), **_units(m.inputs), **_units(m.disturbances)}
+    units.update({k: v.unit for k, v in spec.parameters.items() if v.unit})
+    common = {
+        "states": tuple(states),
+        "inputs": tuple(inputs),
+        "disturbances": tuple(disturbances),
+        "parameters": tuple(parameters),
+        "constants": dict(m.constants),
+        "definitions": tuple(definitions),
+        "time": m.time,
+        "discretization": m.discretization or "euler",
+        "sample_time": m.sample_time or 1.0,
+        "units": units,
+        "operating_point": point,
+    }
+    if written_as == "dynamics":
+        return _dynamics_model(c, spec, allowed, costs, common)
+    return _lpv_model(c, spec, allowed, costs, common)
+
+
+def _model_form(c: _Collector, m: ModelSpec) -> str | None:
+    """``"dynamics"`` or ``"matrices"``: exactly one form, A and B together."""
+    matrices = [k for k in ("A", "B", "Bd") if getattr(m, k) is not None]
+    if m.dynamics is not None and matrices:
+        c.error(
+            ("model", "dynamics"),
+            f"give either dynamics or the matrices A/B/Bd, not both (found {', '.join(matrices)})",
+            key=True,
+        )
+        return None
+    if m.dynamics is not None:
+        if m.time == "continuous" and m.discretization == "zoh":
+            c.error(
+                ("model", "discretization"),
+                "zero-order hold is not available for dynamics (no closed form for a nonlinear "
+                "f): use euler, or give the discrete map with time: discrete",
+            )
+            return None
+        return "dynamics"
+    missing = [k for k in ("A", "B") if getattr(m, k) is None]
+    if len(missing) == 2:
+        c.error(("model",), "give the plant: dynamics (one expression per state), or A and B")
+        return None
+    if missing:
+        c.error(("model",), f"{missing[0]} is missing: A and B go together")
+        return None
+    return "matrices"
+
+
+def _operating_point(c: _Collector, m: ModelSpec, n: int, nu: int) -> OperatingPoint | None:
+    point = m.operating_point
+    if point is None:
+        return None
+    path: Path = ("model", "operating_point")
+    ok = _check_vector(c, (*path, "states"), point.states, n, "operating point state")
+    ok = _check_vector(c, (*path, "inputs"), point.inputs, nu, "operating point input") and ok
+    if not ok:
+        return None
+    return OperatingPoint(np.array(point.states, dtype=float), np.array(point.inputs, dtype=float))
+
+
+def _warn_unused_parameters(c: _Collector, spec: ScenarioSpec, used: set[str]) -> None:
+    for name in spec.parameters:
+        if name not in used:
+            c.warn(("parameters", name), f"parameter {name!r} appears in no matrix or dynamics")
+
+
+def _read_through(definitions: Iterable[tuple[str, Expression]], used: set[str]) -> set[str]:
+    for _, expression in reversed(list(definitions)):
+        used |= expression.names
+    return used
+
+
+def _lpv_model(
+    c: _Collector,
+    spec: ScenarioSpec,
+    allowed: frozenset[str],
+    costs: dict[str, Cost],
+    common: dict[str, Any],
+) -> LPVModel | None:
+    m = spec.model
+    n, nu, nd = len(common["states"]), len(common["inputs"]), len(common["disturbances"])
+    assert m.A is not None and m.B is not None  # _model_form
     a = _matrix(c, ("model", "A"), m.A, (n, n), allowed, costs, "A")
     b = _matrix(c, ("model", "B"), m.B, (n, nu), allowed, costs, "B")
     if nd and m.Bd is None:
@@ -451,39 +551,12 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
         if m.Bd is not None
         else MatrixFunction(tuple(() for _ in range(n)))
     )
-    parameters = []
-    for name, p in spec.parameters.items():
-        if p.range[0] > p.range[1]:
-            c.error(
-                ("parameters", name, "range"), "range must be [lower, upper] with lower <= upper"
-            )
-        parameters.append(Parameter(name, p.range[0], p.range[1], p.points, p.unit))
-    _check_grid_budget(c, spec, parameters)
     if a is None or b is None or bd is None or c.errors:
         return None
-    used = set(a.names | b.names | bd.names)
-    for _, expression in reversed(definitions):
-        used |= expression.names
-    for name in spec.parameters:
-        if name not in used:
-            c.warn(("parameters", name), f"parameter {name!r} appears in no matrix")
-    units = {**_units(m.states), **_units(m.inputs), **_units(m.disturbances)}
-    units.update({k: v.unit for k, v in spec.parameters.items() if v.unit})
-    model = LPVModel(
-        states=tuple(states),
-        inputs=tuple(inputs),
-        disturbances=tuple(disturbances),
-        a=a,
-        b=b,
-        bd=bd,
-        parameters=tuple(parameters),
-        constants=dict(m.constants),
-        definitions=tuple(definitions),
-        time=m.time,
-        discretization=m.discretization or "euler",
-        sample_time=m.sample_time or 1.0,
-        units=units,
+    _warn_unused_parameters(
+        c, spec, _read_through(common["definitions"], set(a.names | b.names | bd.names))
     )
+    model = LPVModel(a=a, b=b, bd=bd, **common)
     if model.state_dependent and m.time == "continuous" and m.discretization == "zoh":
         c.error(
             ("model", "discretization"),
@@ -494,8 +567,55 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
     return model
 
 
+def _dynamics_model(
+    c: _Collector,
+    spec: ScenarioSpec,
+    allowed: frozenset[str],
+    costs: dict[str, Cost],
+    common: dict[str, Any],
+) -> Model | None:
+    """One compiled expression per state; a model that is exactly linear becomes an LTI
+    :class:`LPVModel` (:func:`~ftceval.model.linear_form`)."""
+    dynamics = spec.model.dynamics
+    assert dynamics is not None  # _model_form
+    states = common["states"]
+    rows: dict[str, Expression] = {}
+    for name, text in dynamics.items():
+        path: Path = ("model", "dynamics", name)
+        if name not in states:
+            c.error(path, f"unknown state {name!r} (states: {', '.join(states)})", key=True)
+            continue
+        try:
+            compiled = compile_expression(text, allowed)
+        except ExpressionError as error:
+            column = f" (at character {error.column + 1})" if error.column is not None else ""
+            c.error(path, f"bad expression {_shown(text)}: {error}{column}")
+            continue
+        if _check_cost(c, path, expression_cost(compiled, costs)):
+            rows[name] = compiled
+    missing = [s for s in states if s not in dynamics]
+    if missing:
+        c.error(
+            ("model", "dynamics"),
+            f"no expression for state(s) {', '.join(missing)}: give one per state",
+        )
+    if c.errors:
+        return None
+    used: set[str] = set()
+    for row in rows.values():
+        used |= row.names
+    _warn_unused_parameters(c, spec, _read_through(common["definitions"], used))
+    model = DynamicsModel(rows=tuple(rows[s] for s in states), **common)
+    try:
+        linear = linear_form(model)
+    except ExpressionError as error:  # a derivative that cannot be formed
+        c.error(("model", "dynamics"), str(error))
+        return None
+    return model if linear is None else linear
+
+
 def _cases(
-    c: _Collector, spec: ScenarioSpec, model: LPVModel, inputs: Box, initial: Box
+    c: _Collector, spec: ScenarioSpec, model: Model, inputs: Box, initial: Box
 ) -> list[Case]:
     names = list(model.inputs)
     healthy = Case(
@@ -634,7 +754,7 @@ def _check_model_values(c: _Collector, model: LPVModel, states: Box) -> None:
             _check_euler(c, model, grid, count, state_points)
 
 
-def _where(grid: dict[str, np.ndarray], k: int, model: LPVModel, point: Any) -> str:
+def _where(grid: dict[str, np.ndarray], k: int, model: Model, point: Any) -> str:
     parts = [f"{name}={float(values[k]):g}" for name, values in grid.items()]
     if point is not None:
         parts += [f"{name}={float(v):g}" for name, v in zip(model.states, point, strict=True)]
@@ -648,21 +768,83 @@ def _check_euler(
     count: int,
     state_points: list[Any],
 ) -> None:
-    """Warn when ``T * max|eig(A_c)| > EULER_STIFFNESS``: forward Euler is then unstable or
-    steps far past the fastest time constant, and every verdict describes that artefact."""
+    """The Euler warning (:func:`_warn_euler`) for the continuous ``A`` at the points."""
     worst = 0.0
     for point in state_points:
         states_at = None if point is None else np.tile(point, (count, 1))
         continuous = model.a.evaluate(model._env(grid, states_at), count)
         worst = max(worst, float(np.max(np.abs(np.linalg.eigvals(continuous)))))
-    ratio = model.sample_time * worst
+    _warn_euler(c, model.sample_time, worst, "use zoh or a smaller sample_time")
+
+
+def _warn_euler(c: _Collector, sample_time: float, worst: float, remedy: str) -> None:
+    """Warn when ``T * max|eig(A_c)| > EULER_STIFFNESS``: forward Euler is then unstable or
+    steps far past the fastest time constant, and every verdict describes that artefact."""
+    ratio = sample_time * worst
     if ratio > EULER_STIFFNESS:
         c.warn(
             ("model", "sample_time"),
-            f"forward Euler with sample_time {model.sample_time:g} steps {ratio:.3g} times past "
+            f"forward Euler with sample_time {sample_time:g} steps {ratio:.3g} times past "
             f"the fastest time constant (T * max|eig(A)| > {EULER_STIFFNESS:g}): the "
-            "discretised model may be unstable; use zoh or a smaller sample_time",
+            f"discretised model may be unstable; {remedy}",
         )
+
+
+def _check_dynamics_values(
+    c: _Collector, model: DynamicsModel, states: Box, inputs: Box, disturbances: Box
+) -> None:
+    """``f`` finite and at most :data:`MAX_MAGNITUDE` at every grid point with the states,
+    inputs and disturbances at their lower, centre and upper corners (a NaN from ``sqrt`` or
+    ``log`` of a negative number, a division by zero), and the Euler warning from the
+    continuous Jacobian ``(df/dx - I) / T`` there. Samples only: the enclosures say where
+    they have no finite form."""
+    grid = model.parameter_grid()
+    count = model.grid_size()
+    corners = [(b.lower, b.center, b.upper) for b in (states, inputs, disturbances)]
+    worst = 0.0
+    with np.errstate(all="ignore"):
+        for x, u, d in zip(*corners, strict=True):
+            tiled = [np.tile(v, (count, 1)) for v in (x, u, d)]
+            values = model.step_batch(grid, *tiled)
+            bad = ~np.isfinite(values) | (np.abs(values) > MAX_MAGNITUDE)
+            for k, i in np.argwhere(bad)[:1]:
+                where = _where(grid, int(k), model, x)
+                c.error(
+                    ("model", "dynamics", model.states[int(i)]),
+                    f"evaluates to {values[k, i]:g}{where} (inputs {_vector(u)}, disturbances "
+                    f"{_vector(d)}): f must be finite and at most {MAX_MAGNITUDE:g} in magnitude "
+                    "on the constraint boxes",
+                )
+            if model.time == "continuous" and not bad.any():
+                jacobian, _ = model.jacobians_at(grid, *tiled)
+                continuous = (jacobian - np.eye(model.n_states)) / model.sample_time
+                if np.all(np.isfinite(continuous)):
+                    worst = max(worst, float(np.max(np.abs(np.linalg.eigvals(continuous)))))
+    if not c.errors and model.time == "continuous":
+        _warn_euler(c, model.sample_time, worst, "use a smaller sample_time")
+
+
+def _vector(values: np.ndarray) -> str:
+    return "[" + ", ".join(f"{v:g}" for v in values) + "]"
+
+
+def _shifted(box: Box, offset: np.ndarray) -> Box:
+    """``box - offset`` (absolute values to deviation variables, design §9)."""
+    return Box(box.lower - offset, box.upper - offset)
+
+
+def _in_deviation(case: Case, x0: np.ndarray, u0: np.ndarray) -> Case:
+    """A case built from absolute values, in the deviation variables of the operating point
+    (design §9): every input box minus ``u0``, the initial set minus ``x0``, and the
+    commanded-to-effective map ``du_eff = gain (u0 + du) - u0 = gain du + (gain - 1) u0``
+    (a loss of effectiveness acts on the absolute input; a removed input delivers 0)."""
+    return replace(
+        case,
+        inputs=_shifted(case.inputs, u0),
+        fault_inputs=_shifted(case.fault_inputs, u0),
+        initial=_shifted(case.initial, x0),
+        input_offset=(case.gain - 1.0) * u0,
+    )
 
 
 def _inside(c: _Collector, path: Path, box: Box, states: Box, what: str) -> None:
@@ -670,7 +852,7 @@ def _inside(c: _Collector, path: Path, box: Box, states: Box, what: str) -> None
         c.warn(path, f"{what} is not inside the state constraints")
 
 
-def _check_sweep(c: _Collector, spec: ScenarioSpec, cases: list[Case], model: LPVModel) -> None:
+def _check_sweep(c: _Collector, spec: ScenarioSpec, cases: list[Case], model: Model) -> None:
     """The ``sweep`` block names a fault and an input that exist, with a sane range."""
     sweep = spec.sweep
     if sweep is None:
@@ -739,7 +921,13 @@ def build_scenario(document: Document, source: str, strict: bool = False) -> Sce
         _check_vector(c, ("mpc", "R"), mpc.R, nu, "R diagonal (input)")
     if states is None or inputs is None or target is None or initial is None or c.errors:
         raise ScenarioError(_dedupe(c.errors))
-    _check_model_values(c, model, states)
+    point = model.operating_point
+    x0 = np.zeros(n) if point is None else point.states
+    u0 = np.zeros(nu) if point is None else point.inputs
+    if isinstance(model, DynamicsModel):
+        _check_dynamics_values(c, model, _shifted(states, x0), _shifted(inputs, u0), disturbances)
+    else:
+        _check_model_values(c, model, _shifted(states, x0))
     if c.errors:
         raise ScenarioError(_dedupe(c.errors))
     _inside(c, ("target",), target, states, "the target")
@@ -758,6 +946,11 @@ def build_scenario(document: Document, source: str, strict: bool = False) -> Sce
         c.problems = [replace(p, level="error") for p in c.problems]
     if c.errors:
         raise ScenarioError(_dedupe(c.errors))
+    if point is not None:
+        states, inputs = _shifted(states, x0), _shifted(inputs, u0)
+        target, initial = _shifted(target, x0), _shifted(initial, x0)
+        reference = reference - x0
+        cases = [_in_deviation(case, x0, u0) for case in cases]
     return Scenario(
         name=spec.name,
         description=spec.description,

@@ -1,8 +1,9 @@
 """The validated scenario: plain immutable values built from a checked scenario file.
 
-A :class:`Scenario` holds the LPV model, the constraint boxes, and one :class:`Case` per
-analysis (the healthy plant and each fault), already translated into what the viability
-algorithms need: the effective input bounds, the initial set, the allowed steps.
+A :class:`Scenario` holds the model (LPV matrices or ``dynamics`` expressions), the
+constraint boxes, and one :class:`Case` per analysis (the healthy plant and each fault),
+already translated into what the viability algorithms need: the effective input bounds,
+the initial set, the allowed steps.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..model import LPVModel
+from ..model import DynamicsModel, LPVModel
 from ..sets import Zonotope
 from .schema import AnalysisSpec, MPCSpec, SweepSpec, Verdict
 
@@ -66,6 +67,9 @@ class Case:
     phase: Literal["during", "after"] = "during"
     window: tuple[float, float] | None = None
     description: str | None = None
+    input_offset: np.ndarray | None = None
+    """With an operating point (design §9): the effective input is ``gain * du + offset``
+    with ``offset = (gain - 1) u0`` (``None``: 0, the effective input is ``gain * u``)."""
 
 
 @dataclass(frozen=True)
@@ -73,7 +77,7 @@ class Scenario:
     name: str
     description: str | None
     source: str
-    model: LPVModel
+    model: LPVModel | DynamicsModel
     states: Box
     inputs: Box
     disturbances: Box

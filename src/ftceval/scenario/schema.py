@@ -52,12 +52,20 @@ class NamedVariable(Strict):
 Variable = Identifier | NamedVariable
 
 
+class OperatingPointSpec(Strict):
+    """The point a model in deviation variables is written around (design §9)."""
+
+    states: list[float] = Field(description="x0, one value per state")
+    inputs: list[float] = Field(description="u0, one value per input")
+
+
 class ModelSpec(Strict):
-    """The plant in LPV form, Eq. (1): ``x+ = A x + B u + Bd d`` (or ``x' = ...``)."""
+    """The plant: ``x+ = f(x, u, d)`` (or ``x' = f``), written either as the LPV matrices of
+    Eq. (1), ``A x + B u + Bd d``, or as one expression per state (``dynamics``)."""
 
     time: Literal["discrete", "continuous"] = "discrete"
     discretization: Literal["euler", "zoh"] | None = Field(
-        None, description="required for continuous time"
+        None, description="required for continuous time (dynamics: euler only)"
     )
     sample_time: float | None = Field(None, gt=0)
     states: list[Variable] = Field(min_length=1, max_length=MAX_VARIABLES)
@@ -68,9 +76,25 @@ class ModelSpec(Strict):
         default_factory=dict,
         description="named sub-expressions, evaluated in order, usable in later entries",
     )
-    A: Matrix
-    B: Matrix
+    A: Matrix | None = Field(None, description="with B (and Bd): the LPV form of Eq. (1)")
+    B: Matrix | None = None
     Bd: Matrix | None = None
+    dynamics: dict[Identifier, str] | None = Field(
+        None,
+        max_length=MAX_VARIABLES,
+        description=(
+            "instead of A/B/Bd: one expression per state, x+ (discrete time) or dx/dt "
+            "(continuous time, forward Euler), over states, inputs, disturbances, parameters, "
+            "constants and definitions"
+        ),
+    )
+    operating_point: OperatingPointSpec | None = Field(
+        None,
+        description=(
+            "the model is in deviation variables x - x0, u - u0: bounds, target, initial sets "
+            "and faults are given for absolute values and translated by the operating point"
+        ),
+    )
 
 
 class ParameterSpec(Strict):

@@ -1,0 +1,268 @@
+"""What every plant form shares (the A/B/Bd matrices of Eq. (1) and ``dynamics``
+expressions): named variables, exogenous parameters with their grid and cells (design §2),
+and the enclosures built on the step map (design §7)."""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..sets import IntervalMatrix, Zonotope
+from .plant import GraphEnclosure, ModelStructure, StepMap, split_range
+
+
+class ModelError(ValueError):
+    """The model cannot be used as given (e.g. ``A`` singular at a grid point)."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """An exogenous scheduling parameter with its range and grid."""
+
+    name: str
+    lower: float
+    upper: float
+    points: int = 11
+    unit: str | None = None
+
+    def grid(self) -> np.ndarray:
+        if self.points <= 1 or self.lower == self.upper:
+            return (
+                np.array([self.lower])
+                if self.lower == self.upper
+                else np.array([self.lower, self.upper])
+            )
+        return np.linspace(self.lower, self.upper, self.points)
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """The point ``(x0, u0)`` a model in deviation variables is written around (design §9):
+    the model's states and inputs are ``x - x0`` and ``u - u0``; bounds, targets, initial
+    sets and faults are given for the absolute values and translated by the loader."""
+
+    states: np.ndarray
+    inputs: np.ndarray
+
+    def sentence(self, states: tuple[str, ...], inputs: tuple[str, ...]) -> str:
+        pairs = [
+            *(f"{n}0 = {v:.6g}" for n, v in zip(states, self.states, strict=True)),
+            *(f"{n}0 = {v:.6g}" for n, v in zip(inputs, self.inputs, strict=True)),
+        ]
+        return (
+            f"in deviation variables around the operating point {', '.join(pairs)} (states "
+            "and inputs are x - x0 and u - u0; bounds, target, initial sets and faults were "
+            "given for absolute values and translated, a loss of effectiveness acting on "
+            "u0 + du)"
+        )
+
+
+def map_sentence(model: SteppedModel, form: str, timing: bool = True) -> str:
+    """The analysed map in one sentence (for reports): its form, the discretisation (unless
+    ``timing`` is False: the form says it) and the operating point."""
+    parts = [form]
+    time = getattr(model, "time", "discrete")
+    if not timing:
+        pass
+    elif time == "continuous":
+        parts.append(
+            f"discretised by forward Euler, x+ = x + T f(x, u, d) with T = "
+            f"{getattr(model, 'sample_time', 1.0):g}"
+        )
+    else:
+        parts.append("discrete time")
+    point = getattr(model, "operating_point", None)
+    if point is not None:
+        parts.append(point.sentence(model.states, model.inputs))
+    return "; ".join(parts) + "."
+
+
+class SteppedModel:
+    """Shared by every model form (a mixin of the frozen model dataclasses): sizes, the
+    parameter grid and cells, and the step map's float evaluations and enclosures. A model
+    provides ``states``, ``inputs``, ``disturbances``, ``parameters`` and ``step_map``."""
+
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    disturbances: tuple[str, ...]
+    parameters: tuple[Parameter, ...]
+
+    @property
+    def step_map(self) -> StepMap:
+        raise NotImplementedError
+
+    @property
+    def n_states(self) -> int:
+        return len(self.states)
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.inputs)
+
+    @property
+    def n_disturbances(self) -> int:
+        return len(self.disturbances)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.parameters)
+
+    def parameter_grid(self) -> dict[str, np.ndarray]:
+        """Cartesian product of the parameter grids: name -> values (k,)."""
+        if not self.parameters:
+            return {}
+        grids = [p.grid() for p in self.parameters]
+        mesh = np.meshgrid(*grids, indexing="ij")
+        return {p.name: m.reshape(-1) for p, m in zip(self.parameters, mesh, strict=True)}
+
+    def grid_size(self) -> int:
+        return int(np.prod([len(p.grid()) for p in self.parameters])) if self.parameters else 1
+
+    def graph_enclosure(
+        self,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        cell: Mapping[str, tuple[float, float]],
+    ) -> GraphEnclosure:
+        """Guaranteed mean-value enclosures of one step over boxes of ``z = (x, u, d)``
+        (shape (count, n+m+p)) and the parameter ``cell`` (design §7,
+        :meth:`StepMap.graph_enclosure`): vectorised over the boxes, cached where they
+        repeat.
+
+        Raises:
+            ModelError: for zero-order hold; EnclosureError: where a box has no finite
+                enclosure.
+        """
+        return self.step_map.graph_enclosure(lower, upper, cell)
+
+    def parameter_cells(self, refinement: int = 1) -> list[dict[str, tuple[float, float]]]:
+        """The grid cells: consecutive grid values of every parameter, each split into
+        ``refinement`` equal sub-cells (a single degenerate cell per parameter whose grid has
+        one point). The cells cover the whole parameter range."""
+        per_parameter = []
+        for p in self.parameters:
+            g = p.grid()
+            pairs = (
+                [(float(g[0]), float(g[0]))]
+                if len(g) == 1
+                else [
+                    piece
+                    for lo, hi in zip(g[:-1].tolist(), g[1:].tolist(), strict=True)
+                    for piece in split_range(lo, hi, refinement)
+                ]
+            )
+            per_parameter.append([(p.name, pair) for pair in pairs])
+        return [dict(combo) for combo in itertools.product(*per_parameter)]
+
+    def step_enclosure(
+        self,
+        x: Zonotope,
+        u: np.ndarray,
+        d: tuple[np.ndarray, np.ndarray],
+        cell: Mapping[str, tuple[float, float]],
+    ) -> Zonotope:
+        """Guaranteed enclosure of ``{f(x, u, d) : x in X, d in D}`` for one step of Eq. (1)
+        with a fixed input (mean-value form over the box hull of ``X`` times ``D``,
+        :meth:`graph_enclosure`, design §7):
+
+            f(x, d) ∈ [f(ĉ, u, d̂)] + [J_x](x - ĉ) + [J_d](d - d̂),
+
+        ``ĉ, d̂`` the box centres. Exact for a map affine in ``x`` with constant ``J``; far
+        tighter than boxing ``B(x) u`` when ``B`` depends on the state. Discrete or Euler.
+
+        Raises:
+            ModelError: for ZOH; EnclosureError: where an entry has no interval enclosure.
+        """
+        lo, hi = x.interval_hull()
+        d_lo, d_hi = (np.asarray(v, dtype=np.float64) for v in d)
+        u = np.asarray(u, dtype=np.float64)
+        graph = self.graph_enclosure(
+            np.concatenate([lo, u, d_lo])[None], np.concatenate([hi, u, d_hi])[None], cell
+        )
+        n, m = self.n_states, self.n_inputs
+        centre: np.ndarray = graph.centre[0]
+        jacobian_x = IntervalMatrix(graph.jacobian_lo[0, :, :n], graph.jacobian_hi[0, :, :n])
+        shifted: Zonotope = x + (-centre[:n])
+        out = Zonotope.from_bounds(graph.value_lo[0], graph.value_hi[0]) + (jacobian_x @ shifted)
+        if self.n_disturbances and np.any(d_hi > d_lo):
+            d_c = centre[n + m :]
+            jacobian_d = IntervalMatrix(
+                graph.jacobian_lo[0, :, n + m :], graph.jacobian_hi[0, :, n + m :]
+            )
+            out = out + (jacobian_d @ Zonotope.from_bounds(d_lo - d_c, d_hi - d_c))
+        return out
+
+    def jacobian_enclosure(
+        self,
+        state_box: tuple[np.ndarray, np.ndarray],
+        cell: Mapping[str, tuple[float, float]],
+        input_box: tuple[np.ndarray, np.ndarray],
+        disturbance_box: tuple[np.ndarray, np.ndarray],
+    ) -> IntervalMatrix:
+        """Guaranteed enclosure of ``df/dx`` of the discrete step over the boxes: the state
+        columns of :meth:`StepMap.jacobian_enclosure` (symbolic derivatives evaluated in
+        interval arithmetic, cached where the boxes repeat).
+
+        Raises:
+            ModelError: for ZOH; EnclosureError: where an entry has no interval enclosure.
+        """
+        boxes = (state_box, input_box, disturbance_box)
+        lower = np.concatenate([np.asarray(b[0], dtype=np.float64) for b in boxes])
+        upper = np.concatenate([np.asarray(b[1], dtype=np.float64) for b in boxes])
+        jacobian_lo, jacobian_hi = self.step_map.jacobian_enclosure(lower[None], upper[None], cell)
+        n = self.n_states
+        return IntervalMatrix(jacobian_lo[0, :, :n], jacobian_hi[0, :, :n])
+
+    def jacobian_at(
+        self,
+        params: Mapping[str, np.ndarray | float],
+        states: np.ndarray,
+        inputs: np.ndarray,
+        disturbance: np.ndarray,
+    ) -> np.ndarray:
+        """``df/dx`` of the discrete step at ``count`` points: the first part of
+        :meth:`jacobians_at` (count, n, n)."""
+        return self.jacobians_at(params, states, inputs, disturbance)[0]
+
+    def step_batch(
+        self,
+        params: Mapping[str, np.ndarray | float],
+        x: np.ndarray,
+        u: np.ndarray,
+        d: np.ndarray,
+    ) -> np.ndarray:
+        """One step at ``count`` points in floats, vectorised: x (count, n), u (count, m),
+        d (count, p), or one row each (broadcast); result (count, n)."""
+        return self.step_map.values(params, x, u, d)
+
+    def step(
+        self,
+        x: np.ndarray,
+        u: np.ndarray,
+        d: np.ndarray,
+        params: Mapping[str, float] | None = None,
+    ) -> np.ndarray:
+        """One step at a point (the plant a witness is simulated on)."""
+        out: np.ndarray = self.step_batch(params or {}, x[None, :], u[None, :], d[None, :])[0]
+        return out
+
+    def jacobians_at(
+        self,
+        params: Mapping[str, np.ndarray | float],
+        x: np.ndarray,
+        u: np.ndarray,
+        d: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``df/dx`` (count, n, n) and ``df/du`` (count, n, m) at ``count`` points (float
+        arithmetic, vectorised; a search aid: :meth:`graph_enclosure` is the guarantee)."""
+        jacobian = self.step_map.jacobians(params, x, u, d)
+        n = len(self.states)
+        return jacobian[:, :, :n], jacobian[:, :, n : n + len(self.inputs)]
+
+    @property
+    def structure(self) -> ModelStructure:
+        """Which variables each row of the step reads, and how."""
+        return self.step_map.structure
