@@ -454,11 +454,19 @@ def _pruned(tree: ast.expr | None, partial: frozenset[str]) -> ast.expr | None:
 
 
 def _expand(tree: ast.expr, reads: Mapping[str, frozenset[str]]) -> frozenset[str]:
-    """Names a tree reads, definitions replaced by what they read."""
+    """Names a tree reads, definitions replaced by what they read; each shared subtree is
+    visited once (derivative trees are DAGs with exponentially many paths)."""
     found: set[str] = set()
-    for node in ast.walk(tree):
+    seen: set[int] = set()
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
         if isinstance(node, ast.Name):
             found |= reads.get(node.id, {node.id})
+        stack.extend(ast.iter_child_nodes(node))  # type: ignore[arg-type]
     return frozenset(found)
 
 

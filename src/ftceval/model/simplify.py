@@ -18,66 +18,101 @@ def is_total(node: ast.expr, partial: frozenset[str]) -> bool:
     """True when the subtree is a finite real number for every finite real value of the
     names it reads: numbers, names not in ``partial`` (definitions that may be undefined),
     ``+ - *``, powers with a non-negative integer exponent, and the functions
-    ``sin cos exp abs min max tanh sinc``. Division, ``log``, ``sqrt``, ``tan`` and other powers are
-    not total (they can be infinite or undefined). Conservative: False when unsure."""
-    if isinstance(node, ast.Constant):
-        return True
-    if isinstance(node, ast.Name):
-        return node.id not in partial
-    if isinstance(node, ast.UnaryOp):
-        return is_total(node.operand, partial)
-    if isinstance(node, ast.BinOp):
-        if isinstance(node.op, ast.Pow):
-            exponent = node.right.value if isinstance(node.right, ast.Constant) else None
-            return (
-                isinstance(exponent, (int, float))
-                and float(exponent).is_integer()
-                and exponent >= 0
-                and is_total(node.left, partial)
-            )
-        return isinstance(node.op, (ast.Add, ast.Sub, ast.Mult)) and (
-            is_total(node.left, partial) and is_total(node.right, partial)
-        )
-    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
-        return node.func.id in _TOTAL_FUNCTIONS and all(is_total(a, partial) for a in node.args)
-    return False
-
-
-def _is_zero(node: ast.expr, partial: frozenset[str]) -> bool:
-    """True only when the subtree is 0 for every value of its names: the number 0, ``-z``,
-    ``z ± z'``, ``z * x`` or ``x * z`` with ``x`` total (:func:`is_total`: ``0 * x = 0`` needs
-    ``x`` finite, which a division could break), ``z ** p`` with ``p > 0``."""
-    if isinstance(node, ast.Constant):
-        return float(node.value) == 0.0  # type: ignore[arg-type]  # numbers only
-    if isinstance(node, ast.UnaryOp):
-        return _is_zero(node.operand, partial)
-    if not isinstance(node, ast.BinOp):
-        return False
-    left, right = node.left, node.right
-    if isinstance(node.op, (ast.Add, ast.Sub)):
-        return _is_zero(left, partial) and _is_zero(right, partial)
-    if isinstance(node.op, ast.Mult):
-        return (_is_zero(left, partial) and is_total(right, partial)) or (
-            _is_zero(right, partial) and is_total(left, partial)
-        )
-    if isinstance(node.op, ast.Pow):
-        exponent = right.value if isinstance(right, ast.Constant) else None
-        return isinstance(exponent, (int, float)) and exponent > 0 and _is_zero(left, partial)
-    return False
+    ``sin cos exp abs min max tanh sinc``. Division, ``log``, ``sqrt``, ``tan`` and other
+    powers are not total (they can be infinite or undefined). Conservative: False when
+    unsure. Linear in the number of distinct nodes (shared subtrees visited once)."""
+    return _Pruner(partial).total(node)
 
 
 def prune_tree(node: ast.expr, partial: frozenset[str]) -> ast.expr:
-    """The tree with every identically zero subtree (:func:`_is_zero`) replaced by 0."""
-    if _is_zero(node, partial):
-        return ast.Constant(0.0)
-    if isinstance(node, ast.UnaryOp):
-        return ast.UnaryOp(node.op, prune_tree(node.operand, partial))
-    if isinstance(node, ast.BinOp):
-        right = node.right if isinstance(node.op, ast.Pow) else prune_tree(node.right, partial)
-        return ast.BinOp(prune_tree(node.left, partial), node.op, right)
-    if isinstance(node, ast.Call):
-        return ast.Call(node.func, [prune_tree(a, partial) for a in node.args], [])
-    return node
+    """The tree with every identically zero subtree (:meth:`_Pruner.zero`) replaced by 0;
+    shared subtrees stay shared (derivative trees are DAGs with exponentially many paths)."""
+    return _Pruner(partial).prune(node)
+
+
+class _Pruner:
+    """The three recursions, memoised by node identity (valid while the tree is alive)."""
+
+    def __init__(self, partial: frozenset[str]) -> None:
+        self.partial = partial
+        self._total: dict[int, bool] = {}
+        self._zero: dict[int, bool] = {}
+        self._pruned: dict[int, ast.expr] = {}
+
+    def total(self, node: ast.expr) -> bool:
+        key = id(node)
+        if key not in self._total:
+            self._total[key] = self._is_total(node)
+        return self._total[key]
+
+    def _is_total(self, node: ast.expr) -> bool:
+        if isinstance(node, ast.Constant):
+            return True
+        if isinstance(node, ast.Name):
+            return node.id not in self.partial
+        if isinstance(node, ast.UnaryOp):
+            return self.total(node.operand)
+        if isinstance(node, ast.BinOp):
+            if isinstance(node.op, ast.Pow):
+                exponent = node.right.value if isinstance(node.right, ast.Constant) else None
+                return (
+                    isinstance(exponent, (int, float))
+                    and float(exponent).is_integer()
+                    and exponent >= 0
+                    and self.total(node.left)
+                )
+            return isinstance(node.op, (ast.Add, ast.Sub, ast.Mult)) and (
+                self.total(node.left) and self.total(node.right)
+            )
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+            return node.func.id in _TOTAL_FUNCTIONS and all(self.total(a) for a in node.args)
+        return False
+
+    def zero(self, node: ast.expr) -> bool:
+        """True only when the subtree is 0 for every value of its names: the number 0,
+        ``-z``, ``z ± z'``, ``z * x`` or ``x * z`` with ``x`` total (``0 * x = 0`` needs
+        ``x`` finite, which a division could break), ``z ** p`` with ``p > 0``."""
+        key = id(node)
+        if key not in self._zero:
+            self._zero[key] = self._is_zero(node)
+        return self._zero[key]
+
+    def _is_zero(self, node: ast.expr) -> bool:
+        if isinstance(node, ast.Constant):
+            return float(node.value) == 0.0  # type: ignore[arg-type]  # numbers only
+        if isinstance(node, ast.UnaryOp):
+            return self.zero(node.operand)
+        if not isinstance(node, ast.BinOp):
+            return False
+        left, right = node.left, node.right
+        if isinstance(node.op, (ast.Add, ast.Sub)):
+            return self.zero(left) and self.zero(right)
+        if isinstance(node.op, ast.Mult):
+            return (self.zero(left) and self.total(right)) or (
+                self.zero(right) and self.total(left)
+            )
+        if isinstance(node.op, ast.Pow):
+            exponent = right.value if isinstance(right, ast.Constant) else None
+            return isinstance(exponent, (int, float)) and exponent > 0 and self.zero(left)
+        return False
+
+    def prune(self, node: ast.expr) -> ast.expr:
+        key = id(node)
+        if key not in self._pruned:
+            self._pruned[key] = self._prune(node)
+        return self._pruned[key]
+
+    def _prune(self, node: ast.expr) -> ast.expr:
+        if self.zero(node):
+            return ast.Constant(0.0)
+        if isinstance(node, ast.UnaryOp):
+            return ast.UnaryOp(node.op, self.prune(node.operand))
+        if isinstance(node, ast.BinOp):
+            right = node.right if isinstance(node.op, ast.Pow) else self.prune(node.right)
+            return ast.BinOp(self.prune(node.left), node.op, right)
+        if isinstance(node, ast.Call):
+            return ast.Call(node.func, [self.prune(a) for a in node.args], [])
+        return node
 
 
 def prune_expression(
@@ -87,7 +122,7 @@ def prune_expression(
     then reads no name, else the pruned :class:`Expression` (fewer ``names``).
 
     Exact, in real arithmetic: a subtree is replaced only when it is 0 for *every* value of
-    its names (:func:`_is_zero`), and ``0 * x`` counts only when ``x`` is finite wherever
+    its names (:meth:`_Pruner.zero`), and ``0 * x`` counts only when ``x`` is finite wherever
     the names are finite reals (:func:`is_total`; parameters, constants and states are
     finite, definitions in ``partial`` may not be). So ``1 + 0*rho`` is the number 1, while
     ``0/rho``, ``0*log(rho)`` or ``0*k`` with ``k = 1/rho`` keep their names (undefined at
