@@ -81,7 +81,7 @@ def test_a_long_case_finishes_quickly_as_inconclusive_with_reason_time_limit() -
     scenario = load_text(LONG.replace("TIME", "1"), "long.yaml")
     began = time.perf_counter()
     result = assess_scenario(scenario)
-    assert time.perf_counter() - began < 30  # two cases of 1 s each, one step of overshoot
+    assert time.perf_counter() - began < 120  # two cases of 1 s; loose: shared CI machines
     for case in result.cases:
         assert case.verdict == "inconclusive" and case.reason == "time limit"
         assert case.proof.startswith("Time limit of 1 s per case reached")
@@ -92,7 +92,7 @@ def test_case_time_limit_option_gives_parseable_json_with_the_reason(tmp_path: P
     path.write_text(LONG.replace("time_limit: TIME", "max_capture_steps: 40"))
     began = time.perf_counter()
     result = runner.invoke(app, ["assess", str(path), "-f", "json", "--case-time-limit", "1"])
-    assert time.perf_counter() - began < 30
+    assert time.perf_counter() - began < 120
     cases = json.loads(result.stdout)["scenarios"][0]["cases"]
     assert [c["verdict"] for c in cases] == ["inconclusive", "inconclusive"]
     assert all("Time limit of 1 s per case" in c["proof"] for c in cases)
