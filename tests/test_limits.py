@@ -77,4 +77,4 @@ def test_a_file_that_ran_for_minutes_in_the_loader_is_refused_at_once() -> None:
     began = time.perf_counter()
     result = runner.invoke(app, ["check", str(MALFORMED / "work-23-states-9801-cells.yaml")])
     assert result.exit_code == 2 and "estimated work" in result.output
-    assert time.perf_counter() - began < 60  # minutes before the work cap; loose for loaded machines
+    assert time.perf_counter() - began < 60  # took minutes before the work cap
