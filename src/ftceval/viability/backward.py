@@ -19,6 +19,13 @@ to zonotopes. Three regimes:
   keeps that property. Taking ``S`` from ``K`` alone would be unsound (the pre-image is
   not inside ``K``).
 
+- **lifted graph** (design §7; quasi-LPV models that offer a graph enclosure): the box hull
+  of the lifted-graph pre-image (:func:`.lifted.lifted_pre`, pieces over a bisected
+  ``X × U × D``) is a sound box around ``Pre(K) ∩ X``. It starts the contraction of the
+  quasi-LPV regime (a smaller ``S`` tightens its interval and mean-value enclosures) and
+  cuts its result; on constrained zonotopes the cut is exact. Both are over-approximations,
+  so their intersection is one.
+
 Disturbances enter through ``Bd`` as a zonotope ``D`` (a point for a fixed value). The
 Minkowski sum computes the *exists-d* pre-image, which contains the robust (*for-all-d*)
 one: over-approximations stay over-approximations for either reading.
@@ -34,6 +41,7 @@ zonotope enclosure of ``K`` with the intersection with ``S`` exact.
 
 from __future__ import annotations
 
+import functools
 import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -43,6 +51,7 @@ import numpy as np
 from ..model import BackwardEnclosure, EnclosureError, LPVModel, ModelError
 from ..sets import ConstrainedZonotope, ConstraintReduction, Zonotope
 from .combine import smallest
+from .lifted import GraphMap, LiftedSettings, lifted_pre, propagated_hull
 from .settings import ViabilitySettings
 
 Box = tuple[np.ndarray, np.ndarray]
@@ -122,6 +131,7 @@ class BackwardOperator:
     cell_enclosures: tuple[BackwardEnclosure, ...] = ()
     guaranteed: bool = True
     notes: tuple[str, ...] = field(default=())
+    graphs: tuple[GraphMap, ...] = ()
 
     def __call__(self, k: Zonotope) -> Zonotope:
         return self.apply(k)
@@ -133,7 +143,9 @@ class BackwardOperator:
         - LTI (design §6): ``[I 0] ((S × U) ∩_[A B] (K ⊕ -Bd D))``, exact for any ``A``; the
           Minkowski sum with ``-Bd D`` is the *exists-d* pre-image, as in :meth:`apply`.
         - otherwise: :meth:`apply` on the zonotope enclosure of ``K`` (its rows eliminated,
-          Scott 2016 §4.2), which contains ``Pre(K) ∩ X``, intersected exactly with ``S``.
+          Scott 2016 §4.2), which contains ``Pre(K) ∩ X``, intersected exactly with ``S``
+          and, for a quasi-LPV model, with the lifted-graph box of ``K`` itself
+          (:meth:`lifted_hull`; empty when that proves ``Pre(K) ∩ X`` empty).
         Soundness: contains ``Pre(K) ∩ S``. Cost (LTI): O((r + n)(g + n + m)) to build; the
         result has ``n + r_S`` more rows and ``g_S + m`` more generators than ``K``.
         """
@@ -148,8 +160,42 @@ class BackwardOperator:
             step = lifted.project(range(self.system.model.n_states))
         else:
             enclosure = k.reduce(max_constraints=0).set.zonotope_part()
-            step = ConstrainedZonotope.from_zonotope(self.apply(enclosure)).intersect(viable)
+            state_dependent = self.system.model.state_dependent
+            box = self.lifted_hull(k) if state_dependent else self.system.states
+            if box is None:
+                step = ConstrainedZonotope.empty(self.system.model.n_states)
+            else:
+                zonotope = (
+                    self._contracted(enclosure, box) if state_dependent else self.apply(enclosure)
+                )
+                step = ConstrainedZonotope.from_zonotope(zonotope).intersect(viable)
+                step = step.intersect_bounds(*box)
         return step.reduce(settings.constraint_cap, settings.generator_cap)
+
+    def lifted_hull(self, k: ConstrainedZonotope) -> Box | None:
+        """A box around ``Pre(K) ∩ X`` from the lifted graph (design §7): the hull of the
+        pieces of :func:`.lifted.lifted_pre` over ``X × U × D``, every parameter cell;
+        ``None`` when every piece is proven empty (``Pre(K) ∩ X = ∅``); ``X`` itself when
+        the model offers no graph enclosure. Sound: every piece contains its part of the
+        pre-image and the hulls come from interval propagation (no LP)."""
+        system = self.system
+        if not self.graphs:
+            return system.states
+        lower = np.concatenate([system.states[0], system.inputs[0], system.disturbances[0]])
+        upper = np.concatenate([system.states[1], system.inputs[1], system.disturbances[1]])
+        budget = LiftedSettings(boxes=self.settings.input_pieces)
+        model = system.model
+        hulls = [
+            propagated_hull(piece)
+            for graph in self.graphs
+            for piece in lifted_pre(graph, k, lower, upper, model.n_states, model.n_inputs, budget)
+        ]
+        boxes = [h for h in hulls if h is not None]
+        if not boxes:
+            return None
+        lo = np.maximum(np.min([b[0] for b in boxes], axis=0), system.states[0])
+        hi = np.minimum(np.max([b[1] for b in boxes], axis=0), system.states[1])
+        return None if np.any(lo > hi) else (lo, hi)
 
     def apply(self, k: Zonotope) -> Zonotope:
         """``Pre(K)`` (over-approximated, reduced), see the module docstring.
@@ -168,7 +214,11 @@ class BackwardOperator:
             return out.reduce(self.settings.order, self.settings.reduction)
         if not self.system.model.state_dependent:
             return self._combine(self.cell_enclosures, k, u, d)
-        return self._contracted(k, u, d)
+        lifted = self.lifted_hull(ConstrainedZonotope.from_zonotope(k))
+        if lifted is None:  # Pre(K) ∩ X is empty: any set outside X contains it
+            x_lo, x_hi = self.system.states
+            return Zonotope.point(x_hi + (x_hi - x_lo) + 1.0)
+        return self._contracted(k, lifted)
 
     def _combine(
         self,
@@ -250,9 +300,12 @@ class BackwardOperator:
         ]
         return smallest(candidates, self.system.scale)
 
-    def _contracted(self, k: Zonotope, u: Zonotope, d: Zonotope) -> Zonotope:
+    def _contracted(self, k: Zonotope, box: Box) -> Zonotope:
+        """The quasi-LPV regime from the state box ``box ⊇ Pre(K) ∩ X`` (module
+        docstring), contracted while it shrinks; the result is cut to the last box (both
+        contain ``Pre(K) ∩ X``)."""
         model, x_lo, x_hi = self.system.model, *self.system.states
-        box: Box = (x_lo, x_hi)
+        u, d = self.system.input_zonotope(), self.system.disturbance_zonotope()
         cells = list(self.system.cells) or None
         result = None
         for _ in range(max(1, self.settings.contraction_rounds)):
@@ -265,7 +318,7 @@ class BackwardOperator:
                     self.system.scale,
                 )
             h_lo, h_hi = result.interval_hull()
-            new_lo, new_hi = np.maximum(h_lo, x_lo), np.minimum(h_hi, x_hi)
+            new_lo, new_hi = np.maximum(h_lo, box[0]), np.minimum(h_hi, box[1])
             if np.any(new_lo > new_hi):
                 break  # Pre(K) misses X: the caller's intersection proves emptiness
             width = np.maximum(box[1] - box[0], 1e-300)
@@ -274,6 +327,11 @@ class BackwardOperator:
             if shrink < 0.01:
                 break
         assert result is not None
+        if np.all(box[0] <= box[1]) and (np.any(box[0] > x_lo) or np.any(box[1] < x_hi)):
+            result = smallest(
+                [result, result.intersect_bounds(*box), Zonotope.from_bounds(*box)],
+                self.system.scale,
+            )
         return result
 
 
@@ -322,7 +380,13 @@ def backward_operator(system: System, settings: ViabilitySettings) -> BackwardOp
     if model.state_dependent:
         probe = model.backward_enclosures(system.states, list(system.cells) or None)
         guaranteed = all(e.guaranteed for e in probe)
-        return BackwardOperator(system, settings, guaranteed=guaranteed, notes=_notes(guaranteed))
+        return BackwardOperator(
+            system,
+            settings,
+            guaranteed=guaranteed,
+            notes=_notes(guaranteed),
+            graphs=_graphs(system),
+        )
     enclosures = tuple(model.backward_enclosures(None, list(system.cells) or None))
     guaranteed = all(e.guaranteed for e in enclosures)
     return BackwardOperator(
@@ -332,6 +396,14 @@ def backward_operator(system: System, settings: ViabilitySettings) -> BackwardOp
         guaranteed=guaranteed,
         notes=_notes(guaranteed),
     )
+
+
+def _graphs(system: System) -> tuple[GraphMap, ...]:
+    """The model's graph enclosure (design §7) per parameter cell, if it offers one."""
+    enclose = getattr(system.model, "graph_enclosure", None)
+    if enclose is None:
+        return ()
+    return tuple(functools.partial(enclose, cell=cell) for cell in (list(system.cells) or [{}]))
 
 
 def _notes(guaranteed: bool) -> tuple[str, ...]:

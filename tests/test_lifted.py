@@ -1,0 +1,140 @@
+"""The lifted-graph backward step (design §7) against its oracles: the exact LTI basin (the
+horizon LP, no CZ involved) and sampled true transitions of a nonlinear plant (every sampled
+``x`` with ``f(x, u, d) ∈ K`` must be in the computed pre-image, by certified membership)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ftceval.model import GraphEnclosure
+from ftceval.scenario import load_scenario
+from ftceval.sets import ConstrainedZonotope
+from ftceval.viability import ViabilitySettings, backward_operator
+from ftceval.viability.backward import Box
+from ftceval.viability.evaluation import case_system
+from ftceval.viability.lifted import LiftedSettings, lifted_pre
+from tests.test_viability_constrained import ROOT, _horizon_support, _random_system
+
+Array = np.ndarray
+
+
+def _lti_graph(a: Array, b: Array):  # type: ignore[no-untyped-def]
+    """The exact enclosure of ``f(z) = [A B] z``: value at the centre, constant Jacobian."""
+    jacobian = np.hstack([a, b])
+
+    def graph(lower: Array, upper: Array) -> GraphEnclosure:
+        centre = (lower + upper) / 2
+        value = centre @ jacobian.T
+        stacked = np.broadcast_to(jacobian, (len(centre), *jacobian.shape))
+        return GraphEnclosure(centre, value, value, stacked, stacked)
+
+    return graph
+
+
+ROBOT = load_scenario(ROOT / "scenarios/robot/omega-faults.yaml")
+
+
+def _robot_step(z: Array) -> Array:
+    """The robot's step in floats at the points ``z = (x, u, d)`` (count, 7)."""
+    return ROBOT.model.step_batch({}, z[:, :3], z[:, 3:5], z[:, 5:])
+
+
+def _robot_graph(lower: Array, upper: Array) -> GraphEnclosure:
+    return ROBOT.model.graph_enclosure(lower, upper, {})
+
+
+def _hits(lower: Array, upper: Array, goal: Box, seed: int, count: int = 20) -> Array:
+    """States ``x`` of sampled transitions ``z = (x, u, d)`` in the box that land in ``goal``."""
+    rng = np.random.default_rng(seed)
+    z = lower + (upper - lower) * rng.random((20000, lower.size))
+    y = _robot_step(z)
+    inside = np.all((y >= goal[0]) & (y <= goal[1]), axis=1)
+    return z[inside][:count, :3]
+
+
+@pytest.mark.parametrize(("n", "seed", "steps"), [(2, 0, 20), (4, 1, 12), (8, 2, 6)])
+def test_lifted_lti_basins_have_the_support_of_the_horizon_lp(
+    n: int, seed: int, steps: int
+) -> None:
+    """For an LTI plant the enclosure is exact (no remainder) and the lifted step is the
+    exact ``Pre(K) ∩ X``: the basins' support values equal the horizon LP's to 1e-7."""
+    system = _random_system(n, seed)
+    a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
+    graph = _lti_graph(a, b)
+    lower = np.concatenate([system.states[0], system.inputs[0]])
+    upper = np.concatenate([system.states[1], system.inputs[1]])
+    goal = (-0.5 * np.ones(n), 0.5 * np.ones(n))
+    basin = ConstrainedZonotope.from_bounds(*goal)
+    rng = np.random.default_rng(seed)
+    for k in range(1, steps + 1):
+        pieces = lifted_pre(graph, basin, lower, upper, n, b.shape[1], LiftedSettings(boxes=1))
+        assert len(pieces) == 1
+        basin = pieces[0]
+        if k in (1, steps):
+            for d in rng.standard_normal((3, n)):
+                truth = _horizon_support(system, k, goal, d)
+                ours = basin.support(d)
+                assert ours.upper == pytest.approx(truth, abs=1e-7 * (1.0 + abs(truth)))
+                assert ours.lower == pytest.approx(truth, abs=1e-7 * (1.0 + abs(truth)))
+
+
+BOX = st.floats(0.05, 0.6)
+CENTRE = st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1))
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    centre=CENTRE,
+    radius=st.tuples(BOX, BOX, BOX),
+    omega=st.floats(0.1, 6.3),
+    boxes=st.sampled_from([1, 4, 16]),
+    seed=st.integers(0, 2**16),
+)
+def test_lifted_pre_contains_every_sampled_state_that_maps_into_the_goal(
+    centre: tuple[float, float, float],
+    radius: tuple[float, float, float],
+    omega: float,
+    boxes: int,
+    seed: int,
+) -> None:
+    """Soundness (design §7): sample ``x ∈ S``, ``u ∈ U``, ``d ∈ D`` of the robot (the
+    model's own graph enclosure); whenever ``f(x, u, d) ∈ K`` the certified membership LP
+    must not put ``x`` outside every piece."""
+    goal = (np.array(centre) - radius, np.array(centre) + radius)
+    lower = np.array([-2.0, -2.0, -1.5, 0.0, -omega, 0.8, -0.2])
+    upper = np.array([2.0, 2.0, 1.5, 3.0, omega, 1.2, 0.2])
+    pieces = lifted_pre(
+        _robot_graph,
+        ConstrainedZonotope.from_bounds(*goal),
+        lower,
+        upper,
+        3,
+        2,
+        LiftedSettings(boxes=boxes, rounds=4),
+    )
+    for x in _hits(lower, upper, goal, seed):
+        assert any(p.membership(x).status != "outside" for p in pieces), x
+
+
+@settings(max_examples=10, deadline=None)
+@given(centre=CENTRE, radius=st.tuples(BOX, BOX, BOX), seed=st.integers(0, 2**16))
+def test_quasi_lpv_step_with_the_lifted_box_contains_every_sampled_pre_image_state(
+    centre: tuple[float, float, float], radius: tuple[float, float, float], seed: int
+) -> None:
+    """The wired step (:meth:`BackwardOperator.within` of the robot, quasi-LPV regime cut
+    by the lifted box) contains every sampled state whose transition lands in ``K``."""
+    case = ROBOT.cases[0]
+    system = case_system(ROBOT, case)
+    operator = backward_operator(system, ViabilitySettings(sets="constrained", input_pieces=16))
+    goal = (np.array(centre) - radius, np.array(centre) + radius)
+    states = ConstrainedZonotope.from_zonotope(system.state_zonotope())
+    step = operator.within(ConstrainedZonotope.from_bounds(*goal), states).set
+    # states near the goal (the pre-image is within one step of it): more hits per sample
+    near = (np.maximum(goal[0] - 1, system.states[0]), np.minimum(goal[1] + 1, system.states[1]))
+    lower = np.concatenate([near[0], system.inputs[0], system.disturbances[0]])
+    upper = np.concatenate([near[1], system.inputs[1], system.disturbances[1]])
+    for x in _hits(lower, upper, goal, seed):
+        assert step.membership(x).status != "outside", x
