@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model import BackwardEnclosure, EnclosureError, LPVModel, ModelError
-from ..sets import ConstrainedZonotope, ConstraintReduction, Zonotope
+from ..sets import ConstrainedZonotope, ConstraintReduction, IntervalMatrix, Zonotope
 from .combine import smallest
 from .lifted import GraphMap, LiftedSettings, lifted_pre, propagated_hull
 from .settings import ViabilitySettings
@@ -174,7 +174,8 @@ class BackwardOperator:
 
     def lifted_hull(self, k: ConstrainedZonotope) -> Box | None:
         """A box around ``Pre(K) ∩ X`` from the lifted graph (design §7): the hull of the
-        pieces of :func:`.lifted.lifted_pre` over ``X × U × D``, every parameter cell;
+        pieces of :func:`.lifted.lifted_pre` over ``X × U × D`` (its default budget), every
+        parameter cell;
         ``None`` when every piece is proven empty (``Pre(K) ∩ X = ∅``); ``X`` itself when
         the model offers no graph enclosure. Sound: every piece contains its part of the
         pre-image and the hulls come from interval propagation (no LP)."""
@@ -183,7 +184,7 @@ class BackwardOperator:
             return system.states
         lower = np.concatenate([system.states[0], system.inputs[0], system.disturbances[0]])
         upper = np.concatenate([system.states[1], system.inputs[1], system.disturbances[1]])
-        budget = LiftedSettings(boxes=self.settings.input_pieces)
+        budget = LiftedSettings()
         model = system.model
         hulls = [
             propagated_hull(piece)
@@ -262,15 +263,21 @@ class BackwardOperator:
         d = self.system.disturbance_zonotope()
         pieces = _input_pieces(model, self.system.inputs, self.settings.input_pieces)
         images, inverses, points = [], [], []
+        n = model.n_states
+        lower = np.array([np.concatenate([box[0], u_lo, d_lo]) for u_lo, _ in pieces])
+        upper = np.array([np.concatenate([box[1], u_hi, d_hi]) for _, u_hi in pieces])
         for cell in list(self.system.cells) or [{}]:
             a0, b0, bd0 = model.point_intervals(centre, cell)
             points.append((a0, b0, bd0))
-            for u_lo, u_hi in pieces:
+            try:  # the state columns of the graph enclosure: df/dx, all pieces in one call
+                graph = model.graph_enclosure(lower, upper, cell)
+            except (ModelError, EnclosureError):
+                return None
+            for i, (u_lo, u_hi) in enumerate(pieces):
+                jacobian = IntervalMatrix(graph.jacobian_lo[i, :, :n], graph.jacobian_hi[i, :, :n])
                 try:
-                    j_inv = model.interval_inverse(
-                        model.jacobian_enclosure(box, cell, (u_lo, u_hi), (d_lo, d_hi))
-                    )
-                except (ModelError, EnclosureError):
+                    j_inv = model.interval_inverse(jacobian)
+                except ModelError:
                     return None
                 nominal = (a0 @ Zonotope.point(centre)) + (b0 @ Zonotope.from_bounds(u_lo, u_hi))
                 if model.n_disturbances:
