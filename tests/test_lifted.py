@@ -4,15 +4,17 @@ horizon LP, no CZ involved) and sampled true transitions of a nonlinear plant (e
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ftceval.model import GraphEnclosure
+from ftceval.model import GraphEnclosure, LPVModel, MatrixFunction, compile_expression
 from ftceval.scenario import load_scenario
 from ftceval.sets import ConstrainedZonotope
-from ftceval.viability import ViabilitySettings, backward_operator
+from ftceval.viability import System, ViabilitySettings, backward_operator
 from ftceval.viability.backward import Box
 from ftceval.viability.evaluation import case_system
 from ftceval.viability.lifted import LiftedSettings, lifted_pre
@@ -138,3 +140,29 @@ def test_quasi_lpv_step_with_the_lifted_box_contains_every_sampled_pre_image_sta
     upper = np.concatenate([near[1], system.inputs[1], system.disturbances[1]])
     for x in _hits(lower, upper, goal, seed):
         assert step.membership(x).status != "outside", x
+
+
+def test_zero_order_hold_quasi_lpv_step_falls_back_without_the_lifted_cut() -> None:
+    """Zero-order hold has no graph enclosure (the model raises): the lifted box is X, so
+    the step is the quasi-LPV regime's alone (here on samples), never an exception."""
+    x = compile_expression("-1 - 0.1 * x * x", {"x"})
+    model = LPVModel(
+        ("x",),
+        ("u",),
+        (),
+        MatrixFunction(((x,),)),
+        MatrixFunction(((1.0,),)),
+        MatrixFunction(((),)),
+        time="continuous",
+        discretization="zoh",
+        sample_time=0.1,
+    )
+    system = System(model, (-np.ones(1), np.ones(1)), (-np.ones(1), np.ones(1)), (np.zeros(0),) * 2)
+    operator = backward_operator(system, ViabilitySettings(sets="constrained"))
+    goal = ConstrainedZonotope.from_bounds([-0.1], [0.1])
+    assert operator.lifted_hull(goal) == system.states
+    plain = replace(operator, graphs=())
+    states = ConstrainedZonotope.from_zonotope(system.state_zonotope())
+    for d in (np.ones(1), -np.ones(1)):
+        ours = operator.within(goal, states).set.support(d).upper
+        assert ours == pytest.approx(plain.within(goal, states).set.support(d).upper)

@@ -2,7 +2,7 @@
 over one step (paper, Eq. (4)/(5), Definition 2.3 with t = 1).
 
 A :class:`BackwardOperator` is built once per system and scheduling semantics and applied
-to zonotopes. Three regimes:
+to zonotopes. Four regimes:
 
 - **LTI** (one frozen grid point, no state in the matrices): the exact
   ``A^-1 K (+) (-A^-1 B) U (+) (-A^-1 Bd) D``.
@@ -19,7 +19,7 @@ to zonotopes. Three regimes:
   keeps that property. Taking ``S`` from ``K`` alone would be unsound (the pre-image is
   not inside ``K``).
 
-- **lifted graph** (design §7; quasi-LPV models that offer a graph enclosure): the box hull
+- **lifted graph** (design §7; quasi-LPV models, with the model's graph enclosure): the box hull
   of the lifted-graph pre-image (:func:`.lifted.lifted_pre`, pieces over a bisected
   ``X × U × D``) is a sound box around ``Pre(K) ∩ X``. It starts the contraction of the
   quasi-LPV regime (a smaller ``S`` tightens its interval and mean-value enclosures) and
@@ -175,10 +175,10 @@ class BackwardOperator:
     def lifted_hull(self, k: ConstrainedZonotope) -> Box | None:
         """A box around ``Pre(K) ∩ X`` from the lifted graph (design §7): the hull of the
         pieces of :func:`.lifted.lifted_pre` over ``X × U × D`` (its default budget), every
-        parameter cell;
-        ``None`` when every piece is proven empty (``Pre(K) ∩ X = ∅``); ``X`` itself when
-        the model offers no graph enclosure. Sound: every piece contains its part of the
-        pre-image and the hulls come from interval propagation (no LP)."""
+        parameter cell; ``None`` when every piece is proven empty (``Pre(K) ∩ X = ∅``).
+        ``X`` itself (no cut) without graph maps or where the model has no guaranteed
+        enclosure (zero-order hold, a box without a finite enclosure). Sound: every piece
+        contains its part of the pre-image; the hulls come from interval propagation."""
         system = self.system
         if not self.graphs:
             return system.states
@@ -186,11 +186,17 @@ class BackwardOperator:
         upper = np.concatenate([system.states[1], system.inputs[1], system.disturbances[1]])
         budget = LiftedSettings()
         model = system.model
-        hulls = [
-            propagated_hull(piece)
-            for graph in self.graphs
-            for piece in lifted_pre(graph, k, lower, upper, model.n_states, model.n_inputs, budget)
-        ]
+        try:
+            pieces = [
+                piece
+                for graph in self.graphs
+                for piece in lifted_pre(
+                    graph, k, lower, upper, model.n_states, model.n_inputs, budget
+                )
+            ]
+        except (ModelError, EnclosureError):
+            return system.states
+        hulls = [propagated_hull(piece) for piece in pieces]
         boxes = [h for h in hulls if h is not None]
         if not boxes:
             return None
@@ -255,7 +261,8 @@ class BackwardOperator:
         inputs whose ``B`` column depends on the state keeps ``[J]`` narrow (the bilinear
         ``Ts ω e_y`` of the robot). The union over pieces is enclosed by its box hull and by
         the same formula with the hull of the inverses. ``None`` if some ``[J]`` may be
-        singular (the caller falls back to interval matrices).
+        singular or the model has no interval form (zero-order hold): the caller falls
+        back to interval matrices (or samples).
         """
         model = self.system.model
         centre = (box[0] + box[1]) / 2
@@ -267,12 +274,12 @@ class BackwardOperator:
         lower = np.array([np.concatenate([box[0], u_lo, d_lo]) for u_lo, _ in pieces])
         upper = np.array([np.concatenate([box[1], u_hi, d_hi]) for _, u_hi in pieces])
         for cell in list(self.system.cells) or [{}]:
-            a0, b0, bd0 = model.point_intervals(centre, cell)
-            points.append((a0, b0, bd0))
-            try:  # the state columns of the graph enclosure: df/dx, all pieces in one call
+            try:  # df/dx: the state columns of the graph enclosure, all pieces in one call
+                a0, b0, bd0 = model.point_intervals(centre, cell)
                 graph = model.graph_enclosure(lower, upper, cell)
-            except (ModelError, EnclosureError):
+            except (ModelError, EnclosureError):  # e.g. zero-order hold: no interval form
                 return None
+            points.append((a0, b0, bd0))
             for i, (u_lo, u_hi) in enumerate(pieces):
                 jacobian = IntervalMatrix(graph.jacobian_lo[i, :, :n], graph.jacobian_hi[i, :, :n])
                 try:
@@ -406,10 +413,8 @@ def backward_operator(system: System, settings: ViabilitySettings) -> BackwardOp
 
 
 def _graphs(system: System) -> tuple[GraphMap, ...]:
-    """The model's graph enclosure (design §7) per parameter cell, if it offers one."""
-    enclose = getattr(system.model, "graph_enclosure", None)
-    if enclose is None:
-        return ()
+    """The model's graph enclosure (design §7), one map per parameter cell."""
+    enclose = system.model.graph_enclosure
     return tuple(functools.partial(enclose, cell=cell) for cell in (list(system.cells) or [{}]))
 
 
