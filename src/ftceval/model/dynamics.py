@@ -137,9 +137,6 @@ class DynamicsModel(SteppedModel):
     ) -> tuple[IntervalMatrix, IntervalMatrix, IntervalMatrix]:
         raise _lpv_only("point_intervals")
 
-    def interval_inverse(self, matrix: IntervalMatrix) -> IntervalMatrix:
-        raise _lpv_only("interval_inverse")
-
     @property
     def _state_derivatives(self) -> tuple[tuple[MatrixFunction, ...], ...]:
         raise _lpv_only("the derivatives of A, B, Bd")

@@ -504,13 +504,8 @@ class LPVModel(SteppedModel):
         return tuple(IntervalMatrix(m.lo, m.hi) for m in (a, b, bd))  # type: ignore[return-value]
 
     def interval_inverse(self, matrix: IntervalMatrix) -> IntervalMatrix:
-        """Guaranteed enclosure of the inverses of every matrix in ``matrix``.
-
-        Raises:
-            ModelError: when the interval may contain a singular matrix.
-        """
-        inverse = _interval_inverse(Interval(matrix.lower, matrix.upper))
-        return IntervalMatrix(inverse.lo, inverse.hi)
+        """:func:`interval_inverse` (kept as a method for callers holding a model)."""
+        return interval_inverse(matrix)
 
     def _interval_env(
         self,
@@ -759,6 +754,16 @@ def scale_free_conditions(a: np.ndarray) -> np.ndarray:
         balanced, _ = _balance(a[high], np.zeros_like(a[high]))
         out[high] = np.minimum(out[high], _conditions(balanced))
     return np.asarray(out, dtype=np.float64)
+
+
+def interval_inverse(matrix: IntervalMatrix) -> IntervalMatrix:
+    """Guaranteed enclosure of the inverses of every matrix in ``matrix``.
+
+    Raises:
+        ModelError: when the interval may contain a singular matrix.
+    """
+    inverse = _interval_inverse(Interval(matrix.lower, matrix.upper))
+    return IntervalMatrix(inverse.lo, inverse.hi)
 
 
 def _interval_inverse(a: Interval) -> Interval:

@@ -48,7 +48,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model import BackwardEnclosure, EnclosureError, LPVModel, ModelError
+from ..model import BackwardEnclosure, DynamicsModel, EnclosureError, LPVModel, ModelError
+from ..model.lpv import interval_inverse
 from ..sets import ConstrainedZonotope, ConstraintReduction, IntervalMatrix, Zonotope
 from .combine import smallest
 from .lifted import GraphMap, LiftedSettings, lifted_pre, propagated_hull
@@ -66,7 +67,7 @@ class System:
     parameters.
     """
 
-    model: LPVModel
+    model: LPVModel | DynamicsModel
     states: Box
     inputs: Box
     disturbances: Box
@@ -267,29 +268,26 @@ class BackwardOperator:
         model = self.system.model
         centre = (box[0] + box[1]) / 2
         d_lo, d_hi = self.system.disturbances
-        d = self.system.disturbance_zonotope()
         pieces = _input_pieces(model, self.system.inputs, self.settings.input_pieces)
         images, inverses, points = [], [], []
         n = model.n_states
         lower = np.array([np.concatenate([box[0], u_lo, d_lo]) for u_lo, _ in pieces])
         upper = np.array([np.concatenate([box[1], u_hi, d_hi]) for _, u_hi in pieces])
+        whole_u = (self.system.inputs[0], self.system.inputs[1])
         for cell in list(self.system.cells) or [{}]:
             try:  # df/dx: the state columns of the graph enclosure, all pieces in one call
-                a0, b0, bd0 = model.point_intervals(centre, cell)
                 graph = model.graph_enclosure(lower, upper, cell)
+                nominals = _nominals(model, centre, [*pieces, whole_u], (d_lo, d_hi), cell)
             except (ModelError, EnclosureError):  # e.g. zero-order hold: no interval form
                 return None
-            points.append((a0, b0, bd0))
-            for i, (u_lo, u_hi) in enumerate(pieces):
+            points.append(nominals[-1])
+            for i in range(len(pieces)):
                 jacobian = IntervalMatrix(graph.jacobian_lo[i, :, :n], graph.jacobian_hi[i, :, :n])
                 try:
-                    j_inv = model.interval_inverse(jacobian)
+                    j_inv = interval_inverse(jacobian)
                 except ModelError:
                     return None
-                nominal = (a0 @ Zonotope.point(centre)) + (b0 @ Zonotope.from_bounds(u_lo, u_hi))
-                if model.n_disturbances:
-                    nominal = nominal + (bd0 @ d)
-                offset = k + (-nominal)
+                offset = k + (-nominals[i])
                 images.append((j_inv @ offset) + centre)
                 inverses.append((j_inv, offset))
         lower = np.min([z.interval_hull()[0] for z in images], axis=0)
@@ -299,13 +297,10 @@ class BackwardOperator:
         hull_inverse = inverses[0][0]
         for j_inv, _ in inverses[1:]:
             hull_inverse = hull_inverse.hull(j_inv)
-        # the nominal step at the centre must cover every cell too: hull of the point matrices
-        a0, b0, bd0 = points[0]
-        for a1, b1, bd1 in points[1:]:
-            a0, b0, bd0 = a0.hull(a1), b0.hull(b1), bd0.hull(bd1)
-        nominal = (a0 @ Zonotope.point(centre)) + (b0 @ self.system.input_zonotope())
-        if model.n_disturbances:
-            nominal = nominal + (bd0 @ d)
+        # the nominal step at the centre must cover every cell too: hull of the cells' boxes
+        nominal_lo = np.min([z.interval_hull()[0] for z in points], axis=0)
+        nominal_hi = np.max([z.interval_hull()[1] for z in points], axis=0)
+        nominal = points[0] if len(points) == 1 else Zonotope.from_bounds(nominal_lo, nominal_hi)
         whole = (hull_inverse @ (k + (-nominal))) + centre
         candidates = [
             whole,
@@ -323,14 +318,15 @@ class BackwardOperator:
         cells = list(self.system.cells) or None
         result = None
         for _ in range(max(1, self.settings.contraction_rounds)):
-            enclosures = model.backward_enclosures(box, cells)
-            result = self._combine(enclosures, k, u, d)
+            candidates = []
+            if isinstance(model, LPVModel):  # Eq. (5) with interval matrices needs A, B, Bd
+                candidates.append(self._combine(model.backward_enclosures(box, cells), k, u, d))
             mean_value = self._mean_value(k, box)
             if mean_value is not None:
-                result = smallest(
-                    [result, mean_value.reduce(self.settings.order, self.settings.reduction)],
-                    self.system.scale,
-                )
+                candidates.append(mean_value.reduce(self.settings.order, self.settings.reduction))
+            if not candidates:  # no enclosure at all: the box itself contains Pre(K) ∩ X
+                candidates.append(Zonotope.from_bounds(*box))
+            result = smallest(candidates, self.system.scale)
             h_lo, h_hi = result.interval_hull()
             new_lo, new_hi = np.maximum(h_lo, box[0]), np.minimum(h_hi, box[1])
             if np.any(new_lo > new_hi):
@@ -349,15 +345,40 @@ class BackwardOperator:
         return result
 
 
-def _input_pieces(model: LPVModel, inputs: Box, pieces: int) -> list[Box]:
-    """Split the inputs whose ``B`` column depends on the state into ``pieces`` intervals."""
+def _nominals(
+    model: LPVModel | DynamicsModel,
+    x: np.ndarray,
+    inputs: Sequence[Box],
+    disturbances: Box,
+    cell: Mapping[str, tuple[float, float]],
+) -> list[Zonotope]:
+    """Zonotopes containing ``{f(x, u, d) : u in U_i, d in D}`` for the fixed state ``x``, one
+    per input box: the graph enclosure over ``{x} × U_i × D`` (design §7), whose state
+    columns multiply 0, so ``value ⊕ [J_u](U_i − û) ⊕ [J_d](D − d̂)``."""
+    n = model.n_states
+    d_lo, d_hi = disturbances
+    lower = np.array([np.concatenate([x, u_lo, d_lo]) for u_lo, _ in inputs])
+    upper = np.array([np.concatenate([x, u_hi, d_hi]) for _, u_hi in inputs])
+    graph = model.graph_enclosure(lower, upper, cell)
+    out = []
+    for i in range(len(inputs)):
+        rest = Zonotope.from_bounds(
+            lower[i, n:] - graph.centre[i, n:], upper[i, n:] - graph.centre[i, n:]
+        )
+        jacobian = IntervalMatrix(graph.jacobian_lo[i, :, n:], graph.jacobian_hi[i, :, n:])
+        value = Zonotope.from_bounds(graph.value_lo[i], graph.value_hi[i])
+        out.append(value + (jacobian @ rest) if rest.dim else value)
+    return out
+
+
+def _input_pieces(model: LPVModel | DynamicsModel, inputs: Box, pieces: int) -> list[Box]:
+    """Split the inputs on which the step's input slope varies (``B`` column depending on the
+    state, or ``f`` not affine in the input) into ``pieces`` intervals."""
     lo, hi = inputs
-    state_names = set(model.states)
+    n = model.n_states
+    constant = model.structure.constant
     split = [
-        i
-        for i in range(model.n_inputs)
-        if hi[i] > lo[i]
-        and any(getattr(row[i], "names", frozenset()) & state_names for row in model.b.entries)
+        i for i in range(model.n_inputs) if hi[i] > lo[i] and not bool(np.all(constant[:, n + i]))
     ]
     if not split:
         return [(lo, hi)]
@@ -392,8 +413,10 @@ def backward_operator(system: System, settings: ViabilitySettings) -> BackwardOp
         lti = (a_inv, -a_inv @ b[0], -a_inv @ bd[0])
         return BackwardOperator(system, settings, lti=lti, forward=forward)
     if model.state_dependent:
-        probe = model.backward_enclosures(system.states, list(system.cells) or None)
-        guaranteed = all(e.guaranteed for e in probe)
+        guaranteed = True  # graph enclosures are guaranteed (they raise where they cannot be)
+        if isinstance(model, LPVModel):
+            probe = model.backward_enclosures(system.states, list(system.cells) or None)
+            guaranteed = all(e.guaranteed for e in probe)
         return BackwardOperator(
             system,
             settings,
