@@ -12,10 +12,12 @@ from ftceval.plot import plot_replay, plot_sets
 from ftceval.plot.figures import (
     basin_relations,
     clip_to_box,
+    disturbance_caption,
     misleading_steps,
     polygon_contains,
+    robot_path,
 )
-from ftceval.replay import replay_scenario
+from ftceval.replay import replay_case, replay_scenario
 from ftceval.scenario import load_scenario, load_text
 from ftceval.sets import Zonotope
 from ftceval.viability.evaluation import CaseSets
@@ -131,3 +133,32 @@ def test_a_diverged_run_is_cut_and_its_axes_stay_near_the_constraints() -> None:
     low, high = figure.axes[1].get_ylim()  # state x of the diverged run
     assert low >= -13 and high <= 13  # X is [-10, 10]; the run reached 290 before it stopped
     assert "diverged" in figure.axes[1].get_title()
+
+
+ROBOT = Path(__file__).resolve().parent.parent / "scenarios" / "robot" / "omega-faults.yaml"
+
+
+def test_robot_path_inverts_kanayamas_error_so_the_robot_moves_as_a_unicycle() -> None:
+    s = load_scenario(ROBOT)
+    run = replay_case(s, s.case("omega-0.01"), start="timeline", steps=160)
+    reference, actual = robot_path(s, run)
+    ts = s.model.sample_time
+    v, omega = run.inputs.T
+    # the unicycle's own heading: theta_0 = theta_r(0) - e_theta(0), then T omega per step
+    theta = np.concatenate([[0.0], np.cumsum(ts * omega)]) - run.states[0, 2]
+    expected = ts * v[:, None] * np.stack([np.cos(theta[:-1]), np.sin(theta[:-1])], axis=1)
+    # Euler on the error model, not on the unicycle: equal up to T^2 |omega| |e| terms
+    small = np.abs(omega) * np.linalg.norm(run.states[:-1, :2], axis=1) < 0.3
+    assert small.sum() > 100
+    np.testing.assert_allclose(np.diff(actual, axis=0)[small], expected[small], atol=0.03)
+    assert np.linalg.norm(reference[-1] - reference[0]) < 2 * 2.0  # on the 2 m circle
+
+
+def test_a_replay_on_the_replay_disturbance_says_so_in_its_figure() -> None:
+    s = load_scenario(ROBOT)
+    timeline = replay_scenario(s, "omega-0.2")
+    title = plot_replay(s, timeline).get_suptitle()
+    assert "mpc.disturbance" in title and "assessment uses [1, 0]" in title
+    analysis = replay_scenario(s, "omega-0.2", start="analysis")
+    assert disturbance_caption(s, analysis) is None
+    assert "mpc.disturbance" not in plot_replay(s, analysis).get_suptitle()

@@ -16,7 +16,7 @@ from ftceval.cli import app
 from ftceval.replay import LinearMPC, MPCSettings, replay_case, replay_scenario
 from ftceval.replay.closed_loop import state_violations
 from ftceval.replay.mpc import captured_c_stdout
-from ftceval.scenario import load_scenario, load_text
+from ftceval.scenario import ScenarioError, load_scenario, load_text
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOT = ROOT / "scenarios" / "robot" / "omega-faults.yaml"
@@ -120,23 +120,77 @@ def test_state_violations_name_the_worst_value_and_its_bound() -> None:
     assert state_violations(states, np.full(2, -5.0), np.full(2, 5.0)) == ()
 
 
-# the paper's robot with a circular reference (omega_r = 0.5 rad/s): the omega fault matters
-CIRCLE = ROBOT.read_text().replace("{value: [1.0, 0.0]}", "{value: [1.0, 0.5]}")
+def test_timeline_replay_tracks_then_each_fault_strikes_then_it_recovers() -> None:
+    s = load_scenario(ROBOT)  # mpc.disturbance: a circle, omega_r = -0.5 rad/s
+    for name, (onset, end), bound in (
+        ("omega-0.2", (2.0, 4.0), 0.2),
+        ("omega-0.01", (8.0, 12.0), 0.01),
+    ):
+        run = replay_case(s, s.case(name), start="timeline")
+        assert run.window == (onset, end) and run.clock == end
+        assert run.disturbance_source == "mpc.disturbance"
+        np.testing.assert_allclose(run.disturbances, np.tile([1.0, -0.5], (len(run.inputs), 1)))
+        at = {t: round(t / 0.1) for t in (onset, end)}
+        np.testing.assert_allclose(run.states[0], s.initial.center)
+        assert np.max(np.abs(run.states[at[onset]])) < 0.05  # tracking when the fault strikes
+        window = run.inputs[at[onset] : at[end], 1]
+        assert np.all(np.abs(window) <= bound + 1e-12)  # accommodated: inside the faulty bounds
+        assert abs(run.states[at[end], 2]) > 0.5  # the heading error the fault leaves
+        assert run.status == "completed" and run.violations == ()
+        assert run.steps_after_onset is not None and run.steps_after_onset <= 40  # recovery
+        assert run.entered_target_step == at[end] + run.steps_after_onset
+        assert np.max(np.abs(run.states[-1])) < 0.05  # and stays recovered
 
 
-def test_timeline_replay_tracks_then_the_fault_strikes_then_it_recovers() -> None:
-    s = load_text(CIRCLE)
-    assert s.disturbances.upper[1] == 0.5
-    run = replay_case(s, s.case("omega-0.2"), start="timeline", steps=80)
-    assert run.window == (2.0, 4.0) and run.clock == 4.0
-    at = {t: round(t / 0.1) for t in (2.0, 4.0)}
-    np.testing.assert_allclose(run.states[0], s.initial.center)
-    assert np.max(np.abs(run.states[at[2.0]])) < 0.05  # tracking when the fault strikes
-    window = run.inputs[at[2.0] : at[4.0], 1]
-    assert np.all(np.abs(window) <= 0.2 + 1e-12)  # accommodated: inside the faulty bounds
-    assert abs(run.states[at[4.0], 2]) > 0.3  # the heading error the fault leaves
-    assert run.steps_after_onset is not None and run.steps_after_onset <= 20  # recovery
-    assert run.entered_target_step == at[4.0] + run.steps_after_onset
+def test_the_replay_profile_never_reaches_the_assessment_or_the_analysis_replay() -> None:
+    s = load_scenario(ROBOT)
+    assert s.disturbances.upper[1] == 0.0  # the straight reference the assessment uses
+    run = replay_case(s, s.case("omega-0.2"), start="analysis", steps=5)
+    assert run.disturbance_source == "assessment"
+    np.testing.assert_array_equal(run.disturbances, np.tile([1.0, 0.0], (5, 1)))
+
+
+def test_a_piecewise_replay_disturbance_switches_at_its_times() -> None:
+    text = ROBOT.read_text().replace(
+        "disturbance: [{at: 0, value: [1.0, -0.5]}]",
+        "disturbance: [{at: 0, value: [1.0, 0.0]}, {at: 1.0, value: [1.0, -0.5]}]",
+    )
+    s = load_text(text)
+    run = replay_case(s, s.case("healthy"), start="timeline", steps=20)
+    assert run.disturbances[:10, 1].tolist() == [0.0] * 10
+    assert run.disturbances[10:, 1].tolist() == [-0.5] * 10
+    assert np.max(np.abs(run.states[-1])) < 0.05  # tracks the turn too
+
+
+@pytest.mark.parametrize(
+    ("profile", "message"),
+    [
+        ("[{at: 0, value: [1.0]}]", "must have 2 entries"),
+        ("[{at: 1, value: [1.0, 0.0]}]", "first piece must start at 0 s"),
+        ("[{at: 0, value: [1, 0]}, {at: 0, value: [1, 1]}]", "increasing times"),
+    ],
+)
+def test_a_bad_replay_disturbance_is_a_located_error(profile: str, message: str) -> None:
+    text = ROBOT.read_text().replace("[{at: 0, value: [1.0, -0.5]}]", profile)
+    with pytest.raises(ScenarioError) as error:
+        load_text(text)
+    assert any(message in str(p) and "mpc" in str(p) for p in error.value.problems)
+
+
+def test_replay_reports_say_when_the_disturbance_is_not_the_assessments() -> None:
+    result = runner.invoke(app, ["replay", str(ROBOT), "-f", "json", "--fault", "omega-0.2"])
+    assert result.exit_code == 0, result.output
+    for run in strict_json(result.stdout)["runs"]:
+        assert run["disturbance"]["source"] == "mpc.disturbance"
+        assert run["disturbance"]["values"] == [[0.0, [1.0, -0.5]]]
+        assert "not the assessment's [1, 0]" in run["disturbance"]["note"]
+    analysis = runner.invoke(app, ["replay", str(ROBOT), "-f", "json", "--start", "analysis"])
+    for run in strict_json(analysis.stdout)["runs"]:
+        assert run["disturbance"] == {
+            "source": "assessment",
+            "values": [[0.0, [1.0, 0.0]]],
+            "note": None,
+        }
 
 
 def test_analysis_replay_starts_from_e0_with_the_fault_cleared() -> None:

@@ -354,7 +354,5 @@ def test_every_piece_of_a_set_witness_is_in_the_json_and_rechecks() -> None:
     system = case_system(scenario, scenario.cases[0])
     target = (scenario.target.lower, scenario.target.upper)
     for piece in pieces:
-        start = Zonotope(
-            np.array(piece["center"]), np.array(piece["generators"]).reshape(5, -1)
-        )
+        start = Zonotope(np.array(piece["center"]), np.array(piece["generators"]).reshape(5, -1))
         assert verify(system, start, np.array(piece["inputs"]), target) is not None

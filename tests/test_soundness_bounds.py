@@ -64,9 +64,7 @@ def test_condition_bounds_exceed_the_condition_of_every_member(seed: int, width:
     assert scale_free <= plain * (1 + 1e-9)  # Interval() rounds its ends outward
     for _ in range(30):
         member = mid[0] + rad[0] * rng.uniform(-1, 1, size=(n, n))
-        condition = np.linalg.norm(member, np.inf) * np.linalg.norm(
-            np.linalg.inv(member), np.inf
-        )
+        condition = np.linalg.norm(member, np.inf) * np.linalg.norm(np.linalg.inv(member), np.inf)
         assert condition <= plain * (1 + 1e-9)
 
 

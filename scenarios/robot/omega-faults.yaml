@@ -57,4 +57,10 @@ initial: {center: [0.52, -0.19, -0.59], radius: 0.01}
 specification: {max_steps: 5, alpha: 0.2}
 analysis: {semantics: varying, reduction: girard, order: 20, max_iterations: 50, max_capture_steps: 15, input_pieces: 64}
 healthy: {expect: tolerant}
-mpc: {horizon: 10, Q: [50, 50, 5], R: [0.1, 0.1], duration: 20.0}   # Eq. (25)
+# Eq. (25). The full-timeline replay tracks a circle (v_r = 1 m/s, omega_r = -0.5 rad/s,
+# radius 2 m), so that both faults strike while the robot turns (the assessment keeps the
+# straight reference above); the heading error it builds, -0.6 and -1.96 rad when the
+# windows end, is close to the paper's E0 (-0.59 and -1.86).
+mpc:
+  {horizon: 10, Q: [50, 50, 5], R: [0.1, 0.1], duration: 20.0,
+   disturbance: [{at: 0, value: [1.0, -0.5]}]}

@@ -270,20 +270,19 @@ def is_tracking_error_model(scenario: Scenario) -> bool:
 
 def robot_path(scenario: Scenario, result: ReplayResult) -> tuple[np.ndarray, np.ndarray]:
     """Reference and actual positions (K+1, 2) from the error trajectory: the reference
-    integrates the unicycle (21) with the (fixed) reference speeds, and Eq. (22) is inverted,
-    ``p = p_r + R(theta)' [e_x, e_y]`` with ``theta = theta_r + e_theta``."""
-    vr, omegar = (scenario.disturbances.lower + scenario.disturbances.upper) / 2
+    integrates the unicycle (21) with the run's reference speeds ``(v_r, omega_r)`` (its
+    disturbances, sample by sample), and Kanayama's error (22),
+    ``[e_x, e_y] = R(theta) (p_r - p)``, ``e_theta = theta_r - theta``, is inverted:
+    ``theta = theta_r - e_theta``, ``p = p_r - R(theta)' [e_x, e_y]``. So the robot's heading
+    changes by exactly ``T omega`` per step, whatever the reference does."""
     ts = scenario.model.sample_time
-    k = np.arange(len(result.times))
-    theta_r = omegar * ts * k
-    reference = np.zeros((len(k), 2))
-    for i in range(1, len(k)):
-        reference[i] = reference[i - 1] + vr * ts * np.array(
-            [np.cos(theta_r[i - 1]), np.sin(theta_r[i - 1])]
-        )
+    vr, omegar = result.disturbances.T
+    theta_r = np.concatenate([[0.0], np.cumsum(omegar * ts)])
+    steps = vr[:, None] * ts * np.stack([np.cos(theta_r[:-1]), np.sin(theta_r[:-1])], axis=1)
+    reference = np.vstack([np.zeros((1, 2)), np.cumsum(steps, axis=0)])
     ex, ey, eth = result.states.T
-    theta = theta_r + eth
-    actual = reference + np.stack(
+    theta = theta_r - eth
+    actual = reference - np.stack(
         [np.cos(theta) * ex - np.sin(theta) * ey, np.sin(theta) * ex + np.cos(theta) * ey], axis=1
     )
     return reference, actual
@@ -348,7 +347,9 @@ def plot_replay(scenario: Scenario, results: Sequence[ReplayResult]) -> Figure:
     the state constraints (violations marked), the healthy run in grey for comparison, the
     fault window shaded where there is one, the faulty input bounds while they act, the
     deadline and a divergence; axes limited to the constraint box (with margin). For the
-    robot's tracking-error model, also the x-y path against the reference (Fig. 10)."""
+    robot's tracking-error model, also the x-y path against the reference (Fig. 10), red
+    while the fault acts. A run on the replay's own disturbance (``mpc.disturbance``) says
+    so under the title (:func:`disturbance_caption`)."""
     plt = _pyplot()
     model = scenario.model
     path = is_tracking_error_model(scenario)
@@ -412,6 +413,9 @@ def plot_replay(scenario: Scenario, results: Sequence[ReplayResult]) -> Figure:
             ax = axes[-1][col]
             ax.plot(reference[:, 0], reference[:, 1], "--", color="0.4", label="reference")
             ax.plot(actual[:, 0], actual[:, 1], color="tab:blue", label="robot")
+            if result.window is not None:
+                acting = (result.times >= result.window[0]) & (result.times <= result.window[1])
+                ax.plot(*actual[acting].T, color="tab:red", linewidth=2, label="while faulty")
             reach = float(np.max(np.abs(np.concatenate([lower[:2], upper[:2]]))))
             low, high = reference.min(axis=0) - reach, reference.max(axis=0) + reach
             shown = np.clip(actual, low, high)
@@ -427,8 +431,31 @@ def plot_replay(scenario: Scenario, results: Sequence[ReplayResult]) -> Figure:
             ax.legend(fontsize=7, loc="best")
     fig.legend(handles=_replay_legend(), loc="outside lower center", ncols=5, fontsize=7)
     starts = {"timeline": "full timeline", "analysis": "from the analysis' initial state"}
-    fig.suptitle(f"{scenario.name}: closed-loop replay ({starts[results[0].start]})")
+    title = f"{scenario.name}: closed-loop replay ({starts[results[0].start]})"
+    caption = disturbance_caption(scenario, results)
+    fig.suptitle(title if caption is None else f"{title}\n{caption}")
     return cast("Figure", fig)
+
+
+def _vector(values: np.ndarray) -> str:
+    return "[" + ", ".join(f"{v:g}" for v in values) + "]"
+
+
+def disturbance_caption(scenario: Scenario, results: Sequence[ReplayResult]) -> str | None:
+    """A line saying that the runs use the replay's own disturbance (``mpc.disturbance``),
+    not the assessment's; ``None`` when they use the assessment's."""
+    run = next((r for r in results if r.disturbance_source == "mpc.disturbance"), None)
+    if run is None:
+        return None
+    names = ", ".join(scenario.model.disturbances)
+    changed = np.any(np.diff(run.disturbances, axis=0) != 0, axis=1)
+    values = run.disturbances[np.concatenate([[True], changed])]
+    shown = " then ".join(_vector(v) for v in values[:3]) + (" ..." if len(values) > 3 else "")
+    middle = (scenario.disturbances.lower + scenario.disturbances.upper) / 2
+    return (
+        f"replay disturbance ({names}) = {shown} from mpc.disturbance; "
+        f"the assessment uses {_vector(middle)}"
+    )
 
 
 def save(fig: Figure, path: str) -> None:

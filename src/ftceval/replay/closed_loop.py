@@ -18,6 +18,18 @@ Two replays of a case (``start``):
   a ``phase: after`` fault already cleared (``t = 0`` is when it left the state at ``E0``).
   This is the replay :mod:`.witness` checks.
 
+The disturbance is the assessment's (the middle of ``constraints.disturbances``) except in a
+full-timeline replay of a scenario with ``mpc.disturbance``: a piecewise-constant profile, e.g.
+the robot's reference path (``v_r``, ``omega_r``), which the MPC knows over its horizon. Such a
+run differs from the assessment's setting, and :attr:`ReplayResult.disturbance_source` says so.
+
+For a state-dependent (quasi-LPV) model the linearisation is iterated
+:data:`LINEARISATION_PASSES` times per sample around the latest plan (sequential quadratic
+programming), each pass with the inputs held within :data:`TRUST_REGION` of their range of
+the plan it linearises around. A single linearisation around the previous plan chattered
+between the robot's omega bounds after the second fault (bilinear terms ``e_y omega``) and
+diverged; with the trust region the replays recover.
+
 The *capture clock* starts where the analysis does: at the fault onset, or at the window's
 end for ``phase: after``; the deadline is the clock plus ``max_steps`` samples. A run whose
 state becomes non-finite or leaves the state box by more than :data:`DIVERGENCE_FACTOR` box
@@ -29,7 +41,7 @@ from __future__ import annotations
 
 import warnings as pywarnings
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -40,7 +52,10 @@ from .mpc import LinearMPC, MPCSettings, StepSolution
 
 ReplayStart = Literal["timeline", "analysis"]
 RunStatus = Literal["completed", "diverged"]
+DisturbanceSource = Literal["assessment", "mpc.disturbance"]
 DIVERGENCE_FACTOR = 10.0
+LINEARISATION_PASSES = 3
+TRUST_REGION = 0.2  # of each input's range, per pass
 
 
 @dataclass(frozen=True)
@@ -58,13 +73,16 @@ class ConstraintViolation:
 class ReplayResult:
     """One closed-loop run. ``window``: when the plant has the faulty bounds (``None``: never
     in this run); ``clock``: when the capture clock starts; ``cost``: ``None`` when the run
-    diverged."""
+    diverged; ``disturbances``: the disturbance at each sample, from ``disturbance_source``
+    (module docstring)."""
 
     case: str
     start: ReplayStart
     times: np.ndarray  # (K+1,)
     states: np.ndarray  # (K+1, n)
     inputs: np.ndarray  # (K, m) effective inputs applied to the plant
+    disturbances: np.ndarray  # (K, nd)
+    disturbance_source: DisturbanceSource
     stage_costs: np.ndarray  # (K,)
     window: tuple[float, float] | None
     clock: float
@@ -94,11 +112,10 @@ class ReplayResult:
         return bool(self.cost <= (1 + self.alpha) * self.healthy_cost)
 
 
-def _reference_input(scenario: Scenario, q: np.ndarray) -> np.ndarray:
-    """Steady input for the reference: least squares of ``(I - A) x_r - Bd d = B v`` on the
-    weighted states."""
+def _reference_input(scenario: Scenario, q: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Steady input for the reference under the disturbance ``d``: least squares of
+    ``(I - A) x_r - Bd d = B v`` on the weighted states."""
     x_r = scenario.reference
-    d = (scenario.disturbances.lower + scenario.disturbances.upper) / 2
     a, b, bd = (
         m[0] for m in scenario.model.discrete_matrices(replay_parameters(scenario), x_r[None, :])
     )
@@ -115,9 +132,10 @@ def _linearise(
     d: np.ndarray,
     params: dict[str, float],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """LTV prediction model along ``(path, nominal)``: ``x_{k+1} ≈ A_k x_k + B_k v_k + w_k``
-    with ``A_k = df/dx`` (symbolic derivatives; for a model without states in its entries
-    simply ``A``), ``B_k = B(x_k)`` and ``w_k = f(x_k, v_k) - A_k x_k - B_k v_k``. Holding
+    """LTV prediction model along ``(path, nominal)`` under the disturbances ``d`` (N, nd):
+    ``x_{k+1} ≈ A_k x_k + B_k v_k + w_k`` with ``A_k = df/dx`` (symbolic derivatives; for a
+    model without states in its entries simply ``A``), ``B_k = B(x_k)`` and
+    ``w_k = f(x_k, v_k, d_k) - A_k x_k - B_k v_k``. Holding
     ``A(x)``, ``B(x)`` frozen instead would hide the couplings that sit in state-dependent
     entries (the robot's ``Ts vr sin(e_theta)``)."""
     horizon = path.shape[0]
@@ -125,13 +143,16 @@ def _linearise(
         {k: np.full(horizon, v) for k, v in params.items()}, path, horizon
     )
     if not model.state_dependent:
-        return a_pts, b_pts, np.einsum("kij,j->ki", bd_pts, d)
-    grid = {k: np.full(horizon, v) for k, v in params.items()}
-    a = model.jacobian_at(grid, path, nominal, d)
+        return a_pts, b_pts, np.einsum("kij,kj->ki", bd_pts, d)
+    a = np.empty_like(a_pts)
+    for value in np.unique(d, axis=0):  # jacobian_at takes one disturbance: usually one group
+        rows = np.all(d == value, axis=1)
+        grid = {k: np.full(int(rows.sum()), v) for k, v in params.items()}
+        a[rows] = model.jacobian_at(grid, path[rows], nominal[rows], value)
     f = (
         np.einsum("kij,kj->ki", a_pts, path)
         + np.einsum("kij,kj->ki", b_pts, nominal)
-        + np.einsum("kij,j->ki", bd_pts, d)
+        + np.einsum("kij,kj->ki", bd_pts, d)
     )
     w = f - np.einsum("kij,kj->ki", a, path) - np.einsum("kij,kj->ki", b_pts, nominal)
     return a, b_pts, w
@@ -140,6 +161,23 @@ def _linearise(
 def replay_parameters(scenario: Scenario) -> dict[str, float]:
     """Exogenous parameters in the replay: the middle of each range (documented)."""
     return {p.name: (p.lower + p.upper) / 2 for p in scenario.model.parameters}
+
+
+def replay_disturbances(
+    scenario: Scenario, start: ReplayStart, samples: int
+) -> tuple[np.ndarray, DisturbanceSource]:
+    """The disturbance at each of ``samples`` sample times and where it comes from: the
+    piecewise-constant ``mpc.disturbance`` in a full-timeline replay that has one, else the
+    middle of the assessment's disturbance range (module docstring)."""
+    pieces = scenario.mpc.disturbance
+    if start != "timeline" or not pieces:
+        middle = (scenario.disturbances.lower + scenario.disturbances.upper) / 2
+        return np.tile(middle, (samples, 1)), "assessment"
+    times = np.arange(samples) * scenario.model.sample_time
+    starts = np.array([p.at for p in pieces])
+    chosen = np.searchsorted(starts, times + 1e-9, side="right") - 1
+    values = np.array([p.value for p in pieces], dtype=float)
+    return values[chosen].reshape(samples, scenario.model.n_disturbances), "mpc.disturbance"
 
 
 def replay_steps(scenario: Scenario, start: ReplayStart = "timeline") -> int:
@@ -206,6 +244,58 @@ def _summarise(caught: list[pywarnings.WarningMessage], printed: list[str]) -> l
     return [f"{text} (x{count})" if count > 1 else text for text, count in lines.items()]
 
 
+def _plan(
+    mpc: LinearMPC,
+    model: LPVModel,
+    x: np.ndarray,
+    path: np.ndarray,
+    nominal: np.ndarray,
+    d: np.ndarray,
+    params: dict[str, float],
+    x_ref: np.ndarray,
+    v_ref: np.ndarray,
+    box: tuple[np.ndarray, np.ndarray],
+    bounds: tuple[np.ndarray, np.ndarray],
+) -> StepSolution:
+    """One MPC step from ``x``: a single QP on the LTV model along ``(path, nominal)``, or
+    for a state-dependent model :data:`LINEARISATION_PASSES` QPs, each linearised along the
+    previous pass' plan with the inputs kept within :data:`TRUST_REGION` of their range of
+    that plan's (module docstring). Returns the last solved pass (or the first pass' failure)
+    with the iterations, solve times and solver messages of every pass."""
+    v_lo, v_hi = bounds
+    passes = LINEARISATION_PASSES if model.state_dependent else 1
+    solution: StepSolution | None = None
+    spent = (0, 0.0, "")
+    for _ in range(passes):
+        a, b, w = _linearise(model, path, nominal, d, params)
+        if model.state_dependent:
+            delta = TRUST_REGION * (v_hi - v_lo)
+            lower = np.clip(nominal - delta, v_lo, v_hi)
+            upper = np.clip(nominal + delta, v_lo, v_hi)
+        else:
+            lower, upper = v_lo, v_hi
+        attempt = mpc.solve(x, a, b, w, x_ref, v_ref, (*box, lower, upper))
+        spent = (
+            spent[0] + attempt.iterations,
+            spent[1] + attempt.solve_time,
+            spent[2] + attempt.messages,
+        )
+        if not _usable(attempt):
+            break
+        solution = attempt
+        path = np.vstack([x, attempt.states[:-1]])
+        nominal = attempt.inputs
+    chosen = solution if solution is not None else attempt
+    return replace(chosen, iterations=spent[0], solve_time=spent[1], messages=spent[2])
+
+
+def _usable(solution: StepSolution) -> bool:
+    """Solved, with finite inputs."""
+    return solution.status in ("solved", "solved inaccurate") and bool(
+        np.all(np.isfinite(solution.inputs))
+    )
+
+
 def replay_case(
     scenario: Scenario,
     case: Case,
@@ -235,39 +325,43 @@ def replay_case(
     healthy = (scenario.inputs.lower, scenario.inputs.upper)
     faulty = (case.fault_inputs.lower, case.fault_inputs.upper)
     box = (scenario.states.lower, scenario.states.upper)
-    d = (scenario.disturbances.lower + scenario.disturbances.upper) / 2
+    profile, source = replay_disturbances(scenario, start, steps + spec.horizon)
     x_ref = scenario.reference
     mpc = LinearMPC(n, m, settings)
     x = (scenario.initial if start == "timeline" else case.initial).center.copy()
     states, inputs, costs, unsolved = [x.copy()], [], [], []
+    applied_d: list[np.ndarray] = []
     statuses: Counter[str] = Counter()
     iterations, times, printed = [], [], []
     plan: StepSolution | None = None
     diverged: int | None = None
     with pywarnings.catch_warnings(record=True) as caught:
         pywarnings.simplefilter("always")
-        v_ref = _reference_input(scenario, q)
+        references = {
+            tuple(v): _reference_input(scenario, q, v) for v in np.unique(profile, axis=0)
+        }
         for k in range(steps):
             t = k * ts
             in_window = onset <= t < end
             known = onset + delay <= t < end
             v_lo, v_hi = faulty if known else healthy
+            d, ahead = profile[k], profile[k : k + spec.horizon]
+            v_ref = references[tuple(d)]
             if plan is not None:
                 path = np.vstack([x, plan.states[:-1]])
                 nominal = np.vstack([plan.inputs[1:], plan.inputs[-1:]])
             else:
                 path = np.tile(x, (spec.horizon, 1))
                 nominal = np.tile(v_ref, (spec.horizon, 1))
-            a, b, w = _linearise(model, path, nominal, d, params)
-            solution = mpc.solve(x, a, b, w, x_ref, v_ref, (*box, v_lo, v_hi))
+            solution = _plan(
+                mpc, model, x, path, nominal, ahead, params, x_ref, v_ref, box, (v_lo, v_hi)
+            )
             statuses[solution.status] += 1
             iterations.append(solution.iterations)
             times.append(solution.solve_time)
             if solution.messages:
                 printed.append(solution.messages)
-            if solution.status in ("solved", "solved inaccurate") and np.all(
-                np.isfinite(solution.inputs)
-            ):
+            if _usable(solution):
                 plan = solution
                 command = solution.inputs[0]
             else:
@@ -283,6 +377,7 @@ def replay_case(
                 break
             states.append(x.copy())
             inputs.append(applied)
+            applied_d.append(d)
             costs.append(float(e @ (q * e) + du @ (r * du)))
             if _far_out(x, *box):
                 diverged = k + 1
@@ -309,6 +404,8 @@ def replay_case(
         times=np.arange(done + 1) * ts,
         states=states_arr,
         inputs=np.array(inputs).reshape(done, m),
+        disturbances=np.array(applied_d).reshape(done, model.n_disturbances),
+        disturbance_source=source,
         stage_costs=np.array(costs),
         window=window,
         clock=clock,

@@ -177,7 +177,7 @@ class LinearMPC:
         bounds: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     ) -> StepSolution:
         """One MPC step. ``a`` (N, n, n), ``b`` (N, n, m), ``w`` (N, n) along the horizon;
-        ``bounds`` = (x_lo, x_hi, v_lo, v_hi)."""
+        ``bounds`` = (x_lo, x_hi, v_lo, v_hi), the input bounds (m,) or per step (N, m)."""
         big_n, n, m = self.settings.horizon, self.n, self.m
         x_lo, x_hi, v_lo, v_hi = bounds
         if np.any(v_lo > v_hi) or np.any(x_lo > x_hi):
@@ -194,7 +194,7 @@ class LinearMPC:
                 rhs.ravel(),
                 np.full(self.nx, -np.inf),
                 np.tile(x_lo, big_n),
-                np.tile(v_lo, big_n),
+                np.broadcast_to(v_lo, (big_n, m)).ravel(),
                 np.zeros(self.ns),
             ]
         )
@@ -203,7 +203,7 @@ class LinearMPC:
                 rhs.ravel(),
                 np.tile(x_hi, big_n),
                 np.full(self.nx, np.inf),
-                np.tile(v_hi, big_n),
+                np.broadcast_to(v_hi, (big_n, m)).ravel(),
                 np.full(self.ns, np.inf),
             ]
         )

@@ -10,13 +10,19 @@ Per run (``runs[i]``)::
      "cost_note": null | "why a cost or the check is null",
      "constraint_violations": [{"state": "x_p", "steps": 3, "first_step": 7,
                                 "worst": -1.4, "bound": 0.0}],
+     "disturbance": {"source": "assessment" | "mpc.disturbance",
+                     "values": [[0.0, [1.0, -0.5]], ...], "note": null | "..."},
      "solver": {"statuses": {...}, "unsolved_steps": [...], "iterations_median": 25.0, ...},
      "final_state": [...], "warnings": [...]}
 
 ``clock_start`` is when the capture clock starts (the fault onset, or the window's end for a
 ``phase: after`` fault), ``steps_after_onset`` counts from it and ``deadline`` is
-``clock_start + max_steps * T``. Every number is finite: a non-finite one becomes ``null``
-with a note, and the document is written with :func:`~ftceval.report.document.to_json`.
+``clock_start + max_steps * T``. ``disturbance.values`` lists ``[time, value]`` wherever the
+run's disturbance changes; ``source`` is ``mpc.disturbance`` when a full-timeline replay used
+the scenario's replay profile instead of the assessment's disturbance, and ``note`` then says
+that the run is not the assessment's setting. Every number is finite: a non-finite one
+becomes ``null`` with a note, and the document is written with
+:func:`~ftceval.report.document.to_json`.
 """
 
 from __future__ import annotations
@@ -51,6 +57,25 @@ def _cost_note(run: ReplayResult) -> str | None:
     if run.cost is not None and run.healthy_cost is None and run.case != "healthy":
         return "no finite J_0 (the healthy run diverged): the cost check is not possible"
     return None
+
+
+def _disturbance(scenario: Scenario, run: ReplayResult) -> dict[str, Any]:
+    """Where the run's disturbance changes, and a note when it is not the assessment's."""
+    ts = scenario.model.sample_time
+    changes = [
+        [finite(k * ts), [finite(v) for v in value]]
+        for k, value in enumerate(run.disturbances)
+        if k == 0 or not np.array_equal(value, run.disturbances[k - 1])
+    ]
+    note = None
+    if run.disturbance_source == "mpc.disturbance":
+        middle = (scenario.disturbances.lower + scenario.disturbances.upper) / 2
+        assessed = ", ".join(f"{v:g}" for v in middle)
+        note = (
+            f"this run's disturbance is mpc.disturbance, not the assessment's [{assessed}]: "
+            "its steps and cost are not the analysed setting"
+        )
+    return {"source": run.disturbance_source, "values": changes, "note": note}
 
 
 def run_document(scenario: Scenario, run: ReplayResult) -> dict[str, Any]:
@@ -93,6 +118,7 @@ def run_document(scenario: Scenario, run: ReplayResult) -> dict[str, Any]:
             if run.solve_times.size
             else None,
         },
+        "disturbance": _disturbance(scenario, run),
         "final_state": [finite(v) for v in run.states[-1]],
         "warnings": list(run.warnings),
     }
@@ -143,6 +169,8 @@ def render_replay_table(document: dict[str, Any], console: Console) -> None:
         )
         if run["cost_note"]:
             notes.append(Text(printable(f"  {run['case']}: {run['cost_note']}"), style="yellow"))
+    shared = dict.fromkeys(r["disturbance"]["note"] for r in document["runs"])
+    notes.extend(Text(printable(f"  every run: {n}"), style="yellow") for n in shared if n)
     console.print(table)
     for note in notes:
         console.print(note)

@@ -29,7 +29,14 @@ from ..model import (
 from ..model.expressions import Cost, expression_cost
 from ..text import printable
 from .scenario import Box, Case, Scenario
-from .schema import IDENTIFIER_PATTERN, TEXT_PATTERN, ModelSpec, ScenarioSpec, SetSpec
+from .schema import (
+    IDENTIFIER_PATTERN,
+    TEXT_PATTERN,
+    DisturbancePiece,
+    ModelSpec,
+    ScenarioSpec,
+    SetSpec,
+)
 from .yaml_nodes import Document, Path, Position, YamlError, parse_yaml
 
 MAX_FILE_BYTES = 1_000_000
@@ -381,6 +388,17 @@ def _check_replay_budget(c: _Collector, spec: ScenarioSpec) -> None:
             f"{duration:g} s is {duration / sample_time:.3g} sample times, beyond the limit of "
             f"{MAX_REPLAY_STEPS} replay steps",
         )
+
+
+def _check_replay_disturbance(c: _Collector, pieces: list[DisturbancePiece], nd: int) -> None:
+    """``mpc.disturbance``: one value per disturbance, pieces from 0 s in increasing time."""
+    for k, piece in enumerate(pieces):
+        path: Path = ("mpc", "disturbance", k)
+        _check_vector(c, (*path, "value"), piece.value, nd, "disturbance value")
+        if k == 0 and piece.at != 0:
+            c.error((*path, "at"), "the first piece must start at 0 s")
+        if k > 0 and piece.at <= pieces[k - 1].at:
+            c.error((*path, "at"), "pieces must start at increasing times")
 
 
 def _build_model(c: _Collector, spec: ScenarioSpec) -> LPVModel | None:
@@ -737,6 +755,7 @@ def build_scenario(document: Document, source: str, strict: bool = False) -> Sce
         _check_vector(c, ("mpc", "Q"), mpc.Q, n, "Q diagonal")
     if mpc.R is not None:
         _check_vector(c, ("mpc", "R"), mpc.R, nu, "R diagonal (input)")
+    _check_replay_disturbance(c, mpc.disturbance or [], nd)
     if states is None or inputs is None or target is None or initial is None or c.errors:
         raise ScenarioError(_dedupe(c.errors))
     _check_model_values(c, model, states)

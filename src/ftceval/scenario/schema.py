@@ -207,6 +207,14 @@ class AnalysisSpec(Strict):
     )
 
 
+class DisturbancePiece(Strict):
+    """From ``at`` seconds on (until the next piece), the full-timeline replay's plant and
+    MPC see the disturbance ``value``."""
+
+    at: float = Field(ge=0, description="seconds from the start of the full-timeline replay")
+    value: list[float] = Field(description="one value per disturbance")
+
+
 class MPCSpec(Strict):
     horizon: PositiveInt = Field(10, le=MAX_HORIZON)
     Q: list[float] | None = None
@@ -216,6 +224,17 @@ class MPCSpec(Strict):
     )
     detection_delay: float = Field(
         0.0, ge=0, description="seconds between the fault onset and the MPC knowing its bounds"
+    )
+    # Replay only: the assessment and the replay from a case's initial state keep
+    # constraints.disturbances; the full-timeline replay says when it uses this instead.
+    disturbance: list[DisturbancePiece] | None = Field(
+        None,
+        min_length=1,
+        description=(
+            "full-timeline replay only: a piecewise-constant disturbance (the first piece at "
+            "0 s), e.g. the robot's reference path (v_r, omega_r); the assessment keeps "
+            "constraints.disturbances"
+        ),
     )
 
 
