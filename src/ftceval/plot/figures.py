@@ -335,7 +335,9 @@ def _title(result: ReplayResult) -> str:
     if result.status == "diverged":
         return f"{result.case}: diverged at step {result.diverged_step}"
     if result.window is None:
-        return f"{result.case}: no fault" if result.case == "healthy" else result.case
+        if result.case == "healthy":
+            return f"{result.case}: no fault"
+        return f"{result.case}: from E0, fault over" if result.start == "analysis" else result.case
     start, end = result.window
     if start <= 0 and end >= float(result.times[-1]):
         return f"{result.case}: fault throughout"
