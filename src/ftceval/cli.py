@@ -298,6 +298,13 @@ def assess(
         ),
     ] = 600.0,  # ftceval.assess.DEFAULT_TIME_LIMIT (not imported: --help stays fast)
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    sets_out: Annotated[
+        str | None,
+        typer.Option(
+            "--sets-out",
+            help="Also write each scenario's kernels and basins as JSON into this folder.",
+        ),
+    ] = None,
 ) -> None:
     """Decide, for the healthy plant and each fault, whether the target is reachable in time.
 
@@ -362,6 +369,13 @@ def assess(
         signal.signal(signal.SIGTERM, previous)
     if not outcomes:
         raise _fail_usage("no scenario files found")
+    if sets_out:
+        from .report.sets_export import write_sets
+
+        try:
+            write_sets(outcomes, sets_out)
+        except OSError as error:
+            raise _fail_usage(f"--sets-out: {error}") from None
     failing = frozenset(fail_on or [])
     if output_format == "json":
         text = _json(to_document(outcomes))
