@@ -11,6 +11,7 @@ from matplotlib.lines import Line2D
 from ftceval.plot import plot_replay, plot_sets
 from ftceval.plot.figures import (
     basin_relations,
+    capture_caption,
     clip_to_box,
     disturbance_caption,
     misleading_steps,
@@ -162,3 +163,15 @@ def test_a_replay_on_the_replay_disturbance_says_so_in_its_figure() -> None:
     analysis = replay_scenario(s, "omega-0.2", start="analysis")
     assert disturbance_caption(s, analysis) is None
     assert "mpc.disturbance" not in plot_replay(s, analysis).get_suptitle()
+
+
+def test_set_panels_state_in_words_which_basin_first_holds_the_start() -> None:
+    assert capture_caption(["misses", "misses", "contains"], True) == (
+        "initial state first in C_k at k = 2"
+    )
+    assert capture_caption(["misses", "unknown", "contains"], False) == (
+        "initial set first in C_k at k = 2 (unknown: 1)"
+    )
+    assert capture_caption([None, "misses"], True) == "initial state in no C_k, k <= 1 (proven)"
+    assert "unknown: k = 1" in capture_caption(["misses", "unknown"], True)
+    assert "not capturable" in capture_caption([], True)

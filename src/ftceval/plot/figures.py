@@ -92,6 +92,26 @@ def basin_relations(basins: Sequence[Zonotope | None], initial: Zonotope) -> tup
     return tuple(relations)
 
 
+def capture_caption(relations: Sequence[str | None], point: bool) -> str:
+    """Which drawn basin first contains the initial state (or set), from the certified
+    ``relations`` of :func:`basin_relations`: the figure's answer in words, so that nobody
+    has to tell line styles apart."""
+    start = "initial state" if point else "initial set"
+    last = len(relations) - 1
+    first = next((k for k, r in enumerate(relations) if r == "contains"), None)
+    unknown = [
+        k for k, r in enumerate(relations) if r == "unknown" and (first is None or k < first)
+    ]
+    listed = ", ".join(map(str, unknown))
+    if not relations:
+        return f"no basins: the {start} is not capturable"
+    if first is not None:
+        return f"{start} first in C_k at k = {first}" + (f" (unknown: {listed})" if unknown else "")
+    if unknown:
+        return f"{start} in no C_k proven (k <= {last}); unknown: k = {listed}"
+    return f"{start} in no C_k, k <= {last} (proven)"
+
+
 def _outline(z: Zonotope, dims: tuple[int, int], box: tuple[np.ndarray, np.ndarray]) -> Polygon:
     index = list(dims)
     return clip_to_box(z.project(index).vertices_2d(), box[0][index], box[1][index])
@@ -245,7 +265,7 @@ def plot_sets(
                 color="tab:red",
             )
         title = case.name if verdicts is None else f"{case.name}: {verdicts[k]}"
-        ax.set_title(title)
+        ax.set_title(f"{title}\n{capture_caption(relations, initial.n_generators == 0)}")
         ax.set_xlabel(_label(scenario, dims[0]))
         ax.set_ylabel(_label(scenario, dims[1]))
         margin = 0.05 * (box[1][index] - box[0][index])
