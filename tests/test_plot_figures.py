@@ -134,6 +134,9 @@ def test_a_diverged_run_is_cut_and_its_axes_stay_near_the_constraints() -> None:
     low, high = figure.axes[1].get_ylim()  # state x of the diverged run
     assert low >= -13 and high <= 13  # X is [-10, 10]; the run reached 290 before it stopped
     assert "diverged" in figure.axes[1].get_title()
+    notes = [t.get_text() for t in figure.axes[1].texts if t.get_gid() == "off-scale"]
+    assert len(notes) == 1 and notes[0].startswith("off scale: reaches")
+    assert not [t for t in figure.axes[0].texts if t.get_gid() == "off-scale"]  # healthy
 
 
 ROBOT = Path(__file__).resolve().parent.parent / "scenarios" / "robot" / "omega-faults.yaml"

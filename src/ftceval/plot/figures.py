@@ -322,6 +322,26 @@ def _limits(
     return low - pad, high + pad
 
 
+def _off_scale_note(ax: Any, values: np.ndarray) -> None:
+    """Say so in the panel when the (clamped) axis hides part of a run, with its extreme."""
+    low, high = ax.get_ylim()
+    finite_values = values[np.isfinite(values)]
+    hidden = finite_values[(finite_values < low) | (finite_values > high)]
+    if hidden.size:
+        extreme = float(hidden[np.argmax(np.abs(hidden))])
+        ax.text(
+            0.98,
+            0.94,
+            f"off scale: reaches {extreme:.3g}",
+            transform=ax.transAxes,
+            ha="right",
+            va="top",
+            fontsize=7,
+            color="tab:red",
+            gid="off-scale",
+        )
+
+
 def _time_markers(ax: Any, result: ReplayResult) -> None:
     """Fault window (only when it is one), deadline, divergence."""
     end_time = float(result.times[-1])
@@ -352,8 +372,14 @@ def _replay_legend() -> list[Any]:
 
 
 def _title(result: ReplayResult) -> str:
+    """The run's fault schedule, and its divergence if it diverged."""
+    schedule = _schedule_text(result)
     if result.status == "diverged":
-        return f"{result.case}: diverged at step {result.diverged_step}"
+        return f"{schedule}, diverged at step {result.diverged_step}"
+    return schedule
+
+
+def _schedule_text(result: ReplayResult) -> str:
     if result.window is None:
         if result.case == "healthy":
             return f"{result.case}: no fault"
@@ -407,6 +433,7 @@ def plot_replay(scenario: Scenario, results: Sequence[ReplayResult]) -> Figure:
                 else np.concatenate([result.states[:, i], overlay.states[:, i]])
             )
             ax.set_ylim(*_limits(shown, lower[i], upper[i], band))
+            _off_scale_note(ax, result.states[:, i])
             ax.set_ylabel(_label(scenario, i))
         for j in range(model.n_inputs):
             ax = axes[model.n_states + j][col]
