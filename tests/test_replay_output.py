@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 
 from ftceval.cli import app
 from ftceval.replay import LinearMPC, MPCSettings, replay_case, replay_scenario
-from ftceval.replay.closed_loop import state_violations
+from ftceval.replay.closed_loop import _linearise, replay_parameters, state_violations
 from ftceval.replay.mpc import captured_c_stdout
 from ftceval.scenario import ScenarioError, load_scenario, load_text
 
@@ -200,3 +200,39 @@ def test_analysis_replay_starts_from_e0_with_the_fault_cleared() -> None:
     assert run.window is None and run.clock == 0.0
     np.testing.assert_allclose(run.states[0], case.initial.center)
     assert np.max(np.abs(run.inputs[:, 1])) > 0.01  # healthy bounds: the fault has cleared
+
+
+PLANTS_AS_F = [
+    ROOT / "scenarios" / "cstr" / "coolant-faults.yaml",
+    ROOT / "scenarios" / "pendulum" / "motor-faults.yaml",
+]
+
+
+@pytest.mark.parametrize("path", [ROBOT, *PLANTS_AS_F], ids=lambda p: p.parent.name)
+def test_the_linearised_model_is_exact_at_its_linearisation_points(path: Path) -> None:
+    s = load_scenario(path)
+    rng = np.random.default_rng(7)
+    lo, hi = s.states.lower, s.states.upper
+    x = lo + (hi - lo) * rng.uniform(0.3, 0.7, size=(4, s.model.n_states))
+    u = s.inputs.lower + (s.inputs.upper - s.inputs.lower) * rng.uniform(size=(4, s.model.n_inputs))
+    d = np.tile((s.disturbances.lower + s.disturbances.upper) / 2, (4, 1))
+    params = replay_parameters(s)
+    a, b, w = _linearise(s.model, x, u, d, params)
+    grid = {k: np.full(4, v) for k, v in params.items()}
+    expected = s.model.step_batch(grid, x, u, d)
+    predicted = np.einsum("kij,kj->ki", a, x) + np.einsum("kij,kj->ki", b, u) + w
+    np.testing.assert_allclose(predicted, expected, rtol=1e-12, atol=1e-12)
+    # and its derivatives are the step's: a small move is predicted to first order
+    step = 1e-6 * (hi - lo)
+    moved = s.model.step_batch(grid, x + step, u, d)
+    np.testing.assert_allclose(moved - expected, np.einsum("kij,j->ki", a, step), atol=1e-9)
+
+
+@pytest.mark.parametrize("path", PLANTS_AS_F, ids=lambda p: p.parent.name)
+def test_plants_written_as_f_are_replayed_into_their_target(path: Path) -> None:
+    s = load_scenario(path)
+    assert type(s.model).__name__ == "DynamicsModel"
+    healthy = replay_case(s, s.case("healthy"))
+    assert healthy.status == "completed" and healthy.violations == ()
+    assert healthy.steps_after_onset is not None and healthy.steps_after_onset <= s.max_steps
+    assert healthy.statuses == {"solved": len(healthy.inputs)}

@@ -23,9 +23,14 @@ from typing import Literal
 import numpy as np
 import scipy.linalg
 
-from ..sets import IntervalMatrix, Zonotope
+from ..sets import IntervalMatrix
+from .base import ModelError as ModelError
+from .base import OperatingPoint, SteppedModel, map_sentence
+from .base import Parameter as Parameter
 from .expressions import EnclosureError, Expression, derivative, derivative_tree
 from .interval import Interval
+from .plant import ModelStructure, StepMap, linear_rows, split_range
+from .simplify import is_total, prune_expression
 
 Entry = float | Expression
 TimeDomain = Literal["discrete", "continuous"]
@@ -39,30 +44,6 @@ CONDITION_LIMIT = 1e12  # a midpoint matrix is not inverted above this condition
 # end_only basins). Balancing keeps a mere rescaling of the states acceptable.
 BALANCED_CONDITION_LIMIT = 1e8
 MAX_PIECES = 256  # interval evaluation splits each parameter cell into this many pieces
-
-
-class ModelError(ValueError):
-    """The model cannot be used as given (e.g. ``A`` singular at a grid point)."""
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """An exogenous scheduling parameter with its range and grid."""
-
-    name: str
-    lower: float
-    upper: float
-    points: int = 11
-    unit: str | None = None
-
-    def grid(self) -> np.ndarray:
-        if self.points <= 1 or self.lower == self.upper:
-            return (
-                np.array([self.lower])
-                if self.lower == self.upper
-                else np.array([self.lower, self.upper])
-            )
-        return np.linspace(self.lower, self.upper, self.points)
 
 
 @dataclass(frozen=True)
@@ -145,8 +126,9 @@ class BackwardEnclosure:
 
 
 @dataclass(frozen=True)
-class LPVModel:
-    """A (quasi-)LPV model with named states, inputs and disturbances."""
+class LPVModel(SteppedModel):
+    """A (quasi-)LPV model with named states, inputs and disturbances: the step map is
+    ``A x + B u + Bd d`` (Eq. (1)), one way of writing ``f`` (design §7)."""
 
     states: tuple[str, ...]
     inputs: tuple[str, ...]
@@ -161,6 +143,10 @@ class LPVModel:
     discretization: Discretization = "euler"
     sample_time: float = 1.0
     units: Mapping[str, str] = field(default_factory=dict)
+    operating_point: OperatingPoint | None = None
+    origin: str | None = None
+    """How the matrices were obtained when not written as A/B/Bd (e.g. a linear
+    ``model.dynamics``), for :attr:`description_of_map`."""
 
     def __post_init__(self) -> None:
         """Normalise the entries once (:func:`prune_expression`): an LTI model written with
@@ -171,7 +157,7 @@ class LPVModel:
             pruned = prune_expression(expression, frozenset(partial))
             if not isinstance(pruned, Expression):
                 pruned = Expression(expression.text, frozenset(), ast.Constant(pruned))
-            if not _total(pruned._tree, frozenset(partial)):
+            if not is_total(pruned._tree, frozenset(partial)):
                 partial.add(name)
             definitions.append((name, pruned))
         object.__setattr__(self, "definitions", tuple(definitions))
@@ -204,18 +190,6 @@ class LPVModel:
         )
 
     # ------------------------------------------------------------------ structure
-    @property
-    def n_states(self) -> int:
-        return len(self.states)
-
-    @property
-    def n_inputs(self) -> int:
-        return len(self.inputs)
-
-    @property
-    def n_disturbances(self) -> int:
-        return len(self.disturbances)
-
     @cached_property
     def _matrix_names(self) -> frozenset[str]:
         """Names the (pruned) matrices read, directly or through a definition."""
@@ -240,21 +214,6 @@ class LPVModel:
     @property
     def state_dependent(self) -> bool:
         return bool(self.scheduling_states)
-
-    @property
-    def parameter_names(self) -> tuple[str, ...]:
-        return tuple(p.name for p in self.parameters)
-
-    def parameter_grid(self) -> dict[str, np.ndarray]:
-        """Cartesian product of the parameter grids: name -> values (k,)."""
-        if not self.parameters:
-            return {}
-        grids = [p.grid() for p in self.parameters]
-        mesh = np.meshgrid(*grids, indexing="ij")
-        return {p.name: m.reshape(-1) for p, m in zip(self.parameters, mesh, strict=True)}
-
-    def grid_size(self) -> int:
-        return int(np.prod([len(p.grid()) for p in self.parameters])) if self.parameters else 1
 
     # ------------------------------------------------------------------ point evaluation
     def _env(
@@ -298,9 +257,102 @@ class LPVModel:
         d: np.ndarray,
         params: Mapping[str, float] | None = None,
     ) -> np.ndarray:
-        """One step of Eq. (1) at a point: the (nonlinear) plant for a quasi-LPV model."""
+        """One step of Eq. (1) at a point: the (nonlinear) plant for a quasi-LPV model
+        (matrix products as witnesses were always checked; :meth:`step_batch` may differ
+        from it in the last bit)."""
         a, b, bd = self.discrete_matrices(params or {}, np.asarray(x)[None, :], 1)
         return np.asarray(a[0] @ x + b[0] @ u + bd[0] @ d, dtype=np.float64)
+
+    @property
+    def description_of_map(self) -> str:
+        """The analysed map in one sentence, for reports."""
+        if self.origin is not None:
+            return map_sentence(self, self.origin, timing=False)
+        if self.time == "continuous" and self.discretization == "zoh":
+            form = "x' = A x + B u + Bd d as given, discretised by exact zero-order hold"
+        else:
+            form = "x+ = A x + B u + Bd d as given in model.A/B/Bd (Eq. (1))"
+        if self.time == "continuous" and self.discretization == "zoh":
+            return form + "."
+        return map_sentence(self, form)
+
+    # ------------------------------------------------------------------ the step as a map
+    @cached_property
+    def step_map(self) -> StepMap:
+        """The discrete step ``f(x, u, d) = A x + B u + Bd d`` (Euler: ``x + T (...)``) as
+        expression trees (:class:`~ftceval.model.plant.StepMap`, design §7).
+
+        Raises:
+            ModelError: for zero-order hold (``expm`` has no expression form).
+        """
+        if self.time == "continuous" and self.discretization == "zoh":
+            raise ModelError("zero-order hold has no interval form")
+        rows = linear_rows(
+            self.states,
+            [
+                (self.states, self.a.entries),
+                (self.inputs, self.b.entries),
+                (self.disturbances, self.bd.entries),
+            ],
+            self.sample_time if self.time == "continuous" else None,
+        )
+        return StepMap(
+            self.states,
+            self.inputs,
+            self.disturbances,
+            self.scheduling_parameters,
+            dict(self.constants),
+            self.definitions,
+            rows,
+        )
+
+    def step_batch(
+        self,
+        params: Mapping[str, np.ndarray | float],
+        x: np.ndarray,
+        u: np.ndarray,
+        d: np.ndarray,
+    ) -> np.ndarray:
+        """One step of Eq. (1) at ``count`` points in floats, vectorised: x (count, n), u
+        (count, m), d (count, p) or (p,); result (count, n), from the discrete matrices
+        (so zero-order hold too)."""
+        x = np.atleast_2d(np.asarray(x, dtype=np.float64))
+        count = x.shape[0]
+        u = np.broadcast_to(np.asarray(u, dtype=np.float64), (count, self.n_inputs))
+        d = np.broadcast_to(np.asarray(d, dtype=np.float64), (count, self.n_disturbances))
+        a, b, bd = self.discrete_matrices(params, x, count)
+        return np.asarray(
+            np.einsum("kij,kj->ki", a, x)
+            + np.einsum("kij,kj->ki", b, u)
+            + np.einsum("kij,kj->ki", bd, d),
+            dtype=np.float64,
+        )
+
+    def jacobians_at(
+        self,
+        params: Mapping[str, np.ndarray | float],
+        x: np.ndarray,
+        u: np.ndarray,
+        d: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """As :meth:`SteppedModel.jacobians_at`; zero-order hold (never state-dependent):
+        the discrete ``A`` and ``B``."""
+        if self.time == "continuous" and self.discretization == "zoh":
+            count = np.atleast_2d(np.asarray(x)).shape[0]
+            a, b, _ = self.discrete_matrices(params, None, count)
+            return a, b
+        return super().jacobians_at(params, x, u, d)
+
+    @property
+    def structure(self) -> ModelStructure:
+        """As :meth:`SteppedModel.structure`. Zero-order hold (LTI per parameter value, since
+        a state-dependent model cannot use it): affine in everything, dense, constant when no
+        parameter schedules the matrices."""
+        if self.time == "continuous" and self.discretization == "zoh":
+            shape = (self.n_states, self.n_states + self.n_inputs + self.n_disturbances)
+            constant = np.full(shape, not self.scheduling_parameters)
+            return ModelStructure(np.ones(shape, dtype=bool), np.ones(shape, dtype=bool), constant)
+        return self.step_map.structure
 
     def check_invertible(self, state_box: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         """Raise :class:`ModelError` where ``A`` is singular or ill-conditioned, at a grid
@@ -388,25 +440,6 @@ class LPVModel:
         )
 
     # ------------------------------------------------------------------ enclosures
-    def parameter_cells(self, refinement: int = 1) -> list[dict[str, tuple[float, float]]]:
-        """The grid cells: consecutive grid values of every parameter, each split into
-        ``refinement`` equal sub-cells (a single degenerate cell per parameter whose grid has
-        one point). The cells cover the whole parameter range."""
-        per_parameter = []
-        for p in self.parameters:
-            g = p.grid()
-            pairs = (
-                [(float(g[0]), float(g[0]))]
-                if len(g) == 1
-                else [
-                    piece
-                    for lo, hi in zip(g[:-1].tolist(), g[1:].tolist(), strict=True)
-                    for piece in _split(lo, hi, refinement)
-                ]
-            )
-            per_parameter.append([(p.name, pair) for pair in pairs])
-        return [dict(combo) for combo in itertools.product(*per_parameter)]
-
     def backward_enclosures(
         self,
         state_box: tuple[np.ndarray, np.ndarray] | None = None,
@@ -463,115 +496,6 @@ class LPVModel:
             out.append((diff(self.a), diff(self.b), diff(self.bd)))
         return tuple(out)
 
-    def step_enclosure(
-        self,
-        x: Zonotope,
-        u: np.ndarray,
-        d: tuple[np.ndarray, np.ndarray],
-        cell: Mapping[str, tuple[float, float]],
-    ) -> Zonotope:
-        """Guaranteed enclosure of ``{f(x, u, d) : x in X, d in D}`` for one step of Eq. (1)
-        with a fixed input (mean-value form, first-order Taylor with interval Jacobian):
-
-            f(x, d) ∈ f(c, d_c) + [J](x - c) + [Bd](d - d_c),
-
-        ``J = df/dx`` enclosed over the interval hull of ``X`` by interval evaluation of the
-        symbolic derivatives. Exact for a map affine in ``x`` with constant ``J``; far tighter
-        than boxing ``B(x) u`` when ``B`` depends on the state. Discrete or Euler models.
-
-        Raises:
-            ModelError: for ZOH; EnclosureError: where an entry has no interval enclosure.
-        """
-        lo, hi = x.interval_hull()
-        c = x.center
-        d_lo, d_hi = d
-        d_c = (d_lo + d_hi) / 2
-        u = np.asarray(u, dtype=np.float64)
-        jacobian = self.jacobian_enclosure((lo, hi), cell, (u, u), (d_c, d_c))
-        ui = Interval(u.reshape(-1, 1))
-        di = Interval(d_c.reshape(-1, 1))
-        # f(c, d_c), guaranteed by interval evaluation at the point
-        pa, pb, pbd = self._discrete_intervals(cell, (c, c))
-        fc = _interval_matmul(pa, Interval(c.reshape(-1, 1)))
-        if self.n_inputs:
-            fc = fc + _interval_matmul(pb, ui)
-        if self.n_disturbances:
-            fc = fc + _interval_matmul(pbd, di)
-        out = Zonotope.from_bounds(fc.lo[:, 0], fc.hi[:, 0])
-        out = out + (jacobian @ (x + (-c)))
-        if self.n_disturbances and np.any(d_hi > d_lo):
-            _, _, bd = self._discrete_intervals(cell, (lo, hi))
-            out = out + (
-                IntervalMatrix(bd.lo, bd.hi) @ Zonotope.from_bounds(d_lo - d_c, d_hi - d_c)
-            )
-        return out
-
-    def jacobian_enclosure(
-        self,
-        state_box: tuple[np.ndarray, np.ndarray],
-        cell: Mapping[str, tuple[float, float]],
-        input_box: tuple[np.ndarray, np.ndarray],
-        disturbance_box: tuple[np.ndarray, np.ndarray],
-    ) -> IntervalMatrix:
-        """Guaranteed enclosure of ``df/dx`` of the discrete step
-        ``f(x, u, d) = A(x) x + B(x) u + Bd(x) d`` over the boxes:
-        ``J_ij = A_ij + sum_k dA_ik/dx_j x_k + sum_l dB_il/dx_j u_l + sum_l dBd_il/dx_j d_l``
-        by interval evaluation of the symbolic derivatives.
-
-        Raises:
-            ModelError: for ZOH; EnclosureError: where an entry has no interval enclosure.
-        """
-        if self.time == "continuous" and self.discretization == "zoh":
-            raise ModelError("zero-order hold has no interval form")
-        lo, hi = state_box
-        a, _, _ = self._discrete_intervals(cell, (lo, hi))
-        xs = Interval(lo.reshape(-1, 1), hi.reshape(-1, 1))
-        ui = Interval(input_box[0].reshape(-1, 1), input_box[1].reshape(-1, 1))
-        di = Interval(disturbance_box[0].reshape(-1, 1), disturbance_box[1].reshape(-1, 1))
-        env = self._interval_env(cell, (lo, hi))
-        n = self.n_states
-        t = Interval(self.sample_time)
-        j_lo, j_hi = np.empty((n, n)), np.empty((n, n))
-        for j, (da, db, dbd) in enumerate(self._state_derivatives):
-            column = Interval(a.lo[:, j : j + 1], a.hi[:, j : j + 1])
-            extra = _interval_matmul(_hull(da.enclose(env, 1)), xs)
-            if self.n_inputs:
-                extra = extra + _interval_matmul(_hull(db.enclose(env, 1)), ui)
-            if self.n_disturbances:
-                extra = extra + _interval_matmul(_hull(dbd.enclose(env, 1)), di)
-            if self.time == "continuous":
-                extra = t * extra
-            column = column + extra
-            j_lo[:, j], j_hi[:, j] = column.lo[:, 0], column.hi[:, 0]
-        return IntervalMatrix(j_lo, j_hi)
-
-    def jacobian_at(
-        self,
-        params: Mapping[str, np.ndarray | float],
-        states: np.ndarray,
-        inputs: np.ndarray,
-        disturbance: np.ndarray,
-    ) -> np.ndarray:
-        """``df/dx`` of the discrete step at ``count`` points (vectorised, float arithmetic;
-        use :meth:`jacobian_enclosure` for a guaranteed enclosure). Shapes: states (count, n),
-        inputs (count, m); result (count, n, n)."""
-        count = states.shape[0]
-        a, _, _ = self.discrete_matrices(params, states, count)
-        if not self.state_dependent:
-            return a
-        env = self._env(params, states)
-        out = a.copy()
-        for j, (da, db, dbd) in enumerate(self._state_derivatives):
-            extra = np.einsum("kij,kj->ki", da.evaluate(env, count), states)
-            if self.n_inputs:
-                extra += np.einsum("kij,kj->ki", db.evaluate(env, count), inputs)
-            if self.n_disturbances:
-                extra += np.einsum("kij,j->ki", dbd.evaluate(env, count), disturbance)
-            if self.time == "continuous":
-                extra *= self.sample_time
-            out[:, :, j] += extra
-        return out
-
     def point_intervals(
         self, x: np.ndarray, cell: Mapping[str, tuple[float, float]]
     ) -> tuple[IntervalMatrix, IntervalMatrix, IntervalMatrix]:
@@ -614,7 +538,7 @@ class LPVModel:
             raise ModelError("zero-order hold has no interval form: use grid samples")
         per_parameter = max(1, int(MAX_PIECES ** (1 / max(len(cell), 1))))
         combos = list(
-            itertools.product(*[_split(lo, hi, per_parameter) for lo, hi in cell.values()])
+            itertools.product(*[split_range(lo, hi, per_parameter) for lo, hi in cell.values()])
         ) or [()]
         count = len(combos)
         env: dict[str, Interval] = {k: Interval.point(v) for k, v in self.constants.items()}
@@ -708,117 +632,9 @@ class LPVModel:
         )
 
 
-# ------------------------------------------------------------------ exact simplification
-# real functions defined (finite) for every finite real argument
-_TOTAL_FUNCTIONS = frozenset({"sin", "cos", "exp", "abs", "min", "max"})
-
-
-def _total(node: ast.expr, partial: frozenset[str]) -> bool:
-    """True when the subtree is a finite real number for every finite real value of the
-    names it reads: numbers, names not in ``partial`` (definitions that may be undefined),
-    ``+ - *``, powers with a non-negative integer exponent, and the functions
-    ``sin cos exp abs min max``. Division, ``log``, ``sqrt``, ``tan`` and other powers are
-    not total (they can be infinite or undefined). Conservative: False when unsure."""
-    if isinstance(node, ast.Constant):
-        return True
-    if isinstance(node, ast.Name):
-        return node.id not in partial
-    if isinstance(node, ast.UnaryOp):
-        return _total(node.operand, partial)
-    if isinstance(node, ast.BinOp):
-        if isinstance(node.op, ast.Pow):
-            exponent = node.right.value if isinstance(node.right, ast.Constant) else None
-            return (
-                isinstance(exponent, (int, float))
-                and float(exponent).is_integer()
-                and exponent >= 0
-                and _total(node.left, partial)
-            )
-        return isinstance(node.op, (ast.Add, ast.Sub, ast.Mult)) and (
-            _total(node.left, partial) and _total(node.right, partial)
-        )
-    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
-        return node.func.id in _TOTAL_FUNCTIONS and all(_total(a, partial) for a in node.args)
-    return False
-
-
-def _is_zero(node: ast.expr, partial: frozenset[str]) -> bool:
-    """True only when the subtree is 0 for every value of its names: the number 0, ``-z``,
-    ``z ± z'``, ``z * x`` or ``x * z`` with ``x`` total (:func:`_total`: ``0 * x = 0`` needs
-    ``x`` finite, which a division could break), ``z ** p`` with ``p > 0``."""
-    if isinstance(node, ast.Constant):
-        return float(node.value) == 0.0  # type: ignore[arg-type]  # numbers only
-    if isinstance(node, ast.UnaryOp):
-        return _is_zero(node.operand, partial)
-    if not isinstance(node, ast.BinOp):
-        return False
-    left, right = node.left, node.right
-    if isinstance(node.op, (ast.Add, ast.Sub)):
-        return _is_zero(left, partial) and _is_zero(right, partial)
-    if isinstance(node.op, ast.Mult):
-        return (_is_zero(left, partial) and _total(right, partial)) or (
-            _is_zero(right, partial) and _total(left, partial)
-        )
-    if isinstance(node.op, ast.Pow):
-        exponent = right.value if isinstance(right, ast.Constant) else None
-        return isinstance(exponent, (int, float)) and exponent > 0 and _is_zero(left, partial)
-    return False
-
-
-def _prune_tree(node: ast.expr, partial: frozenset[str]) -> ast.expr:
-    """The tree with every identically zero subtree (:func:`_is_zero`) replaced by 0."""
-    if _is_zero(node, partial):
-        return ast.Constant(0.0)
-    if isinstance(node, ast.UnaryOp):
-        return ast.UnaryOp(node.op, _prune_tree(node.operand, partial))
-    if isinstance(node, ast.BinOp):
-        right = node.right if isinstance(node.op, ast.Pow) else _prune_tree(node.right, partial)
-        return ast.BinOp(_prune_tree(node.left, partial), node.op, right)
-    if isinstance(node, ast.Call):
-        return ast.Call(node.func, [_prune_tree(a, partial) for a in node.args], [])
-    return node
-
-
-def prune_expression(expression: Expression, partial: frozenset[str] = frozenset()) -> Entry:
-    """``expression`` with its identically zero parts removed: the number it equals when it
-    then reads no name, else the pruned :class:`Expression` (fewer ``names``).
-
-    Exact, in real arithmetic: a subtree is replaced only when it is 0 for *every* value of
-    its names (:func:`_is_zero`), and ``0 * x`` counts only when ``x`` is finite wherever
-    the names are finite reals (:func:`_total`; parameters, constants and states are
-    finite, definitions in ``partial`` may not be). So ``1 + 0*rho`` is the number 1, while
-    ``0/rho``, ``0*log(rho)`` or ``0*k`` with ``k = 1/rho`` keep their names (undefined at
-    ``rho = 0``: folding them would hide that). The number is computed by the expression's
-    own evaluator, so a simulation gets the same float as before. Conservative: anything
-    not recognised stays as it is, which is only slower, never wrong. Cost: linear in the
-    expression size (times its depth).
-    """
-    tree = _prune_tree(expression._tree, partial)
-    names = frozenset(
-        n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and n.id in expression.names
-    )
-    pruned = Expression(expression.text, names, tree)
-    if names:
-        return pruned
-    try:
-        with np.errstate(all="ignore"):
-            value = float(pruned.evaluate({}))
-    except (ArithmeticError, ValueError):
-        return pruned
-    return value if np.isfinite(value) else pruned
-
-
 def _hull(values: Interval) -> Interval:
     """Hull over the leading (pieces) axis."""
     return Interval(values.lo.min(axis=0), values.hi.max(axis=0))
-
-
-def _split(lo: float, hi: float, pieces: int) -> list[tuple[float, float]]:
-    if lo == hi:
-        return [(lo, hi)]
-    edges = np.linspace(lo, hi, pieces + 1)
-    edges[0], edges[-1] = lo, hi
-    return list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
 
 
 def _zoh(

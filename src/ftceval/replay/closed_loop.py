@@ -1,7 +1,8 @@
 """Closed-loop replay of a scenario case: the plant (the quasi-LPV model evaluated at the true
-state *is* the nonlinear plant) under the linearised MPC, with the fault acting in its window.
+state *is* the nonlinear plant; a plant written as ``f(x, u, d)`` is stepped as written) under
+the MPC linearised along its previous plan, with the fault acting in its window.
 
-Inputs are handled as *effective* inputs ``v`` (what reaches ``B``): the MPC plans ``v`` within
+Inputs are handled as *effective* inputs ``v`` (what reaches the plant): the MPC plans ``v`` within
 the bounds it believes (healthy, or the case's faulty ones from the fault onset plus an
 optional detection delay); the plant saturates the command at the actual bounds (the faulty
 ones inside the window). Accommodation, reconfiguration (``v = 0``) and loss of effectiveness
@@ -46,7 +47,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..model import LPVModel
+from ..model import DynamicsModel, LPVModel
 from ..scenario import Case, Scenario
 from .mpc import LinearMPC, MPCSettings, StepSolution
 
@@ -112,50 +113,45 @@ class ReplayResult:
         return bool(self.cost <= (1 + self.alpha) * self.healthy_cost)
 
 
+REFERENCE_ITERATIONS = 3
+
+
 def _reference_input(scenario: Scenario, q: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """Steady input for the reference under the disturbance ``d``: least squares of
-    ``(I - A) x_r - Bd d = B v`` on the weighted states."""
-    x_r = scenario.reference
-    a, b, bd = (
-        m[0] for m in scenario.model.discrete_matrices(replay_parameters(scenario), x_r[None, :])
-    )
+    """Steady input for the reference under the disturbance ``d``: Gauss-Newton on the
+    weighted least squares of ``f(x_r, v, d) = x_r`` from the middle of the input box
+    (:data:`REFERENCE_ITERATIONS` steps; one is exact for a plant affine in ``v``, as every
+    LPV model is)."""
+    model, x_r = scenario.model, scenario.reference
+    params = {k: np.full(1, v) for k, v in replay_parameters(scenario).items()}
     weights = np.sqrt(np.maximum(q, 0)) + 1e-9
-    rhs = (np.eye(len(x_r)) - a) @ x_r - bd @ d
-    v, *_ = np.linalg.lstsq(weights[:, None] * b, weights * rhs, rcond=None)
+    v = (scenario.inputs.lower + scenario.inputs.upper) / 2
+    for _ in range(REFERENCE_ITERATIONS):
+        residual = model.step_batch(params, x_r[None], v[None], d[None])[0] - x_r
+        ju = model.jacobians_at(params, x_r[None], v[None], d[None])[1][0]
+        delta, *_ = np.linalg.lstsq(weights[:, None] * ju, -weights * residual, rcond=None)
+        v = v + delta
     return np.asarray(np.clip(v, scenario.inputs.lower, scenario.inputs.upper), dtype=np.float64)
 
 
 def _linearise(
-    model: LPVModel,
+    model: LPVModel | DynamicsModel,
     path: np.ndarray,
     nominal: np.ndarray,
     d: np.ndarray,
     params: dict[str, float],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """LTV prediction model along ``(path, nominal)`` under the disturbances ``d`` (N, nd):
-    ``x_{k+1} ≈ A_k x_k + B_k v_k + w_k`` with ``A_k = df/dx`` (symbolic derivatives; for a
-    model without states in its entries simply ``A``), ``B_k = B(x_k)`` and
-    ``w_k = f(x_k, v_k, d_k) - A_k x_k - B_k v_k``. Holding
-    ``A(x)``, ``B(x)`` frozen instead would hide the couplings that sit in state-dependent
-    entries (the robot's ``Ts vr sin(e_theta)``)."""
-    horizon = path.shape[0]
-    a_pts, b_pts, bd_pts = model.discrete_matrices(
-        {k: np.full(horizon, v) for k, v in params.items()}, path, horizon
-    )
-    if not model.state_dependent:
-        return a_pts, b_pts, np.einsum("kij,kj->ki", bd_pts, d)
-    a = np.empty_like(a_pts)
-    for value in np.unique(d, axis=0):  # jacobian_at takes one disturbance: usually one group
-        rows = np.all(d == value, axis=1)
-        grid = {k: np.full(int(rows.sum()), v) for k, v in params.items()}
-        a[rows] = model.jacobian_at(grid, path[rows], nominal[rows], value)
-    f = (
-        np.einsum("kij,kj->ki", a_pts, path)
-        + np.einsum("kij,kj->ki", b_pts, nominal)
-        + np.einsum("kij,kj->ki", bd_pts, d)
-    )
-    w = f - np.einsum("kij,kj->ki", a, path) - np.einsum("kij,kj->ki", b_pts, nominal)
-    return a, b_pts, w
+    ``x_{k+1} ≈ A_k x_k + B_k v_k + w_k`` with ``A_k = df/dx``, ``B_k = df/du`` (symbolic
+    derivatives of the step, :meth:`~ftceval.model.SteppedModel.jacobians_at`) and the
+    affine term ``w_k = f(x_k, v_k, d_k) - A_k x_k - B_k v_k``, for an LPV model and a plant
+    written as ``f(x, u, d)`` alike. Exact for an LTI or exogenously scheduled model;
+    holding ``A(x)``, ``B(x)`` frozen instead would hide the couplings that sit in
+    state-dependent entries (the robot's ``Ts vr sin(e_theta)``)."""
+    grid = {k: np.full(path.shape[0], v) for k, v in params.items()}
+    a, b = model.jacobians_at(grid, path, nominal, d)
+    f = model.step_batch(grid, path, nominal, d)
+    w = f - np.einsum("kij,kj->ki", a, path) - np.einsum("kij,kj->ki", b, nominal)
+    return a, b, w
 
 
 def replay_parameters(scenario: Scenario) -> dict[str, float]:
@@ -246,7 +242,7 @@ def _summarise(caught: list[pywarnings.WarningMessage], printed: list[str]) -> l
 
 def _plan(
     mpc: LinearMPC,
-    model: LPVModel,
+    model: LPVModel | DynamicsModel,
     x: np.ndarray,
     path: np.ndarray,
     nominal: np.ndarray,
