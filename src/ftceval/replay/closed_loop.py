@@ -149,6 +149,8 @@ def _linearise(
     state-dependent entries (the robot's ``Ts vr sin(e_theta)``)."""
     grid = {k: np.full(path.shape[0], v) for k, v in params.items()}
     a, b = model.jacobians_at(grid, path, nominal, d)
+    if not model.state_dependent:  # affine in (x, u): the term is f(0, 0, d), without rounding
+        return a, b, model.step_batch(grid, np.zeros_like(path), np.zeros_like(nominal), d)
     f = model.step_batch(grid, path, nominal, d)
     w = f - np.einsum("kij,kj->ki", a, path) - np.einsum("kij,kj->ki", b, nominal)
     return a, b, w
