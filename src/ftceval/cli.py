@@ -353,6 +353,13 @@ def assess(
     case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     dask: Annotated[str | None, typer.Option("--dask", envvar=DASK_ENV, help=DASK_HELP)] = None,
+    sets_out: Annotated[
+        str | None,
+        typer.Option(
+            "--sets-out",
+            help="Also write each scenario's kernels and basins as JSON into this folder.",
+        ),
+    ] = None,
 ) -> None:
     """Decide, for the healthy plant and each fault, whether the target is reachable in time.
 
@@ -394,6 +401,13 @@ def assess(
         raise _fail_usage(str(error)) from None
     if not outcomes:
         raise _fail_usage("no scenario files found")
+    if sets_out:
+        from .report.sets_export import write_sets
+
+        try:
+            write_sets(outcomes, sets_out)
+        except OSError as error:
+            raise _fail_usage(f"--sets-out: {error}") from None
     failing = frozenset(fail_on or [])
     if output_format == "json":
         text = _json(to_document(outcomes))

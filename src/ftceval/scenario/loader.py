@@ -32,7 +32,14 @@ from ..model.expressions import Cost, expression_cost
 from ..text import printable
 from .limits import size_problems, work_problems
 from .scenario import Box, Case, Scenario
-from .schema import IDENTIFIER_PATTERN, TEXT_PATTERN, ModelSpec, ScenarioSpec, SetSpec
+from .schema import (
+    IDENTIFIER_PATTERN,
+    TEXT_PATTERN,
+    DisturbancePiece,
+    ModelSpec,
+    ScenarioSpec,
+    SetSpec,
+)
 from .yaml_nodes import Document, Path, Position, YamlError, parse_yaml
 
 MAX_FILE_BYTES = 1_000_000
@@ -348,6 +355,17 @@ def _check_cost(c: _Collector, path: Path, cost: Cost) -> bool:
         )
         return False
     return True
+
+
+def _check_replay_disturbance(c: _Collector, pieces: list[DisturbancePiece], nd: int) -> None:
+    """``mpc.disturbance``: one value per disturbance, pieces from 0 s in increasing time."""
+    for k, piece in enumerate(pieces):
+        path: Path = ("mpc", "disturbance", k)
+        _check_vector(c, (*path, "value"), piece.value, nd, "disturbance value")
+        if k == 0 and piece.at != 0:
+            c.error((*path, "at"), "the first piece must start at 0 s")
+        if k > 0 and piece.at <= pieces[k - 1].at:
+            c.error((*path, "at"), "pieces must start at increasing times")
 
 
 def _build_model(c: _Collector, spec: ScenarioSpec) -> Model | None:
@@ -882,6 +900,7 @@ def build_scenario(document: Document, source: str, strict: bool = False) -> Sce
         _check_vector(c, ("mpc", "Q"), mpc.Q, n, "Q diagonal")
     if mpc.R is not None:
         _check_vector(c, ("mpc", "R"), mpc.R, nu, "R diagonal (input)")
+    _check_replay_disturbance(c, mpc.disturbance or [], nd)
     if states is None or inputs is None or target is None or initial is None or c.errors:
         raise ScenarioError(_dedupe(c.errors))
     point = model.operating_point
