@@ -64,6 +64,7 @@ from .prover_enclosure import (
     Bounds,
     Enclosures,
     ForwardModel,
+    TrajectoryContractor,
     divide,
     dot,
     down,
@@ -93,7 +94,7 @@ class ProverBudget:
 
     max_boxes: int = 200_000
     max_seconds: float = 30.0
-    batch: int = 512
+    batch: int = 2048
     sweeps: int = 3
     contraction_gain: float = 0.2
     max_corners: int = 4
@@ -383,6 +384,7 @@ def prove_unreachable(
     if not _inside(point, system.states):
         return result("proved_impossible", 0)
     forward = ForwardModel.of(system)
+    contractor = TrajectoryContractor.of(system)
     limits = _limits(system, target, steps)
     u_lo, u_hi = (np.asarray(v, dtype=np.float64) for v in system.inputs)
     search = _Search([(np.tile(u_lo, steps)[None, :], np.tile(u_hi, steps)[None, :])])
@@ -393,6 +395,10 @@ def prove_unreachable(
             return result("budget_exhausted", search.boxes, best=search.best)
         lo, hi = search.pop(chosen.batch)
         search.boxes += lo.shape[0]
+        lo, hi, consistent = contractor.contract(point, lo, hi, limits)
+        lo, hi = lo[consistent], hi[consistent]
+        if lo.shape[0] == 0:
+            continue
         try:
             enclosures = enclose(forward, point, lo, hi, limits)
         except EnclosureError:

@@ -43,13 +43,15 @@ work for ``[S_k]``).
 
 from __future__ import annotations
 
+import ast
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from ..model import EnclosureError, Expression, LPVModel, MatrixFunction, ModelError
-from ..model.expressions import ExpressionError
+from ..model.expressions import CONSTANTS, ExpressionError
 from ..model.interval import Interval
 from .backward import System
 
@@ -458,3 +460,243 @@ def enclose(
         inside,
         boxes,
     )
+
+
+# ------------------------------------------------------------------ trajectory contraction
+def _meet(a: Bounds, b: Bounds) -> Bounds:
+    """``a ∩ b``, where a NaN bound of ``b`` (``inf - inf``, ``0 * inf``: nothing known)
+    contracts nothing (``fmax``/``fmin`` skip NaN); ``a`` is never NaN there."""
+    return Bounds(np.fmax(a.lo, b.lo), np.fmin(a.hi, b.hi))
+
+
+def _quotient(a: Bounds, b: Bounds) -> Bounds:
+    """``a / b`` where ``0 ∉ b``, else the whole line (no contraction)."""
+    safe = (b.lo > 0) | (b.hi < 0)
+    q = divide(a, Bounds(np.where(safe, b.lo, 1.0), np.where(safe, b.hi, 1.0)))
+    return Bounds(np.where(safe, q.lo, -np.inf), np.where(safe, q.hi, np.inf))
+
+
+def _call(name: str, args: list[Bounds]) -> Bounds:
+    """A library function over raw bounds through :class:`Interval` (its outward rounding
+    and ``LIBRARY_ULPS``); the whole line where it has no enclosure (sound)."""
+    try:
+        values = [Interval._trusted(a.lo, a.hi) for a in args]
+        if name in ("min", "max"):
+            out = getattr(values[0], "minimum" if name == "min" else "maximum")(values[1])
+        else:
+            out = getattr(values[0], name)()
+    except (EnclosureError, AttributeError, FloatingPointError):
+        shape = np.broadcast(args[0].lo, args[0].hi).shape
+        return Bounds(np.full(shape, -np.inf), np.full(shape, np.inf))
+    return Bounds(np.asarray(out.lo, dtype=np.float64), np.asarray(out.hi, dtype=np.float64))
+
+
+class _Revise:
+    """HC4-revise of one equation ``x+_i = f_i(x, u, d)`` over a batch (Benhamou et al.,
+    "Revising hull and box consistency", ICLP 1999): a forward pass stores every node's
+    interval, the root is met with the domain of ``x+_i``, and a backward pass projects the
+    result onto the children (``a + b = v`` gives ``a ∈ v - b``, ``a b = v`` gives
+    ``a ∈ v / b`` where ``0 ∉ b``, ...) down to the variables, whose domains shrink.
+    Functions, powers and definitions are not inverted (no contraction through them: sound).
+    """
+
+    def __init__(
+        self, env: dict[str, Bounds], variables: frozenset[str], free: frozenset[int]
+    ) -> None:
+        self.env, self.variables, self.free = env, variables, free
+        self.values: dict[int, Bounds] = {}
+
+    def forward(self, node: ast.expr) -> Bounds:
+        value = self._forward(node)
+        self.values[id(node)] = value
+        return value
+
+    def _forward(self, node: ast.expr) -> Bounds:
+        if isinstance(node, ast.Constant):
+            v = np.asarray(node.value, dtype=np.float64)  # a validated number
+            return Bounds(v, v)
+        if isinstance(node, ast.Name):
+            if node.id in self.env:
+                return self.env[node.id]
+            v = np.asarray(CONSTANTS[node.id])  # pi, e: rounded, so widened by an ulp
+            return Bounds(down(v), up(v))
+        if isinstance(node, ast.UnaryOp):
+            a = self.forward(node.operand)
+            return Bounds(-a.hi, -a.lo) if isinstance(node.op, ast.USub) else a
+        if isinstance(node, ast.BinOp):
+            a, b = self.forward(node.left), self.forward(node.right)
+            if isinstance(node.op, ast.Add):
+                return a + b
+            if isinstance(node.op, ast.Sub):
+                return a - b
+            if isinstance(node.op, ast.Mult):
+                return multiply(a, b)
+            if isinstance(node.op, ast.Div):
+                return _quotient(a, b)
+            exponent = self.values[id(node.right)]
+            return _call_power(a, float(exponent.lo))
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+            return _call(node.func.id, [self.forward(a) for a in node.args])
+        raise EnclosureError(f"no interval form for {ast.dump(node)[:40]}")
+
+    def backward(self, node: ast.expr, target: Bounds) -> None:
+        if id(node) not in self.free:
+            return  # reads no variable: nothing to contract
+        value = _meet(self.values[id(node)], target)
+        if isinstance(node, ast.Name):
+            if node.id in self.variables:
+                self.env[node.id] = _meet(self.env[node.id], value)
+            return
+        if isinstance(node, ast.UnaryOp):
+            self.backward(
+                node.operand,
+                Bounds(-value.hi, -value.lo) if isinstance(node.op, ast.USub) else value,
+            )
+            return
+        if not isinstance(node, ast.BinOp) or isinstance(node.op, ast.Pow):
+            return
+        a, b = self.values[id(node.left)], self.values[id(node.right)]
+        if isinstance(node.op, ast.Add):
+            self.backward(node.left, value - b)
+            self.backward(node.right, value - _meet(a, value - b))
+        elif isinstance(node.op, ast.Sub):
+            self.backward(node.left, value + b)
+            self.backward(node.right, _meet(a, value + b) - value)
+        elif isinstance(node.op, ast.Mult):
+            self.backward(node.left, _quotient(value, b))
+            self.backward(node.right, _quotient(value, _meet(a, _quotient(value, b))))
+        elif isinstance(node.op, ast.Div):
+            self.backward(node.left, multiply(value, b))
+            self.backward(node.right, _quotient(_meet(a, multiply(value, b)), value))
+
+
+def _call_power(a: Bounds, exponent: float) -> Bounds:
+    try:
+        out = Interval._trusted(a.lo, a.hi).power(exponent)
+    except EnclosureError:
+        return Bounds(np.full(a.lo.shape, -np.inf), np.full(a.lo.shape, np.inf))
+    return Bounds(np.asarray(out.lo, dtype=np.float64), np.asarray(out.hi, dtype=np.float64))
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectoryContractor:
+    """Constraint propagation on the whole trajectory (design §8): the unknowns are the
+    inputs ``u_0..u_{N-1}`` (the box being branched on), the states ``x_1..x_N`` (domains
+    ``C_k``: X before the horizon, the target at it), the disturbances ``d_k`` (domain D:
+    *exists d*) and the parameters (the hull of the cells at every step: *exists rho*);
+    the constraints are the steps ``x_{k+1} = f(x_k, u_k, d_k)`` of the model's
+    :class:`~ftceval.model.plant.StepMap`. Sweeps of :class:`_Revise` forward
+    (``k = 0..N-1``) and backward (``k = N-1..0``) let the target constrain the early
+    inputs and the start the late ones, which no forward enclosure does.
+
+    Soundness: every projection keeps every solution of the constraints in the box (outward
+    rounding throughout), so a box whose domain empties holds no admissible sequence, and
+    the contracted input box holds every one the original did. Cost per sweep: one numpy
+    call per node and per projection of each row, on arrays of the batch length.
+    """
+
+    rows: tuple[ast.expr, ...]
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    disturbances: tuple[str, ...]
+    fixed: Mapping[str, Bounds]
+    definitions: tuple[tuple[str, ast.expr], ...]
+    disturbance: Bounds
+
+    @cached_property
+    def _free(self) -> frozenset[int]:
+        """The nodes of the rows that read a state, input or disturbance (only those are
+        projected on)."""
+        variables = set(self.states) | set(self.inputs) | set(self.disturbances)
+        return frozenset(
+            id(node)
+            for tree in self.rows
+            for node in ast.walk(tree)
+            if any(isinstance(leaf, ast.Name) and leaf.id in variables for leaf in ast.walk(node))
+        )
+
+    @classmethod
+    def of(cls, system: System) -> TrajectoryContractor:
+        """The contractor of ``system``'s step map.
+
+        Raises:
+            ModelError: for a model without an expression form (zero-order hold).
+        """
+        step = system.model.step_map
+        fixed: dict[str, Bounds] = {
+            k: Bounds(np.asarray(v, dtype=np.float64), np.asarray(v, dtype=np.float64))
+            for k, v in step.constants.items()
+        }
+        cells = tuple(system.cells) or ({},)
+        for name in step.parameters:
+            lo = min(c[name][0] for c in cells if name in c)
+            hi = max(c[name][1] for c in cells if name in c)
+            fixed[name] = Bounds(np.asarray(float(lo)), np.asarray(float(hi)))
+        d_lo, d_hi = (np.asarray(v, dtype=np.float64) for v in system.disturbances)
+        return cls(
+            tuple(step.rows),
+            step.states,
+            step.inputs,
+            step.disturbances,
+            fixed,
+            tuple((name, e._tree) for name, e in step.definitions),
+            Bounds(d_lo, d_hi),
+        )
+
+    def contract(
+        self,
+        x0: np.ndarray,
+        lo: np.ndarray,
+        hi: np.ndarray,
+        limits: tuple[np.ndarray, np.ndarray],
+        sweeps: int = 4,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Contract the batch of input-sequence boxes ``[lo, hi]`` (B, steps*m) from ``x0``
+        under the constraint boxes ``limits`` (steps, n each). Returns the contracted
+        ``lo, hi`` and the mask of boxes not proven empty."""
+        count = lo.shape[0]
+        steps, n = limits[0].shape
+        m, p = len(self.inputs), len(self.disturbances)
+        x_lo = np.empty((count, steps + 1, n))
+        x_hi = np.empty((count, steps + 1, n))
+        x_lo[:, 0], x_hi[:, 0] = x0, x0
+        x_lo[:, 1:], x_hi[:, 1:] = limits[0], limits[1]
+        u_lo, u_hi = lo.reshape(count, steps, m).copy(), hi.reshape(count, steps, m).copy()
+        d_lo = np.broadcast_to(self.disturbance.lo, (count, steps, p)).copy()
+        d_hi = np.broadcast_to(self.disturbance.hi, (count, steps, p)).copy()
+        variables = frozenset(self.states) | frozenset(self.inputs) | frozenset(self.disturbances)
+        with np.errstate(all="ignore"):
+            for _ in range(sweeps):
+                before = np.sum(u_hi - u_lo)
+                for k in (*range(steps), *reversed(range(steps))):
+                    env = dict(self.fixed)
+                    for j, name in enumerate(self.states):
+                        env[name] = Bounds(x_lo[:, k, j], x_hi[:, k, j])
+                    for j, name in enumerate(self.inputs):
+                        env[name] = Bounds(u_lo[:, k, j], u_hi[:, k, j])
+                    for j, name in enumerate(self.disturbances):
+                        env[name] = Bounds(d_lo[:, k, j], d_hi[:, k, j])
+                    revise = _Revise(env, variables, self._free)
+                    for name, tree in self.definitions:
+                        env[name] = revise.forward(tree)
+                    for i, tree in enumerate(self.rows):
+                        root = revise.forward(tree)
+                        nxt = _meet(Bounds(x_lo[:, k + 1, i], x_hi[:, k + 1, i]), root)
+                        x_lo[:, k + 1, i], x_hi[:, k + 1, i] = nxt.lo, nxt.hi
+                        revise.backward(tree, nxt)
+                    for j, name in enumerate(self.states):
+                        if k > 0:  # x_0 is the given point
+                            x_lo[:, k, j], x_hi[:, k, j] = env[name].lo, env[name].hi
+                    for j, name in enumerate(self.inputs):
+                        u_lo[:, k, j], u_hi[:, k, j] = env[name].lo, env[name].hi
+                    for j, name in enumerate(self.disturbances):
+                        d_lo[:, k, j], d_hi[:, k, j] = env[name].lo, env[name].hi
+                after = np.sum(np.where(u_hi >= u_lo, u_hi - u_lo, 0.0))
+                if not after < 0.99 * before:
+                    break
+        alive = (
+            np.all(u_lo <= u_hi, axis=(1, 2))
+            & np.all(x_lo <= x_hi, axis=(1, 2))
+            & np.all(d_lo <= d_hi, axis=(1, 2))
+        )
+        return u_lo.reshape(count, -1), u_hi.reshape(count, -1), alive
