@@ -34,7 +34,7 @@ GOLDEN = {
     ("pasteurization-heater-10-steps-frozen", "P-max-1000"): ("not_tolerant", None, None),
     ("robot-omega-faults", "healthy"): ("tolerant", 3, 3),
     ("robot-omega-faults", "omega-0.2"): ("tolerant", 3, 3),
-    ("robot-omega-faults", "omega-0.01"): ("not_tolerant", 7, None),
+    ("robot-omega-faults", "omega-0.01"): ("not_tolerant", 8, 13),
 }
 
 

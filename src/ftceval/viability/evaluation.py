@@ -257,8 +257,9 @@ def _verdict(
             settings.witness_starts,
             _certify_viable(target) if scenario.stay_viable else None,
         )
+    warm: dict[int, list[np.ndarray]] = {}
     if not system.is_lti and lower.value is not None and scenario.analysis.prover.enabled:
-        lower = _forward(
+        lower, warm = _forward(
             system,
             initial,
             target,
@@ -266,6 +267,20 @@ def _verdict(
             settings.max_capture_steps if witness is None else witness.steps,
             scenario,
             warnings,
+        )
+    if witness is None and lower.value is not None and _search_past_spec(scenario, witness_systems):
+        # an upper bound past the specification still narrows the bracket (design §1)
+        witness = shortest_witness(
+            witness_systems,
+            initial,
+            target,
+            max(lower.value, case.max_steps + 1),
+            settings.max_capture_steps,
+            settings.witness_margin,
+            settings.witness_starts,
+            _certify_viable(target) if scenario.stay_viable else None,
+            warm_starts=warm,
+            centre_first=True,
         )
     capture = combine(lower, witness)
     return (
@@ -285,6 +300,12 @@ def _verdict(
     )
 
 
+def _search_past_spec(scenario: Scenario, systems: Sequence[System]) -> bool:
+    """Whether trajectory optimisation goes on past ``max_steps`` (LTI witnesses already
+    scan to the cap): when the scenario sets ``analysis.max_capture_steps`` itself."""
+    return not system_is_lti(systems) and scenario.analysis.max_capture_steps is not None
+
+
 def _forward(
     system: System,
     initial: Zonotope,
@@ -293,32 +314,40 @@ def _forward(
     last: int,
     scenario: Scenario,
     warnings: list[str],
-) -> LowerBound:
+) -> tuple[LowerBound, dict[int, list[np.ndarray]]]:
     """The backward lower bound raised by the forward prover (design §8), scanning
     ``lower.value .. last - 1`` (``last``: a witness's length, or past the scan cap): the
     steps it proves impossible are recorded as ``"forward"``. The prover's figures (boxes,
-    seconds per N) go into the warnings list as a note."""
+    seconds per N) go into the warnings list as a note. Also returned: per N, the sequences
+    the prover found or ended nearest the target with (warm starts of a witness search)."""
     assert lower.value is not None
     if last <= lower.value:
-        return lower
+        return lower, {}
     spec = scenario.analysis.prover
     budget = ProverBudget(max_boxes=spec.max_boxes, max_seconds=spec.max_seconds)
     try:
         bound = forward_lower_bound(system, initial, target, lower.value, last - 1, budget)
     except (ModelError, EnclosureError) as error:
         warnings.append(f"forward prover not applicable: {error}")
-        return lower
+        return lower, {}
     figures = ", ".join(
         f"N={h.steps}: {h.status} ({h.boxes} boxes, {h.seconds:.2f} s)" for h in bound.horizons
     )
     warnings.append(f"forward prover: {figures}")
+    warm = {
+        h.steps: [s]
+        for h in bound.horizons
+        for s in (h.inputs if h.inputs is not None else h.best,)
+        if s is not None
+    }
     new = bound.lower
     if new is not None and new <= lower.value:
-        return lower
+        return lower, warm
     head = () if lower.evidence == ("sampled",) else lower.evidence[: lower.value]
     if new is None:  # every N below ``last`` proven impossible: ``last`` itself is open
-        return LowerBound(last, head + ("forward",) * (last - lower.value) + ("unknown",), last)
-    return LowerBound(new, head + ("forward",) * (new - lower.value) + ("unknown",), new)
+        evidence = head + ("forward",) * (last - lower.value) + ("unknown",)
+        return LowerBound(last, evidence, last), warm
+    return LowerBound(new, head + ("forward",) * (new - lower.value) + ("unknown",), new), warm
 
 
 def _certify_viable(target: Box) -> Callable[[System, Witness], Witness | None]:

@@ -10,8 +10,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+
+import numpy as np
 
 from ..sets import ConstrainedZonotope, Zonotope
 from .backward import Box, System
@@ -88,14 +90,34 @@ def shortest_witness(
     margin: float,
     starts: int = 4,
     certify: Callable[[System, Witness], Witness | None] | None = None,
+    warm_starts: Mapping[int, Sequence[np.ndarray]] | None = None,
+    centre_first: bool = False,
 ) -> Witness | None:
     """The shortest checked witness with ``first <= k <= last``, trying every system (e.g.
     every frozen grid point) at each ``k``; ``certify``, when given, is a further check a
     witness must pass (e.g. a viable end state): it returns the witness with its check
-    sentence extended, or ``None``."""
+    sentence extended, or ``None``.
+
+    ``warm_starts[k]``: sequences (k, m) the search starts from at ``k`` (e.g. the forward
+    prover's best box). ``centre_first``: for a set, search the centre point first and the
+    set only where the centre has a witness (a set is captured at ``k`` only if its centre
+    is), starting the set's search from the centre's sequence; the centre's sequences also
+    warm-start the next ``k`` (extended by their last input). A scan far past the
+    specification costs one cheap point search per ``k`` instead of one set search."""
+    warm = dict(warm_starts or {})
     for k in range(max(first, 0), last + 1):
         for system in systems:
-            witness = find_witness(system, initial, k, target, margin, starts)
+            guesses = list(warm.get(k, ()))
+            if centre_first and initial.n_generators:
+                centre = find_witness(
+                    system, Zonotope.point(initial.center), k, target, margin, starts, guesses
+                )
+                if centre is None:
+                    continue
+                guesses = [centre.sequences[0], *guesses]
+                extended = np.vstack([centre.sequences[0], centre.sequences[0][-1:]])
+                warm[k + 1] = [extended, *warm.get(k + 1, ())]
+            witness = find_witness(system, initial, k, target, margin, starts, guesses)
             if witness is not None and certify is not None:
                 witness = certify(system, witness)
             if witness is not None:

@@ -578,9 +578,18 @@ def nonlinear_witness(
 
 
 def find_witness(
-    system: System, initial: Zonotope, steps: int, target: Box, margin: float, starts: int = 4
+    system: System,
+    initial: Zonotope,
+    steps: int,
+    target: Box,
+    margin: float,
+    starts: int = 4,
+    warm_starts: Sequence[np.ndarray] = (),
 ) -> Witness | None:
-    """A checked witness for exactly ``steps`` steps (LP for LTI systems, SLSQP otherwise)."""
+    """A checked witness for exactly ``steps`` steps (LP for LTI systems, SLSQP otherwise,
+    from ``warm_starts`` first)."""
     if system.is_lti:
         return lti_witness(system, initial, steps, target, margin)
-    return nonlinear_witness(system, initial, steps, target, margin, starts)
+    return nonlinear_witness(
+        system, initial, steps, target, margin, starts, warm_starts=warm_starts
+    )
