@@ -16,11 +16,12 @@ from ftceval.viability.prover_enclosure import TrajectoryContractor
 @st.composite
 def rational_systems(draw: st.DrawFn) -> tuple[System, bool]:
     """Two states, one or two inputs, one disturbance; entries with quotients, squares,
-    ``min``/``max``, ``sin``/``exp`` and an optional parameter ``rho`` free per step."""
+    ``min``/``max``, ``sin``/``exp``, a definition ``q`` and an optional parameter ``rho``
+    free per step."""
     c = [draw(st.floats(-0.5, 0.5)) for _ in range(7)]
     m = draw(st.integers(1, 2))
     with_rho = draw(st.booleans())
-    names = {"x0", "x1", "rho"} if with_rho else {"x0", "x1"}
+    names = {"x0", "x1", "q", "rho"} if with_rho else {"x0", "x1", "q"}
     rho = "rho" if with_rho else "0.3"
 
     def e(text: str) -> object:
@@ -28,7 +29,7 @@ def rational_systems(draw: st.DrawFn) -> tuple[System, bool]:
 
     a = (
         (e(f"1 + {c[0]}/(2 + x1**2)"), e(f"{c[1]}*sin(x0)")),
-        (e(f"{c[2]}*max(x0, -0.5)"), e(f"1 - {c[3]}*{rho}")),
+        (e(f"{c[2]}*max(x0, -0.5)"), e(f"1 - {c[3]}*{rho} + 0.1*q")),
     )
     b_rows = [[e(f"1 + {c[4]}*x1")], [e(f"{c[5]}*exp(-x0**2) + 0.5/(1 + min(x1**2, 4))")]]
     if m == 2:
@@ -42,6 +43,7 @@ def rational_systems(draw: st.DrawFn) -> tuple[System, bool]:
         b=MatrixFunction(tuple(tuple(r) for r in b_rows)),  # type: ignore[arg-type]
         bd=MatrixFunction(((0.1,), (e("0.2 - 0.1*x1/(3 + x0**2)"),))),  # type: ignore[arg-type]
         parameters=(Parameter("rho", 0.0, 1.0, 3),) if with_rho else (),
+        definitions=(("q", compile_expression("x0 / (1 + x1**2)", {"x0", "x1"})),),
     )
     system = System(
         model,

@@ -10,7 +10,12 @@ than one.
 
 Algorithm (interval branch and bound over the input-sequence box, Moore/Hansen style):
 
-1. take a batch of boxes from a stack (depth first: memory stays small);
+1. take a batch of boxes from a stack (depth first: memory stays small) and *propagate
+   constraints* over the whole trajectory (:class:`.prover_enclosure.TrajectoryContractor`:
+   HC4 projections through the model's step, states ``x_1..x_N`` as unknowns with domains
+   X and T): the target then bounds the early inputs and the start the late ones, and a
+   row that is affine in an input (the robot's heading, ``e_theta + Ts (omega_r - omega)``;
+   its ``v`` in ``e_x``) is inverted exactly; boxes whose domains empty are discarded;
 2. enclose the trajectories of every box (:func:`.prover_enclosure.enclose`: natural
    interval evaluation ∩ a mean-value form over the whole sequence, both guaranteed);
    discard boxes whose enclosure leaves X before N or misses T at N;
@@ -31,9 +36,10 @@ Algorithm (interval branch and bound over the input-sequence box, Moore/Hansen s
    (:func:`.witness.simulate`, disturbance at the centre of D, parameters at the system's
    point) and checked against every bound: ``found``.
 
-Measured (``benchmarks/bench_prover.py``, robot E0 centres): the paper's first E0 needs
-5 steps on the scenario's model (N <= 4 proven in 644 boxes, a 5-step sequence found); the
-second E0 has N <= 6 proven in about 3,200 boxes, N = 7 in about 120,000 (minutes).
+Measured (``benchmarks/bench_prover.py``, robot second E0 centre, 2 shared cores under
+load): N <= 4 fail on the first box, N = 6 in 83 boxes, N = 7 in 1,317 boxes (about 7 s;
+218,938 boxes and 69 s without the propagation), N = 8 in about 38,000 to 65,000 boxes
+(a minute); the true minimum is 12, so N = 9..11 remain out of reach of this prover.
 
 Three answers: ``proved_impossible`` (no box left: a proof), ``found`` (a checked point
 sequence: N is not excluded, and for a fixed disturbance and no exogenous parameter it is
@@ -57,7 +63,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..model import EnclosureError
+from ..model import EnclosureError, ModelError
 from ..sets import Zonotope
 from .backward import Box, System
 from .prover_enclosure import (
@@ -85,7 +91,9 @@ class ProverBudget:
     - ``max_boxes``/``max_seconds``: per horizon N (shared by the points of a set); the
       answer is ``budget_exhausted`` when either runs out.
     - ``batch``: boxes enclosed together (numpy arrays of this length).
-    - ``sweeps``: Jacobi sweeps of the contraction per enclosure.
+    - ``sweeps``: Jacobi sweeps of the mean-value contraction per enclosure.
+    - ``propagation``: forward-backward sweeps of the trajectory constraint propagation
+      (:class:`.prover_enclosure.TrajectoryContractor`) per batch.
     - ``contraction_gain``: a box whose contraction shrank some coordinate by at least this
       fraction of its width is enclosed again instead of split.
     - ``max_corners``: a set is tried at its centre and, if it has at most this many
@@ -96,6 +104,7 @@ class ProverBudget:
     max_seconds: float = 30.0
     batch: int = 2048
     sweeps: int = 3
+    propagation: int = 8
     contraction_gain: float = 0.2
     max_corners: int = 4
 
@@ -384,7 +393,10 @@ def prove_unreachable(
     if not _inside(point, system.states):
         return result("proved_impossible", 0)
     forward = ForwardModel.of(system)
-    contractor = TrajectoryContractor.of(system)
+    try:
+        contractor: TrajectoryContractor | None = TrajectoryContractor.of(system)
+    except ModelError:
+        contractor = None  # the mean-value enclosure alone still decides
     limits = _limits(system, target, steps)
     u_lo, u_hi = (np.asarray(v, dtype=np.float64) for v in system.inputs)
     search = _Search([(np.tile(u_lo, steps)[None, :], np.tile(u_hi, steps)[None, :])])
@@ -395,10 +407,11 @@ def prove_unreachable(
             return result("budget_exhausted", search.boxes, best=search.best)
         lo, hi = search.pop(chosen.batch)
         search.boxes += lo.shape[0]
-        lo, hi, consistent = contractor.contract(point, lo, hi, limits)
-        lo, hi = lo[consistent], hi[consistent]
-        if lo.shape[0] == 0:
-            continue
+        if contractor is not None:
+            lo, hi, consistent = contractor.contract(point, lo, hi, limits, chosen.propagation)
+            lo, hi = lo[consistent], hi[consistent]
+            if lo.shape[0] == 0:
+                continue
         try:
             enclosures = enclose(forward, point, lo, hi, limits)
         except EnclosureError:

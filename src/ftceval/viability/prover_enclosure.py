@@ -51,7 +51,7 @@ from functools import cached_property
 import numpy as np
 
 from ..model import EnclosureError, Expression, LPVModel, MatrixFunction, ModelError
-from ..model.expressions import CONSTANTS, ExpressionError
+from ..model.expressions import CONSTANTS, FUNCTIONS, ExpressionError
 from ..model.interval import Interval
 from .backward import System
 
@@ -620,7 +620,8 @@ class TrajectoryContractor:
         """The contractor of ``system``'s step map.
 
         Raises:
-            ModelError: for a model without an expression form (zero-order hold).
+            ModelError: for a model without an expression form (zero-order hold), or one
+                whose step reads a name that has no domain here (e.g. the time ``t``).
         """
         step = system.model.step_map
         fixed: dict[str, Bounds] = {
@@ -632,6 +633,16 @@ class TrajectoryContractor:
             lo = min(c[name][0] for c in cells if name in c)
             hi = max(c[name][1] for c in cells if name in c)
             fixed[name] = Bounds(np.asarray(float(lo)), np.asarray(float(hi)))
+        known = set(fixed) | set(step.variables) | set(CONSTANTS) | set(FUNCTIONS)
+        known |= {name for name, _ in step.definitions}
+        read = {
+            node.id
+            for tree in (*step.rows, *(e._tree for _, e in step.definitions))
+            for node in ast.walk(tree)
+            if isinstance(node, ast.Name)
+        }
+        if read - known:
+            raise ModelError(f"the step reads names without a domain: {sorted(read - known)}")
         d_lo, d_hi = (np.asarray(v, dtype=np.float64) for v in system.disturbances)
         return cls(
             tuple(step.rows),
@@ -649,11 +660,12 @@ class TrajectoryContractor:
         lo: np.ndarray,
         hi: np.ndarray,
         limits: tuple[np.ndarray, np.ndarray],
-        sweeps: int = 4,
+        sweeps: int = 8,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Contract the batch of input-sequence boxes ``[lo, hi]`` (B, steps*m) from ``x0``
-        under the constraint boxes ``limits`` (steps, n each). Returns the contracted
-        ``lo, hi`` and the mask of boxes not proven empty."""
+        under the constraint boxes ``limits`` (steps, n each), by up to ``sweeps`` forward
+        and backward sweeps (fewer once the input boxes shrink by less than 1 %). Returns
+        the contracted ``lo, hi`` and the mask of boxes not proven empty."""
         count = lo.shape[0]
         steps, n = limits[0].shape
         m, p = len(self.inputs), len(self.disturbances)
