@@ -35,6 +35,15 @@ GOLDEN = {
     ("robot-omega-faults", "healthy"): ("tolerant", 3, 3),
     ("robot-omega-faults", "omega-0.2"): ("tolerant", 3, 3),
     ("robot-omega-faults", "omega-0.01"): ("not_tolerant", 8, 13),
+    # truth not_tolerant for stuck-coolant and motor-lost (tests/test_dynamics_scenarios.py):
+    # the backward bounds 38 and 36 are proven, the forward prover does not run on
+    # model.dynamics yet
+    ("cstr-coolant-faults", "healthy"): ("tolerant", 6, 13),
+    ("cstr-coolant-faults", "weak-coolant"): ("tolerant", 9, 19),
+    ("cstr-coolant-faults", "stuck-coolant"): ("inconclusive", 38, None),
+    ("pendulum-motor-faults", "healthy"): ("tolerant", 10, 11),
+    ("pendulum-motor-faults", "half-torque"): ("tolerant", 15, 17),
+    ("pendulum-motor-faults", "motor-lost"): ("inconclusive", 36, None),
 }
 
 

@@ -155,11 +155,6 @@ specification: {max_steps: 500}
 """
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the nonlinear witness search (viability.steps.shortest_witness, one SLSQP run per "
-    "horizon) does not check the case deadline yet: the per-file --time-limit stops it",
-)
 def test_a_long_nonlinear_witness_search_stops_at_the_case_time_limit(tmp_path: Path) -> None:
     path = tmp_path / "slow.yaml"
     path.write_text(SLOW_WITNESS)

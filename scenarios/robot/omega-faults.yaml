@@ -55,7 +55,12 @@ faults:
 target: {center: [0, 0, 0], radius: 0.05}
 initial: {center: [0.52, -0.19, -0.59], radius: 0.01}
 specification: {max_steps: 5, alpha: 0.2}
-analysis: {semantics: varying, reduction: girard, order: 20, max_iterations: 50, max_capture_steps: 15, input_pieces: 64}
+analysis:
+  {semantics: varying, reduction: girard, order: 20, max_iterations: 50, max_capture_steps: 15,
+   input_pieces: 64,
+   # a box budget, not a clock, bounds the forward prover: the same bound on any machine
+   # (N = 7 is proven in about 1,300 boxes; N = 8 needs about 38,000)
+   prover: {max_boxes: 3000, max_seconds: 300}}
 healthy: {expect: tolerant}
 # Eq. (25). The full-timeline replay tracks a circle (v_r = 1 m/s, omega_r = -0.5 rad/s,
 # radius 2 m), so that both faults strike while the robot turns (the assessment keeps the

@@ -63,6 +63,7 @@ from typing import Literal
 
 import numpy as np
 
+from .. import deadline
 from ..model import EnclosureError, ModelError
 from ..sets import Zonotope
 from .backward import Box, System
@@ -282,7 +283,7 @@ def _simulate_batch(
     """Float trajectories (B, steps+1, n) of the model for inputs (B, steps, m), disturbance
     at the centre of D, parameters at the system's point, with the sensitivity of the last
     state ``dx_N/du`` (B, n, steps*m) by the forward recursion ``S <- J S + B E_k``
-    (:meth:`~ftceval.model.LPVModel.jacobian_at`): a search aid only (:func:`_check`
+    (:meth:`~ftceval.model.SteppedModel.jacobians_at`): a search aid only (:func:`_check`
     re-simulates whatever it proposes)."""
     count, steps, m = inputs.shape
     model = system.model
@@ -295,15 +296,10 @@ def _simulate_batch(
     path = [x]
     with np.errstate(all="ignore"):
         for k in range(steps):
-            a, b, bd = model.discrete_matrices(params, x, count)
-            jacobian = model.jacobian_at(params, x, inputs[:, k], d)
+            jacobian, b = model.jacobians_at(params, x, inputs[:, k], d[None, :])
             sensitivity = np.einsum("bij,bjp->bip", jacobian, sensitivity)
             sensitivity[:, :, k * m : (k + 1) * m] += b
-            x = (
-                np.einsum("bij,bj->bi", a, x)
-                + np.einsum("bij,bj->bi", b, inputs[:, k])
-                + np.einsum("bij,j->bi", bd, d)
-            )
+            x = model.step_batch(params, x, inputs[:, k], d[None, :])
             path.append(x)
     return np.stack(path, axis=1), sensitivity
 
@@ -403,6 +399,7 @@ def prove_unreachable(
     centre_t = (target[0] + target[1]) / 2
     scale_t = np.maximum((target[1] - target[0]) / 2, 1e-12)
     while search.stack:
+        deadline.check()
         if search.boxes >= chosen.max_boxes or time.perf_counter() - began > chosen.max_seconds:
             return result("budget_exhausted", search.boxes, best=search.best)
         lo, hi = search.pop(chosen.batch)

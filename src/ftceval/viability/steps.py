@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import deadline
 from ..sets import ConstrainedZonotope, Zonotope
 from .backward import Box, System
 from .basin import CaptureBasins
@@ -107,6 +108,7 @@ def shortest_witness(
     warm = dict(warm_starts or {})
     for k in range(max(first, 0), last + 1):
         for system in systems:
+            deadline.check()
             guesses = list(warm.get(k, ()))
             if centre_first and initial.n_generators:
                 centre = find_witness(

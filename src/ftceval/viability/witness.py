@@ -455,7 +455,7 @@ def lti_witness(
 class _Rollout:
     """Trajectory (k+1, n) of the model from ``x0`` under a flat input sequence, with the
     sensitivities ``dx_j/du`` (k+1, n, k*m) by the forward recursion
-    ``S_{j+1} = J_j S_j + B_j E_j`` (:meth:`ftceval.model.LPVModel.jacobian_at`), for the
+    ``S_{j+1} = J_j S_j + B_j E_j`` (:meth:`ftceval.model.SteppedModel.jacobians_at`), for the
     SLSQP gradients. Remembers the last sequence: SLSQP asks for values and gradients of
     the same iterate."""
 
@@ -475,10 +475,9 @@ class _Rollout:
         with np.errstate(all="ignore"):
             for j, u in enumerate(inputs):
                 x = states[-1]
-                jacobian = model.jacobian_at(params, x[None, :], u[None, :], self.d)[0]
-                _, b, _ = model.discrete_matrices(params, x[None, :], 1)
-                sensitivity[j + 1] = jacobian @ sensitivity[j]
-                sensitivity[j + 1][:, j * m : (j + 1) * m] += b[0]
+                jacobians = model.jacobians_at(params, x[None, :], u[None, :], self.d[None, :])
+                sensitivity[j + 1] = jacobians[0][0] @ sensitivity[j]
+                sensitivity[j + 1][:, j * m : (j + 1) * m] += jacobians[1][0]
                 states.append(model.step(x, u, self.d, params))
         path = np.array(states)
         self.last = (key, path, sensitivity)
