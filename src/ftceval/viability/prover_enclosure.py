@@ -235,9 +235,15 @@ class ForwardModel:
         """Prepare ``system``.
 
         Raises:
-            ModelError: for a zero-order-hold model (no interval form).
+            ModelError: for a zero-order-hold model (no interval form), or a model written
+                as ``model.dynamics``.
         """
         model = system.model
+        if not isinstance(model, LPVModel):
+            raise ModelError(
+                "the prover's mean-value enclosure is built from the A/B/Bd matrices; "
+                "it does not handle models written as model.dynamics yet"
+            )
         if model.time == "continuous" and model.discretization == "zoh":
             raise ModelError("zero-order hold has no interval form: the prover needs one")
         d_lo, d_hi = (np.asarray(v, dtype=np.float64) for v in system.disturbances)
