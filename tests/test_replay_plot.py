@@ -11,7 +11,6 @@ import pytest
 from typer.testing import CliRunner
 
 from ftceval.cli import app
-from ftceval.model import DynamicsModel, ModelError
 from ftceval.plot import plot_replay, plot_sets, save
 from ftceval.replay import LinearMPC, MPCSettings, replay_case, replay_scenario
 from ftceval.report import replay_document, to_json
@@ -66,18 +65,13 @@ def test_replay_is_deterministic() -> None:
 def test_plots_of_every_shipped_scenario_have_the_expected_axes(path: Path, tmp_path: Path) -> None:
     s = load_scenario(path)
     cases = list(s.cases)
-    if isinstance(s.model, DynamicsModel):
-        # the set figures' basins (Eq. (5) step) are not ported to plants written as f yet
-        with pytest.raises(ModelError):
-            case_sets(s, cases[0], steps=3)
-    else:
-        sets = [case_sets(s, c, steps=3) for c in cases]
-        figure = plot_sets(s, cases, sets, (0, 1))
-        assert len(figure.axes) == len(cases) + 1  # one per case and the colour bar
-        assert figure.axes[0].get_xlabel().startswith(s.model.states[0])
-        out = tmp_path / "sets.png"
-        save(figure, str(out))
-        assert out.stat().st_size > 1000
+    sets = [case_sets(s, c, steps=3) for c in cases]
+    figure = plot_sets(s, cases, sets, (0, 1))
+    assert len(figure.axes) == len(cases) + 1  # one per case and the colour bar
+    assert figure.axes[0].get_xlabel().startswith(s.model.states[0])
+    out = tmp_path / "sets.png"
+    save(figure, str(out))
+    assert out.stat().st_size > 1000
     runs = replay_scenario(s)
     document = json.loads(to_json(replay_document(s, runs)), parse_constant=_refuse)
     assert [r["case"] for r in document["runs"]] == [c.name for c in s.cases]

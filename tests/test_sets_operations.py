@@ -86,8 +86,15 @@ def test_intersection_contains_every_common_member(
     a, b = pair
     b = b + (a.center - b.center) * 0.7  # bring them close so that they overlap often
     result = a.intersect(b)
-    common = [p for p in sample_points(a, 30, seed) if b.membership(p).inside]
-    common += [p for p in sample_points(b, 30, seed + 1) if a.membership(p).inside]
+    # points of one set certified inside the other with a margin: a point accepted only
+    # within the membership tolerance (norm up to 1 + NORM_TOL) need not be in the
+    # intersection (seen once: norm 1 + 4.6e-9 on a nearly flat pair)
+
+    def strictly_inside(z: Zonotope, p: np.ndarray) -> bool:
+        return z.membership(p).norm_upper <= 1 - 1e-7
+
+    common = [p for p in sample_points(a, 30, seed) if strictly_inside(b, p)]
+    common += [p for p in sample_points(b, 30, seed + 1) if strictly_inside(a, p)]
     for p in common:
         assert result.membership(p).status != "outside"
 
