@@ -49,12 +49,17 @@ reproduce: $(STAMP)
 schema: $(STAMP)
 	$(BIN)/ftceval schema > scenarios/ftceval.schema.json
 
-# Mutation testing of the enclosure and certificate code (issue 11; not part of make test).
-# Configured in pyproject.toml [tool.mutmut]; MUTANTS narrows it, e.g.
-# make mutate MUTANTS='ftceval.model.interval*'. Results: build/mutation.md.
+# Mutation testing of the enclosure and certificate code (design §3; not part of make test).
+# Configured in pyproject.toml [tool.mutmut] (modules to mutate, tests to run); MUTANTS narrows
+# it, e.g. make mutate MUTANTS='ftceval.sets.containment*'; MUTATE_JOBS workers (default 1:
+# the machine is shared), niced. Results and wall-clock time: build/mutation.md.
 MUTANTS ?=
+MUTATE_JOBS ?= 1
 .PHONY: mutate
 mutate: $(STAMP)
 	mkdir -p build
-	env -u PYTHONPATH FTCEVAL_HYPOTHESIS_PROFILE=mutation OPENBLAS_NUM_THREADS=1 $(BIN)/mutmut run $(MUTANTS)
-	$(BIN)/python benchmarks/mutation_report.py --output build/mutation.md
+	start=$$(date +%s) && \
+	env -u PYTHONPATH FTCEVAL_HYPOTHESIS_PROFILE=mutation OPENBLAS_NUM_THREADS=1 \
+		nice -n 10 $(BIN)/mutmut run --max-children $(MUTATE_JOBS) $(MUTANTS) && \
+	$(BIN)/python benchmarks/mutation_report.py --output build/mutation.md \
+		--runtime $$(( $$(date +%s) - start ))

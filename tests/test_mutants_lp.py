@@ -1,0 +1,61 @@
+"""Tests that kill surviving mutants (make mutate) of ``ftceval.sets.lp``: the documented
+contract of :func:`solve_lp` (a stopped LP is never a certificate, the default time limit is
+read at call time, options reach HiGHS) and the values of :func:`equilibrate_rows`."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from ftceval.sets import lp
+from ftceval.sets.lp import equilibrate_rows, solve_lp
+
+# min x + y  s.t.  x + y >= 1,  x, y >= 0: optimum 1
+COST, A_UB, B_UB, BOUNDS = [1.0, 1.0], [[-1.0, -1.0]], [-1.0], [(0.0, None)] * 2
+
+
+def test_an_lp_stopped_by_its_time_limit_has_no_solution_and_no_duals() -> None:
+    result = solve_lp(COST, A_ub=A_UB, b_ub=B_UB, bounds=BOUNDS, time_limit=0.0)
+    assert result.x is None
+    assert result.status == lp.SOLVER_LIMIT_STATUS == 1
+    assert result.success is False
+    assert "ineqlin" not in result and "eqlin" not in result
+    assert isinstance(result.message, str) and result.message
+
+
+def test_the_default_time_limit_is_read_at_call_time(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(lp, "LP_TIME_LIMIT", 0.0)
+    assert solve_lp(COST, A_ub=A_UB, b_ub=B_UB, bounds=BOUNDS).x is None
+    # an explicit limit wins over the module default
+    assert solve_lp(COST, A_ub=A_UB, b_ub=B_UB, bounds=BOUNDS, time_limit=5.0).x is not None
+
+
+def test_a_solved_lp_keeps_scipys_result_with_duals() -> None:
+    result = solve_lp(COST, A_ub=A_UB, b_ub=B_UB, bounds=BOUNDS)
+    assert result.status == 0 and result.success
+    np.testing.assert_allclose(result.fun, 1.0)
+    np.testing.assert_allclose(result.ineqlin.marginals, [-1.0])
+    equality = solve_lp(COST, A_eq=[[1.0, 1.0]], b_eq=[2.0], bounds=BOUNDS)
+    np.testing.assert_allclose(equality.fun, 2.0)
+    np.testing.assert_allclose(equality.eqlin.marginals, [1.0])
+
+
+def test_an_infeasible_lp_is_reported_as_such_not_as_stopped() -> None:
+    result = solve_lp([1.0], A_ub=[[1.0]], b_ub=[-1.0], bounds=[(0.0, None)])
+    assert result.status == 2 and result.x is None
+
+
+def test_options_reach_highs() -> None:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        solve_lp([1.0], bounds=[(0.0, 1.0)], options={"no_such_option": 1.0})
+    assert any("no_such_option" in str(w.message) for w in caught)
+
+
+def test_equilibrate_rows_divides_by_the_largest_magnitude() -> None:
+    matrix = np.array([[0.5, -0.25], [-4.0, 2.0], [0.0, 0.0], [np.inf, 1.0], [0.125, 0.0]])
+    np.testing.assert_array_equal(equilibrate_rows(matrix), [2.0, 0.25, 1.0, 1.0, 8.0])
+    assert equilibrate_rows(np.zeros((0, 3))).shape == (0,)
+    assert equilibrate_rows(np.zeros((2, 0))).tolist() == [1.0, 1.0]

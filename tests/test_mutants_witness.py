@@ -1,0 +1,269 @@
+"""Tests that kill surviving mutants (make mutate) of ``ftceval.viability.witness``: the
+checks behind ``tolerant`` (:func:`verify`, :func:`viable_end`) and behind the lower bounds
+(:func:`lti_impossible`), each on a one- or two-state system whose answer is computed by hand
+(design §1: only the check counts)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ftceval.model import LPVModel, Parameter
+from ftceval.sets import Zonotope
+from ftceval.viability import System, verify
+from ftceval.viability.witness import Witness, lti_impossible, simulate, viable_end
+
+from .strategies import lpv_model, soundness_plants
+
+EXACT = "reachable sets propagated exactly on the LTI model"
+SIMULATED = "re-simulated on the model"
+MEAN_VALUE = "reachable sets propagated with guaranteed mean-value enclosures of the model"
+INVARIANT = "ends in a box that a constant admissible input keeps invariant (exact rational check)"
+
+
+def _box(lo: float | list[float], hi: float | list[float]) -> tuple[np.ndarray, np.ndarray]:
+    return np.atleast_1d(np.asarray(lo, dtype=float)), np.atleast_1d(np.asarray(hi, dtype=float))
+
+
+def _scalar(
+    a: float,
+    b: float,
+    states: tuple[float, float] = (-1.0, 1.0),
+    inputs: tuple[float, float] = (-1.0, 1.0),
+    bd: float | None = None,
+    disturbances: tuple[float, float] = (0.0, 0.0),
+) -> System:
+    """``x+ = a x + b u (+ bd d)`` on boxes ``X``, ``U`` (and ``D``)."""
+    model = LPVModel.from_matrices([[a]], [[b]], None if bd is None else [[bd]])
+    d = _box(*disturbances) if bd is not None else (np.zeros(0), np.zeros(0))
+    return System(model, _box(*states), _box(*inputs), d)
+
+
+def _witness(starts: list[float], sequences: list[list[float]]) -> Witness:
+    return Witness(
+        steps=len(sequences[0]),
+        starts=tuple(Zonotope.point([x]) for x in starts),
+        sequences=tuple(np.array(s, dtype=float).reshape(-1, 1) for s in sequences),
+        parameters={},
+        trajectory=np.zeros((len(sequences[0]) + 1, 1)),
+        method="test",
+        check="test",
+    )
+
+
+# ---------------------------------------------------------------------------- verify
+def test_simulate_is_the_nominal_trajectory() -> None:
+    system = _scalar(0.5, 1.0)
+    path = simulate(system, np.array([1.0]), np.array([[0.25], [0.0]]), np.zeros(0))
+    np.testing.assert_allclose(path, [[1.0], [0.75], [0.375]])
+
+
+def test_verify_accepts_inputs_on_the_bounds_and_refuses_them_beyond() -> None:
+    system = _scalar(1.0, 1.0, inputs=(-0.5, 0.5))
+    target = _box(0.4, 0.6)
+    start = Zonotope.point([0.0])
+    assert verify(system, start, np.array([[0.5]]), target) == SIMULATED
+    assert verify(system, start, np.array([[0.5 + 1e-12]]), target) is None
+    down = _box(-0.6, -0.4)
+    assert verify(system, start, np.array([[-0.5]]), down) == SIMULATED
+    assert verify(system, start, np.array([[-0.5 - 1e-12]]), down) is None
+
+
+def test_verify_of_a_point_checks_every_state_of_the_path() -> None:
+    system = _scalar(1.0, 1.0)
+    start = Zonotope.point([0.0])
+    target = _box(-0.1, 0.1)
+    # 0 -> 0.8 -> 1.6 (outside X) -> 0.8 -> 0
+    assert verify(system, start, np.array([[0.8], [0.8], [-0.8], [-0.8]]), target) is None
+    assert verify(system, start, np.array([[0.8], [0.1], [-0.8], [-0.1]]), target) == SIMULATED
+    # the end is in the target but the target reaches beyond X: the last state is outside X
+    wide = _box(0.5, 2.0)
+    assert verify(system, start, np.array([[0.8], [0.7]]), wide) is None
+    assert verify(system, start, np.array([[0.8], [0.1]]), wide) == SIMULATED
+    # at the target's edges
+    assert verify(system, start, np.array([[0.5]]), _box(0.5, 0.6)) == SIMULATED
+    assert verify(system, start, np.array([[0.6]]), _box(0.5, 0.6)) == SIMULATED
+    assert verify(system, start, np.array([[0.45]]), _box(0.5, 0.6)) is None
+    assert verify(system, start, np.array([[0.65]]), _box(0.5, 0.6)) is None
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_verify_of_a_point_refuses_a_path_that_overflows() -> None:
+    unbounded = (-np.inf, np.inf)
+    system = _scalar(1e200, 1.0, states=unbounded, inputs=(0.0, 1.0))
+    target = _box(*unbounded)
+    assert verify(system, Zonotope.point([1e200]), np.array([[0.0]]), target) is None
+    assert verify(system, Zonotope.point([1.0]), np.array([[0.0]]), target) == SIMULATED
+
+
+def test_verify_of_a_set_propagates_the_disturbance_exactly() -> None:
+    # x+ = x + u + d, d in [-0.1, 0.1]: from 0 under u = 0.5 the reachable set is [0.4, 0.6]
+    system = _scalar(1.0, 1.0, bd=1.0, disturbances=(-0.1, 0.1))
+    start = Zonotope.point([0.0])
+    assert verify(system, start, np.array([[0.5]]), _box(0.39, 0.61)) == EXACT
+    assert verify(system, start, np.array([[0.5]]), _box(0.41, 0.61)) is None
+    assert verify(system, start, np.array([[0.5]]), _box(0.39, 0.59)) is None
+    # a fixed disturbance is simulated, and it is added
+    fixed = _scalar(1.0, 1.0, bd=1.0, disturbances=(0.1, 0.1))
+    assert verify(fixed, start, np.array([[0.5]]), _box(0.59, 0.61)) == SIMULATED
+    assert verify(fixed, start, np.array([[0.5]]), _box(0.49, 0.51)) is None
+
+
+def test_verify_of_a_box_checks_every_step_and_the_end_against_x() -> None:
+    system = _scalar(1.0, 1.0)
+    start = Zonotope.from_bounds([-0.1], [0.1])
+    target = _box(-0.2, 0.2)
+    # [-0.1, 0.1] -> [0.7, 0.9] -> [1.5, 1.7] (outside X) -> [0.7, 0.9] -> [-0.1, 0.1]
+    assert verify(system, start, np.array([[0.8], [0.8], [-0.8], [-0.8]]), target) is None
+    assert verify(system, start, np.array([[0.8], [0.1], [-0.8], [-0.1]]), target) == EXACT
+    wide = _box(0.5, 2.0)
+    assert verify(system, start, np.array([[0.8], [0.8]]), wide) is None
+    assert verify(system, start, np.array([[0.8], [0.0]]), wide) == EXACT
+    assert verify(system, start, np.array([[0.0]]), _box(-0.1, 0.1)) == EXACT
+    assert verify(system, start, np.array([[0.0]]), _box(-0.1, 0.09)) is None
+    assert verify(system, start, np.array([[0.0]]), _box(-0.09, 0.1)) is None
+    # the start itself must lie in X
+    assert verify(system, Zonotope.from_bounds([0.95], [1.05]), np.array([[-1.0]]), target) is None
+
+
+def test_verify_of_a_box_uses_the_matrices_of_the_frozen_grid_point() -> None:
+    # x+ = p x + u at the grid point p = 0.5 (LTI once frozen), a box start
+    scheduled = lpv_model(("x",), [["p"]], [[1.0]], parameters=(Parameter("p", 0.0, 1.0, 3),))
+    system = System(scheduled, _box(-1, 1), _box(-1, 1), _box([], []), ({"p": (0.5, 0.5)},))
+    start = Zonotope.from_bounds([0.4], [0.6])
+    assert verify(system, start, np.array([[0.0]]), _box(0.2, 0.3)) == EXACT
+    assert verify(system, start, np.array([[0.0]]), _box(0.21, 0.3)) is None
+
+
+def test_verify_of_a_quasi_lpv_system_uses_the_mean_value_enclosures() -> None:
+    plant = soundness_plants()["robot"]
+    system = System(plant.model, plant.states, plant.inputs, plant.disturbances)
+    start = Zonotope.from_bounds([0.5, -0.2, -0.6], [0.6, -0.1, -0.5])
+    inputs = np.array([[1.0, 0.5], [1.2, -0.3]])
+    current = start
+    for u in inputs:
+        current = plant.model.step_enclosure(current, u, plant.disturbances, {}).reduce(20)
+    lo, hi = current.interval_hull()
+    assert verify(system, start, inputs, (lo, hi)) == MEAN_VALUE
+    width = hi - lo
+    assert verify(system, start, inputs, (lo + 0.01 * width, hi)) is None
+    assert verify(system, start, inputs, (lo, hi - 0.01 * width)) is None
+
+
+# ------------------------------------------------------------------------- viable_end
+def test_an_exact_equilibrium_is_a_viable_end() -> None:
+    # x+ = 0.5 x + u from 1 with u = 0: ends at 0.5, held by u = 0.25 exactly
+    system = _scalar(0.5, 1.0, inputs=(0.0, 0.5))
+    assert viable_end(system, _witness([1.0], [[0.0]]), _box(0.4, 0.6)) == INVARIANT
+    # an unstable exact equilibrium is viable too: 1.5 * 0.5 - 0.25 = 0.5
+    unstable = _scalar(1.5, 1.0)
+    assert viable_end(unstable, _witness([0.5], [[-0.25]]), _box(0.4, 0.6)) == INVARIANT
+
+
+def test_a_contracting_box_is_a_viable_end_when_it_fits_in_x() -> None:
+    # x+ = 0.5 x + 0.3 (U = {0.3}): from 0.4 to 0.5; residual 0.05, r = 0.05 / 0.5 * 1.01
+    target = _box(0.4, 0.6)
+    witness = _witness([0.4], [[0.3]])
+    assert viable_end(_scalar(0.5, 1.0, inputs=(0.3, 0.3)), witness, target) == INVARIANT
+    assert viable_end(_scalar(0.5, 1.0, (0.45, 1.0), (0.3, 0.3)), witness, target) is None
+    assert viable_end(_scalar(0.5, 1.0, (-1.0, 0.55), (0.3, 0.3)), witness, target) is None
+    assert viable_end(_scalar(0.5, 1.0, (0.397, 1.0), (0.3, 0.3)), witness, target) == INVARIANT
+    assert viable_end(_scalar(0.5, 1.0, (-1.0, 0.603), (0.3, 0.3)), witness, target) == INVARIANT
+
+
+def test_a_drift_without_contraction_is_not_a_viable_end() -> None:
+    drifting = _scalar(1.0, 1e-9, inputs=(0.5, 1.0))
+    assert viable_end(drifting, _witness([0.5], [[0.5]]), _box(0.4, 0.6)) is None
+    expanding = _scalar(1.5, 1.0, inputs=(0.3, 0.3))
+    assert viable_end(expanding, _witness([0.4], [[0.3]]), _box(0.4, 1.0)) is None
+
+
+def test_a_fixed_disturbance_is_part_of_the_viable_end() -> None:
+    # x+ = 0.5 x + u + 0.1: from 1 (u = 0) to 0.6; held by u = 0.2; X = [0.55, 0.65] is too
+    # small for the box a u that ignored the disturbance would need
+    system = _scalar(0.5, 1.0, (0.55, 0.65), (0.0, 0.5), bd=1.0, disturbances=(0.1, 0.1))
+    assert viable_end(system, _witness([1.0], [[0.0]]), _box(0.55, 0.65)) == INVARIANT
+    held = _scalar(0.5, 1.0, (0.55, 0.65), (0.0, 0.1), bd=1.0, disturbances=(0.1, 0.1))
+    assert viable_end(held, _witness([1.0], [[0.0]]), _box(0.55, 0.65)) is None
+
+
+def test_viable_end_refuses_what_it_cannot_certify() -> None:
+    system = _scalar(0.5, 1.0, inputs=(0.0, 0.5))
+    assert viable_end(system, _witness([1.0], [[0.0]]), _box(0.6, 0.7)) is None  # misses
+    assert viable_end(system, _witness([1.0], [[0.0]]), _box(0.3, 0.45)) is None
+    outside_x = _scalar(0.5, 1.0, states=(-1.0, 0.45), inputs=(0.0, 0.5))
+    assert viable_end(outside_x, _witness([1.0], [[0.0]]), _box(0.4, 0.6)) is None
+    outside_x = _scalar(0.5, 1.0, states=(0.55, 1.0), inputs=(0.0, 0.5))
+    assert viable_end(outside_x, _witness([1.0], [[0.0]]), _box(0.4, 0.6)) is None
+    # every start must be certified
+    both = _witness([1.0, 0.6], [[0.0], [0.0]])
+    assert viable_end(system, both, _box(0.25, 0.6)) == INVARIANT
+    assert viable_end(system, both, _box(0.4, 0.6)) is None
+    start = Zonotope.from_bounds([0.9], [1.0])
+    boxed = Witness(1, (start,), (np.zeros((1, 1)),), {}, np.zeros((2, 1)), "test", "test")
+    assert viable_end(system, boxed, _box(0.4, 0.6)) is None
+    disturbed = _scalar(0.5, 1.0, inputs=(0.0, 0.5), bd=1.0, disturbances=(0.0, 0.1))
+    assert viable_end(disturbed, _witness([1.0], [[0.0]]), _box(0.4, 0.7)) is None
+    plant = soundness_plants()["robot"]
+    quasi = System(plant.model, plant.states, plant.inputs, (np.zeros(0), np.zeros(0)))
+    assert viable_end(quasi, _witness([0.0], [[0.0]]), plant.states) is None
+
+
+# ---------------------------------------------------------------------- lti_impossible
+def test_zero_steps_is_impossible_exactly_outside_the_target() -> None:
+    system = _scalar(1.0, 1.0)
+    target = _box(0.0, 0.5)
+    assert lti_impossible(system, np.array([0.25]), 0, target) is False
+    assert lti_impossible(system, np.array([0.0]), 0, target) is False
+    assert lti_impossible(system, np.array([0.5]), 0, target) is False
+    assert lti_impossible(system, np.array([-0.1]), 0, target) is True
+    assert lti_impossible(system, np.array([0.6]), 0, target) is True
+
+
+def test_impossibility_is_proven_only_beyond_reach() -> None:
+    # x+ = x + u, |u| <= 1, X = [-10, 10]: from 0 the reachable set after k steps is [-k, k]
+    system = _scalar(1.0, 1.0, states=(-10.0, 10.0))
+    x0 = np.array([0.0])
+    assert lti_impossible(system, x0, 1, _box(5.0, 6.0)) is True
+    assert lti_impossible(system, x0, 1, _box(-6.0, -5.0)) is True
+    assert lti_impossible(system, x0, 4, _box(5.0, 6.0)) is True
+    assert lti_impossible(system, x0, 5, _box(5.0, 6.0)) is False
+    assert lti_impossible(system, x0, 1, _box(1.0, 2.0)) is False  # touches: u = 1
+    assert lti_impossible(system, x0, 1, _box(1.001, 2.0)) is True
+    # the intermediate states must stay in X = [-10, 10]: to 9.5 in 1 step is beyond U,
+    # in 10 steps it is possible, and through X only
+    assert lti_impossible(system, x0, 10, _box(9.5, 10.0)) is False
+    narrow = _scalar(1.0, 1.0, states=(-0.5, 10.0))
+    assert lti_impossible(narrow, np.array([0.0]), 2, _box(-2.0, -1.6)) is True
+    assert lti_impossible(system, np.array([0.0]), 2, _box(-2.0, -1.6)) is False
+
+
+def test_impossibility_treats_disturbances_as_free() -> None:
+    # x+ = x + u + d: some (u, d) reaches [1.5, 2] in one step, none reaches [2.5, 3]
+    system = _scalar(1.0, 1.0, states=(-10.0, 10.0), bd=1.0, disturbances=(-1.0, 1.0))
+    x0 = np.array([0.0])
+    assert lti_impossible(system, x0, 1, _box(1.5, 2.0)) is False
+    assert lti_impossible(system, x0, 1, _box(2.5, 3.0)) is True
+    assert lti_impossible(system, x0, 1, _box(-3.0, -2.5)) is True
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_impossibility_over_scaled_states_and_overflow() -> None:
+    # states in 1e6 units: the row scaling keeps the certificate meaningful
+    system = _scalar(1.0, 1e6, states=(-1e7, 1e7))
+    x0 = np.array([0.0])
+    assert lti_impossible(system, x0, 1, _box(2e6, 3e6)) is True
+    assert lti_impossible(system, x0, 2, _box(2e6, 3e6)) is False
+    overflow = _scalar(1e200, 1.0, states=(-np.inf, np.inf))
+    assert lti_impossible(overflow, np.array([1e200]), 2, _box(0.0, 1.0)) is False
+
+
+@pytest.mark.parametrize("steps", [1, 3])
+def test_impossibility_in_two_dimensions(steps: int) -> None:
+    # a double integrator: the position cannot jump, the velocity changes by at most 1
+    model = LPVModel.from_matrices([[1.0, 1.0], [0.0, 1.0]], [[0.0], [1.0]])
+    system = System(model, _box([-10, -10], [10, 10]), _box([-1], [1]), _box([], []))
+    target = _box([2.5, -10.0], [3.0, 10.0])
+    # from rest the position after k steps is at most 0 + 1 + ... + (k - 1): 0 for k = 1,
+    # 3 for k = 3
+    assert lti_impossible(system, np.zeros(2), steps, target) is (steps == 1)
