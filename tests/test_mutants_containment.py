@@ -222,3 +222,44 @@ def test_maximiser_check_proves_non_containment_beyond_the_vertex_limit(
     assert SQUARE.membership(answer.witness_point).outside
     assert inner.membership(answer.witness_point).inside
     assert answer.witness_direction is not None
+
+
+def test_sufficient_lp_certificate_is_relative_to_the_outer_centre() -> None:
+    outer = DIAMOND + np.array([3.0, -1.0])
+    inner = Zonotope([3.25, -1.0], 0.5 * np.eye(2))
+    gamma, beta = sadraddini_tedrake(outer, inner)  # type: ignore[misc]
+    np.testing.assert_allclose(outer.generators @ beta, [0.25, 0.0], atol=1e-9)
+    np.testing.assert_allclose(outer.generators @ gamma, inner.generators, atol=1e-9)
+    assert contains(outer, inner).method == "sadraddini-tedrake"
+    # the same inner set far from the outer centre is not certified
+    assert sadraddini_tedrake(outer, inner + np.array([-3.0, 1.0])) is None
+
+
+def test_intersection_membership_is_relative_to_the_first_centre() -> None:
+    far = SQUARE + np.array([5.0, 5.0])
+    assert intersection_membership(far, far + np.array([1.5, 0.0])).inside
+    assert is_disjoint(far, far + np.array([1.5, 0.0])) is False
+
+
+def test_sufficient_lp_minimises_the_row_sums_over_redundant_generators() -> None:
+    # G_out = [I, I, (1, 1)]: many Gamma, beta solve the equalities; the LP's minimum
+    # max_i sum_j |[Gamma, beta]_ij| is 0.5 (the unit box centred at (0.5, 0.5))
+    outer = Zonotope([0.0, 0.0], np.hstack([np.eye(2), np.eye(2), [[1.0], [1.0]]]))
+    inner = Zonotope([0.5, 0.5], np.eye(2))
+    gamma, beta = sadraddini_tedrake(outer, inner)  # type: ignore[misc]
+    rows = np.sum(np.abs(np.hstack([gamma, beta[:, None]])), axis=1)
+    assert float(np.max(rows)) == pytest.approx(0.5, abs=1e-9)
+    np.testing.assert_allclose(outer.generators @ gamma, inner.generators, atol=1e-9)
+    np.testing.assert_allclose(outer.generators @ beta, inner.center, atol=1e-9)
+
+
+def test_sufficient_lp_residual_tolerance_grows_with_the_data() -> None:
+    # generators of magnitude 1e4: the LP's residual (about 2e-12) is above RESIDUAL_TOL /
+    # scale but far below RESIDUAL_TOL * scale (the tolerance is relative to the data)
+    rng = np.random.default_rng(2)
+    g = rng.standard_normal((3, 5)) * 1e4
+    outer = Zonotope(rng.standard_normal(3) * 1e4, g)
+    inner = Zonotope(
+        outer.center + g @ rng.uniform(-0.1, 0.1, 5), g @ rng.uniform(-0.1, 0.1, (5, 4))
+    )
+    assert sadraddini_tedrake(outer, inner) is not None

@@ -22,7 +22,7 @@ def test_an_lp_stopped_by_its_time_limit_has_no_solution_and_no_duals() -> None:
     assert result.status == lp.SOLVER_LIMIT_STATUS == 1
     assert result.success is False
     assert "ineqlin" not in result and "eqlin" not in result
-    assert isinstance(result.message, str) and result.message
+    assert "time limit" in result.message.lower()  # scipy's own message, kept
 
 
 def test_the_default_time_limit_is_read_at_call_time(monkeypatch: pytest.MonkeyPatch) -> None:
