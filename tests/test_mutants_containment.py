@@ -143,19 +143,27 @@ def test_support_proof_of_non_containment_has_a_witness_vertex_outside() -> None
     assert inner.membership(answer.witness_point).inside
 
 
-def test_support_gap_is_relative_to_the_scale_of_the_outer_set() -> None:
-    # h_inner - h_outer = 3e-9 along -e1; the scale |d| (1 + max|c| + max r) is 2
-    inner = Zonotope.from_bounds([-1.0 - 3e-9, -1.0], [1.0, 1.0])
-    answer = contains(SQUARE, inner)
-    assert (answer.status, answer.method) == ("not_contained", "support")
-    np.testing.assert_array_equal(answer.witness_direction, [-1.0, 0.0])
-    # 1.5e-9 * 2 within 2 NORM_TOL of the side: not a support proof any more
-    assert contains(SQUARE, Zonotope.from_bounds([-1.0 - 1.5e-9, -1.0], [1.0, 1.0])).method != (
-        "support"
-    )
-    shifted = SQUARE + np.array([100.0, 0.0])
-    # the same absolute gap is far below tolerance next to a centre at 100
-    assert contains(shifted, inner + np.array([100.0, 0.0])).method != "support"
+@pytest.mark.parametrize(
+    ("centre", "gap", "proves"),
+    [
+        # h_inner - h_outer = gap along -e1, scale |d| (1 + max|c| + max r) = 2 + |c|
+        (0.0, 2.5e-9, True),  # 1.25e-9 > NORM_TOL
+        (0.0, 1.5e-9, False),  # 0.75e-9
+        (0.5, 2.8e-9, True),  # 1.12e-9
+        (100.0, 1.5e-7, True),  # 1.47e-9
+        (100.0, 3e-9, False),  # the same absolute gap is below tolerance next to a centre at 100
+    ],
+)
+def test_support_gap_is_relative_to_the_scale_of_the_outer_set(
+    centre: float, gap: float, proves: bool
+) -> None:
+    shift = np.array([centre, 0.0])
+    inner = Zonotope.from_bounds([-1.0 - gap, -1.0], [1.0, 1.0]) + shift
+    answer = contains(SQUARE + shift, inner)
+    assert answer.not_contained
+    assert (answer.method == "support") is proves
+    if proves:
+        np.testing.assert_array_equal(answer.witness_direction, [-1.0, 0.0])
 
 
 def test_equal_sets_are_certified_by_the_sufficient_lp() -> None:
