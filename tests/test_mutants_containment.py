@@ -271,3 +271,34 @@ def test_sufficient_lp_residual_tolerance_grows_with_the_data() -> None:
         outer.center + g @ rng.uniform(-0.1, 0.1, 5), g @ rng.uniform(-0.1, 0.1, (5, 4))
     )
     assert sadraddini_tedrake(outer, inner) is not None
+
+
+def test_vertex_check_finds_the_one_vertex_outside(monkeypatch: pytest.MonkeyPatch) -> None:
+    # only the (-1, -1) vertex (-1.02, -1.02) of the inner box leaves the diamond
+    monkeypatch.setattr(containment, "_support_gap", lambda outer, inner, d: 0.0)
+    monkeypatch.setattr(containment, "sadraddini_tedrake", lambda outer, inner: None)
+    inner = Zonotope([-0.5, -0.5], 0.52 * np.eye(2))
+    answer = contains(DIAMOND, inner)
+    assert (answer.status, answer.method) == ("not_contained", "vertices")
+    np.testing.assert_allclose(answer.witness_point, [-1.02, -1.02])
+    w = answer.witness_direction
+    assert w is not None and w @ answer.witness_point > DIAMOND.support(w)
+
+
+def test_point_membership_checks_the_length_of_the_point() -> None:
+    with pytest.raises(ValueError):
+        point_membership(SQUARE, [0.5])  # would broadcast against the centre
+
+
+def test_the_centre_has_norm_zero_and_proves_nothing_outside() -> None:
+    answer = zonotope_norm_membership(DIAMOND.generators, np.zeros(2))
+    assert answer.inside
+    assert answer.norm_upper == pytest.approx(0.0, abs=1e-12)
+    assert answer.norm_lower == pytest.approx(0.0, abs=1e-12)
+
+
+def test_an_exact_separating_direction_proves_an_infinite_norm() -> None:
+    # r = (0.25, 0.75) is off the range of G = (1, 1): residual (-0.25, 0.25), G'w = 0 exactly
+    answer = zonotope_norm_membership(np.array([[1.0], [1.0]]), np.array([0.25, 0.75]))
+    assert answer.outside and answer.norm_lower == np.inf
+    np.testing.assert_allclose(answer.direction, np.array([-1.0, 1.0]) / np.sqrt(2))
