@@ -52,7 +52,8 @@ schema: $(STAMP)
 # Mutation testing of the enclosure and certificate code (design §3; not part of make test).
 # Configured in pyproject.toml [tool.mutmut] (modules to mutate, tests to run); MUTANTS narrows
 # it, e.g. make mutate MUTANTS='ftceval.sets.containment*'; MUTATE_JOBS workers (default 1:
-# the machine is shared), niced. Results and wall-clock time: build/mutation.md.
+# the machine is shared), niced. Results and wall-clock time: build/mutation.md. mutmut caches
+# mutants and results in mutants/; remove it after a run interrupted while generating mutants.
 MUTANTS ?=
 MUTATE_JOBS ?= 1
 .PHONY: mutate

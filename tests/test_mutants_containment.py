@@ -66,7 +66,8 @@ def test_membership_off_the_range_of_a_segment_is_proven_by_the_residual_directi
 def test_membership_in_a_point_set() -> None:
     none = np.zeros((2, 0))
     answer = zonotope_norm_membership(none, np.zeros(2))
-    assert answer.inside and answer.norm_upper == 0.0 and answer.factors.shape == (0,)
+    assert answer.inside and answer.norm_upper == answer.norm_lower == 0.0
+    assert answer.factors.shape == (0,)
     away = zonotope_norm_membership(none, np.array([3.0, 4.0]))
     assert away.outside and away.norm_upper == away.norm_lower == np.inf
     np.testing.assert_allclose(away.direction, [0.6, 0.8])

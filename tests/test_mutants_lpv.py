@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftceval.model import LPVModel, ModelError
+from ftceval.model import Interval, LPVModel, ModelError
+from ftceval.model.lpv import _condition_bounds
 from ftceval.sets import IntervalMatrix, Zonotope
 
 from .strategies import lpv_model
@@ -36,6 +37,16 @@ def test_interval_inverse_of_a_scalar_interval_is_the_second_order_neumann_bound
     assert lo == pytest.approx(1 / 3 - 1 / 6, abs=TOL) and hi == pytest.approx(1 / 2, abs=TOL)
 
 
+def test_interval_inverse_second_order_term_uses_the_infinity_norm_of_m() -> None:
+    # diag([0.9, 1.1]) twice: M = I, Fb = 0.1 I, q = 0.1, ||M||_inf = 1; every entry gets
+    # q^2 / (1 - q) ||M||_inf = 0.01 / 0.9 on top of (Fb |M|)_ij
+    model = LPVModel.from_matrices(np.eye(2), np.zeros((2, 1)))
+    inverse = model.interval_inverse(IntervalMatrix(np.diag([0.9, 0.9]), np.diag([1.1, 1.1])))
+    second = 0.01 / 0.9
+    np.testing.assert_allclose(inverse.upper, np.eye(2) * 1.1 + second, atol=TOL)
+    np.testing.assert_allclose(inverse.lower, np.eye(2) * 0.9 - second, atol=TOL)
+
+
 def test_interval_inverse_of_a_point_matrix_is_the_inverse() -> None:
     point = IntervalMatrix([[2.0, 1.0], [1.0, 3.0]])
     model = LPVModel.from_matrices(np.eye(2), np.zeros((2, 1)))
@@ -48,7 +59,8 @@ def test_interval_inverse_of_a_point_matrix_is_the_inverse() -> None:
 @pytest.mark.parametrize(
     ("lower", "upper"),
     [
-        ([[-0.5]], [[1.5]]),  # contains 0: q = 1
+        ([[-0.5]], [[1.5]]),  # contains 0: q = 2
+        ([[0.0]], [[2.0]]),  # q = 1 exactly
         ([[0.0]], [[0.0]]),
         ([[1.0, 1.0], [1.0, 1.0]], [[1.0, 1.0], [1.0, 1.0]]),  # singular midpoint
         ([[1.0, 0.0], [0.0, 1e-20]], [[1.0, 0.0], [0.0, 1e-20]]),  # beyond CONDITION_LIMIT
@@ -146,3 +158,15 @@ def test_zero_order_hold_has_no_interval_jacobian() -> None:
         zoh.jacobian_enclosure(BOX, {}, (U, U), D)
     with pytest.raises(ModelError, match="zero-order hold"):
         zoh.step_enclosure(Zonotope.from_bounds(*BOX), U, D, {})
+
+
+def test_condition_bounds_of_a_stack_are_per_matrix() -> None:
+    # the identity (q = 0, bound 1) next to [0.5, 1.5] I (q = 0.5): each keeps its own q
+    # (the same private helper tests/test_soundness_bounds.py samples)
+    lo = np.stack([np.eye(2), 0.5 * np.eye(2)])
+    hi = np.stack([np.eye(2), 1.5 * np.eye(2)])
+    bounds = _condition_bounds(Interval(lo, hi))
+    assert bounds.shape == (2,)
+    assert float(bounds[0]) == pytest.approx(1.0, abs=TOL)
+    # ||A||_inf <= 1.5, ||M||_inf = 1, q = 0.5: 1.5 / 0.5
+    assert float(bounds[1]) == pytest.approx(3.0, abs=TOL)
