@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ftceval.model import LPVModel, Parameter
-from ftceval.sets import Zonotope
+from ftceval.sets import Zonotope, lp
 from ftceval.viability import System, verify
 from ftceval.viability.witness import Witness, lti_impossible, simulate, viable_end
 
@@ -267,3 +267,22 @@ def test_impossibility_in_two_dimensions(steps: int) -> None:
     # from rest the position after k steps is at most 0 + 1 + ... + (k - 1): 0 for k = 1,
     # 3 for k = 3
     assert lti_impossible(system, np.zeros(2), steps, target) is (steps == 1)
+
+
+def test_impossibility_with_asymmetric_input_bounds() -> None:
+    # x+ = x + u, u in [-0.5, 2]: from 0 one step reaches [-0.5, 2] exactly
+    system = _scalar(1.0, 1.0, states=(-10.0, 10.0), inputs=(-0.5, 2.0))
+    x0 = np.array([0.0])
+    assert lti_impossible(system, x0, 1, _box(2.5, 3.0)) is True
+    assert lti_impossible(system, x0, 1, _box(-3.0, -1.0)) is True
+    assert lti_impossible(system, x0, 1, _box(1.5, 3.0)) is False
+    assert lti_impossible(system, x0, 1, _box(-3.0, -0.4)) is False
+
+
+def test_an_lp_stopped_by_its_time_limit_proves_no_impossibility(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    system = _scalar(1.0, 1.0, states=(-10.0, 10.0))
+    assert lti_impossible(system, np.array([0.0]), 1, _box(5.0, 6.0)) is True
+    monkeypatch.setattr(lp, "LP_TIME_LIMIT", 0.0)
+    assert lti_impossible(system, np.array([0.0]), 1, _box(5.0, 6.0)) is False
