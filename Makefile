@@ -19,7 +19,7 @@ lint: $(STAMP)
 	$(BIN)/mypy src
 
 test: lint
-	$(BIN)/pytest -n 2
+	$(BIN)/pytest -n 2 --durations=12
 
 demo: $(STAMP)
 	$(BIN)/ftceval assess scenarios/

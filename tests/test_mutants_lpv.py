@@ -101,12 +101,13 @@ def test_jacobian_enclosure_of_a_quasi_lpv_model() -> None:
 
 
 def test_step_enclosure_of_a_quasi_lpv_model_is_the_mean_value_form() -> None:
-    # f(c, d_c) = 0.275 + 0.25 at c = 0.5; J over the box at d_c = 0 is [1.0, 1.2], so
-    # f(c) ± 1.2 * 0.5; the disturbance adds [Bd] [-0.1, 0.1] = [1, 2] * ±0.1 = ±0.2
+    # f(c, d_c) = 0.275 + 0.25 at c = 0.5; J = df/dx over the box and D (the graph
+    # enclosure of design §7) is [1.0, 1.2] + dBd/dx [-0.1, 0.1] = [0.9, 1.3], so
+    # f(c) ± 1.3 * 0.5; the disturbance adds [Bd] [-0.1, 0.1] = [1, 2] * ±0.1 = ±0.2
     enclosure = QUASI.step_enclosure(Zonotope.from_bounds(*BOX), U, D, {})
     lo, hi = enclosure.interval_hull()
-    assert float(lo[0]) == pytest.approx(0.525 - 0.6 - 0.2, abs=TOL)
-    assert float(hi[0]) == pytest.approx(0.525 + 0.6 + 0.2, abs=TOL)
+    assert float(lo[0]) == pytest.approx(0.525 - 0.65 - 0.2, abs=TOL)
+    assert float(hi[0]) == pytest.approx(0.525 + 0.65 + 0.2, abs=TOL)
     fixed = QUASI.step_enclosure(Zonotope.from_bounds(*BOX), U, (D[1], D[1]), {})
     lo, hi = fixed.interval_hull()
     # d = 0.1 fixed: f(c) = 0.525 + 1.5 * 0.1, J = [1.1, 1.3] (dBd/dx d = 0.1), half-width 0.5
@@ -115,7 +116,8 @@ def test_step_enclosure_of_a_quasi_lpv_model_is_the_mean_value_form() -> None:
 
 
 def test_step_enclosure_of_an_euler_model_scales_by_the_sample_time() -> None:
-    # x+ = x + 0.1 f(x): centre 0.5 + 0.1 * 0.525, J = 1 + 0.1 [1.0, 1.2], D term 0.1 * ±0.2
+    # x+ = x + 0.1 f(x): centre 0.5 + 0.1 * 0.525, J = 1 + 0.1 [0.9, 1.3] over the box and D
+    # in the step enclosure (1 + 0.1 [1.0, 1.2] with d fixed at its centre), D term 0.1 * ±0.2
     euler = lpv_model(
         ("x",), [["0.5 + 0.1*x"]], [["x"]], [["1 + x"]], time="continuous", sample_time=0.1
     )
@@ -123,8 +125,8 @@ def test_step_enclosure_of_an_euler_model_scales_by_the_sample_time() -> None:
     assert float(jacobian.lower[0, 0]) == pytest.approx(1.09, abs=TOL)
     assert float(jacobian.upper[0, 0]) == pytest.approx(1.13, abs=TOL)
     lo, hi = euler.step_enclosure(Zonotope.from_bounds(*BOX), U, D, {}).interval_hull()
-    assert float(lo[0]) == pytest.approx(0.5525 - 0.56 - 0.02, abs=TOL)
-    assert float(hi[0]) == pytest.approx(0.5525 + 0.56 + 0.02, abs=TOL)
+    assert float(lo[0]) == pytest.approx(0.5525 - 0.565 - 0.02, abs=TOL)
+    assert float(hi[0]) == pytest.approx(0.5525 + 0.565 + 0.02, abs=TOL)
 
 
 def test_step_enclosure_of_an_lti_model_is_exact() -> None:

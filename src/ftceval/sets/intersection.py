@@ -16,6 +16,8 @@ from numpy.typing import ArrayLike
 from ._arrays import as_vector
 from .zonotope import Zonotope
 
+ROUNDING_ULPS = 8  # relative float error covered by the box added to the Eq. (27) result
+
 
 def _smallest(candidates: list[Zonotope]) -> Zonotope:
     with np.errstate(over="ignore"):  # an F-radius beyond 1e308 ranks last, as it should
@@ -35,7 +37,8 @@ def intersect(first: Zonotope, second: Zonotope) -> Zonotope:
     candidate is dropped: the smaller operand is returned, sound but not tightened.
     The result may be non-empty when the intersection is empty: test emptiness with
     :func:`ftceval.sets.containment.is_disjoint`.
-    Soundness: contains the intersection. Cost: O(n^3 + n^2 (g1 + g2)).
+    Soundness: contains the intersection, also in floating point: a box of a few ulps of the
+    operands' magnitudes is added for the rounding of ``Ẑ(E*)``. Cost: O(n^3 + n^2 (g1 + g2)).
     """
     if first.dim != second.dim:
         raise ValueError(f"intersection of dims {first.dim} and {second.dim}")
@@ -61,6 +64,14 @@ def _optimal_combination(first: Zonotope, second: Zonotope) -> Zonotope | None:
     generators = np.hstack([e @ g1, rest @ g2])
     if not (np.all(np.isfinite(center)) and np.all(np.isfinite(generators))):
         return None
+    # outward rounding: the products above, and ``rest`` standing for I - E, are exact only
+    # up to a few ulps of |E|(|c1| + |G1| 1) + |I - E|(|c2| + |G2| 1) per row
+    size = np.abs(e) @ (np.abs(first.center) + np.abs(g1).sum(axis=1))
+    size += np.abs(rest) @ (np.abs(second.center) + np.abs(g2).sum(axis=1))
+    rounding = ROUNDING_ULPS * np.finfo(np.float64).eps * size + np.finfo(np.float64).tiny
+    if not np.all(np.isfinite(rounding)):
+        return None
+    generators = np.hstack([generators, np.diag(rounding)])
     return Zonotope(center, generators).remove_zero_generators()
 
 
