@@ -166,3 +166,29 @@ def test_zero_order_hold_quasi_lpv_step_falls_back_without_the_lifted_cut() -> N
     for d in (np.ones(1), -np.ones(1)):
         ours = operator.within(goal, states).set.support(d).upper
         assert ours == pytest.approx(plain.within(goal, states).set.support(d).upper)
+
+
+@settings(max_examples=25)
+@given(
+    st.integers(1, 3),
+    st.integers(0, 4),
+    st.integers(0, 10**6),
+)
+def test_propagated_hull_contains_the_lp_interval_hull_of_each_piece(
+    dim: int, rows: int, seed: int
+) -> None:
+    """``propagated_hull`` (no LP) must contain the certified LP interval hull of a CZ, and
+    ``None`` (proven empty) only for a CZ the emptiness LP also finds empty."""
+    from ftceval.viability.lifted import propagated_hull
+
+    rng = np.random.default_rng(seed)
+    g = dim + 2
+    point = rng.uniform(-1, 1, g)  # a feasible factor: the rows hold at it
+    a = rng.normal(size=(rows, g))
+    cz = ConstrainedZonotope(rng.normal(size=dim), rng.normal(size=(dim, g)), a, a @ point)
+    hull = propagated_hull(cz)
+    assert hull is not None  # feasible by construction
+    lo, hi = cz.interval_hull()
+    assert np.all(hull[0] <= lo + 1e-9) and np.all(hull[1] >= hi - 1e-9)
+    far = ConstrainedZonotope(np.zeros(dim), np.eye(dim, g), np.ones((1, g)), np.array([2.0 * g]))
+    assert propagated_hull(far) is None or far.is_empty()

@@ -78,3 +78,11 @@ def test_a_file_that_ran_for_minutes_in_the_loader_is_refused_at_once() -> None:
     result = runner.invoke(app, ["check", str(MALFORMED / "work-23-states-9801-cells.yaml")])
     assert result.exit_code == 2 and "estimated work" in result.output
     assert time.perf_counter() - began < 60  # took minutes before the work cap
+
+
+def test_enclosure_cells_count_grid_cells_times_refinement() -> None:
+    from ftceval.scenario.limits import enclosure_cells
+
+    assert enclosure_cells([26], 4) == 25 * 4
+    assert enclosure_cells([3, 5], 2) == (2 * 2) * (4 * 2)
+    assert enclosure_cells([1, 5], 3) == 1 * 12  # a one-point parameter: one degenerate cell
