@@ -362,8 +362,9 @@ def _nominals(
     graph = model.graph_enclosure(lower, upper, cell)
     out = []
     for i in range(len(inputs)):
-        rest = Zonotope.from_bounds(
-            lower[i, n:] - graph.centre[i, n:], upper[i, n:] - graph.centre[i, n:]
+        rest = Zonotope.from_bounds(  # z - ẑ rounded outward
+            np.nextafter(lower[i, n:] - graph.centre[i, n:], -np.inf),
+            np.nextafter(upper[i, n:] - graph.centre[i, n:], np.inf),
         )
         jacobian = IntervalMatrix(graph.jacobian_lo[i, :, n:], graph.jacobian_hi[i, :, n:])
         value = Zonotope.from_bounds(graph.value_lo[i], graph.value_hi[i])
