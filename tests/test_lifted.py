@@ -192,3 +192,21 @@ def test_propagated_hull_contains_the_lp_interval_hull_of_each_piece(
     assert np.all(hull[0] <= lo + 1e-9) and np.all(hull[1] >= hi - 1e-9)
     far = ConstrainedZonotope(np.zeros(dim), np.eye(dim, g), np.ones((1, g)), np.array([2.0 * g]))
     assert propagated_hull(far) is None or far.is_empty()
+
+
+@settings(max_examples=10)
+@given(st.integers(0, 10**6))
+def test_graph_preimage_of_one_robot_box_contains_every_sampled_pre_image(seed: int) -> None:
+    """``graph_preimage`` over a single box (no bisection): every sampled ``x`` of the box
+    whose step lands in the goal is not certified outside. Fails with the remainder dropped."""
+    from ftceval.viability.lifted import graph_preimage, linearise
+
+    rng = np.random.default_rng(seed)
+    centre = rng.uniform([-1, -1, -0.5], [1, 1, 0.5])
+    goal = (centre - 0.3, centre + 0.3)
+    lower = np.array([-1.5, -1.5, -1.0, 0.0, -2.0, 1.0, 0.0])
+    upper = np.array([1.5, 1.5, 1.0, 3.0, 2.0, 1.0, 0.0])
+    line = linearise(_robot_graph(lower[None, :], upper[None, :]), lower[None, :], upper[None, :])
+    piece = graph_preimage(line, 0, ConstrainedZonotope.from_bounds(*goal), 3)
+    for x in _hits(lower, upper, goal, seed):
+        assert piece.membership(x).status != "outside", x
