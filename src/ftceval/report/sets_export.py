@@ -49,11 +49,11 @@ def _systems(scenario: Scenario, case: Case) -> list[tuple[dict[str, float] | No
     model = scenario.model
     if scenario.analysis.semantics == "frozen" and model.parameters:
         grid = model.parameter_grid()
-        systems = evaluation._frozen_systems(scenario, case)
+        systems = evaluation.frozen_systems(scenario, case)
         return [
             ({k: float(v[i]) for k, v in grid.items()}, system) for i, system in enumerate(systems)
         ]
-    return [(None, evaluation.case_system(scenario, case, evaluation._varying_cells(scenario)))]
+    return [(None, evaluation.case_system(scenario, case, evaluation.varying_cells(scenario)))]
 
 
 def case_entries(scenario: Scenario, case: Case) -> list[dict[str, Any]]:
@@ -63,7 +63,7 @@ def case_entries(scenario: Scenario, case: Case) -> list[dict[str, Any]]:
     for parameters, system in _systems(scenario, case):
         operator = backward_operator(system, settings)
         kernel = viability_kernel(operator)
-        domain = evaluation._basin_domain(scenario, system, kernel, settings)
+        domain = evaluation.basin_domain(scenario, system, kernel, settings)
         basins = (
             ()
             if domain is None

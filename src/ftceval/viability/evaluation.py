@@ -112,7 +112,7 @@ def _held(parameters: dict[str, float], scenario: Scenario) -> str:
     return f" with {_at(parameters, scenario)} held constant" if parameters else ""
 
 
-def _basin_domain(
+def basin_domain(
     scenario: Scenario, system: System, kernel: KernelResult, settings: ViabilitySettings
 ) -> Zonotope | ConstrainedZonotope | None:
     """``V`` of design §4, the set every basin is intersected with: X (capture through X,
@@ -227,7 +227,7 @@ def _verdict(
             return kernel, False, never, "not_tolerant", proof, tuple(warnings)
         achievable = True if reference.inside else None
     target = (scenario.target.lower, scenario.target.upper)
-    domain = _basin_domain(scenario, system, kernel, settings)
+    domain = basin_domain(scenario, system, kernel, settings)
     if proven and domain is not None:
         basins = iter_capture_basins(
             operator,
@@ -441,7 +441,8 @@ def system_is_lti(systems: Sequence[System]) -> bool:
     return all(s.is_lti for s in systems)
 
 
-def _frozen_systems(scenario: Scenario, case: Case) -> list[System]:
+def frozen_systems(scenario: Scenario, case: Case) -> list[System]:
+    """One LTI system per grid point (frozen semantics, design §2), for ``case``."""
     model = scenario.model
     grid = model.parameter_grid()
     if not grid:
@@ -485,7 +486,9 @@ def _map(points: Sequence[PointVerdict]) -> str:
     return ", ".join(f"{k}: {c}" for k, c in counts.items() if c) + " grid points"
 
 
-def _varying_cells(scenario: Scenario) -> tuple[dict[str, tuple[float, float]], ...]:
+def varying_cells(scenario: Scenario) -> tuple[dict[str, tuple[float, float]], ...]:
+    """The parameter cells the varying semantics ranges over (design §2); empty without
+    exogenous parameters."""
     model = scenario.model
     if not model.parameters:
         return ()
@@ -506,7 +509,7 @@ def _assess_frozen(
     points: list[PointVerdict] = []
     warnings: list[str] = []
     kernels: list[tuple[KernelResult, bool | None]] = []
-    for system in _frozen_systems(scenario, case):
+    for system in frozen_systems(scenario, case):
         kernel, achievable, capture, verdict, proof, notes = _verdict(
             scenario, case, system, settings, [system], ""
         )
@@ -643,11 +646,11 @@ def _assess_case(
     model = scenario.model
     if scenario.analysis.semantics == "frozen" and model.parameters:
         return _assess_frozen(scenario, case, chosen, began)
-    system = case_system(scenario, case, _varying_cells(scenario))
+    system = case_system(scenario, case, varying_cells(scenario))
     names = ", ".join(model.parameter_names)
     every_rho = f", for every admissible {names} sequence" if model.parameters else ""
     kernel, achievable, capture, verdict, proof, notes = _verdict(
-        scenario, case, system, chosen, _frozen_systems(scenario, case), every_rho
+        scenario, case, system, chosen, frozen_systems(scenario, case), every_rho
     )
     return CaseResult(
         case.name,
@@ -684,13 +687,13 @@ def case_sets(
     settings = replace(settings_for(scenario), sets="zonotope")
     model = scenario.model
     if grid_point is not None and model.parameters:
-        system = _frozen_systems(scenario, case)[grid_point]
+        system = frozen_systems(scenario, case)[grid_point]
     else:
-        system = case_system(scenario, case, _varying_cells(scenario))
+        system = case_system(scenario, case, varying_cells(scenario))
     operator = backward_operator(system, settings)
     kernel = viability_kernel(operator)
     count = case.max_steps if steps is None else steps
-    domain = _basin_domain(scenario, system, kernel, settings)
+    domain = basin_domain(scenario, system, kernel, settings)
     if not isinstance(domain, Zonotope):  # proven empty (zonotope settings: never constrained)
         return CaseSets(kernel, ())
     basins = tuple(iter_capture_basins(operator, scenario.target.zonotope(), domain, count))
