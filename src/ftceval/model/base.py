@@ -262,6 +262,20 @@ class SteppedModel:
         n = len(self.states)
         return jacobian[:, :, :n], jacobian[:, :, n : n + len(self.inputs)]
 
+    def linearised_at(
+        self,
+        params: Mapping[str, np.ndarray | float],
+        x: np.ndarray,
+        u: np.ndarray,
+        d: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The step (count, n) with ``df/dx`` (count, n, n) and ``df/du`` (count, n, m) at
+        ``count`` points, from one evaluation of the step map (float arithmetic, a search
+        aid: a witness rollout and its sensitivities)."""
+        values, jacobian = self.step_map.linearised(params, x, u, d)
+        n = len(self.states)
+        return values, jacobian[:, :, :n], jacobian[:, :, n : n + len(self.inputs)]
+
     @property
     def structure(self) -> ModelStructure:
         """Which variables each row of the step reads, and how."""

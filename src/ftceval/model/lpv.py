@@ -343,6 +343,19 @@ class LPVModel(SteppedModel):
             return a, b
         return super().jacobians_at(params, x, u, d)
 
+    def linearised_at(
+        self,
+        params: Mapping[str, np.ndarray | float],
+        x: np.ndarray,
+        u: np.ndarray,
+        d: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """As :meth:`SteppedModel.linearised_at`; zero-order hold: :meth:`step_batch` and
+        the discrete ``A`` and ``B``."""
+        if self.time == "continuous" and self.discretization == "zoh":
+            return (self.step_batch(params, x, u, d), *self.jacobians_at(params, x, u, d))
+        return super().linearised_at(params, x, u, d)
+
     @property
     def structure(self) -> ModelStructure:
         """As :meth:`SteppedModel.structure`. Zero-order hold (LTI per parameter value, since

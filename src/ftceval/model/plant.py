@@ -37,6 +37,7 @@ import numpy as np
 
 from .expressions import CONSTANTS, Expression, derivative_tree, evaluate_trees
 from .interval import EnclosureError, Interval
+from .program import Program, compile_program
 from .simplify import is_total, prune_tree
 
 Cell = Mapping[str, tuple[float, float]]
@@ -202,6 +203,18 @@ class StepMap:
         return ModelStructure(depends, affine, constant)
 
     # ------------------------------------------------------------------ float evaluation
+    @cached_property
+    def _programs(self) -> tuple[_Compiled, _Compiled, _Compiled]:
+        """The rows, the flattened Jacobian, and both, compiled with the definitions
+        (:mod:`ftceval.model.program`)."""
+        rows, flat, _ = self._folded
+        definitions = [(name, expression._tree) for name, expression in self.definitions]
+        return (
+            _compiled(rows, definitions),
+            _compiled(flat, definitions),
+            _compiled((*rows, *flat), definitions),
+        )
+
     def _float_env(
         self, params: Params, x: np.ndarray, u: np.ndarray, d: np.ndarray
     ) -> tuple[dict[str, Any], int]:
@@ -210,10 +223,9 @@ class StepMap:
         env: dict[str, Any] = dict(self.constants)
         env.update(self._checked(params))
         for values, names in ((x, self.states), (u, self.inputs), (d, self.disturbances)):
+            single = values.shape[0] == 1  # numpy scalars: a fraction of an array's overhead
             for k, name in enumerate(names):
-                env[name] = values[:, k]
-        for name, expression in self.definitions:
-            env[name] = expression.evaluate(env)
+                env[name] = values[0, k] if single else values[:, k]
         env.update({name: value for name, (_, value) in self._folded[2].items()})
         return env, count
 
@@ -221,22 +233,23 @@ class StepMap:
         """``f`` at ``count`` points (float arithmetic, vectorised): x (count, n), u (count,
         m), d (count, p) or one row each (broadcast); result (count, n)."""
         env, count = self._float_env(params, x, u, d)
-        with np.errstate(all="ignore"):
-            rows = evaluate_trees(self._folded[0], env, interval=False)
-        return _stack_float(rows, count)
+        return self._programs[0].floats(env, count)
 
     def jacobians(self, params: Params, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
         """``df/dz`` at ``count`` points (float arithmetic): (count, n, n+m+p)."""
         env, count = self._float_env(params, x, u, d)
-        flat = self._folded[1]
-        with np.errstate(all="ignore"):
-            values = evaluate_trees([t for t in flat if t is not None], env, interval=False)
-        out = np.zeros((count, len(self.rows) * len(self.variables)))
-        it = iter(values)
-        for k, tree in enumerate(flat):
-            if tree is not None:
-                out[:, k] = np.broadcast_to(np.asarray(next(it), dtype=np.float64), (count,))
-        return out.reshape(count, len(self.rows), len(self.variables))
+        flat = self._programs[1].floats(env, count)
+        return flat.reshape(count, len(self.rows), len(self.variables))
+
+    def linearised(
+        self, params: Params, x: np.ndarray, u: np.ndarray, d: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`values` and :meth:`jacobians` from one evaluation (shared subtrees, one
+        environment): the step of a witness rollout with its sensitivities."""
+        env, count = self._float_env(params, x, u, d)
+        both = self._programs[2].floats(env, count)
+        n = len(self.rows)
+        return both[:, :n], both[:, n:].reshape(count, n, len(self.variables))
 
     # ------------------------------------------------------------------ enclosures
     def graph_enclosure(self, lower: np.ndarray, upper: np.ndarray, cell: Cell) -> GraphEnclosure:
@@ -260,7 +273,7 @@ class StepMap:
         jacobian_lo, jacobian_hi = self.jacobian_enclosure(lower, upper, cell)
         centre = np.asarray((lower + upper) / 2, dtype=np.float64)
         centre = np.clip(centre, lower, upper)  # (lo + hi) / 2 can overflow to inf
-        value = self._enclose(self._folded[0], self._parameter_pieces(cell), centre, centre)
+        value = self._enclose(self._programs[0], self._parameter_pieces(cell), centre, centre)
         out = GraphEnclosure(
             _frozen(centre), _frozen(value.lo), _frozen(value.hi), jacobian_lo, jacobian_hi
         )
@@ -282,7 +295,7 @@ class StepMap:
         cached = self._cache.get(key)
         if isinstance(cached, tuple):
             return cached
-        jacobian = self._enclose(self._folded[1], self._parameter_pieces(cell), lower, upper)
+        jacobian = self._enclose(self._programs[1], self._parameter_pieces(cell), lower, upper)
         shape = (lower.shape[0], len(self.rows), len(self.variables))
         out = (_frozen(jacobian.lo.reshape(shape)), _frozen(jacobian.hi.reshape(shape)))
         self._remember(key, out)
@@ -304,30 +317,24 @@ class StepMap:
 
     def _enclose(
         self,
-        trees: Sequence[ast.expr | None],
+        compiled: _Compiled,
         pieces: dict[str, Interval],
         lower: np.ndarray,
         upper: np.ndarray,
     ) -> Interval:
-        """Interval values of ``trees`` (``None`` = 0) over the boxes and parameter pieces,
-        hulled over the pieces: an Interval of shape (count, len(trees))."""
+        """Interval values of the compiled trees (``None`` = 0) over the boxes and parameter
+        pieces, hulled over the pieces: an Interval of shape (count, len(trees))."""
         count = lower.shape[0]
         env: dict[str, Interval] = {k: Interval.point(v) for k, v in self.constants.items()}
         env.update(pieces)
         for k, name in enumerate(self.variables):
             env[name] = Interval._trusted(lower[None, :, k], upper[None, :, k])
-        for name, expression in self.definitions:
-            env[name] = expression.enclose(env)
         env.update({name: interval for name, (interval, _) in self._folded[2].items()})
-        present = [t for t in trees if t is not None]
-        values = iter(evaluate_trees(present, env, interval=True))
-        lo = np.zeros((count, len(trees)))
-        hi = np.zeros((count, len(trees)))
+        values = compiled.program.run(env, interval=True)
+        lo = np.zeros((count, compiled.width))
+        hi = np.zeros((count, compiled.width))
         width = max((p.lo.shape[0] for p in pieces.values()), default=1)
-        for k, tree in enumerate(trees):
-            if tree is None:
-                continue
-            value = next(values)
+        for k, value in zip(compiled.columns, values, strict=True):
             lo[:, k] = np.broadcast_to(value.lo, (width, count)).min(axis=0)
             hi[:, k] = np.broadcast_to(value.hi, (width, count)).max(axis=0)
         return Interval._trusted(lo, hi)
@@ -361,6 +368,33 @@ class StepMap:
 
 
 # ---------------------------------------------------------------------- building blocks
+@dataclass(frozen=True)
+class _Compiled:
+    """A :class:`~ftceval.model.program.Program` of the trees that are not ``None`` (zero),
+    with the column of each output among ``width`` trees."""
+
+    program: Program
+    columns: tuple[int, ...]
+    width: int
+
+    def floats(self, env: Mapping[str, Any], count: int) -> np.ndarray:
+        """Float values (count, width); zero trees give 0."""
+        out = np.zeros((count, self.width))
+        with np.errstate(all="ignore"):
+            values = self.program.run(env, interval=False)
+        for k, value in zip(self.columns, values, strict=True):
+            out[:, k] = value
+        return out
+
+
+def _compiled(
+    trees: Sequence[ast.expr | None], definitions: Sequence[tuple[str, ast.expr]]
+) -> _Compiled:
+    columns = tuple(k for k, tree in enumerate(trees) if tree is not None)
+    present = [tree for tree in trees if tree is not None]
+    return _Compiled(compile_program(present, definitions), columns, len(trees))
+
+
 class _Folder:
     """Rewrites trees bottom-up into a DAG in which equal subtrees are one node (the
     evaluator's memo then computes each once per batch). Constant subtrees become
@@ -468,13 +502,6 @@ def _expand(tree: ast.expr, reads: Mapping[str, frozenset[str]]) -> frozenset[st
             found |= reads.get(node.id, {node.id})
         stack.extend(ast.iter_child_nodes(node))  # type: ignore[arg-type]
     return frozenset(found)
-
-
-def _stack_float(values: Sequence[Any], count: int) -> np.ndarray:
-    out = np.empty((count, len(values)))
-    for k, value in enumerate(values):
-        out[:, k] = np.broadcast_to(np.asarray(value, dtype=np.float64), (count,))
-    return out
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:

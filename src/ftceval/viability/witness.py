@@ -365,6 +365,7 @@ def lti_impossible(system: System, x0: np.ndarray, steps: int, target: Box) -> b
 
 VERTEX_LIMIT = 6  # up to 2**6 vertex LPs per k for a box initial set
 COVER_LIMIT = 16  # pieces of a cover of the initial set by robust sub-zonotopes
+REPEAT_TOLERANCE = 1e-6  # two SLSQP optima this close (relative) are one local minimum
 
 
 def _vertices(initial: Zonotope) -> tuple[Zonotope, ...]:
@@ -455,7 +456,7 @@ def lti_witness(
 class _Rollout:
     """Trajectory (k+1, n) of the model from ``x0`` under a flat input sequence, with the
     sensitivities ``dx_j/du`` (k+1, n, k*m) by the forward recursion
-    ``S_{j+1} = J_j S_j + B_j E_j`` (:meth:`ftceval.model.SteppedModel.jacobians_at`), for the
+    ``S_{j+1} = J_j S_j + B_j E_j`` (:meth:`ftceval.model.SteppedModel.linearised_at`), for the
     SLSQP gradients. Remembers the last sequence: SLSQP asks for values and gradients of
     the same iterate."""
 
@@ -474,11 +475,12 @@ class _Rollout:
         sensitivity = np.zeros((self.steps + 1, n, self.steps * m))
         with np.errstate(all="ignore"):
             for j, u in enumerate(inputs):
-                x = states[-1]
-                jacobians = model.jacobians_at(params, x[None, :], u[None, :], self.d[None, :])
-                sensitivity[j + 1] = jacobians[0][0] @ sensitivity[j]
-                sensitivity[j + 1][:, j * m : (j + 1) * m] += jacobians[1][0]
-                states.append(model.step(x, u, self.d, params))
+                x, jacobian_x, jacobian_u = model.linearised_at(
+                    params, states[-1][None, :], u[None, :], self.d[None, :]
+                )
+                sensitivity[j + 1] = jacobian_x[0] @ sensitivity[j]
+                sensitivity[j + 1][:, j * m : (j + 1) * m] += jacobian_u[0]
+                states.append(x[0])
         path = np.array(states)
         self.last = (key, path, sensitivity)
         return path, sensitivity
@@ -500,7 +502,10 @@ def nonlinear_witness(
     or ``best`` sequence, each (steps, m)), the centre of U, then random sequences. The
     gradients of the objective and of the state constraints are analytic: forward
     sensitivities of the model's own step (:class:`_Rollout`), exact up to rounding, one
-    rollout per iterate instead of ``steps * m`` finite differences."""
+    rollout per iterate instead of ``steps * m`` finite differences. The starts stop early
+    when two converged ones end at the same objective value without a checked witness
+    (:func:`_repeated`): a heuristic about the search, which can only cost an upper bound,
+    never soundness (every witness is checked by :func:`verify`)."""
     if steps == 0:
         check = verify(system, initial, np.zeros((0, system.model.n_inputs)), target)
         if check is None:
@@ -551,6 +556,7 @@ def nonlinear_witness(
     guesses.append(np.tile((u_lo + u_hi) / 2, steps))
     guesses += [rng.uniform(np.tile(u_lo, steps), np.tile(u_hi, steps)) for _ in range(starts - 1)]
     bounds = list(zip(np.tile(u_lo, steps), np.tile(u_hi, steps), strict=True))
+    optima: list[float] = []
     for guess in guesses:
         result = minimize(
             objective,
@@ -573,7 +579,22 @@ def nonlinear_witness(
                 "SLSQP from the centre",
                 check,
             )
+        if result.success and _repeated(float(result.fun), optima):
+            return None
+        if result.success:
+            optima.append(float(result.fun))
     return None
+
+
+def _repeated(value: float, optima: Sequence[float]) -> bool:
+    """Whether a converged start ended at the objective value of an earlier one (relative
+    :data:`REPEAT_TOLERANCE`), away from 0: the same local minimum found again, whose
+    sequence already failed the check, so further starts are not tried. At 0 (the target's
+    centre reached) the minimisers are not isolated and differ in how robust they are, so
+    the search goes on."""
+    return value > REPEAT_TOLERANCE and any(
+        abs(value - seen) <= REPEAT_TOLERANCE * max(value, seen) for seen in optima
+    )
 
 
 def find_witness(

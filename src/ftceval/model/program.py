@@ -1,0 +1,241 @@
+"""Expression DAGs compiled once into a flat instruction list (design §7: one numpy call per
+expression node for a whole batch of boxes).
+
+The tree evaluator of :mod:`ftceval.model.expressions` walks the tree recursively and
+dispatches on the node type at every node and every call; for the small arrays of a witness
+rollout (one point per step) that Python overhead is most of the cost. A :class:`Program`
+does the walk once: each distinct node (by identity, so a subtree shared by several roots is
+one instruction) becomes one instruction ``slot = function(slot_a[, slot_b])`` in
+topological order, with the function already chosen for float or interval arithmetic.
+
+Running a program performs *the same operations in the same order* as
+:func:`~ftceval.model.expressions.evaluate_trees` on the same trees (the same numpy
+functions in float mode, the same outward-rounded :class:`Interval` methods in interval
+mode), so its interval results are the same guaranteed enclosures and its float results
+the same numbers. Definitions are compiled in: a name bound to a definition reads that
+definition's instruction, evaluated once per run.
+
+Cost: compiling is linear in the number of distinct nodes; a run is one Python-level call
+per instruction.
+"""
+
+from __future__ import annotations
+
+import ast
+import operator
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from .expressions import _BINARY_FUNCTIONS, _INTERNAL, _UNARY, CONSTANTS, _literal_number
+from .interval import Interval
+
+Function = Callable[..., Any]
+
+
+def _as_interval(value: Any) -> Interval:
+    return value if isinstance(value, Interval) else Interval.point(value)
+
+
+def _interval_binary(name: str) -> Function:
+    def apply(a: Any, b: Any) -> Interval:
+        return getattr(_as_interval(a), name)(_as_interval(b))  # type: ignore[no-any-return]
+
+    return apply
+
+
+def _interval_power(exponent: float) -> Function:
+    def apply(a: Any) -> Interval:
+        return _as_interval(a).power(exponent)
+
+    return apply
+
+
+def _float_power(exponent: float) -> Function:
+    def apply(a: Any) -> Any:
+        return np.power(a, exponent)
+
+    return apply
+
+
+def _interval_unary(function: Callable[[Interval], Interval]) -> Function:
+    def apply(a: Any) -> Interval:
+        return function(_as_interval(a))
+
+    return apply
+
+
+def _identity(a: Any) -> Any:
+    return a
+
+
+_OPERATORS: dict[type, tuple[Function, str]] = {
+    ast.Add: (operator.add, "__add__"),
+    ast.Sub: (operator.sub, "__sub__"),
+    ast.Mult: (operator.mul, "__mul__"),
+    ast.Div: (operator.truediv, "__truediv__"),
+}
+_MIN_MAX: dict[str, tuple[Function, str]] = {
+    "min": (np.minimum, "minimum"),
+    "max": (np.maximum, "maximum"),
+}
+
+
+class Instruction(NamedTuple):
+    """``slots.append(function(slots[a]))`` (``b < 0``) or ``function(slots[a], slots[b])``,
+    with ``function`` given for float (``point``) and interval arithmetic."""
+
+    point: Function
+    interval: Function
+    a: int
+    b: int = -1
+
+
+@dataclass(frozen=True, eq=False)
+class Program:
+    """The roots' values from an environment, by a flat instruction list.
+
+    ``leaves``: per leading slot, the name read from the environment (``None``: the number
+    in ``numbers`` at the same index). ``outputs``: the slot of each root."""
+
+    leaves: tuple[str | None, ...]
+    numbers: tuple[float, ...]
+    code: tuple[Instruction, ...]
+    outputs: tuple[int, ...]
+
+    def run(self, env: Mapping[str, Any], interval: bool) -> list[Any]:
+        """The roots' values: numbers or arrays (``interval=False``, numpy broadcasting) or
+        :class:`Interval` (``interval=True``, outward rounded). ``env`` binds every leaf name
+        except ``pi`` and ``e``; constant roots give scalars (broadcast by the caller).
+
+        Raises:
+            EnclosureError: in interval mode, where an operation has no finite enclosure.
+        """
+        slots: list[Any] = []
+        for name, number in zip(self.leaves, self.numbers, strict=True):
+            if name is None:
+                value: Any = np.float64(number)
+            elif name in env:
+                value = env[name]
+            else:
+                value = np.float64(CONSTANTS[name])
+            slots.append(Interval.point(value) if interval and name not in env else value)
+        append = slots.append
+        if interval:
+            for _, f, a, b in self.code:
+                append(f(slots[a]) if b < 0 else f(slots[a], slots[b]))
+        else:
+            for f, _, a, b in self.code:
+                append(f(slots[a]) if b < 0 else f(slots[a], slots[b]))
+        return [slots[k] for k in self.outputs]
+
+
+def compile_program(
+    roots: Sequence[ast.expr], definitions: Sequence[tuple[str, ast.expr]] = ()
+) -> Program:
+    """The :class:`Program` of ``roots``; a name in ``definitions`` (evaluated in order, each
+    reading earlier ones) is compiled in, other names are leaves read from the environment.
+    Only what the roots reach is compiled."""
+    return _Compiler(dict(definitions)).program(roots)
+
+
+class _Compiler:
+    def __init__(self, definitions: dict[str, ast.expr]) -> None:
+        self.definitions = definitions
+        self.leaves: list[str | None] = []
+        self.numbers: list[float] = []
+        self.code: list[Instruction] = []
+        self.nodes: dict[int, int] = {}
+        self.names: dict[str, int] = {}
+
+    def program(self, roots: Sequence[ast.expr]) -> Program:
+        # leaves first (their slots are filled before the code runs): a first pass collects
+        # them, the second emits the instructions
+        seen: set[int] = set()
+        for root in roots:
+            self._collect(root, seen)
+        outputs = tuple(self._emit(root) for root in roots)
+        return Program(tuple(self.leaves), tuple(self.numbers), tuple(self.code), outputs)
+
+    def _collect(self, node: ast.expr, seen: set[int]) -> None:
+        stack = [node]
+        while stack:
+            current = stack.pop()
+            if id(current) in seen:
+                continue
+            seen.add(id(current))
+            if isinstance(current, ast.Constant):
+                self.nodes[id(current)] = self._leaf(None, float(current.value))  # type: ignore[arg-type]
+            elif isinstance(current, ast.Name) and current.id not in self.definitions:
+                if current.id not in self.names:
+                    self.names[current.id] = self._leaf(current.id, 0.0)
+            else:
+                stack.extend(self._operands(current))
+
+    def _leaf(self, name: str | None, number: float) -> int:
+        self.leaves.append(name)
+        self.numbers.append(number)
+        return len(self.leaves) - 1
+
+    def _emit(self, node: ast.expr) -> int:
+        """The slot of ``node``, emitting its instruction (after its operands') once.
+        Iterative post-order: derivative DAGs can be deeper than Python's recursion."""
+        stack: list[tuple[ast.expr, bool]] = [(node, False)]
+        while stack:
+            current, ready = stack.pop()
+            if id(current) in self.nodes:
+                continue
+            operands = self._operands(current)
+            if not ready:
+                stack.append((current, True))
+                stack.extend((o, False) for o in operands if id(o) not in self.nodes)
+                continue
+            self.nodes[id(current)] = self._instruction(current, operands)
+        return self.nodes[id(node)]
+
+    def _operands(self, node: ast.expr) -> list[ast.expr]:
+        if isinstance(node, ast.Name):
+            return [self.definitions[node.id]] if node.id in self.definitions else []
+        if isinstance(node, ast.UnaryOp):
+            return [node.operand]
+        if isinstance(node, ast.BinOp):
+            return [node.left] if isinstance(node.op, ast.Pow) else [node.left, node.right]
+        if isinstance(node, ast.Call):
+            return list(node.args)
+        return []
+
+    def _instruction(self, node: ast.expr, operands: list[ast.expr]) -> int:
+        if isinstance(node, ast.Name):
+            if node.id not in self.definitions:
+                return self.names[node.id]
+            return self.nodes[id(self.definitions[node.id])]
+        slots = [self.nodes[id(o)] for o in operands]
+        if isinstance(node, ast.UnaryOp):
+            if isinstance(node.op, ast.UAdd):
+                step = Instruction(_identity, _identity, slots[0])
+            else:
+                step = Instruction(operator.neg, operator.neg, slots[0])
+        elif isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
+            exponent = _literal_number(node.right)
+            assert exponent is not None  # checked at compile time
+            step = Instruction(_float_power(exponent), _interval_power(exponent), slots[0])
+        elif isinstance(node, ast.BinOp):
+            point, method = _OPERATORS[type(node.op)]
+            step = Instruction(point, _interval_binary(method), slots[0], slots[1])
+        elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+            name = node.func.id
+            if name in _BINARY_FUNCTIONS:
+                point, method = _MIN_MAX[name]
+                step = Instruction(point, _interval_binary(method), slots[0], slots[1])
+            else:
+                point, enclose = _UNARY.get(name) or _INTERNAL[name]
+                step = Instruction(point, _interval_unary(enclose), slots[0])
+        else:
+            raise TypeError(f"{type(node).__name__} cannot be compiled")  # unreachable
+        self.code.append(step)
+        return len(self.leaves) + len(self.code) - 1
+
+
+__all__ = ["Instruction", "Program", "compile_program"]
