@@ -220,14 +220,22 @@ class StepMap:
     ) -> tuple[dict[str, Any], int]:
         x, u, d = (np.atleast_2d(np.asarray(v, dtype=np.float64)) for v in (x, u, d))
         count = max(x.shape[0], u.shape[0], d.shape[0])
-        env: dict[str, Any] = dict(self.constants)
+        env: dict[str, Any] = dict(self._float_constants)
         env.update(self._checked(params))
         for values, names in ((x, self.states), (u, self.inputs), (d, self.disturbances)):
             single = values.shape[0] == 1  # numpy scalars: a fraction of an array's overhead
             for k, name in enumerate(names):
                 env[name] = values[0, k] if single else values[:, k]
-        env.update({name: value for name, (_, value) in self._folded[2].items()})
         return env, count
+
+    @cached_property
+    def _float_constants(self) -> dict[str, Any]:
+        """The constants and the folded constant subtrees' float values (the part of every
+        float environment that never changes); parameters and variables overwrite none of
+        them (placeholders are not user names)."""
+        env: dict[str, Any] = dict(self.constants)
+        env.update({name: value for name, (_, value) in self._folded[2].items()})
+        return env
 
     def values(self, params: Params, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
         """``f`` at ``count`` points (float arithmetic, vectorised): x (count, n), u (count,
@@ -374,7 +382,7 @@ class _Compiled:
     with the column of each output among ``width`` trees."""
 
     program: Program
-    columns: tuple[int, ...]
+    columns: np.ndarray
     width: int
 
     def floats(self, env: Mapping[str, Any], count: int) -> np.ndarray:
@@ -382,6 +390,9 @@ class _Compiled:
         out = np.zeros((count, self.width))
         with np.errstate(all="ignore"):
             values = self.program.run(env, interval=False)
+        if count == 1 and not any(isinstance(v, np.ndarray) for v in values):
+            out[0, self.columns] = values  # one point, numpy scalars: one assignment
+            return out
         for k, value in zip(self.columns, values, strict=True):
             out[:, k] = value
         return out
@@ -390,7 +401,7 @@ class _Compiled:
 def _compiled(
     trees: Sequence[ast.expr | None], definitions: Sequence[tuple[str, ast.expr]]
 ) -> _Compiled:
-    columns = tuple(k for k, tree in enumerate(trees) if tree is not None)
+    columns = _frozen_indices([k for k, tree in enumerate(trees) if tree is not None])
     present = [tree for tree in trees if tree is not None]
     return _Compiled(compile_program(present, definitions), columns, len(trees))
 
@@ -502,6 +513,12 @@ def _expand(tree: ast.expr, reads: Mapping[str, frozenset[str]]) -> frozenset[st
             found |= reads.get(node.id, {node.id})
         stack.extend(ast.iter_child_nodes(node))  # type: ignore[arg-type]
     return frozenset(found)
+
+
+def _frozen_indices(indices: Sequence[int]) -> np.ndarray:
+    out = np.array(indices, dtype=np.intp)
+    out.setflags(write=False)
+    return out
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
