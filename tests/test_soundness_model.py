@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from ftceval.model import Interval, LPVModel, ModelError, compile_expression
 from ftceval.model.expressions import derivative
-from ftceval.model.lpv import _interval_matmul
+from ftceval.model.lpv import _interval_matmul, interval_inverse, interval_inverses
 from ftceval.sets import IntervalMatrix, Zonotope, point_membership
 from ftceval.viability import System, verify
 
@@ -81,6 +81,32 @@ def test_interval_inverse_contains_the_inverse_of_every_member_matrix(
         assume(False)
     for member in _members(matrix.lower, matrix.upper, 40, seed):
         assert _encloses_matrix(inverse, np.linalg.inv(member)), member
+
+
+@given(
+    st.integers(1, 3),
+    st.integers(1, 4),
+    st.sampled_from([0.0, 1e-6, 0.02, 0.08]),
+    st.integers(0, 10**6),
+)
+def test_interval_inverses_of_a_stack_contain_the_inverse_of_every_member_matrix(
+    n: int, count: int, radius: float, seed: int
+) -> None:
+    rng = np.random.default_rng(seed)
+    mids = np.eye(n) + 0.4 * rng.standard_normal((count, n, n))
+    assume(all(np.linalg.cond(m) < 20 for m in mids))
+    rads = radius * (0.5 + rng.random((count, n, n))) * (1 + np.abs(mids))
+    try:
+        inverses = interval_inverses(mids - rads, mids + rads)
+    except ModelError:  # some interval may contain a singular matrix: refusing is sound
+        assume(False)
+    assert len(inverses) == count
+    for k, inverse in enumerate(inverses):
+        for member in _members(mids[k] - rads[k], mids[k] + rads[k], 20, seed + k):
+            assert _encloses_matrix(inverse, np.linalg.inv(member)), (k, member)
+        one = interval_inverse(IntervalMatrix(mids[k] - rads[k], mids[k] + rads[k]))
+        np.testing.assert_allclose(inverse.lower, one.lower, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(inverse.upper, one.upper, rtol=1e-12, atol=1e-15)
 
 
 def test_interval_inverse_of_a_diagonal_interval_is_tight_and_sound() -> None:

@@ -779,8 +779,20 @@ def interval_inverse(matrix: IntervalMatrix) -> IntervalMatrix:
     return IntervalMatrix(inverse.lo, inverse.hi)
 
 
+def interval_inverses(lower: np.ndarray, upper: np.ndarray) -> list[IntervalMatrix]:
+    """:func:`interval_inverse` of every interval matrix ``[lower[k], upper[k]]`` of a stack
+    (count, n, n), in one vectorised computation (the input pieces of a mean-value step).
+
+    Raises:
+        ModelError: when some interval may contain a singular matrix.
+    """
+    inverse = _interval_inverse(Interval(lower, upper))
+    return [IntervalMatrix(lo, hi) for lo, hi in zip(inverse.lo, inverse.hi, strict=True)]
+
+
 def _interval_inverse(a: Interval) -> Interval:
-    """Guaranteed enclosure of ``{A^-1 : A in [A]}`` (second-order Neumann bound).
+    """Guaranteed enclosure of ``{A^-1 : A in [A]}`` (second-order Neumann bound), for one
+    interval matrix or a stack of them (leading axes).
 
     With ``M ≈ mid(A)^-1`` and ``F = I - M A``, entrywise ``|F| <= |I - M mid| + |M| rad =: Fb``
     and ``q = ||Fb||_inf`` (:func:`_neumann`). If ``q < 1``, ``A^-1 = M + F M + F^2 (I - F)^-1
@@ -788,14 +800,14 @@ def _interval_inverse(a: Interval) -> Interval:
     kept where it matters: a diagonal interval ``A`` gets zero off-diagonal first-order terms.
 
     Raises:
-        ModelError: when ``q >= 1`` (the interval may contain a singular matrix).
+        ModelError: when ``q >= 1`` for some matrix (it may contain a singular matrix).
     """
-    m, f_bound, q_all = _neumann((a.lo + a.hi) / 2, (a.hi - a.lo) / 2)
-    q = float(q_all)
-    if not q < 1.0:
+    m, f_bound, q = _neumann((a.lo + a.hi) / 2, (a.hi - a.lo) / 2)
+    if not np.all(q < 1.0):
         raise ModelError("interval A may be singular over the cell")
-    norm_m = float(np.max(np.sum(np.abs(m), axis=1)))
-    spread = f_bound @ np.abs(m) + q * q / (1.0 - q) * norm_m
+    norm_m = np.max(np.sum(np.abs(m), axis=-1), axis=-1)
+    second = (q * q / (1.0 - q) * norm_m)[..., None, None]
+    spread = f_bound @ np.abs(m) + second
     spread = np.nextafter(spread * (1 + 1e-12), np.inf)
     return Interval.rounded(np.asarray(m - spread), np.asarray(m + spread))
 

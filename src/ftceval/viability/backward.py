@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model import BackwardEnclosure, DynamicsModel, EnclosureError, LPVModel, ModelError
-from ..model.lpv import interval_inverse
+from ..model.lpv import interval_inverses
 from ..sets import ConstrainedZonotope, ConstraintReduction, IntervalMatrix, Zonotope
 from .combine import smallest
 from .lifted import GraphMap, LiftedSettings, lifted_pre, propagated_hull
@@ -275,18 +275,17 @@ class BackwardOperator:
         upper = np.array([np.concatenate([box[1], u_hi, d_hi]) for _, u_hi in pieces])
         whole_u = (self.system.inputs[0], self.system.inputs[1])
         for cell in list(self.system.cells) or [{}]:
-            try:  # df/dx: the state columns of the graph enclosure, all pieces in one call
-                graph = model.graph_enclosure(lower, upper, cell)
+            try:  # df/dx over the state box and each input piece, all pieces in one call
+                jacobian_lo, jacobian_hi = model.step_map.jacobian_enclosure(lower, upper, cell)
                 nominals = _nominals(model, centre, [*pieces, whole_u], (d_lo, d_hi), cell)
             except (ModelError, EnclosureError):  # e.g. zero-order hold: no interval form
                 return None
             points.append(nominals[-1])
-            for i in range(len(pieces)):
-                jacobian = IntervalMatrix(graph.jacobian_lo[i, :, :n], graph.jacobian_hi[i, :, :n])
-                try:
-                    j_inv = interval_inverse(jacobian)
-                except ModelError:
-                    return None
+            try:  # one vectorised inverse for every piece
+                j_invs = interval_inverses(jacobian_lo[:, :, :n], jacobian_hi[:, :, :n])
+            except ModelError:
+                return None
+            for i, j_inv in enumerate(j_invs):
                 offset = k + (-nominals[i])
                 images.append((j_inv @ offset) + centre)
                 inverses.append((j_inv, offset))
