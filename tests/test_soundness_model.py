@@ -17,8 +17,8 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from ftceval.model import Interval, LPVModel, ModelError, compile_expression
+from ftceval.model.enclosures import interval_inverse, interval_inverses, interval_matmul
 from ftceval.model.expressions import derivative
-from ftceval.model.lpv import _interval_matmul, interval_inverse, interval_inverses
 from ftceval.sets import IntervalMatrix, Zonotope, point_membership
 from ftceval.viability import System, verify
 
@@ -51,7 +51,7 @@ def test_interval_matmul_contains_the_exact_product_of_member_matrices(
     left_rad, right_rad = np.abs(rng.standard_normal((n, k))), 0.1 * rng.random((k, m))
     left = Interval(left_mid - left_rad, left_mid + left_rad)
     right = Interval(right_mid - right_rad, right_mid + right_rad)
-    product = _interval_matmul(left, right)
+    product = interval_matmul(left, right)
     for a, b in zip(
         _members(left.lo, left.hi, 4, seed), _members(right.lo, right.hi, 4, seed + 1), strict=True
     ):

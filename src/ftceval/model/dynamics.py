@@ -20,9 +20,11 @@ import numpy as np
 
 from ..sets import IntervalMatrix
 from .base import ModelError, OperatingPoint, Parameter, SteppedModel, map_sentence
+from .discretisation import Discretization, TimeDomain
+from .enclosures import BackwardEnclosure
 from .expressions import Expression
 from .interval import EnclosureError
-from .lpv import BackwardEnclosure, Discretization, LPVModel, MatrixFunction, TimeDomain
+from .lpv import LPVModel, MatrixFunction
 from .plant import StepMap
 
 

@@ -333,11 +333,12 @@ class StepMap:
         """Interval values of the compiled trees (``None`` = 0) over the boxes and parameter
         pieces, hulled over the pieces: an Interval of shape (count, len(trees))."""
         count = lower.shape[0]
-        env: dict[str, Interval] = {k: Interval.point(v) for k, v in self.constants.items()}
-        env.update(pieces)
+        bound = dict(pieces)
         for k, name in enumerate(self.variables):
-            env[name] = Interval._trusted(lower[None, :, k], upper[None, :, k])
-        env.update({name: interval for name, (interval, _) in self._folded[2].items()})
+            bound[name] = Interval._trusted(lower[None, :, k], upper[None, :, k])
+        bound.update({name: interval for name, (interval, _) in self._folded[2].items()})
+        # the definitions are compiled into the program
+        env = interval_environment(self.constants, bound)
         values = compiled.program.run(env, interval=True)
         lo = np.zeros((count, compiled.width))
         hi = np.zeros((count, compiled.width))
@@ -533,6 +534,25 @@ def _key(lower: np.ndarray, upper: np.ndarray, cell: Cell) -> bytes:
     return b"|".join(parts)
 
 
+def interval_environment(
+    constants: Mapping[str, float],
+    bound: Mapping[str, Interval],
+    definitions: Sequence[tuple[str, Expression]] = (),
+) -> dict[str, Interval]:
+    """The environment expressions are enclosed in: the constants as point intervals, then
+    the ``bound`` names (parameters, states, ...), then every definition enclosed in order
+    over what precedes it.
+
+    Raises:
+        EnclosureError: where a definition has no finite enclosure.
+    """
+    env: dict[str, Interval] = {k: Interval.point(v) for k, v in constants.items()}
+    env.update(bound)
+    for name, expression in definitions:
+        env[name] = expression.enclose(env)
+    return env
+
+
 def split_range(lo: float, hi: float, pieces: int) -> list[tuple[float, float]]:
     """``[lo, hi]`` cut into ``pieces`` equal pieces whose ends are exactly ``lo`` and ``hi``."""
     if lo == hi:
@@ -596,6 +616,7 @@ __all__ = [
     "MapError",
     "ModelStructure",
     "StepMap",
+    "interval_environment",
     "linear_rows",
     "split_range",
 ]

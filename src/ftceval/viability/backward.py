@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model import BackwardEnclosure, DynamicsModel, EnclosureError, LPVModel, ModelError
-from ..model.lpv import interval_inverses
+from ..model.enclosures import interval_inverses
 from ..sets import ConstrainedZonotope, ConstraintReduction, IntervalMatrix, Zonotope
 from .combine import smallest
 from .lifted import GraphMap, LiftedSettings, lifted_pre, propagated_hull
