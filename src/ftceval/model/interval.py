@@ -119,7 +119,10 @@ class Interval:
     @staticmethod
     def rounded(lo: Array, hi: Array) -> Interval:
         """An interval widened outward by one ulp (the rounding of one operation)."""
-        return Interval._trusted(_down(lo), _up(hi))
+        return Interval._trusted(
+            np.asarray(np.nextafter(lo, -np.inf), dtype=np.float64),
+            np.asarray(np.nextafter(hi, np.inf), dtype=np.float64),
+        )
 
     def __add__(self, other: Interval) -> Interval:
         return Interval.rounded(self.lo + other.lo, self.hi + other.hi)
@@ -131,10 +134,11 @@ class Interval:
         return Interval._trusted(-self.hi, -self.lo)
 
     def __mul__(self, other: Interval) -> Interval:
-        products = np.stack(
-            [self.lo * other.lo, self.lo * other.hi, self.hi * other.lo, self.hi * other.hi]
-        )
-        return Interval.rounded(products.min(axis=0), products.max(axis=0))
+        a, b = self.lo * other.lo, self.lo * other.hi
+        c, d = self.hi * other.lo, self.hi * other.hi
+        low = np.minimum(np.minimum(a, b), np.minimum(c, d))
+        high = np.maximum(np.maximum(a, b), np.maximum(c, d))
+        return Interval.rounded(low, high)
 
     def reciprocal(self) -> Interval:
         if np.any((self.lo <= 0) & (self.hi >= 0)):
