@@ -1,17 +1,21 @@
-"""Viability benchmarks (issue 5): varying-mode basins, frozen exact capture steps, scaling."""
+"""Viability benchmarks: varying-mode basins, frozen exact capture steps, scaling, and the
+assessment of the shipped nonlinear scenarios."""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ftceval.model import LPVModel, MatrixFunction, Parameter, compile_expression
+from ftceval.scenario import load_scenario
 from ftceval.sets import Zonotope
 from ftceval.viability import (
     System,
     ViabilitySettings,
+    assess_scenario,
     backward_operator,
     capture_lower_bound,
     iter_capture_basins,
@@ -20,6 +24,7 @@ from ftceval.viability import (
 from ftceval.viability.witness import lti_impossible
 
 Benchmark = tuple[str, Callable[[], Any], int]
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def _lpv_system(n: int, m: int, seed: int) -> System:
@@ -112,7 +117,24 @@ def frozen_capture_steps(system: System, steps: int) -> Callable[[], Any]:
     return run
 
 
+def shipped_assessment(path: Path) -> Callable[[], Any]:
+    """The assessment of a shipped scenario, loading included (the ``ftceval assess FILE``
+    work without the process start): the nonlinear ones time the witness rollouts (compiled
+    step programs) and the lifted-graph backward steps."""
+
+    def run() -> Any:
+        return assess_scenario(load_scenario(path))
+
+    return run
+
+
 def viability_benchmarks() -> Iterator[Benchmark]:
+    for name in ("robot/omega-faults", "cstr/coolant-faults", "pendulum/motor-faults"):
+        yield (
+            f"viability/shipped_assessment/{name.split('/')[0]}",
+            shipped_assessment(ROOT / "scenarios" / f"{name}.yaml"),
+            1,
+        )
     yield (
         "viability/varying_basin/n20_m10_steps50_order20",
         varying_basins(_lpv_system(20, 10, 1), 50),
