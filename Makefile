@@ -46,8 +46,10 @@ reproduce: $(STAMP)
 	$(BIN)/ftceval plot scenarios/robot/omega-faults.yaml --kind sets --dims 0,2 --out $(REPRO)/robot-ex-eth.png
 	@echo "written to $(REPRO)/"
 
-schema: $(STAMP)
-	$(BIN)/ftceval schema > scenarios/ftceval.schema.json
+schema: $(STAMP)  # the package data, and the copy editors point at
+	$(BIN)/python -c 'import ftceval.scenario.schema as s; print(s.schema_text(), end="")' \
+		> src/ftceval/scenario/ftceval.schema.json
+	cp src/ftceval/scenario/ftceval.schema.json scenarios/ftceval.schema.json
 
 # Mutation testing of the enclosure and certificate code (design §3; not part of make test).
 # Configured in pyproject.toml [tool.mutmut] (modules to mutate, tests to run); MUTANTS narrows

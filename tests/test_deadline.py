@@ -16,6 +16,7 @@ from typer.testing import CliRunner
 
 from ftceval import deadline
 from ftceval.cli import app
+from ftceval.report.proofs import proof_text
 from ftceval.scenario import load_scenario, load_text
 from ftceval.scenario.limits import with_case_time_limit
 from ftceval.sets.lp import solve_lp
@@ -83,8 +84,8 @@ def test_a_long_case_finishes_quickly_as_inconclusive_with_reason_time_limit() -
     result = assess_scenario(scenario)
     assert time.perf_counter() - began < 120  # two cases of 1 s; loose: shared CI machines
     for case in result.cases:
-        assert case.verdict == "inconclusive" and case.reason == "time limit"
-        assert case.proof.startswith("Time limit of 1 s per case reached")
+        assert case.verdict == "inconclusive" and case.timed_out
+        assert proof_text(case.reason).startswith("Time limit of 1 s per case reached")
 
 
 def test_case_time_limit_option_gives_parseable_json_with_the_reason(tmp_path: Path) -> None:
@@ -116,7 +117,7 @@ def test_a_time_limit_never_changes_a_proven_verdict_nor_overstates_a_bound(
     "time limit"), and its proven lower bound is at most the unlimited one."""
     for case in assess_scenario(with_case_time_limit(load_scenario(FAST), seconds)).cases:
         full = _unlimited()[case.case]
-        if case.reason != "time limit":
+        if not case.timed_out:
             assert (case.verdict, case.capture.lower) == (full.verdict, full.capture.lower)
             continue
         assert case.verdict == "inconclusive" and case.capture.upper is None
@@ -140,9 +141,9 @@ def test_a_stop_during_the_witness_search_keeps_the_proven_lower_bound(
         full = _unlimited()[case.case]
         if full.capture.lower is None:  # scan exhausted: no witness search to stall
             continue
-        assert (case.verdict, case.reason) == ("inconclusive", "time limit")
+        assert (case.verdict, case.timed_out) == ("inconclusive", True)
         assert case.capture.lower == full.capture.lower and case.capture.upper is None
-        assert f"proven so far: at least {full.capture.lower} steps" in case.proof
+        assert f"proven so far: at least {full.capture.lower} steps" in proof_text(case.reason)
 
 
 SLOW_WITNESS = """

@@ -86,7 +86,7 @@ def test_an_exception_in_check_names_the_file_and_exits_3(
     def broken(*_: Any) -> None:
         raise RecursionError("maximum recursion depth exceeded")
 
-    monkeypatch.setattr("ftceval.scenario.loader._check_model_values", broken)
+    monkeypatch.setattr("ftceval.scenario.loader.check_model_values", broken)
     result = runner.invoke(app, ["check", str(tmp_path)])
     assert result.exit_code == 3
     assert "Traceback" not in result.output

@@ -26,6 +26,16 @@ def test_the_package_is_typed_and_licensed() -> None:
     assert re.search(r'^license = "MIT"$', (ROOT / "pyproject.toml").read_text(), re.M)
 
 
+def test_the_json_schema_is_package_data_printed_by_the_schema_command() -> None:
+    packaged = Path(ftceval.__file__).parent / "scenario" / "ftceval.schema.json"
+    assert packaged.is_file()
+    assert "scenario/ftceval.schema.json" in (ROOT / "pyproject.toml").read_text()
+    done = subprocess.run(
+        [sys.executable, "-m", "ftceval", "schema"], capture_output=True, text=True, check=False
+    )
+    assert done.returncode == 0 and done.stdout == packaged.read_text()
+
+
 FOREIGN = ("NO" + "TES", "../" + "shared", "../" + "paper")  # spelt apart: not found here
 
 

@@ -14,6 +14,7 @@ from ftceval.cli import app
 from ftceval.plot import plot_replay, plot_sets, save
 from ftceval.replay import LinearMPC, MPCSettings, replay_case, replay_scenario
 from ftceval.report import replay_document, to_json
+from ftceval.report.proofs import proof_text
 from ftceval.scenario import load_scenario
 from ftceval.viability.evaluation import case_sets
 
@@ -129,7 +130,7 @@ def test_a_checked_replay_witnesses_a_case_left_inconclusive() -> None:
         ),
     )
     upgraded = with_replay_witness(s, stripped)
-    assert upgraded.verdict == "tolerant" and "replay" in upgraded.proof
+    assert upgraded.verdict == "tolerant" and "replay" in proof_text(upgraded.reason)
     assert upgraded.capture.upper == 4 and upgraded.capture.witness is not None
     assert replay_witness(s, s.case("actuator-lost")) is None  # never enters the target
     lost = assess_case(s, s.case("actuator-lost"))

@@ -14,6 +14,7 @@ from typer.testing import CliRunner
 
 from ftceval.cli import app
 from ftceval.scenario import ScenarioError, ScenarioSpec, load_scenario, load_text
+from ftceval.scenario.schema import schema_text, shipped_schema
 
 ROOT = Path(__file__).resolve().parent.parent
 MALFORMED = sorted((ROOT / "tests" / "malformed").glob("*.yaml"))
@@ -121,10 +122,11 @@ def test_shipped_scenarios_are_valid_and_satisfy_the_schema(path: Path) -> None:
 
 
 def test_published_schema_is_current() -> None:
-    published = json.loads((ROOT / "scenarios" / "ftceval.schema.json").read_text())
-    assert published == ScenarioSpec.model_json_schema(), (
-        "run: ftceval schema > scenarios/ftceval.schema.json"
-    )
+    """The package data is the schema of the code, and scenarios/ holds the same file."""
+    shipped = shipped_schema()
+    assert json.loads(shipped) == ScenarioSpec.model_json_schema(), "run: make schema"
+    assert shipped == schema_text()
+    assert (ROOT / "scenarios" / "ftceval.schema.json").read_text() == shipped, "make schema"
 
 
 def test_check_command_on_the_shipped_folder_exits_0() -> None:

@@ -9,6 +9,7 @@ import textwrap
 
 import numpy as np
 
+from ftceval.report.proofs import proof_text
 from ftceval.scenario import load_text
 from ftceval.viability import assess_scenario
 from ftceval.viability.evaluation import CaseResult
@@ -91,7 +92,7 @@ def test_the_default_reference_does_not_decide_capture() -> None:
     assert _assess(UNSTABLE).reference_achievable is None
     given = _assess(UNSTABLE + "    reference: [5.5]\n")
     assert given.verdict == "not_tolerant"
-    assert "reference" in given.proof
+    assert "reference" in proof_text(given.reason)
 
 
 def test_stay_viable_uses_the_kernel_on_both_sides() -> None:
@@ -106,7 +107,7 @@ def test_stay_viable_uses_the_kernel_on_both_sides() -> None:
     case = _assess(inside)
     assert case.verdict == "tolerant"
     assert (case.capture.lower, case.capture.upper) == (1, 1)
-    assert "invariant" in case.proof
+    assert "invariant" in proof_text(case.reason)
 
 
 def test_a_witness_that_ends_in_a_non_viable_state_does_not_prove_stay_viable() -> None:
@@ -118,7 +119,7 @@ def test_a_witness_that_ends_in_a_non_viable_state_does_not_prove_stay_viable() 
     text = text.replace("{point: [3]}", "{point: [0.9]}")
     text = text.replace("{max_steps: 20}", "{max_steps: 1, stay_viable: true}")
     case = _assess(text)
-    assert case.verdict != "tolerant" or "invariant" in case.proof
+    assert case.verdict != "tolerant" or "invariant" in proof_text(case.reason)
     if case.verdict == "tolerant":
         end = case.capture.witness.trajectory[-1]  # type: ignore[union-attr]
         assert abs(end[0]) <= 1.0  # an equilibrium u = -x needs |x| <= 1
@@ -198,11 +199,11 @@ SAMPLED = """
 def test_sampled_enclosures_prove_nothing_unless_accepted() -> None:
     case = _assess(SAMPLED)
     assert case.verdict == "inconclusive"
-    assert "grid samples" in case.proof
+    assert "grid samples" in proof_text(case.reason)
     assert case.capture.lower == 0
     accepted = _assess(SAMPLED + "    analysis: {allow_sampled_enclosures: true}\n")
     assert accepted.verdict == "not_tolerant"
-    assert "grid samples" in accepted.proof
+    assert "grid samples" in proof_text(accepted.reason)
 
 
 # ---- the second review's findings (each against its own truth) ---------------------------
@@ -237,7 +238,7 @@ def test_an_exact_equilibrium_and_a_contracting_box_are_viable_ends() -> None:
         specification: {max_steps: 3, stay_viable: true}
         """
     )
-    assert case.verdict == "tolerant" and "invariant" in case.proof
+    assert case.verdict == "tolerant" and "invariant" in proof_text(case.reason)
 
 
 SAMPLED_REFERENCE = """
@@ -283,7 +284,7 @@ def test_a_given_reference_and_an_empty_kernel_are_not_tolerant() -> None:
         specification: {max_steps: 3}
         """
     )
-    assert case.verdict == "not_tolerant" and "kernel" in case.proof
+    assert case.verdict == "not_tolerant" and "kernel" in proof_text(case.reason)
 
 
 def test_a_specification_beyond_the_scan_is_scanned() -> None:

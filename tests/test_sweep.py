@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ftceval.report.sweep import sweep_csv, sweep_document
+from ftceval.report.sweep import point_proof, sweep_csv, sweep_document
 from ftceval.scenario import load_text
 from ftceval.sweep import SeverityAxis, SweepError, nested, sweep_map, sweep_severity
 
@@ -40,7 +40,7 @@ def test_bisection_brackets_the_closed_form_critical_value_with_proofs_on_both_s
     # truth: tolerant iff u_max >= 1.9
     assert result.tolerant_up_to.value >= 1.9 > result.not_tolerant_from.value
     assert result.tolerant_up_to.value - result.not_tolerant_from.value <= 0.05
-    assert "witness" in result.tolerant_up_to.proof
+    assert "witness" in point_proof(result.tolerant_up_to)
     for p in result.points:  # every proven verdict agrees with the closed form
         if p.verdict != "inconclusive":
             assert (p.verdict == "tolerant") == (5 * p.value >= 9.5 - 1e-9), p

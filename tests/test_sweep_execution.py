@@ -78,7 +78,7 @@ def test_a_failing_point_proves_nothing_and_the_bisection_still_brackets(
     failed = [p for p in result.points if p.error is not None]
     assert [p.value for p in failed] == [2.0]
     assert failed[0].verdict == "inconclusive" and failed[0].verdict_at(0) == "inconclusive"
-    assert "FloatingPointError: the LP broke down" in failed[0].proof
+    assert "FloatingPointError: the LP broke down" in str(failed[0].error)
     assert any(note.startswith("2: the assessment failed") for note in result.notes)
     assert result.tolerant_up_to is not None and result.not_tolerant_from is not None
     assert result.tolerant_up_to.value >= 1.9 > result.not_tolerant_from.value  # closed form

@@ -301,11 +301,9 @@ def schema() -> None:
     scenarios/ftceval.schema.json) and start a scenario with the line
     `# yaml-language-server: $schema=../ftceval.schema.json`.
     """
-    import json
+    from .scenario.schema import shipped_schema
 
-    from .scenario import ScenarioSpec
-
-    typer.echo(json.dumps(ScenarioSpec.model_json_schema(), indent=2))
+    _emit(shipped_schema())
 
 
 FORMATS = ("table", "json", "junit", "markdown")

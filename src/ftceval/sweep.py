@@ -38,10 +38,11 @@ from typing import Literal
 
 import numpy as np
 
+from .boxes import Box
 from .execution import SERIAL, Backend, Failure, Runner, open_runner
 from .scenario import Case, Scenario
-from .scenario.scenario import Box
-from .viability.evaluation import CaseResult, VerdictName, assess_case
+from .viability.evaluation import CaseResult, assess_case
+from .viability.reasons import Reason, VerdictName
 
 SeverityKind = Literal["upper", "lower", "effectiveness"]
 
@@ -67,9 +68,9 @@ class SeverityAxis:
 
 @dataclass(frozen=True)
 class SweepPoint:
-    """The assessment at one severity value (``max_steps`` as the case's). ``error``: the
-    assessment failed (it raised, or its worker died); the point is inconclusive, proves
-    nothing, and its ``proof`` says why."""
+    """The assessment at one severity value (``max_steps`` as the case's) and its
+    ``reason``. ``error``: the assessment failed (it raised, or its worker died); the point
+    is inconclusive, proves nothing, and has no reason."""
 
     value: float
     verdict: VerdictName
@@ -77,7 +78,7 @@ class SweepPoint:
     upper: int | None
     scanned: int
     never: bool
-    proof: str
+    reason: Reason | None
     seconds: float
     error: str | None = None
 
@@ -210,7 +211,7 @@ def _point(scenario: Scenario, axis: SeverityAxis, max_steps: int, value: float)
         result.verdict == "not_tolerant"
         and result.capture.lower is None
         and not result.capture.scanned,
-        result.proof,
+        result.reason,
         time.perf_counter() - began,
     )
 
@@ -297,7 +298,10 @@ def sweep_severity(
             while (probe := _next_probe(axis, done, resolution)) is not None:
                 run([probe])
             method, notes = "bisection", ()
-    notes = (*notes, *(f"{p.value:g}: {p.proof}" for p in done if p.error is not None))
+    notes = (
+        *notes,
+        *(f"{p.value:g}: the assessment failed ({p.error})" for p in done if p.error is not None),
+    )
     ordered = tuple(sorted(done, key=lambda p: _severity(axis, p.value)))
     best, worst = _critical(axis, ordered) if method == "bisection" else (None, None)
     if (
@@ -328,8 +332,7 @@ def _map_points(
     def as_point(value: float, result: SweepPoint | Failure) -> SweepPoint:
         if isinstance(result, SweepPoint):
             return result
-        proof = f"the assessment failed ({result.error}): no proof at this value"
-        return SweepPoint(value, "inconclusive", None, None, 0, False, proof, 0.0, result.error)
+        return SweepPoint(value, "inconclusive", None, None, 0, False, None, 0.0, result.error)
 
     def done(i: int, result: SweepPoint | Failure) -> None:
         if progress is not None:
@@ -362,7 +365,7 @@ def sweep_map(
 ) -> SweepMap:
     """The verdict map over severity values and specifications (module docstring): one
     assessment per value, searched up to ``max(steps)``, run on ``backend`` (a failed
-    point is inconclusive everywhere; its ``proof`` says why).
+    point is inconclusive everywhere; its ``error`` says why).
 
     Raises:
         SweepError: see :func:`severity_case`.

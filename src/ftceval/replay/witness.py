@@ -9,11 +9,9 @@ the start (the analysis' setting) are used.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 from ..scenario import Case, Scenario
 from ..viability import CaseResult, Witness, combine, verify
-from ..viability.evaluation import case_system
+from ..viability.evaluation import case_system, witnessed
 from ..viability.steps import LowerBound
 from .closed_loop import replay_case, replay_parameters
 
@@ -57,10 +55,4 @@ def with_replay_witness(scenario: Scenario, result: CaseResult) -> CaseResult:
     capture = result.capture
     lower = LowerBound(capture.lower, capture.evidence, capture.scanned)
     steps = combine(lower, witness)  # raises if the replay beat a proven lower bound
-    held = ", ".join(f"{k} = {v:g}" for k, v in witness.parameters.items())
-    proof = (
-        f"A closed-loop MPC replay reaches the target in {witness.steps} steps "
-        f"(<= {case.max_steps}){' with ' + held + ' held constant' if held else ''}: "
-        f"its inputs, {witness.check}."
-    )
-    return replace(result, capture=steps, verdict="tolerant", proof=proof)
+    return witnessed(scenario, result, steps)

@@ -11,7 +11,10 @@
 
 ``lower_bound_kind``:
 
-- ``"basin"``: ``C_lower`` may contain the start; every smaller ``k`` is ruled out.
+- ``"basin"``: ``C_lower`` may contain the start; every smaller ``k`` is ruled out (by the
+  basins, or for an LTI system by certified infeasible horizon LPs).
+- ``"forward"``: the forward branch-and-bound prover (design §8) ruled out the steps from
+  the first basin that may contain the start up to ``lower - 1``.
 - ``"scan_exhausted"``: every basin up to ``scanned`` (the cap ``max_capture_steps``) is ruled
   out, so ``proven_lower_bound = scanned + 1``; ``lower_bound`` stays ``null``. Tables print
   ``>scanned``.
@@ -43,10 +46,12 @@ import numpy as np
 from .. import __version__
 from ..assess import FileOutcome
 from ..sets import NORM_TOL, RESIDUAL_TOL, SOLVER
-from ..viability.evaluation import CaseResult, PointVerdict
+from ..viability.evaluation import CaseResult
+from ..viability.reasons import PointVerdict, TimeLimit
 from ..viability.steps import CaptureSteps
+from .proofs import proof_text, reason_document
 
-BoundKind = Literal["basin", "scan_exhausted", "never", "not_computed", "sampled"]
+BoundKind = Literal["basin", "forward", "scan_exhausted", "never", "not_computed", "sampled"]
 
 
 @dataclass(frozen=True)
@@ -65,7 +70,8 @@ def proven_lower_bound(
     if capture.evidence == ("sampled",):
         return ProvenLowerBound("sampled", 0, None)
     if capture.lower is not None:
-        return ProvenLowerBound("basin", capture.lower, capture.scanned)
+        kind: BoundKind = "forward" if "forward" in capture.evidence else "basin"
+        return ProvenLowerBound(kind, capture.lower, capture.scanned)
     if capture.evidence == ("outside_states",):
         return ProvenLowerBound("never", None, None)
     if not capture.evidence:  # nothing scanned: an empty kernel decided, or the reference
@@ -170,8 +176,9 @@ def case_document(case: CaseResult) -> dict[str, Any]:
         "capture_steps": capture_steps_document(case),
         "max_steps": case.max_steps,
         "verdict": case.verdict,
-        "reason": case.reason,
-        "proof": case.proof,
+        "reason": "time limit" if isinstance(case.reason, TimeLimit) else None,
+        "proof": proof_text(case.reason),
+        "reason_data": reason_document(case.reason),
         "expected": case.expected,
         "as_expected": case.as_expected,
         "seconds": round(case.seconds, 4),
@@ -180,10 +187,10 @@ def case_document(case: CaseResult) -> dict[str, Any]:
         "warnings": list(case.warnings),
         "grid": [
             {
-                "parameters": {k: float(v) for k, v in p.parameters.items()},
+                "parameters": {q.name: q.value for q in p.parameters},
                 "verdict": p.verdict,
                 "capture_steps": _bound(p.capture, _point_bound(p, case)),
-                "proof": p.proof,
+                "proof": proof_text(p.reason),
             }
             for p in case.grid
         ],

@@ -8,6 +8,7 @@ import xml.etree.ElementTree as ET
 
 from ..assess import FileOutcome
 from .document import case_bound
+from .proofs import proof_text
 
 
 def to_junit(outcomes: list[FileOutcome], fail_on: frozenset[str] = frozenset()) -> str:
@@ -49,9 +50,9 @@ def to_junit(outcomes: list[FileOutcome], fail_on: frozenset[str] = frozenset())
             if message:
                 failures += 1
                 failure = ET.SubElement(case, "failure", message=message)
-                failure.text = c.proof
+                failure.text = proof_text(c.reason)
             out = ET.SubElement(case, "system-out")
-            out.text = c.proof
+            out.text = proof_text(c.reason)
         suite.set("tests", str(tests))
         suite.set("failures", str(failures))
         suite.set("errors", str(errors))

@@ -28,7 +28,15 @@ from rich.text import Text
 
 from ..sweep import SweepMap, SweepPoint, SweepResult
 from .document import steps_text
+from .proofs import proof_text
 from .table import COLOURS
+
+
+def point_proof(point: SweepPoint) -> str:
+    """The proof sentence of a point, or why a failed point proves nothing."""
+    if point.reason is None:
+        return f"the assessment failed ({point.error}): no proof at this value"
+    return proof_text(point.reason)
 
 
 def _point(point: SweepPoint, timings: bool = True) -> dict[str, Any]:
@@ -39,7 +47,7 @@ def _point(point: SweepPoint, timings: bool = True) -> dict[str, Any]:
         "upper_bound": point.upper,
         "scanned": point.scanned,
         "never": point.never,
-        "proof": point.proof,
+        "proof": point_proof(point),
     }
     if timings:
         out["seconds"] = round(point.seconds, 3)
@@ -105,7 +113,16 @@ def sweep_csv(result: SweepResult | SweepMap) -> str:
     writer.writerow(["fault", "input", "kind", "value", "verdict", "lower", "upper", "proof"])
     for p in result.points:
         writer.writerow(
-            [axis.fault, axis.input, axis.kind, p.value, p.verdict, p.lower, p.upper, p.proof]
+            [
+                axis.fault,
+                axis.input,
+                axis.kind,
+                p.value,
+                p.verdict,
+                p.lower,
+                p.upper,
+                point_proof(p),
+            ]
         )
     return buffer.getvalue()
 
@@ -145,7 +162,7 @@ def render_sweep(result: SweepResult, console: Console) -> None:
             console.print(Text(f"{label}: no proof in the range"))
         else:
             console.print(
-                Text(f"{label} {axis.input} {axis.kind} = {point.value:g}: {point.proof}")
+                Text(f"{label} {axis.input} {axis.kind} = {point.value:g}: {point_proof(point)}")
             )
     for note in result.notes:
         console.print(Text(f"note: {note}", style="yellow"))

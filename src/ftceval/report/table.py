@@ -10,6 +10,7 @@ from rich.text import Text
 from ..assess import FileOutcome
 from ..text import printable
 from .document import capture_steps_document, steps_text
+from .proofs import proof_text
 
 COLOURS = {"tolerant": "green", "not_tolerant": "red", "inconclusive": "yellow"}
 
@@ -47,7 +48,7 @@ def render_table(outcomes: list[FileOutcome], console: Console) -> None:
                 expected,
                 Text(f"[{number}]"),
             )
-            proofs.append(Text(printable(f"[{number}] {c.case}: {c.proof}")))
+            proofs.append(Text(printable(f"[{number}] {c.case}: {proof_text(c.reason)}")))
             notes.extend(Text(printable(f"  {c.case}: {w}"), style="yellow") for w in c.warnings)
         console.print(table)
         for proof in proofs:

@@ -1,7 +1,10 @@
-"""Scenario files: format (pydantic), YAML loading with positions, validation."""
+"""Scenario files: format (pydantic, :mod:`.schema`), YAML loading with positions
+(:mod:`.loader`), cross-field checks (:mod:`.checks`), budgets (:mod:`.limits`)."""
 
-from .loader import Problem, ScenarioError, build_scenario, find_scenarios, load_scenario, load_text
-from .scenario import Box, Case, Scenario
+from ..boxes import Box
+from .checks import Problem, ScenarioError
+from .loader import build_scenario, find_scenarios, load_scenario, load_text
+from .scenario import Case, Scenario
 from .schema import ScenarioSpec
 
 __all__ = [

@@ -1,5 +1,5 @@
-"""Load a scenario file: YAML with positions -> pydantic structure -> cross-field checks ->
-:class:`~ftceval.scenario.scenario.Scenario`.
+"""Load a scenario file: YAML with positions -> pydantic structure (:mod:`.schema`) ->
+cross-field checks (:mod:`.checks`) -> :class:`~ftceval.scenario.scenario.Scenario`.
 
 Every problem of a file is reported at once, as ``file:line:column: field.path: message``.
 """
@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import stat
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path as FsPath
 from typing import Any
 
 import numpy as np
 from pydantic import ValidationError
 
+from ..boxes import Box
 from ..model import (
     FUNCTIONS_AND_CONSTANTS,
     DynamicsModel,
@@ -22,82 +23,40 @@ from ..model import (
     ExpressionError,
     LPVModel,
     MatrixFunction,
-    ModelError,
     OperatingPoint,
     Parameter,
     compile_expression,
     linear_form,
 )
 from ..model.expressions import Cost, expression_cost
-from ..text import printable
+from .checks import (
+    Collector,
+    Problem,
+    ScenarioError,
+    check_bounds,
+    check_cost,
+    check_dynamics_values,
+    check_inside,
+    check_magnitudes,
+    check_model_values,
+    check_replay_disturbance,
+    check_sweep,
+    check_vector,
+    dedupe,
+    set_box,
+)
 from .limits import size_problems, work_problems
-from .scenario import Box, Case, Scenario
+from .scenario import Case, Scenario
 from .schema import (
     IDENTIFIER_PATTERN,
     TEXT_PATTERN,
-    DisturbancePiece,
     ModelSpec,
     ScenarioSpec,
-    SetSpec,
 )
 from .yaml_nodes import Document, Path, Position, YamlError, parse_yaml
 
 MAX_FILE_BYTES = 1_000_000
-MAX_MAGNITUDE = 1e12  # numbers beyond this overflow the set arithmetic: rescale the units
-MAX_EXPANDED_DEPTH = 100  # nesting with the definitions expanded (evaluation recursion)
-MAX_DEGREE = 64  # polynomial-degree estimate of an entry (repeated squaring doubles it)
-EULER_STIFFNESS = 2.0  # sample_time * max|eig(A_c)| beyond which forward Euler is suspect
 Model = LPVModel | DynamicsModel
-
-
-@dataclass(frozen=True)
-class Problem:
-    """One error or warning, located in the file."""
-
-    source: str
-    position: Position
-    path: Path
-    message: str
-    level: str = "error"
-
-    def __str__(self) -> str:
-        where = ".".join(str(p) for p in self.path)
-        prefix = f"{self.source}:{self.position.line}:{self.position.column}"
-        label = "" if self.level == "error" else f"{self.level}: "
-        return printable(f"{prefix}: {label}{where + ': ' if where else ''}{self.message}")
-
-
-class ScenarioError(ValueError):
-    """A scenario file is invalid; ``problems`` lists every error found."""
-
-    def __init__(self, problems: list[Problem]) -> None:
-        super().__init__("\n".join(str(p) for p in problems))
-        self.problems = problems
-
-
-@dataclass
-class _Collector:
-    source: str
-    document: Document
-    problems: list[Problem] = field(default_factory=list)
-
-    def locate(self, path: Path, key: bool = False) -> Position:
-        if key and path in self.document.keys:
-            return self.document.keys[path]
-        for cut in range(len(path), -1, -1):
-            if path[:cut] in self.document.values:
-                return self.document.values[path[:cut]]
-        return Position(1, 1)
-
-    def error(self, path: Path, message: str, key: bool = False) -> None:
-        self.problems.append(Problem(self.source, self.locate(path, key), path, message))
-
-    def warn(self, path: Path, message: str) -> None:
-        self.problems.append(Problem(self.source, self.locate(path), path, message, "warning"))
-
-    @property
-    def errors(self) -> list[Problem]:
-        return [p for p in self.problems if p.level == "error"]
 
 
 def _names(variables: Iterable[Any]) -> list[str]:
@@ -108,7 +67,7 @@ def _units(variables: Iterable[Any]) -> dict[str, str]:
     return {v.name: v.unit for v in variables if not isinstance(v, str) and v.unit}
 
 
-def _pydantic_problems(collector: _Collector, error: ValidationError) -> None:
+def _pydantic_problems(collector: Collector, error: ValidationError) -> None:
     data = collector.document.data
     for item in error.errors():
         loc: Path = tuple(item["loc"])
@@ -192,103 +151,8 @@ def _resolve(data: Any, loc: Path, accept: Callable[[Any], bool]) -> Path | None
     return None
 
 
-def _dedupe(problems: list[Problem]) -> list[Problem]:
-    seen, out = set(), []
-    for p in problems:
-        key = (p.position, p.path, p.message)
-        if key not in seen:
-            seen.add(key)
-            out.append(p)
-    return out
-
-
-# ------------------------------------------------------------------------ cross-field checks
-def _check_vector(
-    c: _Collector, path: Path, values: list[float] | None, length: int, what: str
-) -> bool:
-    if values is None:
-        return False
-    if len(values) != length:
-        c.error(
-            path, f"{what} must have {length} entries (one per {_kind(what)}), got {len(values)}"
-        )
-        return False
-    return _check_magnitudes(c, path, values)
-
-
-def _check_magnitudes(c: _Collector, path: Path, values: Iterable[float]) -> bool:
-    """Numbers within :data:`MAX_MAGNITUDE`: 1e300 is finite, but its square is not."""
-    for k, v in enumerate(values):
-        if abs(v) > MAX_MAGNITUDE:
-            c.error((*path, k), f"{v:g} is beyond the limit of {MAX_MAGNITUDE:g} in magnitude")
-            return False
-    return True
-
-
-def _kind(what: str) -> str:
-    return "input" if "input" in what else "disturbance" if "disturbance" in what else "state"
-
-
-def _check_bounds(
-    c: _Collector, path: Path, lower: list[float], upper: list[float], length: int, what: str
-) -> Box | None:
-    ok = _check_vector(c, (*path, "lower"), lower, length, f"{what} lower bound")
-    ok = _check_vector(c, (*path, "upper"), upper, length, f"{what} upper bound") and ok
-    if not ok:
-        return None
-    bad = [i for i in range(length) if lower[i] > upper[i]]
-    for i in bad:
-        c.error((*path, "lower", i), f"lower bound {lower[i]:g} exceeds upper bound {upper[i]:g}")
-    return None if bad else Box(np.array(lower, dtype=float), np.array(upper, dtype=float))
-
-
-def _set_box(c: _Collector, path: Path, spec: SetSpec, n: int) -> Box | None:
-    forms = [
-        name
-        for name, present in (
-            ("point", spec.point is not None),
-            ("center/radius", spec.center is not None or spec.radius is not None),
-            ("lower/upper", spec.lower is not None or spec.upper is not None),
-        )
-        if present
-    ]
-    if len(forms) != 1:
-        c.error(path, "give exactly one of: point, center with radius, lower with upper")
-        return None
-    if spec.point is not None:
-        if not _check_vector(c, (*path, "point"), spec.point, n, "point"):
-            return None
-        p = np.array(spec.point, dtype=float)
-        return Box(p, p.copy())
-    if spec.lower is not None or spec.upper is not None:
-        if spec.lower is None or spec.upper is None:
-            c.error(path, "lower and upper go together")
-            return None
-        return _check_bounds(c, path, spec.lower, spec.upper, n, "set")
-    if spec.center is None or spec.radius is None:
-        c.error(path, "center and radius go together")
-        return None
-    if not _check_vector(c, (*path, "center"), spec.center, n, "center"):
-        return None
-    radius = (
-        np.broadcast_to(np.array(spec.radius, dtype=float), (n,))
-        if isinstance(spec.radius, float | int)
-        else np.array(spec.radius, dtype=float)
-    )
-    if radius.shape != (n,):
-        c.error((*path, "radius"), f"radius must be a number or {n} numbers")
-        return None
-    if np.any(radius < 0):
-        c.error((*path, "radius"), "radius must be >= 0")
-        return None
-    if not _check_magnitudes(c, (*path, "radius"), radius.tolist()):
-        return None
-    center = np.array(spec.center, dtype=float)
-    return Box(center - radius, center + radius)
-
-
 def _matrix(
-    c: _Collector,
+    c: Collector,
     path: Path,
     rows: list[list[float | str]],
     shape: tuple[int, int],
@@ -317,7 +181,7 @@ def _matrix(
                     c.error((*path, i, j), f"bad expression {_shown(entry)}: {error}{column}")
                     ok = False
                     continue
-                if not _check_cost(c, (*path, i, j), expression_cost(compiled, costs)):
+                if not check_cost(c, (*path, i, j), expression_cost(compiled, costs)):
                     ok = False
                     continue
                 out_row.append(_constant(compiled) if compiled.is_constant else compiled)
@@ -338,37 +202,7 @@ def _constant(expression: Expression) -> float:
         return float(expression.evaluate({}))
 
 
-def _check_cost(c: _Collector, path: Path, cost: Cost) -> bool:
-    """Refuse an expression whose evaluation would recurse too deeply or blow up."""
-    if cost.depth > MAX_EXPANDED_DEPTH:
-        c.error(
-            path,
-            f"nested {cost.depth} levels deep with its definitions expanded, beyond the limit "
-            f"of {MAX_EXPANDED_DEPTH} (shorten the chain of definitions)",
-        )
-        return False
-    if cost.degree > MAX_DEGREE:
-        c.error(
-            path,
-            f"degree about {cost.degree:.3g} with its definitions expanded, beyond the limit "
-            f"of {MAX_DEGREE} (products of definitions multiply degrees)",
-        )
-        return False
-    return True
-
-
-def _check_replay_disturbance(c: _Collector, pieces: list[DisturbancePiece], nd: int) -> None:
-    """``mpc.disturbance``: one value per disturbance, pieces from 0 s in increasing time."""
-    for k, piece in enumerate(pieces):
-        path: Path = ("mpc", "disturbance", k)
-        _check_vector(c, (*path, "value"), piece.value, nd, "disturbance value")
-        if k == 0 and piece.at != 0:
-            c.error((*path, "at"), "the first piece must start at 0 s")
-        if k > 0 and piece.at <= pieces[k - 1].at:
-            c.error((*path, "at"), "pieces must start at increasing times")
-
-
-def _build_model(c: _Collector, spec: ScenarioSpec) -> Model | None:
+def _build_model(c: Collector, spec: ScenarioSpec) -> Model | None:
     m: ModelSpec = spec.model
     states, inputs, disturbances = _names(m.states), _names(m.inputs), _names(m.disturbances)
     declared: dict[str, Path] = {}
@@ -416,7 +250,7 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> Model | None:
         finally:
             allowed = allowed | {name}
         cost = expression_cost(expression, costs)
-        accepted = _check_cost(c, path, cost)
+        accepted = check_cost(c, path, cost)
         if accepted:
             definitions.append((name, expression))
         # a refused definition counts as a plain name: its dependants are not refused again
@@ -449,7 +283,7 @@ def _build_model(c: _Collector, spec: ScenarioSpec) -> Model | None:
     return _lpv_model(c, spec, allowed, costs, common)
 
 
-def _model_form(c: _Collector, m: ModelSpec) -> str | None:
+def _model_form(c: Collector, m: ModelSpec) -> str | None:
     """``"dynamics"`` or ``"matrices"``: exactly one form, A and B together."""
     matrices = [k for k in ("A", "B", "Bd") if getattr(m, k) is not None]
     if m.dynamics is not None and matrices:
@@ -478,19 +312,19 @@ def _model_form(c: _Collector, m: ModelSpec) -> str | None:
     return "matrices"
 
 
-def _operating_point(c: _Collector, m: ModelSpec, n: int, nu: int) -> OperatingPoint | None:
+def _operating_point(c: Collector, m: ModelSpec, n: int, nu: int) -> OperatingPoint | None:
     point = m.operating_point
     if point is None:
         return None
     path: Path = ("model", "operating_point")
-    ok = _check_vector(c, (*path, "states"), point.states, n, "operating point state")
-    ok = _check_vector(c, (*path, "inputs"), point.inputs, nu, "operating point input") and ok
+    ok = check_vector(c, (*path, "states"), point.states, n, "operating point state")
+    ok = check_vector(c, (*path, "inputs"), point.inputs, nu, "operating point input") and ok
     if not ok:
         return None
     return OperatingPoint(np.array(point.states, dtype=float), np.array(point.inputs, dtype=float))
 
 
-def _warn_unused_parameters(c: _Collector, spec: ScenarioSpec, used: set[str]) -> None:
+def _warn_unused_parameters(c: Collector, spec: ScenarioSpec, used: set[str]) -> None:
     for name in spec.parameters:
         if name not in used:
             c.warn(("parameters", name), f"parameter {name!r} appears in no matrix or dynamics")
@@ -503,7 +337,7 @@ def _read_through(definitions: Iterable[tuple[str, Expression]], used: set[str])
 
 
 def _lpv_model(
-    c: _Collector,
+    c: Collector,
     spec: ScenarioSpec,
     allowed: frozenset[str],
     costs: dict[str, Cost],
@@ -542,7 +376,7 @@ def _lpv_model(
 
 
 def _dynamics_model(
-    c: _Collector,
+    c: Collector,
     spec: ScenarioSpec,
     allowed: frozenset[str],
     costs: dict[str, Cost],
@@ -565,7 +399,7 @@ def _dynamics_model(
             column = f" (at character {error.column + 1})" if error.column is not None else ""
             c.error(path, f"bad expression {_shown(text)}: {error}{column}")
             continue
-        if _check_cost(c, path, expression_cost(compiled, costs)):
+        if check_cost(c, path, expression_cost(compiled, costs)):
             rows[name] = compiled
     missing = [s for s in states if s not in dynamics]
     if missing:
@@ -588,9 +422,7 @@ def _dynamics_model(
     return model if linear is None else linear
 
 
-def _cases(
-    c: _Collector, spec: ScenarioSpec, model: Model, inputs: Box, initial: Box
-) -> list[Case]:
+def _cases(c: Collector, spec: ScenarioSpec, model: Model, inputs: Box, initial: Box) -> list[Case]:
     names = list(model.inputs)
     healthy = Case(
         name="healthy",
@@ -637,7 +469,7 @@ def _cases(
             if lo > hi:
                 c.error((*path, "inputs", name), f"lower bound {lo:g} exceeds upper bound {hi:g}")
                 continue
-            if not _check_magnitudes(c, (*path, "inputs", name), (lo, hi)):
+            if not check_magnitudes(c, (*path, "inputs", name), (lo, hi)):
                 continue
             if lo < inputs.lower[i] or hi > inputs.upper[i]:
                 c.warn((*path, "inputs", name), "faulty bounds are wider than the healthy ones")
@@ -663,7 +495,7 @@ def _cases(
             lower[i], upper[i] = sorted((factor * inputs.lower[i], factor * inputs.upper[i]))
         case_initial = initial
         if f.initial is not None:
-            box = _set_box(c, (*path, "initial"), f.initial, model.n_states)
+            box = set_box(c, (*path, "initial"), f.initial, model.n_states)
             case_initial = box if box is not None else initial
         if f.window is not None and f.window[0] > f.window[1]:
             c.error((*path, "window"), "window must be [start, end] with start <= end")
@@ -690,118 +522,6 @@ def _cases(
     return cases
 
 
-def _check_model_values(c: _Collector, model: LPVModel, states: Box) -> None:
-    """Every matrix entry finite and at most :data:`MAX_MAGNITUDE` at every grid point, ``A``
-    invertible there, forward Euler plausible. Quasi-LPV models are evaluated with the states
-    at 0 (as :meth:`LPVModel.check_invertible`) and at the lower, centre and upper corner of
-    the state constraints. Grid points only: a pole between them is not seen here (the
-    enclosures say where they had to fall back to samples)."""
-    grid = model.parameter_grid()
-    count = model.grid_size()
-    state_points = (
-        [np.zeros(model.n_states), states.lower, states.center, states.upper]
-        if model.state_dependent
-        else [None]
-    )
-    with np.errstate(all="ignore"):
-        for point in state_points:
-            states_at = None if point is None else np.tile(point, (count, 1))
-            env = model._env(grid, states_at)  # the same environment the matrices will see
-            for what, function in (("A", model.a), ("B", model.b), ("Bd", model.bd)):
-                values = function.evaluate(env, count)
-                bad = ~np.isfinite(values) | (np.abs(values) > MAX_MAGNITUDE)
-                for k, i, j in np.argwhere(bad)[:1]:
-                    where = _where(grid, k, model, point)
-                    c.error(
-                        ("model", what, int(i), int(j)),
-                        f"evaluates to {values[k, i, j]:g}{where}: entries must be finite and "
-                        f"at most {MAX_MAGNITUDE:g} in magnitude",
-                    )
-        if c.errors:
-            return
-        try:
-            model.check_invertible()
-        except (ModelError, np.linalg.LinAlgError) as error:
-            c.error(("model", "A"), str(error))
-            return
-        if model.time == "continuous" and model.discretization == "euler":
-            _check_euler(c, model, grid, count, state_points)
-
-
-def _where(grid: dict[str, np.ndarray], k: int, model: Model, point: Any) -> str:
-    parts = [f"{name}={float(values[k]):g}" for name, values in grid.items()]
-    if point is not None:
-        parts += [f"{name}={float(v):g}" for name, v in zip(model.states, point, strict=True)]
-    return f" at {', '.join(parts)}" if parts else ""
-
-
-def _check_euler(
-    c: _Collector,
-    model: LPVModel,
-    grid: dict[str, np.ndarray],
-    count: int,
-    state_points: list[Any],
-) -> None:
-    """The Euler warning (:func:`_warn_euler`) for the continuous ``A`` at the points."""
-    worst = 0.0
-    for point in state_points:
-        states_at = None if point is None else np.tile(point, (count, 1))
-        continuous = model.a.evaluate(model._env(grid, states_at), count)
-        worst = max(worst, float(np.max(np.abs(np.linalg.eigvals(continuous)))))
-    _warn_euler(c, model.sample_time, worst, "use zoh or a smaller sample_time")
-
-
-def _warn_euler(c: _Collector, sample_time: float, worst: float, remedy: str) -> None:
-    """Warn when ``T * max|eig(A_c)| > EULER_STIFFNESS``: forward Euler is then unstable or
-    steps far past the fastest time constant, and every verdict describes that artefact."""
-    ratio = sample_time * worst
-    if ratio > EULER_STIFFNESS:
-        c.warn(
-            ("model", "sample_time"),
-            f"forward Euler with sample_time {sample_time:g} steps {ratio:.3g} times past "
-            f"the fastest time constant (T * max|eig(A)| > {EULER_STIFFNESS:g}): the "
-            f"discretised model may be unstable; {remedy}",
-        )
-
-
-def _check_dynamics_values(
-    c: _Collector, model: DynamicsModel, states: Box, inputs: Box, disturbances: Box
-) -> None:
-    """``f`` finite and at most :data:`MAX_MAGNITUDE` at every grid point with the states,
-    inputs and disturbances at their lower, centre and upper corners (a NaN from ``sqrt`` or
-    ``log`` of a negative number, a division by zero), and the Euler warning from the
-    continuous Jacobian ``(df/dx - I) / T`` there. Samples only: the enclosures say where
-    they have no finite form."""
-    grid = model.parameter_grid()
-    count = model.grid_size()
-    corners = [(b.lower, b.center, b.upper) for b in (states, inputs, disturbances)]
-    worst = 0.0
-    with np.errstate(all="ignore"):
-        for x, u, d in zip(*corners, strict=True):
-            tiled = [np.tile(v, (count, 1)) for v in (x, u, d)]
-            values = model.step_batch(grid, *tiled)
-            bad = ~np.isfinite(values) | (np.abs(values) > MAX_MAGNITUDE)
-            for k, i in np.argwhere(bad)[:1]:
-                where = _where(grid, int(k), model, x)
-                c.error(
-                    ("model", "dynamics", model.states[int(i)]),
-                    f"evaluates to {values[k, i]:g}{where} (inputs {_vector(u)}, disturbances "
-                    f"{_vector(d)}): f must be finite and at most {MAX_MAGNITUDE:g} in magnitude "
-                    "on the constraint boxes",
-                )
-            if model.time == "continuous" and not bad.any():
-                jacobian, _ = model.jacobians_at(grid, *tiled)
-                continuous = (jacobian - np.eye(model.n_states)) / model.sample_time
-                if np.all(np.isfinite(continuous)):
-                    worst = max(worst, float(np.max(np.abs(np.linalg.eigvals(continuous)))))
-    if not c.errors and model.time == "continuous":
-        _warn_euler(c, model.sample_time, worst, "use a smaller sample_time")
-
-
-def _vector(values: np.ndarray) -> str:
-    return "[" + ", ".join(f"{v:g}" for v in values) + "]"
-
-
 def _shifted(box: Box, offset: np.ndarray) -> Box:
     """``box - offset`` (absolute values to deviation variables, design §9)."""
     return Box(box.lower - offset, box.upper - offset)
@@ -821,27 +541,6 @@ def _in_deviation(case: Case, x0: np.ndarray, u0: np.ndarray) -> Case:
     )
 
 
-def _inside(c: _Collector, path: Path, box: Box, states: Box, what: str) -> None:
-    if np.any(box.lower < states.lower) or np.any(box.upper > states.upper):
-        c.warn(path, f"{what} is not inside the state constraints")
-
-
-def _check_sweep(c: _Collector, spec: ScenarioSpec, cases: list[Case], model: Model) -> None:
-    """The ``sweep`` block names a fault and an input that exist, with a sane range."""
-    sweep = spec.sweep
-    if sweep is None:
-        return
-    names = [case.name for case in cases[1:]]
-    if sweep.fault not in names:
-        c.error(("sweep", "fault"), f"unknown fault {sweep.fault!r} (faults: {', '.join(names)})")
-    if sweep.input not in model.inputs:
-        c.error(
-            ("sweep", "input"), f"unknown input {sweep.input!r} (inputs: {', '.join(model.inputs)})"
-        )
-    if sweep.max_steps is not None and not 0 <= sweep.max_steps[0] <= sweep.max_steps[1] <= 500:
-        c.error(("sweep", "max_steps"), "max_steps needs 0 <= A <= B <= 500")
-
-
 def build_scenario(document: Document, source: str, strict: bool = False) -> Scenario:
     """Validate a parsed document and build the :class:`Scenario`; ``strict`` makes every
     warning an error.
@@ -849,29 +548,29 @@ def build_scenario(document: Document, source: str, strict: bool = False) -> Sce
     Raises:
         ScenarioError: with every error found (warnings are kept on the scenario).
     """
-    c = _Collector(source, document)
+    c = Collector(source, document)
     try:
         spec = ScenarioSpec.model_validate(document.data)
     except ValidationError as error:
         _pydantic_problems(c, error)
-        raise ScenarioError(_dedupe(c.problems)) from None
+        raise ScenarioError(dedupe(c.problems)) from None
     # budgets (ftceval.scenario.limits): the sizes before any expression is compiled
     for where, message in size_problems(spec):
         c.error(where, message)
     if c.errors:
-        raise ScenarioError(_dedupe(c.errors))
+        raise ScenarioError(dedupe(c.errors))
     model = _build_model(c, spec)
     if model is None:
-        raise ScenarioError(_dedupe(c.errors))
+        raise ScenarioError(dedupe(c.errors))
     for where, message in work_problems(spec, model.state_dependent):
         c.error(where, message)
     # end of budgets
     n, nu, nd = model.n_states, model.n_inputs, model.n_disturbances
     cons = spec.constraints
-    states = _check_bounds(
+    states = check_bounds(
         c, ("constraints", "states"), cons.states.lower, cons.states.upper, n, "state"
     )
-    inputs = _check_bounds(
+    inputs = check_bounds(
         c, ("constraints", "inputs"), cons.inputs.lower, cons.inputs.upper, nu, "input"
     )
     disturbances = Box(np.zeros(nd), np.zeros(nd))
@@ -883,43 +582,45 @@ def build_scenario(document: Document, source: str, strict: bool = False) -> Sce
         if d.value is not None and (d.lower is not None or d.upper is not None):
             c.error(path, "give either value or lower/upper")
         elif d.value is not None:
-            if _check_vector(c, (*path, "value"), d.value, nd, "disturbance value"):
+            if check_vector(c, (*path, "value"), d.value, nd, "disturbance value"):
                 disturbances = Box(np.array(d.value, dtype=float), np.array(d.value, dtype=float))
         elif d.lower is not None and d.upper is not None:
-            box = _check_bounds(c, path, d.lower, d.upper, nd, "disturbance")
+            box = check_bounds(c, path, d.lower, d.upper, nd, "disturbance")
             disturbances = box if box is not None else disturbances
         else:
             c.error(path, "give value, or lower with upper")
-    target = _set_box(c, ("target",), spec.target, n)
-    initial = _set_box(c, ("initial",), spec.initial, n)
+    target = set_box(c, ("target",), spec.target, n)
+    initial = set_box(c, ("initial",), spec.initial, n)
     reference = np.array(spec.reference, dtype=float) if spec.reference is not None else None
     if reference is not None and reference.shape != (n,):
         c.error(("reference",), f"reference must have {n} entries")
     mpc = spec.mpc
     if mpc.Q is not None:
-        _check_vector(c, ("mpc", "Q"), mpc.Q, n, "Q diagonal")
+        check_vector(c, ("mpc", "Q"), mpc.Q, n, "Q diagonal")
     if mpc.R is not None:
-        _check_vector(c, ("mpc", "R"), mpc.R, nu, "R diagonal (input)")
-    _check_replay_disturbance(c, mpc.disturbance or [], nd)
+        check_vector(c, ("mpc", "R"), mpc.R, nu, "R diagonal (input)")
+    check_replay_disturbance(c, mpc.disturbance or [], nd)
     if states is None or inputs is None or target is None or initial is None or c.errors:
-        raise ScenarioError(_dedupe(c.errors))
+        raise ScenarioError(dedupe(c.errors))
     point = model.operating_point
     x0 = np.zeros(n) if point is None else point.states
     u0 = np.zeros(nu) if point is None else point.inputs
     if isinstance(model, DynamicsModel):
-        _check_dynamics_values(c, model, _shifted(states, x0), _shifted(inputs, u0), disturbances)
+        check_dynamics_values(c, model, _shifted(states, x0), _shifted(inputs, u0), disturbances)
     else:
-        _check_model_values(c, model, _shifted(states, x0))
+        analysis = spec.analysis
+        shifted = _shifted(states, x0)
+        check_model_values(c, model, shifted, analysis.sets, analysis.semantics)
     if c.errors:
-        raise ScenarioError(_dedupe(c.errors))
-    _inside(c, ("target",), target, states, "the target")
-    _inside(c, ("initial",), initial, states, "the initial set")
+        raise ScenarioError(dedupe(c.errors))
+    check_inside(c, ("target",), target, states, "the target")
+    check_inside(c, ("initial",), initial, states, "the initial set")
     cases = _cases(c, spec, model, inputs, initial)
     for k, case in enumerate(cases[1:]):
-        _inside(
+        check_inside(
             c, ("faults", k, "initial"), case.initial, states, f"fault {case.name!r} initial set"
         )
-    _check_sweep(c, spec, cases, model)
+    check_sweep(c, spec, cases, model)
     if reference is None:
         reference = target.center
     elif not Box(states.lower, states.upper).contains(reference):
@@ -927,7 +628,7 @@ def build_scenario(document: Document, source: str, strict: bool = False) -> Sce
     if strict:
         c.problems = [replace(p, level="error") for p in c.problems]
     if c.errors:
-        raise ScenarioError(_dedupe(c.errors))
+        raise ScenarioError(dedupe(c.errors))
     if point is not None:
         states, inputs = _shifted(states, x0), _shifted(inputs, u0)
         target, initial = _shifted(target, x0), _shifted(initial, x0)

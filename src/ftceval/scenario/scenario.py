@@ -13,34 +13,11 @@ from typing import Literal
 
 import numpy as np
 
+from ..boxes import Box
 from ..model import DynamicsModel, LPVModel
-from ..sets import Zonotope
 from .schema import AnalysisSpec, MPCSpec, SweepSpec, Verdict
 
 Strategy = Literal["none", "accommodation", "reconfiguration", "effectiveness"]
-
-
-@dataclass(frozen=True)
-class Box:
-    """An axis-aligned box ``[lower, upper]`` (a point when they coincide)."""
-
-    lower: np.ndarray
-    upper: np.ndarray
-
-    @property
-    def center(self) -> np.ndarray:
-        return np.asarray((self.lower + self.upper) / 2, dtype=np.float64)
-
-    @property
-    def is_point(self) -> bool:
-        return bool(np.all(self.lower == self.upper))
-
-    def zonotope(self) -> Zonotope:
-        return Zonotope.from_bounds(self.lower, self.upper)
-
-    def contains(self, x: np.ndarray, margin: float = 0.0) -> bool:
-        """Whether ``lower + margin <= x <= upper - margin`` (a strict check for witnesses)."""
-        return bool(np.all(x >= self.lower + margin) and np.all(x <= self.upper - margin))
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,8 @@ the exact entry. ``scenarios/README.md`` documents every field with examples.
 
 from __future__ import annotations
 
+import json
+from importlib import resources
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
@@ -317,3 +319,19 @@ class ScenarioSpec(Strict):
     mpc: MPCSpec = MPCSpec()
     healthy: HealthySpec = HealthySpec()
     sweep: SweepSpec | None = None
+
+
+SCHEMA_FILE = "ftceval.schema.json"
+"""The JSON Schema of :class:`ScenarioSpec`, shipped as package data next to this module
+(``ftceval schema`` prints it; ``scenarios/ftceval.schema.json`` is a copy for editors)."""
+
+
+def schema_text() -> str:
+    """The JSON Schema generated from :class:`ScenarioSpec` (what :data:`SCHEMA_FILE` holds;
+    regenerate it with ``make schema``)."""
+    return json.dumps(ScenarioSpec.model_json_schema(), indent=2) + "\n"
+
+
+def shipped_schema() -> str:
+    """The JSON Schema as shipped in the installed package."""
+    return resources.files(__package__).joinpath(SCHEMA_FILE).read_text(encoding="utf-8")

@@ -5,6 +5,7 @@ from .backward import BackwardOperator, System, backward_operator
 from .basin import CaptureBasins, capture_basins, iter_capture_basins
 from .evaluation import CaseResult, ScenarioResult, assess_case, assess_scenario
 from .kernel import KernelResult, viability_kernel
+from .reasons import PointVerdict, Reason, VerdictName
 from .settings import ViabilitySettings
 from .steps import CaptureSteps, LowerBound, capture_lower_bound, combine, shortest_witness
 from .witness import Witness, find_witness, verify
@@ -16,8 +17,11 @@ __all__ = [
     "CaseResult",
     "KernelResult",
     "LowerBound",
+    "PointVerdict",
+    "Reason",
     "ScenarioResult",
     "System",
+    "VerdictName",
     "ViabilitySettings",
     "Witness",
     "assess_case",

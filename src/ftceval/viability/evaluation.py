@@ -3,7 +3,8 @@
 For the healthy plant and each fault (with its strategy already applied to the input
 bounds): the viability kernel under those bounds (Algorithm 1), whether the reference is in
 it, the capture basins viable in it (Algorithm 2), ``capture_steps = [lower, upper]``, and a
-verdict with the sentence that proves it (design §1):
+verdict with the argument that proves it (a :data:`~.reasons.Reason`; the sentences are
+written by :mod:`ftceval.report.proofs`), design §1:
 
 - ``not_tolerant``: proven by an over-approximation — the kernel is empty, or the reference
   is outside it, or no basin ``C_k`` with ``k <= max_steps`` contains the initial condition;
@@ -20,37 +21,47 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
 from .. import deadline
+from ..boxes import Box
 from ..model import EnclosureError, ModelError
 from ..scenario import Case, Scenario
 from ..sets import ConstrainedZonotope, Zonotope
-from .backward import Box, System, backward_operator
+from .backward import System, backward_operator
 from .basin import iter_capture_basins
 from .kernel import KernelResult, viability_kernel
 from .prover import ProverBudget, forward_lower_bound
+from .reasons import (
+    Context,
+    EmptyKernel,
+    Enclosures,
+    FrozenGrid,
+    NoCapture,
+    OutsideStates,
+    Parameter,
+    PointVerdict,
+    Prover,
+    Reason,
+    ReferenceOutside,
+    ScanTooShort,
+    TimeLimit,
+    Undecided,
+    VerdictName,
+    Witnessed,
+)
 from .settings import ViabilitySettings
 from .steps import CaptureSteps, LowerBound, capture_lower_bound, combine, shortest_witness
 from .witness import Witness, lti_impossible, viable_end
 
-VerdictName = Literal["tolerant", "not_tolerant", "inconclusive"]
-
-
-@dataclass(frozen=True)
-class PointVerdict:
-    """The verdict at one frozen grid point."""
-
-    parameters: dict[str, float]
-    verdict: VerdictName
-    capture: CaptureSteps
-    proof: str
-
 
 @dataclass(frozen=True)
 class CaseResult:
+    """One case's answer: the verdict, the bracket ``capture`` of minimum capture steps,
+    and the ``reason`` that proves the verdict (design §1)."""
+
     case: str
     strategy: str
     semantics: str
@@ -59,17 +70,24 @@ class CaseResult:
     capture: CaptureSteps
     max_steps: int
     verdict: VerdictName
-    proof: str
+    reason: Reason
     expected: str | None
     seconds: float
     warnings: tuple[str, ...] = ()
-    grid: tuple[PointVerdict, ...] = ()
     basin_mode: str = "every_step"
-    reason: str | None = None  # why an inconclusive case stopped early: "time limit"
 
     @property
     def as_expected(self) -> bool | None:
         return None if self.expected is None else self.expected == self.verdict
+
+    @property
+    def grid(self) -> tuple[PointVerdict, ...]:
+        """The frozen grid points (empty unless frozen scheduling decided per point)."""
+        return self.reason.points if isinstance(self.reason, FrozenGrid) else ()
+
+    @property
+    def timed_out(self) -> bool:
+        return isinstance(self.reason, TimeLimit)
 
 
 @dataclass(frozen=True)
@@ -78,6 +96,18 @@ class ScenarioResult:
     name: str
     cases: tuple[CaseResult, ...]
     warnings: tuple[str, ...] = field(default=())
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """What one system's analysis proves (:func:`_verdict`)."""
+
+    kernel: KernelResult
+    reference_achievable: bool | None
+    capture: CaptureSteps
+    verdict: VerdictName
+    reason: Reason
+    warnings: tuple[str, ...]
 
 
 def settings_for(scenario: Scenario) -> ViabilitySettings:
@@ -96,20 +126,37 @@ def settings_for(scenario: Scenario) -> ViabilitySettings:
     )
 
 
-def _fmt(values: np.ndarray) -> str:
-    return "[" + ", ".join(f"{v:.4g}" for v in values) + "]"
-
-
-def _at(parameters: dict[str, float], scenario: Scenario) -> str:
-    """``F_h = 100 ml/min``"""
+def parameters_of(values: dict[str, float], scenario: Scenario) -> tuple[Parameter, ...]:
+    """Scheduling values with their units, as the reasons name them."""
     units = scenario.model.units
-    return ", ".join(
-        f"{k} = {v:g}{' ' + units[k] if k in units else ''}" for k, v in parameters.items()
+    return tuple(Parameter(k, float(v), units.get(k, "")) for k, v in values.items())
+
+
+def context_of(scenario: Scenario, case: Case, enclosures: Enclosures = "guaranteed") -> Context:
+    """What qualifies every argument about ``case`` (:class:`~.reasons.Context`)."""
+    varying = scenario.analysis.semantics == "varying"
+    return Context(
+        initial_set=not case.initial.is_point,
+        scheduling=tuple(scenario.model.parameter_names) if varying else (),
+        enclosures=enclosures,
+        stay_viable=scenario.stay_viable,
+        feedback=bool(np.any(scenario.disturbances.lower != scenario.disturbances.upper)),
     )
 
 
-def _held(parameters: dict[str, float], scenario: Scenario) -> str:
-    return f" with {_at(parameters, scenario)} held constant" if parameters else ""
+def witnessed(scenario: Scenario, result: CaseResult, capture: CaptureSteps) -> CaseResult:
+    """``result`` made ``tolerant`` by the checked witness of ``capture``, of at most
+    ``max_steps`` steps (design §1), e.g. a closed-loop replay's inputs."""
+    witness = capture.witness
+    if witness is None or capture.upper is None or capture.upper > result.max_steps:
+        raise ValueError("a tolerant verdict needs a checked witness within max_steps")
+    reason = Witnessed(
+        context_of(scenario, scenario.case(result.case)),
+        result.max_steps,
+        witness,
+        parameters_of(dict(witness.parameters), scenario),
+    )
+    return replace(result, capture=capture, verdict="tolerant", reason=reason)
 
 
 def basin_domain(
@@ -126,7 +173,9 @@ def basin_domain(
     return states
 
 
-def _snapped(lower: np.ndarray, upper: np.ndarray, states: Box) -> Zonotope:
+def _snapped(
+    lower: np.ndarray, upper: np.ndarray, states: tuple[np.ndarray, np.ndarray]
+) -> Zonotope:
     """The initial box, with bounds that exceed X by at most 4 ulps (rounding of
     ``center ± radius``) moved onto X's bounds, so that rounding alone never makes a set
     "outside X"."""
@@ -147,8 +196,7 @@ def _verdict(
     system: System,
     settings: ViabilitySettings,
     witness_systems: Sequence[System],
-    every_rho: str,
-) -> tuple[KernelResult, bool | None, CaptureSteps, VerdictName, str, tuple[str, ...]]:
+) -> Analysis:
     """One case's verdict under the semantics of the README table (design §1, §4).
 
     Capture means: every point of the initial set reaches the target at one common step
@@ -165,23 +213,17 @@ def _verdict(
             f"viability kernel: iteration cap {kernel.iterations} reached (still sound)"
         )
     initial = _snapped(case.initial.lower, case.initial.upper, system.states)
-    start = "initial point" if case.initial.is_point else "initial set"
     never = CaptureSteps(None, None, 0, (), None)
-    if _outside_states(initial, system.states):
-        proof = (
-            f"The {start} is not inside the state constraints X: no admissible trajectory "
-            "starts there (never capturable)."
-        )
-        return (
-            kernel,
-            None,
-            replace(never, evidence=("outside_states",)),
-            "not_tolerant",
-            proof,
-            (*warnings,),
-        )
     # Sampled enclosures prove nothing unless accepted: neither the kernel nor the basins.
     proven = operator.guaranteed or scenario.analysis.allow_sampled_enclosures
+    enclosures: Enclosures = (
+        "guaranteed" if operator.guaranteed else "accepted" if proven else "sampled"
+    )
+    context = context_of(scenario, case, enclosures)
+    if _outside_states(initial, system.states):
+        capture = replace(never, evidence=("outside_states",))
+        reason: Reason = OutsideStates(context)
+        return Analysis(kernel, None, capture, "not_tolerant", reason, tuple(warnings))
     if not operator.guaranteed:
         warnings.append(
             "the backward enclosures rest on grid samples: "
@@ -194,23 +236,11 @@ def _verdict(
             )
         )
     viable = kernel.viable
-    samples = (
-        ""
-        if operator.guaranteed
-        else " (resting on grid samples: analysis.allow_sampled_enclosures)"
-    )
+    reference = tuple(float(v) for v in scenario.reference)
     if viable is None and proven and (scenario.stay_viable or scenario.reference_given):
-        held = (
-            "none ends in a viable state (specification.stay_viable)"
-            if scenario.stay_viable
-            else f"the reference {_fmt(scenario.reference)} cannot be held"
-        )
-        proof = (
-            f"The viability kernel under these bounds is empty (certified LP, iteration "
-            f"{kernel.iterations}): no trajectory stays in the state constraints"
-            f"{every_rho}, so {held}{samples}."
-        )
-        return kernel, False, never, "not_tolerant", proof, tuple(warnings)
+        held = None if scenario.stay_viable else reference
+        reason = EmptyKernel(context, kernel.iterations, held)
+        return Analysis(kernel, False, never, "not_tolerant", reason, tuple(warnings))
     if viable is None:
         warnings.append(
             "the viability kernel is empty: no trajectory stays in X forever; capture within "
@@ -218,20 +248,17 @@ def _verdict(
         )
     achievable: bool | None = None
     if viable is not None and scenario.reference_given:
-        reference = viable.membership(scenario.reference)
-        if reference.outside and proven:
-            proof = (
-                f"The reference {_fmt(scenario.reference)} lies outside the over-approximated "
-                f"viability kernel (certified LP): it is not achievable{every_rho}{samples}."
-            )
-            return kernel, False, never, "not_tolerant", proof, tuple(warnings)
-        achievable = True if reference.inside else None
-    target = (scenario.target.lower, scenario.target.upper)
+        membership = viable.membership(scenario.reference)
+        if membership.outside and proven:
+            reason = ReferenceOutside(context, reference)
+            return Analysis(kernel, False, never, "not_tolerant", reason, tuple(warnings))
+        achievable = True if membership.inside else None
+    target = scenario.target
     domain = basin_domain(scenario, system, kernel, settings)
     if proven and domain is not None:
         basins = iter_capture_basins(
             operator,
-            scenario.target.zonotope(),
+            target.zonotope(),
             domain,
             settings.max_capture_steps,
         )
@@ -286,21 +313,10 @@ def _verdict(
             centre_first=True,
         )
     capture = combine(lower, witness)
-    return (
-        kernel,
-        achievable,
-        capture,
-        *_capture_verdict(
-            scenario,
-            case,
-            capture,
-            start,
-            every_rho,
-            "guaranteed" if operator.guaranteed else "accepted" if proven else "sampled",
-            system_is_lti(witness_systems),
-        ),
-        tuple(warnings),
+    verdict, reason = _capture_verdict(
+        scenario, case, capture, context, not system_is_lti(witness_systems)
     )
+    return Analysis(kernel, achievable, capture, verdict, reason, tuple(warnings))
 
 
 def _search_past_spec(scenario: Scenario, systems: Sequence[System]) -> bool:
@@ -363,78 +379,45 @@ def _certify_viable(target: Box) -> Callable[[System, Witness], Witness | None]:
     return certify
 
 
+def ruled_out_by(evidence: Sequence[str]) -> tuple[Prover, ...]:
+    """What excluded each step count of a scan (:data:`~.reasons.Prover`), in order, up to
+    the first ``k`` nothing excluded."""
+    provers: dict[str, Prover] = {
+        "empty": "basin",
+        "outside": "basin",
+        "farkas": "farkas",
+        "forward": "forward",
+    }
+    out: list[Prover] = []
+    for status in evidence:
+        if status not in provers:
+            break
+        out.append(provers[status])
+    return tuple(out)
+
+
 def _capture_verdict(
     scenario: Scenario,
     case: Case,
     capture: CaptureSteps,
-    start: str,
-    every_rho: str,
-    enclosures: Literal["guaranteed", "accepted", "sampled"],
-    lti: bool,
-) -> tuple[VerdictName, str]:
-    """The verdict and its proof sentence from ``[lower, upper]`` (README semantics table).
+    context: Context,
+    optimised: bool,
+) -> tuple[VerdictName, Reason]:
+    """The verdict and its reason from ``[lower, upper]`` (README semantics table).
 
-    ``enclosures``: how the backward steps were enclosed — ``guaranteed`` (interval
-    evaluation), ``accepted`` (grid samples, opted in), ``sampled`` (grid samples: no proof)."""
+    ``optimised``: the witnesses come from trajectory optimisation (not LTI LPs)."""
     n = case.max_steps
-    viable = ", ending in a viable state" if scenario.stay_viable else ""
-    feedback = (
-        ", whatever feedback policy is used against the disturbance range"
-        if np.any(scenario.disturbances.lower != scenario.disturbances.upper)
-        else ""
-    )
     beyond_scan = capture.lower is None and capture.scanned >= n
     if beyond_scan or (capture.lower is not None and capture.lower > n):
-        needed = (
-            f"at least {capture.lower} steps are needed"
-            if capture.lower is not None
-            else f"more than {capture.scanned} steps are needed"
-        )
-        if start == "initial set":  # design §1: the whole set at one common step k
-            needed += " for the whole set at one common step"
-        farkas = " or has a certified infeasible horizon LP" if "farkas" in capture.evidence else ""
-        if "forward" in capture.evidence:
-            farkas += " or is ruled out by the forward branch-and-bound prover"
-        samples = (
-            " (the backward enclosures rest on grid samples, accepted by "
-            "analysis.allow_sampled_enclosures: proven for the sampled values only)"
-            if enclosures == "accepted"
-            else ""
-        )
-        proof = (
-            f"No over-approximated capture basin C_k with k <= {n} contains the {start}"
-            f"{farkas} (certified LP tests): {needed} to reach the target through X{viable}"
-            f"{feedback}{every_rho}{samples}."
-        )
-        return "not_tolerant", proof
+        ruled_out = ruled_out_by(capture.evidence)
+        return "not_tolerant", NoCapture(context, n, capture.lower, capture.scanned, ruled_out)
     if capture.upper is not None and capture.upper <= n and capture.witness is not None:
         w = capture.witness
-        who = "every point of the initial set" if start == "initial set" else "the initial point"
-        proof = (
-            f"A witness brings {who} into the target in {w.steps} steps (<= {n})"
-            f" through X{viable}{_held(dict(w.parameters), scenario)}: {w.method}, {w.check}."
-        )
-        return "tolerant", proof
-    upper = "none found" if capture.upper is None else f"{capture.upper} steps"
-    if capture.upper is None and not lti:
-        upper = f"none found up to {n} steps by trajectory optimisation"
-    why = (
-        "the backward enclosures rest on grid samples, so they prove no lower bound "
-        "(analysis.allow_sampled_enclosures accepts them); "
-        if enclosures == "sampled"
-        else ""
-    )
+        parameters = parameters_of(dict(w.parameters), scenario)
+        return "tolerant", Witnessed(context, n, w, parameters)
     if capture.lower is None:
-        proof = (
-            f"No over-approximated capture basin C_k with k <= {capture.scanned} contains the "
-            f"{start}, but the scan stops below max_steps = {n} (analysis.max_capture_steps)."
-        )
-        return "inconclusive", proof
-    proof = (
-        f"Capture may be possible in {capture.lower} <= {n} steps ({why}over-approximated "
-        f"basins), but no checked witness within {n} steps (shortest: {upper})."
-    )
-    return "inconclusive", proof
+        return "inconclusive", ScanTooShort(context, n, capture.scanned)
+    return "inconclusive", Undecided(context, n, capture.lower, capture.upper, optimised)
 
 
 def system_is_lti(systems: Sequence[System]) -> bool:
@@ -468,24 +451,6 @@ def case_system(
     )
 
 
-def _map(points: Sequence[PointVerdict]) -> str:
-    """The tolerance map: runs of equal verdicts along one parameter, else counts."""
-    if points and len(points[0].parameters) == 1:
-        (name,) = points[0].parameters
-        runs: list[tuple[str, float, float]] = []
-        for p in points:
-            value = p.parameters[name]
-            if runs and runs[-1][0] == p.verdict:
-                runs[-1] = (p.verdict, runs[-1][1], value)
-            else:
-                runs.append((p.verdict, value, value))
-        return f"{name}: " + ", ".join(f"{v} in [{a:g}, {b:g}]" for v, a, b in runs)
-    counts = {
-        v: sum(p.verdict == v for p in points) for v in ("tolerant", "not_tolerant", "inconclusive")
-    }
-    return ", ".join(f"{k}: {c}" for k, c in counts.items() if c) + " grid points"
-
-
 def varying_cells(scenario: Scenario) -> tuple[dict[str, tuple[float, float]], ...]:
     """The parameter cells the varying semantics ranges over (design §2); empty without
     exogenous parameters."""
@@ -510,12 +475,11 @@ def _assess_frozen(
     warnings: list[str] = []
     kernels: list[tuple[KernelResult, bool | None]] = []
     for system in frozen_systems(scenario, case):
-        kernel, achievable, capture, verdict, proof, notes = _verdict(
-            scenario, case, system, settings, [system], ""
-        )
-        kernels.append((kernel, achievable))
-        warnings.extend(n for n in notes if n not in warnings)
-        points.append(PointVerdict(system.parameter_point, verdict, capture, proof))
+        analysis = _verdict(scenario, case, system, settings, [system])
+        kernels.append((analysis.kernel, analysis.reference_achievable))
+        warnings.extend(n for n in analysis.warnings if n not in warnings)
+        point = parameters_of(system.parameter_point, scenario)
+        points.append(PointVerdict(point, analysis.verdict, analysis.capture, analysis.reason))
     verdicts = [p.verdict for p in points]
     overall: VerdictName = (
         "tolerant"
@@ -531,8 +495,6 @@ def _assess_frozen(
         upper=_robust([p.capture.upper for p in points]),
         witness=None,
     )
-    first_bad = next((p for p in points if p.verdict == "not_tolerant"), None)
-    reason = f" At {_at(first_bad.parameters, scenario)}: {first_bad.proof}" if first_bad else ""
     alive = [k for k, _ in kernels if not k.empty]
     kernel_summary = KernelResult(
         alive[0].kernel if alive else None,
@@ -553,11 +515,10 @@ def _assess_frozen(
         capture,
         case.max_steps,
         overall,
-        f"Frozen scheduling, per grid point: {_map(points)}.{reason}",
+        FrozenGrid(tuple(points)),
         case.expect,
         time.perf_counter() - began,
         tuple(warnings),
-        tuple(points),
         settings.basin,
     )
 
@@ -604,16 +565,10 @@ def _timed_out(
     capture = (
         combine(proven.lower, None) if proven is not None else CaptureSteps(None, None, 0, (), None)
     )
-    lower = (
-        "no bound (stopped before the basin scan)"
-        if proven is None
-        else f"more than {capture.scanned} steps"
-        if capture.lower is None
-        else f"at least {capture.lower} steps"
-    )
-    proof = (
-        f"Time limit of {seconds:g} s per case reached (analysis.time_limit, or "
-        f"--case-time-limit) before a proof either way; proven so far: {lower}."
+    reason = TimeLimit(
+        seconds,
+        capture.lower,
+        None if proven is None else capture.scanned,
     )
     return CaseResult(
         case.name,
@@ -624,13 +579,11 @@ def _timed_out(
         capture,
         case.max_steps,
         "inconclusive",
-        proof,
+        reason,
         case.expect,
         elapsed,
         (f"time limit: stopped after {elapsed:.3g} s (limit {seconds:g} s)",),
-        (),
         scenario.analysis.basin,
-        reason="time limit",
     )
 
 
@@ -647,25 +600,20 @@ def _assess_case(
     if scenario.analysis.semantics == "frozen" and model.parameters:
         return _assess_frozen(scenario, case, chosen, began)
     system = case_system(scenario, case, varying_cells(scenario))
-    names = ", ".join(model.parameter_names)
-    every_rho = f", for every admissible {names} sequence" if model.parameters else ""
-    kernel, achievable, capture, verdict, proof, notes = _verdict(
-        scenario, case, system, chosen, frozen_systems(scenario, case), every_rho
-    )
+    analysis = _verdict(scenario, case, system, chosen, frozen_systems(scenario, case))
     return CaseResult(
         case.name,
         case.strategy,
         scenario.analysis.semantics,
-        kernel,
-        achievable,
-        capture,
+        analysis.kernel,
+        analysis.reference_achievable,
+        analysis.capture,
         case.max_steps,
-        verdict,
-        proof,
+        analysis.verdict,
+        analysis.reason,
         case.expect,
         time.perf_counter() - began,
-        notes,
-        (),
+        analysis.warnings,
         chosen.basin,
     )
 

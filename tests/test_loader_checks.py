@@ -1,0 +1,72 @@
+"""The loader's cross-field checks (:mod:`ftceval.scenario.checks`): a singular ``A`` is
+accepted exactly where the constrained-zonotope step needs no inverse, and the ``sweep``
+block's ``max_steps`` follows the limit in force."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ftceval.scenario import ScenarioError, load_text
+from ftceval.viability import assess_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+DOUBLE_INTEGRATOR = (ROOT / "scenarios" / "examples" / "double-integrator.yaml").read_text()
+SINGULAR = DOUBLE_INTEGRATOR.replace("A: [[1, 1], [0, 1]]", "A: [[1, 1], [0, 0]]")
+CONSTRAINED = "specification: {max_steps: 8}\nanalysis: {sets: constrained}"
+
+
+def _with(text: str, analysis: str) -> str:
+    return text.replace("specification: {max_steps: 8}", analysis)
+
+
+def test_a_singular_a_is_a_located_error_on_zonotopes() -> None:
+    with pytest.raises(ScenarioError) as error:
+        load_text(SINGULAR, "di.yaml")
+    (problem,) = error.value.problems
+    assert (problem.path, problem.position.line) == (("model", "A"), 9)
+    assert "singular" in problem.message and "analysis.sets: constrained" in problem.message
+
+
+def test_a_singular_a_is_accepted_and_assessed_on_constrained_zonotopes() -> None:
+    result = assess_scenario(load_text(_with(SINGULAR, CONSTRAINED), "di.yaml"))
+    cases = {c.case: c for c in result.cases}
+    # x+ = (p + s + f/2, f): from p = 4 with |f| <= 1 the position moves at most 1.5 per
+    # step after the first, so the target |p| <= 0.25 needs 4 steps; a witness shows 4
+    assert (cases["healthy"].verdict, cases["healthy"].capture.lower) == ("tolerant", 4)
+    assert cases["healthy"].capture.upper == 4
+    # |f| <= 0.1: at most 0.15 per step, 25 steps at least (the scan cap is 24)
+    assert cases["weak-actuator"].verdict == "not_tolerant"
+    p, s, steps = 4.0, 0.0, 0
+    while abs(p) > 0.25:  # the fastest descent, f = -0.1 throughout
+        p, s, steps = p + s - 0.05, -0.1, steps + 1
+    assert steps > 24
+
+
+def test_a_singular_a_with_a_varying_parameter_stays_an_error() -> None:
+    varying = SINGULAR.replace("A: [[1, 1], [0, 0]]", "A: [[1, 1], [0, rho]]").replace(
+        "constraints:", "parameters: {rho: {range: [0, 1], points: 3}}\nconstraints:"
+    )
+    with pytest.raises(ScenarioError, match=r"model\.A: .*singular"):
+        load_text(_with(varying, CONSTRAINED), "di.yaml")
+    frozen = "specification: {max_steps: 8}\nanalysis: {sets: constrained, semantics: frozen}"
+    assert load_text(_with(varying, frozen), "di.yaml").model.parameters
+
+
+def test_sweep_max_steps_follows_the_limit_in_force() -> None:
+    sweep = DOUBLE_INTEGRATOR.replace("resolution: 0.02}", "max_steps: [599, 600], points: 2}")
+    with pytest.raises(ScenarioError, match=r"sweep\.max_steps: .*B <= 500 .*limits\.max_steps"):
+        load_text(sweep, "di.yaml")
+    raised = _with(sweep, "specification: {max_steps: 8}\nanalysis: {limits: {max_steps: 600}}")
+    assert load_text(raised, "di.yaml").sweep is not None
+
+
+def test_the_cross_field_checks_live_where_the_schema_says() -> None:
+    """``schema.py`` names ``ftceval.scenario.checks`` as the home of the cross-field checks."""
+    import ftceval.scenario.checks as checks
+    import ftceval.scenario.schema as schema
+
+    assert "ftceval.scenario.checks" in (schema.__doc__ or "")
+    assert callable(checks.check_model_values) and np.isfinite(checks.MAX_MAGNITUDE)
