@@ -139,3 +139,25 @@ def test_the_scenario_sweep_block_is_the_default_and_is_validated(tmp_path: Path
     bare.write_text(INTEGRATOR)
     missing = CliRunner().invoke(app, ["sweep", str(bare)])
     assert missing.exit_code == 2 and "sweep: block" in missing.output
+
+
+CSTR = Path(__file__).resolve().parent.parent / "scenarios" / "cstr" / "coolant-faults.yaml"
+
+
+def test_severities_are_absolute_inputs_translated_by_the_operating_point() -> None:
+    """design §9: the CSTR's coolant is in deviations tC = T_c - 300 K; a sweep value is an
+    absolute T_c (a bound) or a factor on the absolute T_c, as the file's faults are."""
+    from ftceval.scenario import load_scenario
+    from ftceval.sweep import severity_case
+
+    scenario = load_scenario(CSTR)
+    weak = severity_case(scenario, SeverityAxis("weak-coolant", "tC", "effectiveness", 1, 0), 0.95)
+    loaded = scenario.case("weak-coolant")  # effectiveness 0.95 in the file
+    assert np.allclose(weak.inputs.lower, loaded.inputs.lower)
+    assert np.allclose(weak.inputs.upper, loaded.inputs.upper)
+    assert weak.input_offset is not None and loaded.input_offset is not None
+    assert np.allclose(weak.input_offset, loaded.input_offset)
+    stuck = severity_case(scenario, SeverityAxis("stuck-coolant", "tC", "upper", 330, 300), 300)
+    assert (stuck.inputs.lower.tolist(), stuck.inputs.upper.tolist()) == ([0.0], [0.0])
+    axis = SeverityAxis("weak-coolant", "tC", "effectiveness", 1, 0)
+    assert nested(scenario, axis) is not None  # 0 K is not in [270, 330] K: no bisection

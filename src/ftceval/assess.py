@@ -22,14 +22,14 @@ import functools
 import signal
 import threading
 import warnings
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .execution import SERIAL, Backend, Failure, describe, open_runner
 from .model import ModelError
 from .scenario import ScenarioError, find_scenarios, load_scenario
-from .scenario.limits import with_case_time_limit
+from .scenario.limits import NO_LIMITS, with_case_time_limit
 from .text import printable
 from .viability.evaluation import ScenarioResult, assess_scenario
 
@@ -76,6 +76,7 @@ def assess_file(
     time_limit: float | None = DEFAULT_TIME_LIMIT,
     strict: bool = False,
     case_time_limit: float | None = None,
+    limits: Mapping[str, int] = NO_LIMITS,
 ) -> FileOutcome:
     """Load and assess one file; never raises for a bad file or a failed computation.
 
@@ -84,7 +85,7 @@ def assess_file(
     only in a main thread). ``case_time_limit`` (seconds per case; None: the scenario's
     ``analysis.time_limit``) makes a case that runs longer ``inconclusive`` with reason
     "time limit", the other cases still assessed. ``strict``: the scenario's warnings are
-    errors.
+    errors. ``limits`` (``--limit``) are in force over the file's ``analysis.limits``.
 
     ``replay`` (or the scenario's ``analysis.replay_witness``) lets a checked closed-loop
     MPC replay serve as the witness of a case the witness search left inconclusive.
@@ -92,7 +93,7 @@ def assess_file(
     of the result instead of reaching the terminal; other library warnings are dropped.
     """
     try:
-        scenario = load_scenario(path, strict)
+        scenario = load_scenario(path, strict, limits)
     except ScenarioError as error:
         return FileOutcome(str(path), None, None, tuple(str(p) for p in error.problems))
     scenario = with_case_time_limit(scenario, case_time_limit)
@@ -158,10 +159,11 @@ def assess_paths(
     time_limit: float | None = DEFAULT_TIME_LIMIT,
     strict: bool = False,
     case_time_limit: float | None = None,
+    limits: Mapping[str, int] = NO_LIMITS,
 ) -> list[FileOutcome]:
     """Assess every scenario file in ``paths`` (folders searched recursively), in file order.
 
-    ``time_limit``, ``strict`` and ``case_time_limit`` apply to each file
+    ``time_limit``, ``strict``, ``case_time_limit`` and ``limits`` apply to each file
     (:func:`assess_file`; the per-file time limit is not enforced on Dask workers, whose
     tasks do not run in a main thread; the per-case one is). The files
     run on ``backend`` (:mod:`ftceval.execution`); the outcomes are the same, in the same
@@ -191,6 +193,7 @@ def assess_paths(
         time_limit=time_limit,
         strict=strict,
         case_time_limit=case_time_limit,
+        limits=dict(limits),
     )
     with open_runner(backend) as runner:
         results = runner.map(task, files, done)

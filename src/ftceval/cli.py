@@ -243,6 +243,24 @@ DASK_HELP = (
     "(needs pip install 'ftceval[dask]', and ftceval on the workers)."
 )
 DASK_ENV = "FTCEVAL_DASK_SCHEDULER"  # ftceval.execution.DASK_ENV (not imported: fast --help)
+LIMIT = typer.Option(
+    "--limit",
+    metavar="NAME=VALUE",
+    help="Raise (or lower) one limit of analysis.limits, e.g. grid_points=50000, over the "
+    "file's value, up to its hard ceiling (repeatable; see Limits in scenarios/README.md).",
+)
+
+
+def _limits(texts: list[str] | None) -> dict[str, int]:
+    """The ``--limit`` options, or a usage error (exit 2) naming what is wrong."""
+    from .scenario.limits import parse_limits
+
+    try:
+        return parse_limits(texts or [])
+    except ValueError as error:
+        raise _fail_usage(str(error)) from None
+
+
 CASE_TIME_LIMIT = typer.Option(
     "--case-time-limit",
     min=0.0,
@@ -259,6 +277,7 @@ def check(
         typer.Argument(help="Scenario files, or folders searched recursively for *.yaml / *.yml."),
     ],
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    limit: Annotated[list[str] | None, LIMIT] = None,
 ) -> None:
     """Validate scenario files without computing anything.
 
@@ -268,6 +287,7 @@ def check(
     """
     from .scenario import ScenarioError, find_scenarios, load_scenario
 
+    limits = _limits(limit)
     try:
         files = find_scenarios(paths)
     except FileNotFoundError as error:
@@ -278,7 +298,7 @@ def check(
     lines: list[str] = []
     for file in files:
         try:
-            scenario = load_scenario(file, strict)
+            scenario = load_scenario(file, strict, limits)
         except ScenarioError as error:
             invalid += 1
             lines.extend(str(problem) for problem in error.problems)
@@ -349,6 +369,7 @@ def assess(
         ),
     ] = 600.0,  # ftceval.assess.DEFAULT_TIME_LIMIT (not imported: --help stays fast)
     case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
+    limit: Annotated[list[str] | None, LIMIT] = None,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     dask: Annotated[str | None, typer.Option("--dask", envvar=DASK_ENV, help=DASK_HELP)] = None,
     sets_out: Annotated[
@@ -387,11 +408,12 @@ def assess(
         _check_target(output)
     elif sys.stdout is None:
         raise _fail_usage("stdout is closed: the report cannot be written (use --output)")
+    limits = _limits(limit)
     backend = _backend(jobs, dask)
     try:
         with _interruptible(backend), _progress("assessing", len(find_scenarios(paths))) as bar:
             outcomes = assess_paths(
-                paths, backend, bar, replay, time_limit, strict, case_time_limit
+                paths, backend, bar, replay, time_limit, strict, case_time_limit, limits
             )
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
@@ -459,11 +481,11 @@ def _interruptible(backend: Any) -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def _load_or_exit(path: str) -> Any:
+def _load_or_exit(path: str, limits: dict[str, int] | None = None) -> Any:
     from .scenario import ScenarioError, load_scenario
 
     try:
-        return load_scenario(path)
+        return load_scenario(path, limits=limits or {})
     except ScenarioError as error:
         for problem in error.problems:
             typer.echo(str(problem), err=True)
@@ -654,6 +676,7 @@ def sweep(
     ] = 1,
     dask: Annotated[str | None, typer.Option("--dask", envvar=DASK_ENV, help=DASK_HELP)] = None,
     case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
+    limit: Annotated[list[str] | None, LIMIT] = None,
 ) -> None:
     """How much of an actuator can the plant lose? Bracket the critical fault severity.
 
@@ -689,7 +712,7 @@ def sweep(
             _check_target(target)
     from .scenario.limits import with_case_time_limit
 
-    scenario = with_case_time_limit(_load_or_exit(scenario_file), case_time_limit)
+    scenario = with_case_time_limit(_load_or_exit(scenario_file, _limits(limit)), case_time_limit)
     block = scenario.sweep
     fault = fault if fault is not None or block is None else block.fault
     input_name = input_name if input_name is not None or block is None else block.input

@@ -122,8 +122,20 @@ class SweepResult:
         return (self.tolerant_up_to.value, self.not_tolerant_from.value)
 
 
+def operating_inputs(scenario: Scenario) -> np.ndarray:
+    """``u0`` of the model's operating point (0 without one): the sweep's values are on
+    absolute inputs, the scenario's boxes on deviations ``u - u0`` (design §9)."""
+    point = scenario.model.operating_point
+    return np.zeros(scenario.model.n_inputs) if point is None else point.inputs
+
+
 def severity_case(scenario: Scenario, axis: SeverityAxis, value: float) -> Case:
     """The fault case of ``axis`` with the swept bound set to ``value``.
+
+    The value is absolute (design §9): an upper or lower bound of the absolute input, an
+    effectiveness factor acting on the absolute input ``u0 + du`` (the healthy absolute
+    bounds scaled by it); the case's boxes are translated into the model's deviation
+    variables as the loader does.
 
     Raises:
         SweepError: unknown fault or input, a value that empties the input box, or an
@@ -142,7 +154,9 @@ def severity_case(scenario: Scenario, axis: SeverityAxis, value: float) -> Case:
             "does not change the capture analysis, so there is nothing to sweep"
         )
     i = names.index(axis.input)
-    lower, upper = case.fault_inputs.lower.copy(), case.fault_inputs.upper.copy()
+    u0 = operating_inputs(scenario)
+    lower, upper = case.fault_inputs.lower + u0, case.fault_inputs.upper + u0  # absolute
+    gain = case.gain.copy()
     if axis.kind == "upper":
         upper[i] = value
     elif axis.kind == "lower":
@@ -150,19 +164,22 @@ def severity_case(scenario: Scenario, axis: SeverityAxis, value: float) -> Case:
     else:
         if not 0.0 <= value <= 1.0:
             raise SweepError(f"effectiveness factor {value:g} is outside [0, 1]")
-        lower[i], upper[i] = scenario.inputs.lower[i] * value, scenario.inputs.upper[i] * value
-        lower[i], upper[i] = min(lower[i], upper[i]), max(lower[i], upper[i])
+        healthy = scenario.inputs.lower[i] + u0[i], scenario.inputs.upper[i] + u0[i]
+        lower[i], upper[i] = sorted((healthy[0] * value, healthy[1] * value))
+        gain[i] = value
     if lower[i] > upper[i]:
         raise SweepError(
             f"{axis.input} {axis.kind} bound {value:g} empties the input box "
             f"[{lower[i]:g}, {upper[i]:g}]"
         )
-    box = Box(lower, upper)
+    box = Box(lower - u0, upper - u0)
     return replace(
         case,
         name=f"{axis.fault}[{axis.input}.{axis.kind}={value:g}]",
         fault_inputs=box,
         inputs=box if case.phase == "during" else case.inputs,
+        gain=gain,
+        input_offset=None if scenario.model.operating_point is None else (gain - 1.0) * u0,
         expect=None,
     )
 
@@ -171,7 +188,8 @@ def nested(scenario: Scenario, axis: SeverityAxis) -> str | None:
     """``None`` when harsher values give nested (smaller) input boxes, else why not."""
     i = list(scenario.model.inputs).index(axis.input)
     if axis.kind == "effectiveness":
-        lo, hi = scenario.inputs.lower[i], scenario.inputs.upper[i]
+        u0 = operating_inputs(scenario)[i]
+        lo, hi = scenario.inputs.lower[i] + u0, scenario.inputs.upper[i] + u0
         if not lo <= 0.0 <= hi:
             return (
                 f"the boxes eta*[{lo:g}, {hi:g}] of {axis.input} are not nested (0 is not in "

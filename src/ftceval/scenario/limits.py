@@ -18,11 +18,12 @@ bounds what the estimate cannot (design §1: such a case is ``inconclusive``).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, replace
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 if TYPE_CHECKING:
     from .scenario import Scenario
@@ -61,6 +62,10 @@ LIMITS = {
         Limit("work", 10_000_000, 100_000_000_000, "estimated work (see work() below)"),
     )
 }
+
+
+NO_LIMITS: Mapping[str, int] = MappingProxyType({})
+"""No ``--limit`` given: the file's ``analysis.limits`` (and the defaults) alone."""
 
 
 def ceiling(name: str) -> int:
@@ -291,6 +296,46 @@ def work_problems(spec: ScenarioSpec, state_dependent: bool) -> list[Problem]:
         if message is not None:
             return [(path, message)]
     return []
+
+
+def parse_limits(texts: Iterable[str]) -> dict[str, int]:
+    """``--limit NAME=VALUE`` options as a mapping, each value checked against its hard
+    ceiling as in a file's ``analysis.limits``.
+
+    Raises:
+        ValueError: a malformed option, an unknown name, or a value outside ``1..ceiling``;
+            the message names the limits or the ceiling.
+    """
+    limits: dict[str, int] = {}
+    for text in texts:
+        name, _, value = text.partition("=")
+        name = name.strip()
+        if name not in LIMITS:
+            raise ValueError(f"--limit {text!r}: unknown limit (limits: {', '.join(LIMITS)})")
+        try:
+            limits[name] = int(value)
+        except ValueError:
+            raise ValueError(f"--limit {text!r}: give NAME=INTEGER") from None
+    try:
+        LimitsSpec.model_validate(limits)
+    except ValidationError as error:
+        first = error.errors()[0]
+        name = str(first["loc"][0])
+        raise ValueError(
+            f"--limit {name}={limits[name]}: {first['msg']} (the hard ceiling of {name} is "
+            f"{ceiling(name)})"
+        ) from None
+    return limits
+
+
+def with_limits(spec: ScenarioSpec, limits: Mapping[str, int]) -> ScenarioSpec:
+    """``spec`` with the limits of ``limits`` (from the command line) in force over the
+    file's ``analysis.limits``."""
+    if not limits:
+        return spec
+    merged = {**spec.analysis.limits.model_dump(exclude_none=True), **limits}
+    analysis = spec.analysis.model_copy(update={"limits": LimitsSpec.model_validate(merged)})
+    return spec.model_copy(update={"analysis": analysis})
 
 
 def with_case_time_limit(scenario: Scenario, seconds: float | None) -> Scenario:

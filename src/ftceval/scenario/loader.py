@@ -7,7 +7,7 @@ Every problem of a file is reported at once, as ``file:line:column: field.path: 
 from __future__ import annotations
 
 import stat
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import replace
 from pathlib import Path as FsPath
 from typing import Any
@@ -45,7 +45,7 @@ from .checks import (
     dedupe,
     set_box,
 )
-from .limits import size_problems, work_problems
+from .limits import NO_LIMITS, size_problems, with_limits, work_problems
 from .scenario import Case, Scenario
 from .schema import (
     IDENTIFIER_PATTERN,
@@ -541,9 +541,12 @@ def _in_deviation(case: Case, x0: np.ndarray, u0: np.ndarray) -> Case:
     )
 
 
-def build_scenario(document: Document, source: str, strict: bool = False) -> Scenario:
+def build_scenario(
+    document: Document, source: str, strict: bool = False, limits: Mapping[str, int] = NO_LIMITS
+) -> Scenario:
     """Validate a parsed document and build the :class:`Scenario`; ``strict`` makes every
-    warning an error.
+    warning an error; ``limits`` (``--limit``, :func:`~.limits.parse_limits`) are in force
+    over the file's ``analysis.limits``.
 
     Raises:
         ScenarioError: with every error found (warnings are kept on the scenario).
@@ -554,6 +557,7 @@ def build_scenario(document: Document, source: str, strict: bool = False) -> Sce
     except ValidationError as error:
         _pydantic_problems(c, error)
         raise ScenarioError(dedupe(c.problems)) from None
+    spec = with_limits(spec, limits)
     # budgets (ftceval.scenario.limits): the sizes before any expression is compiled
     for where, message in size_problems(spec):
         c.error(where, message)
@@ -657,19 +661,23 @@ def build_scenario(document: Document, source: str, strict: bool = False) -> Sce
     )
 
 
-def load_text(text: str, source: str = "<string>", strict: bool = False) -> Scenario:
-    """Parse and validate a scenario given as text (``strict``: warnings are errors).
-    Raises :class:`ScenarioError`."""
+def load_text(
+    text: str, source: str = "<string>", strict: bool = False, limits: Mapping[str, int] = NO_LIMITS
+) -> Scenario:
+    """Parse and validate a scenario given as text (``strict``: warnings are errors;
+    ``limits``: as :func:`build_scenario`). Raises :class:`ScenarioError`."""
     try:
         document = parse_yaml(text)
     except YamlError as error:
         raise ScenarioError(
             [Problem(source, issue.position, issue.path, issue.message) for issue in error.issues]
         ) from None
-    return build_scenario(document, source, strict)
+    return build_scenario(document, source, strict, limits)
 
 
-def load_scenario(path: str | FsPath, strict: bool = False) -> Scenario:
+def load_scenario(
+    path: str | FsPath, strict: bool = False, limits: Mapping[str, int] = NO_LIMITS
+) -> Scenario:
     """Load and validate a scenario file. Raises :class:`ScenarioError` (never a bare
     traceback for a bad file: unreadable, too large, not UTF-8, invalid)."""
     source = str(path)
@@ -694,7 +702,7 @@ def load_scenario(path: str | FsPath, strict: bool = False) -> Scenario:
         raise ScenarioError(
             [Problem(source, Position(1, 1), (), f"not UTF-8 text: {error.reason}")]
         ) from None
-    return load_text(text, source, strict)
+    return load_text(text, source, strict, limits)
 
 
 def find_scenarios(paths: Iterable[str | FsPath]) -> list[FsPath]:
