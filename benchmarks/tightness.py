@@ -20,14 +20,22 @@ from ftceval.viability.evaluation import case_system
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _heater_truth(path: Path, fault: str) -> int:
+def heater_coefficients(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The pasteurization heater's grid of F_h and its scalar ``a``, ``b`` at each point."""
     s = load_scenario(path)
     grid = s.model.parameter_grid()["F_h"]
     a, b, _ = s.model.discrete_matrices({"F_h": grid}, None, len(grid))
-    p_max = float(s.case(fault).inputs.upper[0])
+    return grid, a[:, 0, 0], b[:, 0, 0]
+
+
+def heater_truth(path: Path, fault: str) -> int:
+    """The varying-F_h minimum steps of the heater from 10 to 19.9: the 1-D recursion with
+    the best flow of the grid at every step (the exists-rho reachable set's upper end)."""
+    _, a, b = heater_coefficients(path)
+    p_max = float(load_scenario(path).case(fault).inputs.upper[0])
     upper_end, k = 10.0, 0
     while upper_end < 19.9:
-        upper_end = float(np.max(a[:, 0, 0] * upper_end + b[:, 0, 0] * p_max))
+        upper_end = float(np.max(a * upper_end + b * p_max))
         k += 1
     return k
 
@@ -41,7 +49,7 @@ def tightness() -> dict[str, Any]:
         rows[f"heater/{fault}"] = {
             "lower": result.capture.lower,
             "upper": result.capture.upper,
-            "ground_truth": _heater_truth(heater, fault),
+            "ground_truth": heater_truth(heater, fault),
         }
     robot = load_scenario(ROOT / "scenarios" / "robot" / "omega-faults.yaml")
     for fault in ("omega-0.2", "omega-0.01"):

@@ -7,24 +7,19 @@ message about the file, and a refused limit is named with how to raise it or as 
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 from typing import Any
 
-import pytest
 import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from typer.testing import CliRunner
 
-from ftceval.cli import app
 from ftceval.scenario.limits import LIMITS
+from tests.test_input_fuzz import check_located
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = [yaml.safe_load(p.read_text()) for p in sorted((ROOT / "scenarios").rglob("*.yaml"))]
 VALUES: list[Any] = [0, -1, 1, 2, 10**6, 10**12, 10**400, 1.5, float("nan"), "many", None, []]
-LINE = re.compile(r"^(?P<file>[^\n]+?):\d+:\d+: ")
-runner = CliRunner()
 
 
 @st.composite
@@ -38,24 +33,9 @@ def budgets(draw: st.DrawFn) -> str:
     return yaml.safe_dump(data, allow_unicode=True, width=10_000)
 
 
-@pytest.fixture(scope="module")
-def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return tmp_path_factory.mktemp("fuzz-limits")
-
-
 @settings(max_examples=25, deadline=None)
 @given(text=budgets())
-def test_hostile_limits_get_located_one_line_messages_never_a_traceback(
-    folder: Path, text: str
-) -> None:
-    path = folder / "budget.yaml"
-    path.write_text(text)
-    result = runner.invoke(app, ["check", str(path)])
-    assert result.exit_code in (0, 2), (result.output, text)
-    assert result.exception is None or isinstance(result.exception, SystemExit), text
-    for line in result.stdout.splitlines():
-        match = LINE.match(line)
-        assert match and match.group("file") == str(path), (line, text)
-        assert line.isprintable(), line
+def test_hostile_limits_get_located_one_line_messages_never_a_traceback(text: str) -> None:
+    for line in check_located(text, "budget.yaml"):
         if "beyond the" in line:
             assert "raise it with analysis.limits." in line or "hard limit" in line, line

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pytest
+from benchmarks.tightness import heater_coefficients, heater_truth
 
 from ftceval.scenario import load_scenario
 from ftceval.viability import assess_case
@@ -25,23 +25,16 @@ def _closed_form(a: float, b: float, p_max: float, x0: float, low: float, cap: i
     return None
 
 
-def _coefficients(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    s = load_scenario(path)
-    grid = s.model.parameter_grid()["F_h"]
-    a, b, _ = s.model.discrete_matrices({"F_h": grid}, None, len(grid))
-    return grid, a[:, 0, 0], b[:, 0, 0]
-
-
 @pytest.mark.parametrize("fault", ["P-max-500", "P-max-1000"])
 def test_frozen_bounds_equal_the_closed_form_at_every_grid_point(fault: str) -> None:
     path = HEATER / "heater-10steps-frozen.yaml"
     s = load_scenario(path)
     case = s.case(fault)
     result = assess_case(s, case)
-    grid, a, b = _coefficients(path)
+    grid, a, b = heater_coefficients(path)
     p_max = float(case.inputs.upper[0])
     for point, f_h, ak, bk in zip(result.grid, grid, a, b, strict=True):
-        assert point.parameters["F_h"] == pytest.approx(f_h)
+        assert point.values["F_h"] == pytest.approx(f_h)
         truth = _closed_form(ak, bk, p_max, 10.0, 19.9, 30)
         assert point.capture.upper == truth  # the LP witness is exact
         lower = point.capture.lower
@@ -53,13 +46,7 @@ def test_varying_lower_bound_brackets_the_grid_recursion(fault: str, truth: int)
     path = HEATER / "heater-10steps.yaml"
     s = load_scenario(path)
     case = s.case(fault)
-    _, a, b = _coefficients(path)
-    p_max = float(case.inputs.upper[0])
-    upper_end, k = 10.0, 0
-    while upper_end < 19.9:  # the best flow at every step (exists-rho reachable set)
-        upper_end = float(np.max(a * upper_end + b * p_max))
-        k += 1
-    assert k == truth
+    assert heater_truth(path, fault) == truth  # the best flow at every step
     result = assess_case(s, case)
     assert result.capture.lower is not None and result.capture.lower <= truth
     assert result.capture.upper == truth

@@ -9,10 +9,10 @@ printable message about the mutated file.
 from __future__ import annotations
 
 import re
+import tempfile
 from pathlib import Path
 from typing import Any
 
-import pytest
 import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -123,23 +123,28 @@ def mutants(draw: st.DrawFn) -> str:
     return yaml.safe_dump(data, allow_unicode=True, width=10_000)
 
 
-@pytest.fixture(scope="module")
-def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return tmp_path_factory.mktemp("fuzz")
-
-
 @settings(max_examples=100, deadline=None)
 @given(text=mutants())
 def test_mutated_shipped_scenarios_get_located_one_line_messages_never_a_traceback(
-    folder: Path, text: str
+    text: str,
 ) -> None:
-    path = folder / "mutant.yaml"
-    path.write_text(text)
-    result = runner.invoke(app, ["check", str(path)])
+    check_located(text, "mutant.yaml")
+
+
+def check_located(text: str, name: str) -> list[str]:
+    """``ftceval check`` on ``text`` as the file ``name``: exit 0 or 2, no traceback, every
+    line of the report ``file:line:col: ...`` about that file and printable; returns the
+    lines."""
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / name
+        path.write_text(text)
+        result = runner.invoke(app, ["check", str(path)])
     assert result.exit_code in (0, 2), (result.output, text[:2000])
     assert result.exception is None or isinstance(result.exception, SystemExit), text[:2000]
     assert "Traceback" not in result.output
-    for line in result.stdout.splitlines():
+    lines = result.stdout.splitlines()
+    for line in lines:
         match = LINE.match(line)
         assert match and match.group("file") == str(path), (line, text[:2000])
         assert line.isprintable(), line
+    return lines

@@ -201,9 +201,14 @@ def test_sigterm_stops_the_workers(tmp_path: Path) -> None:
     root = Path(__file__).resolve().parent.parent / "scenarios" / "pasteurization"
     for k, source in enumerate(sorted(root.glob("*.yaml"))[:2]):
         (tmp_path / f"{k}.yaml").write_text(source.read_text())
-    command = [sys.executable, "-c", "from ftceval.cli import app; app()"]
+    terminate_with_workers(["assess", str(tmp_path), "-j", "2", "-f", "json"])
+
+
+def terminate_with_workers(arguments: list[str]) -> str:
+    """Run ``ftceval ARGUMENTS``, send SIGTERM once two workers compute, and check: exit
+    130, no traceback, every worker gone. Returns what the run printed on stdout."""
     process = subprocess.Popen(
-        [*command, "assess", str(tmp_path), "-j", "2", "-f", "json"],
+        [sys.executable, "-m", "ftceval", *arguments],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -215,11 +220,12 @@ def test_sigterm_stops_the_workers(tmp_path: Path) -> None:
     children = _children(process.pid)
     assert len(children) >= 2, "the pool did not start"
     process.terminate()
-    _, err = process.communicate(timeout=60)
+    out, err = process.communicate(timeout=60)
     assert process.returncode == 130, err
     assert "Traceback" not in err
     time.sleep(0.5)
     assert not [c for c in children if Path(f"/proc/{c}").exists() and _alive(c)]
+    return out
 
 
 def _children(pid: int) -> list[int]:

@@ -19,63 +19,50 @@ from ftceval.report.document import proven_lower_bound
 from ftceval.report.markdown import to_markdown
 from ftceval.report.proofs import KINDS, decided_by, proof_text, reason_document
 from ftceval.sets import Zonotope
+from ftceval.viability import reasons as r
 from ftceval.viability.evaluation import CaseResult, ScenarioResult, ruled_out_by
 from ftceval.viability.kernel import KernelResult
-from ftceval.viability.reasons import (
-    Context,
-    EmptyKernel,
-    FrozenGrid,
-    NoCapture,
-    OutsideStates,
-    Parameter,
-    PointVerdict,
-    Reason,
-    ReferenceOutside,
-    ScanTooShort,
-    TimeLimit,
-    Undecided,
-    VerdictName,
-    Witnessed,
-)
 from ftceval.viability.steps import CaptureSteps
 from ftceval.viability.witness import Witness
 
-POINT = Context(initial_set=False)
-SET = Context(initial_set=True, scheduling=("rho",), enclosures="accepted", feedback=True)
+POINT = r.Context(initial_set=False)
+SET = r.Context(initial_set=True, scheduling=("rho",), enclosures="accepted", feedback=True)
 WITNESS = Witness(
     3, (Zonotope.point([0.0, 0.0]),), (np.zeros((3, 1)),), {"rho": 0.5}, np.zeros((4, 2)),
     "LP", "checked exactly",
 )  # fmt: skip
-NO_CAPTURE = NoCapture(SET, 5, 8, 8, ("basin",) * 6 + ("forward",) * 2)
-GRID = FrozenGrid(
+NO_CAPTURE = r.NoCapture(SET, 5, 8, 8, ("basin",) * 6 + ("forward",) * 2)
+F1, F2 = (r.Parameter("F", 1.0, "l/s"),), (r.Parameter("F", 2.0, "l/s"),)
+OUTSIDE = CaptureSteps(None, None, 0, ("outside_states",), None)
+GRID = r.FrozenGrid(
     (
-        PointVerdict((Parameter("F", 1.0, "l/s"),), "tolerant", CaptureSteps(3, 3, 3, (), None),
-                     Witnessed(POINT, 5, WITNESS)),
-        PointVerdict((Parameter("F", 2.0, "l/s"),), "not_tolerant",
-                     CaptureSteps(None, None, 0, ("outside_states",), None), OutsideStates(POINT)),
+        r.PointVerdict(
+            F1, "tolerant", CaptureSteps(3, 3, 3, (), None), r.Witnessed(POINT, 5, WITNESS)
+        ),
+        r.PointVerdict(F2, "not_tolerant", OUTSIDE, r.OutsideStates(POINT)),
     )
-)  # fmt: skip
+)
 
-EXAMPLES: dict[type, tuple[Reason, VerdictName, str, list[str]]] = {
-    OutsideStates: (OutsideStates(POINT), "not_tolerant", "not inside the state", ["states"]),
-    EmptyKernel: (EmptyKernel(SET, 4, (1.0, 2.0)), "not_tolerant", "[1, 2] cannot", ["kernel"]),
-    ReferenceOutside: (
-        ReferenceOutside(POINT, (0.5,)),
+EXAMPLES: dict[type, tuple[r.Reason, r.VerdictName, str, list[str]]] = {
+    r.OutsideStates: (r.OutsideStates(POINT), "not_tolerant", "not inside the state", ["states"]),
+    r.EmptyKernel: (r.EmptyKernel(SET, 4, (1.0, 2.0)), "not_tolerant", "[1, 2] cannot", ["kernel"]),
+    r.ReferenceOutside: (
+        r.ReferenceOutside(POINT, (0.5,)),
         "not_tolerant",
         "reference [0.5] lies outside",
         ["kernel"],
     ),
-    NoCapture: (NO_CAPTURE, "not_tolerant", "forward branch-and-bound", ["basin", "forward"]),
-    Witnessed: (
-        Witnessed(SET, 5, WITNESS, (Parameter("rho", 0.5, "K"),)),
+    r.NoCapture: (NO_CAPTURE, "not_tolerant", "forward branch-and-bound", ["basin", "forward"]),
+    r.Witnessed: (
+        r.Witnessed(SET, 5, WITNESS, (r.Parameter("rho", 0.5, "K"),)),
         "tolerant",
         "rho = 0.5 K held constant: LP, checked exactly",
         ["witness"],
     ),
-    Undecided: (Undecided(POINT, 5, 2, None, True), "inconclusive", "up to 5 steps by", []),
-    ScanTooShort: (ScanTooShort(SET, 9, 6), "inconclusive", "k <= 6 contains", []),
-    TimeLimit: (TimeLimit(2.0, 4, 4), "inconclusive", "so far: at least 4 steps", []),
-    FrozenGrid: (
+    r.Undecided: (r.Undecided(POINT, 5, 2, None, True), "inconclusive", "up to 5 steps by", []),
+    r.ScanTooShort: (r.ScanTooShort(SET, 9, 6), "inconclusive", "k <= 6 contains", []),
+    r.TimeLimit: (r.TimeLimit(2.0, 4, 4), "inconclusive", "so far: at least 4 steps", []),
+    r.FrozenGrid: (
         GRID,
         "not_tolerant",
         "F: tolerant in [1, 1], not_tolerant in [2, 2]. At F = 2 l/s: The initial point",
@@ -85,10 +72,10 @@ EXAMPLES: dict[type, tuple[Reason, VerdictName, str, list[str]]] = {
 
 
 def test_examples_cover_every_reason_kind() -> None:
-    assert set(EXAMPLES) == set(typing.get_args(Reason)) == set(KINDS)
+    assert set(EXAMPLES) == set(typing.get_args(r.Reason)) == set(KINDS)
 
 
-def _outcome(reason: Reason, verdict: VerdictName) -> FileOutcome:
+def _outcome(reason: r.Reason, verdict: r.VerdictName) -> FileOutcome:
     kernel = KernelResult(Zonotope.point([0.0]), "converged", 1, 1)
     case = CaseResult(
         "fault",
@@ -117,7 +104,7 @@ def test_every_reason_kind_renders_in_every_format(kind: type) -> None:
     assert case["proof"] == sentence
     assert case["reason_data"]["kind"] == KINDS[kind]
     assert case["reason_data"]["decided_by"] == provers == decided_by(reason)
-    assert case["reason"] == ("time limit" if kind is TimeLimit else None)
+    assert case["reason"] == ("time limit" if kind is r.TimeLimit else None)
     assert sentence.replace("|", "\\|") in to_markdown(document)
     junit = ET.fromstring(to_junit(outcomes))
     out = junit.find(".//system-out")
@@ -135,7 +122,7 @@ def test_reason_data_carries_the_figures_of_the_sentence() -> None:
     grid = reason_document(GRID)
     assert grid["points"][1]["reason"]["kind"] == "outside_states"
     assert grid["points"][0]["parameters"] == [{"name": "F", "value": 1.0, "unit": "l/s"}]
-    assert reason_document(EXAMPLES[Witnessed][0])["witness"]["steps"] == 3
+    assert reason_document(EXAMPLES[r.Witnessed][0])["witness"]["steps"] == 3
 
 
 def test_scan_evidence_names_the_prover_of_each_ruled_out_step() -> None:
@@ -150,3 +137,9 @@ def test_lower_bound_kind_says_forward_when_the_prover_raised_the_bound() -> Non
     assert proven_lower_bound(by_prover, False, "every_step").kind == "forward"
     by_basin = CaptureSteps(6, None, 6, ("outside",) * 6 + ("inside",), None)
     assert proven_lower_bound(by_basin, False, "every_step").kind == "basin"
+
+
+def test_viability_combine_is_the_module_not_a_function() -> None:
+    import ftceval.viability.combine as module
+
+    assert hasattr(module, "intersect_sets") and callable(module.smallest)

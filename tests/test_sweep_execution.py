@@ -23,7 +23,7 @@ from ftceval.execution import SERIAL, Backend, Failure, open_runner
 from ftceval.report.sweep import sweep_document
 from ftceval.scenario import load_text
 from ftceval.sweep import SeverityAxis, sweep_map, sweep_severity
-from tests.test_input_robustness import _alive, _children
+from tests.test_input_robustness import terminate_with_workers
 from tests.test_sweep import INTEGRATOR
 
 AXIS = SeverityAxis("weak", "u", "upper", 4.0, 0.0)
@@ -140,22 +140,5 @@ def test_the_progress_bar_is_drawn_on_a_terminal_stderr_only_outside_ci(
 
 def test_sigterm_stops_a_sweep_and_its_workers(tmp_path: Path) -> None:
     heater = Path(__file__).resolve().parent.parent / "scenarios" / "pasteurization"
-    command = [sys.executable, "-m", "ftceval", "sweep", str(heater / "heater-10steps.yaml")]
-    process = subprocess.Popen(
-        [*command, "--points", "4", "--max-steps", "1:20", "-j", "2", "-f", "json"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    deadline = time.monotonic() + 90  # a loaded machine takes a while to start the pool
-    while len(_children(process.pid)) < 2 and time.monotonic() < deadline:
-        time.sleep(0.2)
-    time.sleep(1)  # the workers are computing
-    children = _children(process.pid)
-    assert len(children) >= 2, "the pool did not start"
-    process.terminate()
-    out, err = process.communicate(timeout=60)
-    assert process.returncode == 130, err
-    assert "Traceback" not in err and out == ""
-    time.sleep(0.5)
-    assert not [c for c in children if Path(f"/proc/{c}").exists() and _alive(c)]
+    sweep = ["sweep", str(heater / "heater-10steps.yaml"), "--points", "4", "--max-steps", "1:20"]
+    assert terminate_with_workers([*sweep, "-j", "2", "-f", "json"]) == ""

@@ -10,9 +10,9 @@ the start (the analysis' setting) are used.
 from __future__ import annotations
 
 from ..scenario import Case, Scenario
-from ..viability import CaseResult, Witness, combine, verify
+from ..viability import CaseResult, Witness, verify
 from ..viability.evaluation import case_system, witnessed
-from ..viability.steps import LowerBound
+from ..viability.steps import LowerBound, combine
 from .closed_loop import replay_case, replay_parameters
 
 

@@ -187,7 +187,7 @@ def case_document(case: CaseResult) -> dict[str, Any]:
         "warnings": list(case.warnings),
         "grid": [
             {
-                "parameters": {q.name: q.value for q in p.parameters},
+                "parameters": p.values,
                 "verdict": p.verdict,
                 "capture_steps": _bound(p.capture, _point_bound(p, case)),
                 "proof": proof_text(p.reason),

@@ -157,6 +157,11 @@ class PointVerdict:
     capture: CaptureSteps
     reason: Reason
 
+    @property
+    def values(self) -> dict[str, float]:
+        """The grid point as ``{name: value}``."""
+        return {p.name: p.value for p in self.parameters}
+
 
 @dataclass(frozen=True)
 class FrozenGrid:
