@@ -212,7 +212,13 @@ def _frozen_grid(r: FrozenGrid) -> str:
 
 
 def proof_text(reason: Reason) -> str:
-    """The sentence that states ``reason`` (one per kind, module docstring)."""
+    """The sentence that states ``reason`` (one per kind, module docstring).
+
+    >>> from ftceval.viability.reasons import Context, NoCapture
+    >>> print(proof_text(NoCapture(Context(initial_set=False), 5, 8, 8, ("basin",) * 8)))
+    No over-approximated capture basin C_k with k <= 5 contains the initial point (certified
+    LP tests): at least 8 steps are needed to reach the target through X.
+    """
     if isinstance(reason, OutsideStates):
         return _outside_states(reason)
     if isinstance(reason, EmptyKernel):

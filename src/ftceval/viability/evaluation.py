@@ -18,6 +18,7 @@ proves ``not_tolerant``; its witnesses hold rho at one grid value, which the pro
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
@@ -275,18 +276,16 @@ def _verdict(
     # LTI witnesses are one LP per k: search up to the cap for an informative upper bound.
     # Trajectory optimisation is costlier: search only as far as the specification needs.
     last = settings.max_capture_steps if system_is_lti(witness_systems) else case.max_steps
-    witness = None
-    if lower.value is not None:
-        witness = shortest_witness(
-            witness_systems,
-            initial,
-            target,
-            lower.value,
-            last,
-            settings.witness_margin,
-            settings.witness_starts,
-            _certify_viable(target) if scenario.stay_viable else None,
-        )
+    search = functools.partial(
+        shortest_witness,
+        witness_systems,
+        initial,
+        target,
+        margin=settings.witness_margin,
+        starts=settings.witness_starts,
+        certify=_certify_viable(target) if scenario.stay_viable else None,
+    )
+    witness = None if lower.value is None else search(lower.value, last)
     warm: dict[int, list[np.ndarray]] = {}
     if not system.is_lti and lower.value is not None and scenario.analysis.prover.enabled:
         lower, warm = _forward(
@@ -300,18 +299,8 @@ def _verdict(
         )
     if witness is None and lower.value is not None and _search_past_spec(scenario, witness_systems):
         # an upper bound past the specification still narrows the bracket (design §1)
-        witness = shortest_witness(
-            witness_systems,
-            initial,
-            target,
-            max(lower.value, case.max_steps + 1),
-            settings.max_capture_steps,
-            settings.witness_margin,
-            settings.witness_starts,
-            _certify_viable(target) if scenario.stay_viable else None,
-            warm_starts=warm,
-            centre_first=True,
-        )
+        first = max(lower.value, case.max_steps + 1)
+        witness = search(first, settings.max_capture_steps, warm_starts=warm, centre_first=True)
     capture = combine(lower, witness)
     verdict, reason = _capture_verdict(
         scenario, case, capture, context, not system_is_lti(witness_systems)
