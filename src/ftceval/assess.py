@@ -29,7 +29,7 @@ from pathlib import Path
 from .execution import SERIAL, Backend, Failure, describe, open_runner
 from .model import ModelError
 from .scenario import ScenarioError, find_scenarios, load_scenario
-from .scenario.limits import NO_LIMITS, with_case_time_limit
+from .scenario.limits import with_case_time_limit
 from .text import printable
 from .viability.evaluation import ScenarioResult, assess_scenario
 
@@ -70,15 +70,20 @@ def internal_error(
     return FileOutcome(str(path), name, None, (printable(line),), internal=True)
 
 
-def assess_file(
-    path: str | Path,
-    replay: bool = False,
-    time_limit: float | None = DEFAULT_TIME_LIMIT,
-    strict: bool = False,
-    case_time_limit: float | None = None,
-    limits: Mapping[str, int] = NO_LIMITS,
-) -> FileOutcome:
-    """Load and assess one file; never raises for a bad file or a failed computation.
+@dataclass(frozen=True)
+class AssessOptions:
+    """How every file of a run is assessed (:func:`assess_file`)."""
+
+    replay: bool = False
+    time_limit: float | None = DEFAULT_TIME_LIMIT
+    strict: bool = False
+    case_time_limit: float | None = None
+    limits: Mapping[str, int] = field(default_factory=dict)
+
+
+def assess_file(path: str | Path, options: AssessOptions = AssessOptions()) -> FileOutcome:
+    """Load and assess one file with ``options``; never raises for a bad file or a failed
+    computation. The fields of :class:`AssessOptions`:
 
     ``time_limit`` (seconds of wall clock; None or 0 for none) bounds the assessment: a file
     that runs longer gets an error naming the limit: a backstop, enforced with SIGALRM (so
@@ -92,16 +97,17 @@ def assess_file(
     Runtime warnings raised on the way (numpy's overflow, invalid value, ...) become warnings
     of the result instead of reaching the terminal; other library warnings are dropped.
     """
+    time_limit = options.time_limit
     try:
-        scenario = load_scenario(path, strict, limits)
+        scenario = load_scenario(path, options.strict, options.limits)
     except ScenarioError as error:
         return FileOutcome(str(path), None, None, tuple(str(p) for p in error.problems))
-    scenario = with_case_time_limit(scenario, case_time_limit)
+    scenario = with_case_time_limit(scenario, options.case_time_limit)
     try:
         with _time_limit(time_limit), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             result = assess_scenario(scenario)
-            if replay or scenario.analysis.replay_witness:
+            if options.replay or scenario.analysis.replay_witness:
                 from .replay.witness import with_replay_witness
 
                 cases = tuple(with_replay_witness(scenario, c) for c in result.cases)
@@ -155,15 +161,11 @@ def assess_paths(
     paths: Iterable[str | Path],
     backend: Backend = SERIAL,
     progress: Callable[[FileOutcome], None] | None = None,
-    replay: bool = False,
-    time_limit: float | None = DEFAULT_TIME_LIMIT,
-    strict: bool = False,
-    case_time_limit: float | None = None,
-    limits: Mapping[str, int] = NO_LIMITS,
+    options: AssessOptions = AssessOptions(),
 ) -> list[FileOutcome]:
     """Assess every scenario file in ``paths`` (folders searched recursively), in file order.
 
-    ``time_limit``, ``strict``, ``case_time_limit`` and ``limits`` apply to each file
+    ``options`` apply to each file
     (:func:`assess_file`; the per-file time limit is not enforced on Dask workers, whose
     tasks do not run in a main thread; the per-case one is). The files
     run on ``backend`` (:mod:`ftceval.execution`); the outcomes are the same, in the same
@@ -187,14 +189,7 @@ def assess_paths(
 
     if not files:
         return []
-    task = functools.partial(
-        assess_file,
-        replay=replay,
-        time_limit=time_limit,
-        strict=strict,
-        case_time_limit=case_time_limit,
-        limits=dict(limits),
-    )
+    task = functools.partial(assess_file, options=options)
     with open_runner(backend) as runner:
         results = runner.map(task, files, done)
     return [outcome(f, r) for f, r in zip(files, results, strict=True)]

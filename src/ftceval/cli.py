@@ -394,7 +394,7 @@ def assess(
     """
     import sys
 
-    from .assess import assess_paths
+    from .assess import AssessOptions, assess_paths
     from .execution import BackendError
     from .report import render_table, to_document, to_junit, to_markdown
     from .scenario import find_scenarios
@@ -412,9 +412,8 @@ def assess(
     backend = _backend(jobs, dask)
     try:
         with _interruptible(backend), _progress("assessing", len(find_scenarios(paths))) as bar:
-            outcomes = assess_paths(
-                paths, backend, bar, replay, time_limit, strict, case_time_limit, limits
-            )
+            options = AssessOptions(replay, time_limit, strict, case_time_limit, limits)
+            outcomes = assess_paths(paths, backend, bar, options)
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
     except BackendError as error:

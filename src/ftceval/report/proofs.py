@@ -19,6 +19,7 @@ The other keys are the fields of the reason's dataclass; a witness appears as it
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import fields, is_dataclass
 from typing import Any
@@ -82,6 +83,12 @@ def _viable(context: Context) -> str:
     return ", ending in a viable state" if context.stay_viable else ""
 
 
+@functools.singledispatch
+def _sentence(reason: object) -> str:
+    raise TypeError(f"no sentence for {type(reason).__name__}")  # a new Reason kind needs one
+
+
+@_sentence.register
 def _outside_states(r: OutsideStates) -> str:
     return (
         f"The {_start(r.context)} is not inside the state constraints X: no admissible "
@@ -89,6 +96,7 @@ def _outside_states(r: OutsideStates) -> str:
     )
 
 
+@_sentence.register
 def _empty_kernel(r: EmptyKernel) -> str:
     held = (
         "none ends in a viable state (specification.stay_viable)"
@@ -102,6 +110,7 @@ def _empty_kernel(r: EmptyKernel) -> str:
     )
 
 
+@_sentence.register
 def _reference_outside(r: ReferenceOutside) -> str:
     return (
         f"The reference {_vector(r.reference)} lies outside the over-approximated viability "
@@ -110,6 +119,7 @@ def _reference_outside(r: ReferenceOutside) -> str:
     )
 
 
+@_sentence.register
 def _no_capture(r: NoCapture) -> str:
     c = r.context
     needed = (
@@ -138,6 +148,7 @@ def _no_capture(r: NoCapture) -> str:
     )
 
 
+@_sentence.register
 def _witnessed(r: Witnessed) -> str:
     who = "every point of the initial set" if r.context.initial_set else "the initial point"
     held = f" with {parameters_text(r.parameters)} held constant" if r.parameters else ""
@@ -148,6 +159,7 @@ def _witnessed(r: Witnessed) -> str:
     )
 
 
+@_sentence.register
 def _undecided(r: Undecided) -> str:
     n = r.max_steps
     upper = "none found" if r.upper is None else f"{r.upper} steps"
@@ -165,6 +177,7 @@ def _undecided(r: Undecided) -> str:
     )
 
 
+@_sentence.register
 def _scan_too_short(r: ScanTooShort) -> str:
     return (
         f"No over-approximated capture basin C_k with k <= {r.scanned} contains the "
@@ -173,6 +186,7 @@ def _scan_too_short(r: ScanTooShort) -> str:
     )
 
 
+@_sentence.register
 def _time_limit(r: TimeLimit) -> str:
     lower = (
         "no bound (stopped before the basin scan)"
@@ -205,6 +219,7 @@ def grid_map(points: Sequence[PointVerdict]) -> str:
     return ", ".join(f"{k}: {c}" for k, c in counts.items() if c) + " grid points"
 
 
+@_sentence.register
 def _frozen_grid(r: FrozenGrid) -> str:
     bad = r.first_refuted
     at = f" At {parameters_text(bad.parameters)}: {proof_text(bad.reason)}" if bad else ""
@@ -219,23 +234,7 @@ def proof_text(reason: Reason) -> str:
     No over-approximated capture basin C_k with k <= 5 contains the initial point (certified
     LP tests): at least 8 steps are needed to reach the target through X.
     """
-    if isinstance(reason, OutsideStates):
-        return _outside_states(reason)
-    if isinstance(reason, EmptyKernel):
-        return _empty_kernel(reason)
-    if isinstance(reason, ReferenceOutside):
-        return _reference_outside(reason)
-    if isinstance(reason, NoCapture):
-        return _no_capture(reason)
-    if isinstance(reason, Witnessed):
-        return _witnessed(reason)
-    if isinstance(reason, Undecided):
-        return _undecided(reason)
-    if isinstance(reason, ScanTooShort):
-        return _scan_too_short(reason)
-    if isinstance(reason, TimeLimit):
-        return _time_limit(reason)
-    return _frozen_grid(reason)
+    return _sentence(reason)
 
 
 def decided_by(reason: Reason) -> list[str]:

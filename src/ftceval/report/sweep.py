@@ -90,39 +90,20 @@ def sweep_csv(result: SweepResult | SweepMap) -> str:
     """One row per assessed value (a map: one row per value and max_steps)."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    axis = result.axis
+    axis = (result.axis.fault, result.axis.input, result.axis.kind)
     if isinstance(result, SweepMap):
         writer.writerow(
             ["fault", "input", "kind", "value", "max_steps", "verdict", "lower", "upper"]
         )
-        for point, row in zip(result.points, result.verdicts, strict=True):
-            for steps, verdict in zip(result.steps, row, strict=True):
-                writer.writerow(
-                    [
-                        axis.fault,
-                        axis.input,
-                        axis.kind,
-                        point.value,
-                        steps,
-                        verdict,
-                        point.lower,
-                        point.upper,
-                    ]
-                )
-        return buffer.getvalue()
-    writer.writerow(["fault", "input", "kind", "value", "verdict", "lower", "upper", "proof"])
-    for p in result.points:
-        writer.writerow(
-            [
-                axis.fault,
-                axis.input,
-                axis.kind,
-                p.value,
-                p.verdict,
-                p.lower,
-                p.upper,
-                point_proof(p),
-            ]
+        writer.writerows(
+            [*axis, p.value, steps, verdict, p.lower, p.upper]
+            for p, row in zip(result.points, result.verdicts, strict=True)
+            for steps, verdict in zip(result.steps, row, strict=True)
+        )
+    else:
+        writer.writerow(["fault", "input", "kind", "value", "verdict", "lower", "upper", "proof"])
+        writer.writerows(
+            [*axis, p.value, p.verdict, p.lower, p.upper, point_proof(p)] for p in result.points
         )
     return buffer.getvalue()
 

@@ -1,5 +1,6 @@
 """Scenario files: format (pydantic, :mod:`.schema`), YAML loading with positions
-(:mod:`.loader`), cross-field checks (:mod:`.checks`), budgets (:mod:`.limits`)."""
+(:mod:`.loader`), the model block compiled (:mod:`.models`), cross-field checks
+(:mod:`.checks`), budgets (:mod:`.limits`)."""
 
 from ..boxes import Box
 from .checks import Problem, ScenarioError

@@ -23,7 +23,7 @@ from ..model import DynamicsModel, LPVModel, ModelError
 from ..model.expressions import Cost
 from ..text import printable
 from .limits import ceiling
-from .scenario import Case
+from .scenario import Case, Model
 from .schema import DisturbancePiece, ScenarioSpec, SetSpec
 from .yaml_nodes import Document, Path, Position
 
@@ -31,8 +31,6 @@ MAX_MAGNITUDE = 1e12  # numbers beyond this overflow the set arithmetic: rescale
 MAX_EXPANDED_DEPTH = 100  # nesting with the definitions expanded (evaluation recursion)
 MAX_DEGREE = 64  # polynomial-degree estimate of an entry (repeated squaring doubles it)
 EULER_STIFFNESS = 2.0  # sample_time * max|eig(A_c)| beyond which forward Euler is suspect
-
-Model = LPVModel | DynamicsModel
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,9 @@ from ..boxes import Box
 from ..model import DynamicsModel, LPVModel
 from .schema import AnalysisSpec, MPCSpec, SweepSpec, Verdict
 
+Model = LPVModel | DynamicsModel
+"""The two forms of a scenario's model: matrices (LPV) or ``dynamics`` expressions."""
+
 Strategy = Literal["none", "accommodation", "reconfiguration", "effectiveness"]
 
 
@@ -54,7 +57,7 @@ class Scenario:
     name: str
     description: str | None
     source: str
-    model: LPVModel | DynamicsModel
+    model: Model
     states: Box
     inputs: Box
     disturbances: Box

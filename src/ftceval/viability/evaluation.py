@@ -101,7 +101,8 @@ class ScenarioResult:
 
 @dataclass(frozen=True)
 class Analysis:
-    """What one system's analysis proves (:func:`_verdict`)."""
+    """What the analysis of a case proves (:func:`_verdict` for one system; a frozen grid
+    aggregated; a case stopped by its time limit)."""
 
     kernel: KernelResult
     reference_achievable: bool | None
@@ -495,20 +496,29 @@ def _assess_frozen(
     )
     flags = [a for _, a in kernels]
     reference = False if all(a is False for a in flags) else True if all(flags) else None
+    grid = FrozenGrid(tuple(points))
+    analysis = Analysis(kernel_summary, reference, capture, overall, grid, tuple(warnings))
+    return _result(case, "frozen", analysis, time.perf_counter() - began, settings.basin)
+
+
+def _result(
+    case: Case, semantics: str, analysis: Analysis, seconds: float, basin: str
+) -> CaseResult:
+    """The :class:`CaseResult` of ``case`` from what its analysis proved."""
     return CaseResult(
         case.name,
         case.strategy,
-        "frozen",
-        kernel_summary,
-        reference,
-        capture,
+        semantics,
+        analysis.kernel,
+        analysis.reference_achievable,
+        analysis.capture,
         case.max_steps,
-        overall,
-        FrozenGrid(tuple(points)),
+        analysis.verdict,
+        analysis.reason,
         case.expect,
-        time.perf_counter() - began,
-        tuple(warnings),
-        settings.basin,
+        seconds,
+        analysis.warnings,
+        basin,
     )
 
 
@@ -554,26 +564,10 @@ def _timed_out(
     capture = (
         combine(proven.lower, None) if proven is not None else CaptureSteps(None, None, 0, (), None)
     )
-    reason = TimeLimit(
-        seconds,
-        capture.lower,
-        None if proven is None else capture.scanned,
-    )
-    return CaseResult(
-        case.name,
-        case.strategy,
-        scenario.analysis.semantics,
-        kernel,
-        None,
-        capture,
-        case.max_steps,
-        "inconclusive",
-        reason,
-        case.expect,
-        elapsed,
-        (f"time limit: stopped after {elapsed:.3g} s (limit {seconds:g} s)",),
-        scenario.analysis.basin,
-    )
+    reason = TimeLimit(seconds, capture.lower, None if proven is None else capture.scanned)
+    note = f"time limit: stopped after {elapsed:.3g} s (limit {seconds:g} s)"
+    analysis = Analysis(kernel, None, capture, "inconclusive", reason, (note,))
+    return _result(case, scenario.analysis.semantics, analysis, elapsed, scenario.analysis.basin)
 
 
 # ------------------------------------------------------------------------------------------
@@ -590,21 +584,8 @@ def _assess_case(
         return _assess_frozen(scenario, case, chosen, began)
     system = case_system(scenario, case, varying_cells(scenario))
     analysis = _verdict(scenario, case, system, chosen, frozen_systems(scenario, case))
-    return CaseResult(
-        case.name,
-        case.strategy,
-        scenario.analysis.semantics,
-        analysis.kernel,
-        analysis.reference_achievable,
-        analysis.capture,
-        case.max_steps,
-        analysis.verdict,
-        analysis.reason,
-        case.expect,
-        time.perf_counter() - began,
-        analysis.warnings,
-        chosen.basin,
-    )
+    elapsed = time.perf_counter() - began
+    return _result(case, scenario.analysis.semantics, analysis, elapsed, chosen.basin)
 
 
 @dataclass(frozen=True)
