@@ -5,8 +5,9 @@ approach of nonlinear model predictive control systems using viability theory*: 
 kernels and capture basins computed on zonotopes decide, for each actuator fault, whether the
 controller can still bring the state into the target within the allowed number of steps.
 
-Layers (each imports only the ones before it): ``sets`` -> ``model`` -> ``scenario`` ->
-``viability`` -> ``report`` / ``replay`` / ``plot`` -> ``cli``.
+Layers (each imports only the ones before it): ``sets`` (and ``boxes``, the one box type)
+-> ``model`` -> ``scenario`` -> ``viability`` -> ``report`` / ``replay`` / ``plot`` ->
+``cli``.
 """
 
 import os

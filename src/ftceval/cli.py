@@ -243,6 +243,11 @@ DASK_HELP = (
     "(needs pip install 'ftceval[dask]', and ftceval on the workers)."
 )
 DASK_ENV = "FTCEVAL_DASK_SCHEDULER"  # ftceval.execution.DASK_ENV (not imported: fast --help)
+PATHS = typer.Argument(help="Scenario files, or folders searched recursively for *.yaml / *.yml.")
+SCENARIO = typer.Argument(metavar="SCENARIO", help="A scenario file.")
+JOBS = typer.Option("--jobs", "-j", min=1, help="Parallel processes (at most the CPU count).")
+STRICT = typer.Option("--strict", help=STRICT_HELP)
+DASK = typer.Option("--dask", envvar=DASK_ENV, help=DASK_HELP)
 LIMIT = typer.Option(
     "--limit",
     metavar="NAME=VALUE",
@@ -272,11 +277,8 @@ CASE_TIME_LIMIT = typer.Option(
 
 @app.command()
 def check(
-    paths: Annotated[
-        list[str],
-        typer.Argument(help="Scenario files, or folders searched recursively for *.yaml / *.yml."),
-    ],
-    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    paths: Annotated[list[str], PATHS],
+    strict: Annotated[bool, STRICT] = False,
     limit: Annotated[list[str] | None, LIMIT] = None,
 ) -> None:
     """Validate scenario files without computing anything.
@@ -332,20 +334,14 @@ FAIL_ON = ("not_tolerant", "inconclusive")
 
 @app.command()
 def assess(
-    paths: Annotated[
-        list[str],
-        typer.Argument(help="Scenario files, or folders searched recursively for *.yaml / *.yml."),
-    ],
+    paths: Annotated[list[str], PATHS],
     output_format: Annotated[
         str, typer.Option("--format", "-f", help="table (default), json, junit or markdown.")
     ] = "table",
     output: Annotated[
         str | None, typer.Option("--output", "-o", help="Write the report to this file.")
     ] = None,
-    jobs: Annotated[
-        int,
-        typer.Option("--jobs", "-j", min=1, help="Parallel processes (at most the CPU count)."),
-    ] = 1,
+    jobs: Annotated[int, JOBS] = 1,
     fail_on: Annotated[
         list[str] | None,
         typer.Option(
@@ -370,8 +366,8 @@ def assess(
     ] = 600.0,  # ftceval.assess.DEFAULT_TIME_LIMIT (not imported: --help stays fast)
     case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
     limit: Annotated[list[str] | None, LIMIT] = None,
-    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
-    dask: Annotated[str | None, typer.Option("--dask", envvar=DASK_ENV, help=DASK_HELP)] = None,
+    strict: Annotated[bool, STRICT] = False,
+    dask: Annotated[str | None, DASK] = None,
     sets_out: Annotated[
         str | None,
         typer.Option(
@@ -493,7 +489,7 @@ def _load_or_exit(path: str, limits: dict[str, int] | None = None) -> Any:
 
 @app.command()
 def replay(
-    scenario_file: Annotated[str, typer.Argument(metavar="SCENARIO", help="A scenario file.")],
+    scenario_file: Annotated[str, SCENARIO],
     fault: Annotated[
         str | None, typer.Option("--fault", help="Only this fault (and the healthy run).")
     ] = None,
@@ -573,7 +569,7 @@ def _replay_report(
 
 @app.command()
 def plot(
-    scenario_file: Annotated[str, typer.Argument(metavar="SCENARIO", help="A scenario file.")],
+    scenario_file: Annotated[str, SCENARIO],
     out: Annotated[str, typer.Option("--out", "-o", help="Output file: .png, .svg or .pdf.")],
     fault: Annotated[
         str | None, typer.Option("--fault", help="Only this case (a fault name or healthy).")
@@ -624,7 +620,7 @@ def plot(
 
 @app.command()
 def sweep(
-    scenario_file: Annotated[str, typer.Argument(metavar="SCENARIO", help="A scenario file.")],
+    scenario_file: Annotated[str, SCENARIO],
     fault: Annotated[
         str | None, typer.Option("--fault", help="The fault whose severity varies.")
     ] = None,
@@ -669,11 +665,8 @@ def sweep(
     plot_file: Annotated[
         str | None, typer.Option("--plot", help="Also write the figure (png/svg/pdf).")
     ] = None,
-    jobs: Annotated[
-        int,
-        typer.Option("--jobs", "-j", min=1, help="Parallel processes (at most the CPU count)."),
-    ] = 1,
-    dask: Annotated[str | None, typer.Option("--dask", envvar=DASK_ENV, help=DASK_HELP)] = None,
+    jobs: Annotated[int, JOBS] = 1,
+    dask: Annotated[str | None, DASK] = None,
     case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
     limit: Annotated[list[str] | None, LIMIT] = None,
 ) -> None:
