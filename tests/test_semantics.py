@@ -241,26 +241,14 @@ def test_an_exact_equilibrium_and_a_contracting_box_are_viable_ends() -> None:
     assert case.verdict == "tolerant" and "invariant" in proof_text(case.reason)
 
 
-SAMPLED_REFERENCE = """
-    name: sampled-reference
-    model:
-      time: continuous
-      discretization: zoh
-      sample_time: 0.1
-      states: [x]
-      inputs: [u]
-      A: [[2 - 2*sin(8*pi*rho)**2]]
-      B: [[1]]
-    parameters:
-      rho: {range: [0, 1], points: 2}
-    constraints:
-      states: {lower: [-10], upper: [10]}
-      inputs: {lower: [-1], upper: [1]}
-    target: {lower: [4], upper: [6]}
-    initial: {point: [5]}
-    reference: [5]
-    specification: {max_steps: 3}
-"""
+SAMPLED_REFERENCE = (
+    SAMPLED.replace("name: sampled", "name: sampled-reference")
+    .replace("A: [[-rho]]", "A: [[2 - 2*sin(8*pi*rho)**2]]")
+    .replace("{range: [0.1, 1.0], points: 3}", "{range: [0, 1], points: 2}")
+    .replace("{lower: [-0.01], upper: [0.01]}", "{lower: [-1], upper: [1]}")
+    .replace("target: {lower: [-0.1], upper: [0.1]}", "target: {lower: [4], upper: [6]}")
+    .replace("initial: {point: [5]}", "initial: {point: [5]}\n    reference: [5]")
+)
 
 
 def test_sampled_kernels_do_not_prove_the_reference_unreachable() -> None:
