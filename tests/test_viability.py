@@ -22,11 +22,11 @@ from ftceval.viability import (
     backward_operator,
     capture_basins,
     capture_lower_bound,
-    combine,
     shortest_witness,
     verify,
     viability_kernel,
 )
+from ftceval.viability.steps import combine
 from ftceval.viability.witness import lti_impossible
 
 ROOT = Path(__file__).resolve().parent.parent
