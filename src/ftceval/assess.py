@@ -22,7 +22,7 @@ import functools
 import signal
 import threading
 import warnings
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -70,37 +70,44 @@ def internal_error(
     return FileOutcome(str(path), name, None, (printable(line),), internal=True)
 
 
-def assess_file(
-    path: str | Path,
-    replay: bool = False,
-    time_limit: float | None = DEFAULT_TIME_LIMIT,
-    strict: bool = False,
-    case_time_limit: float | None = None,
-) -> FileOutcome:
-    """Load and assess one file; never raises for a bad file or a failed computation.
+@dataclass(frozen=True)
+class AssessOptions:
+    """How every file of a run is assessed (:func:`assess_file`)."""
+
+    replay: bool = False
+    time_limit: float | None = DEFAULT_TIME_LIMIT
+    strict: bool = False
+    case_time_limit: float | None = None
+    limits: Mapping[str, int] = field(default_factory=dict)
+
+
+def assess_file(path: str | Path, options: AssessOptions = AssessOptions()) -> FileOutcome:
+    """Load and assess one file with ``options``; never raises for a bad file or a failed
+    computation. The fields of :class:`AssessOptions`:
 
     ``time_limit`` (seconds of wall clock; None or 0 for none) bounds the assessment: a file
     that runs longer gets an error naming the limit: a backstop, enforced with SIGALRM (so
     only in a main thread). ``case_time_limit`` (seconds per case; None: the scenario's
     ``analysis.time_limit``) makes a case that runs longer ``inconclusive`` with reason
     "time limit", the other cases still assessed. ``strict``: the scenario's warnings are
-    errors.
+    errors. ``limits`` (``--limit``) are in force over the file's ``analysis.limits``.
 
     ``replay`` (or the scenario's ``analysis.replay_witness``) lets a checked closed-loop
     MPC replay serve as the witness of a case the witness search left inconclusive.
     Runtime warnings raised on the way (numpy's overflow, invalid value, ...) become warnings
     of the result instead of reaching the terminal; other library warnings are dropped.
     """
+    time_limit = options.time_limit
     try:
-        scenario = load_scenario(path, strict)
+        scenario = load_scenario(path, options.strict, options.limits)
     except ScenarioError as error:
         return FileOutcome(str(path), None, None, tuple(str(p) for p in error.problems))
-    scenario = with_case_time_limit(scenario, case_time_limit)
+    scenario = with_case_time_limit(scenario, options.case_time_limit)
     try:
         with _time_limit(time_limit), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             result = assess_scenario(scenario)
-            if replay or scenario.analysis.replay_witness:
+            if options.replay or scenario.analysis.replay_witness:
                 from .replay.witness import with_replay_witness
 
                 cases = tuple(with_replay_witness(scenario, c) for c in result.cases)
@@ -154,14 +161,11 @@ def assess_paths(
     paths: Iterable[str | Path],
     backend: Backend = SERIAL,
     progress: Callable[[FileOutcome], None] | None = None,
-    replay: bool = False,
-    time_limit: float | None = DEFAULT_TIME_LIMIT,
-    strict: bool = False,
-    case_time_limit: float | None = None,
+    options: AssessOptions = AssessOptions(),
 ) -> list[FileOutcome]:
     """Assess every scenario file in ``paths`` (folders searched recursively), in file order.
 
-    ``time_limit``, ``strict`` and ``case_time_limit`` apply to each file
+    ``options`` apply to each file
     (:func:`assess_file`; the per-file time limit is not enforced on Dask workers, whose
     tasks do not run in a main thread; the per-case one is). The files
     run on ``backend`` (:mod:`ftceval.execution`); the outcomes are the same, in the same
@@ -185,13 +189,7 @@ def assess_paths(
 
     if not files:
         return []
-    task = functools.partial(
-        assess_file,
-        replay=replay,
-        time_limit=time_limit,
-        strict=strict,
-        case_time_limit=case_time_limit,
-    )
+    task = functools.partial(assess_file, options=options)
     with open_runner(backend) as runner:
         results = runner.map(task, files, done)
     return [outcome(f, r) for f, r in zip(files, results, strict=True)]

@@ -243,6 +243,29 @@ DASK_HELP = (
     "(needs pip install 'ftceval[dask]', and ftceval on the workers)."
 )
 DASK_ENV = "FTCEVAL_DASK_SCHEDULER"  # ftceval.execution.DASK_ENV (not imported: fast --help)
+PATHS = typer.Argument(help="Scenario files, or folders searched recursively for *.yaml / *.yml.")
+SCENARIO = typer.Argument(metavar="SCENARIO", help="A scenario file.")
+JOBS = typer.Option("--jobs", "-j", min=1, help="Parallel processes (at most the CPU count).")
+STRICT = typer.Option("--strict", help=STRICT_HELP)
+DASK = typer.Option("--dask", envvar=DASK_ENV, help=DASK_HELP)
+LIMIT = typer.Option(
+    "--limit",
+    metavar="NAME=VALUE",
+    help="Raise (or lower) one limit of analysis.limits, e.g. grid_points=50000, over the "
+    "file's value, up to its hard ceiling (repeatable; see Limits in scenarios/README.md).",
+)
+
+
+def _limits(texts: list[str] | None) -> dict[str, int]:
+    """The ``--limit`` options, or a usage error (exit 2) naming what is wrong."""
+    from .scenario.limits import parse_limits
+
+    try:
+        return parse_limits(texts or [])
+    except ValueError as error:
+        raise _fail_usage(str(error)) from None
+
+
 CASE_TIME_LIMIT = typer.Option(
     "--case-time-limit",
     min=0.0,
@@ -254,11 +277,9 @@ CASE_TIME_LIMIT = typer.Option(
 
 @app.command()
 def check(
-    paths: Annotated[
-        list[str],
-        typer.Argument(help="Scenario files, or folders searched recursively for *.yaml / *.yml."),
-    ],
-    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    paths: Annotated[list[str], PATHS],
+    strict: Annotated[bool, STRICT] = False,
+    limit: Annotated[list[str] | None, LIMIT] = None,
 ) -> None:
     """Validate scenario files without computing anything.
 
@@ -268,6 +289,7 @@ def check(
     """
     from .scenario import ScenarioError, find_scenarios, load_scenario
 
+    limits = _limits(limit)
     try:
         files = find_scenarios(paths)
     except FileNotFoundError as error:
@@ -278,7 +300,7 @@ def check(
     lines: list[str] = []
     for file in files:
         try:
-            scenario = load_scenario(file, strict)
+            scenario = load_scenario(file, strict, limits)
         except ScenarioError as error:
             invalid += 1
             lines.extend(str(problem) for problem in error.problems)
@@ -301,11 +323,9 @@ def schema() -> None:
     scenarios/ftceval.schema.json) and start a scenario with the line
     `# yaml-language-server: $schema=../ftceval.schema.json`.
     """
-    import json
+    from .scenario.schema import shipped_schema
 
-    from .scenario import ScenarioSpec
-
-    typer.echo(json.dumps(ScenarioSpec.model_json_schema(), indent=2))
+    _emit(shipped_schema())
 
 
 FORMATS = ("table", "json", "junit", "markdown")
@@ -314,20 +334,14 @@ FAIL_ON = ("not_tolerant", "inconclusive")
 
 @app.command()
 def assess(
-    paths: Annotated[
-        list[str],
-        typer.Argument(help="Scenario files, or folders searched recursively for *.yaml / *.yml."),
-    ],
+    paths: Annotated[list[str], PATHS],
     output_format: Annotated[
         str, typer.Option("--format", "-f", help="table (default), json, junit or markdown.")
     ] = "table",
     output: Annotated[
         str | None, typer.Option("--output", "-o", help="Write the report to this file.")
     ] = None,
-    jobs: Annotated[
-        int,
-        typer.Option("--jobs", "-j", min=1, help="Parallel processes (at most the CPU count)."),
-    ] = 1,
+    jobs: Annotated[int, JOBS] = 1,
     fail_on: Annotated[
         list[str] | None,
         typer.Option(
@@ -351,8 +365,9 @@ def assess(
         ),
     ] = 600.0,  # ftceval.assess.DEFAULT_TIME_LIMIT (not imported: --help stays fast)
     case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
-    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
-    dask: Annotated[str | None, typer.Option("--dask", envvar=DASK_ENV, help=DASK_HELP)] = None,
+    limit: Annotated[list[str] | None, LIMIT] = None,
+    strict: Annotated[bool, STRICT] = False,
+    dask: Annotated[str | None, DASK] = None,
     sets_out: Annotated[
         str | None,
         typer.Option(
@@ -375,7 +390,7 @@ def assess(
     """
     import sys
 
-    from .assess import assess_paths
+    from .assess import AssessOptions, assess_paths
     from .execution import BackendError
     from .report import render_table, to_document, to_junit, to_markdown
     from .scenario import find_scenarios
@@ -389,12 +404,12 @@ def assess(
         _check_target(output)
     elif sys.stdout is None:
         raise _fail_usage("stdout is closed: the report cannot be written (use --output)")
+    limits = _limits(limit)
     backend = _backend(jobs, dask)
     try:
         with _interruptible(backend), _progress("assessing", len(find_scenarios(paths))) as bar:
-            outcomes = assess_paths(
-                paths, backend, bar, replay, time_limit, strict, case_time_limit
-            )
+            options = AssessOptions(replay, time_limit, strict, case_time_limit, limits)
+            outcomes = assess_paths(paths, backend, bar, options)
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
     except BackendError as error:
@@ -461,11 +476,11 @@ def _interruptible(backend: Any) -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def _load_or_exit(path: str) -> Any:
+def _load_or_exit(path: str, limits: dict[str, int] | None = None) -> Any:
     from .scenario import ScenarioError, load_scenario
 
     try:
-        return load_scenario(path)
+        return load_scenario(path, limits=limits or {})
     except ScenarioError as error:
         for problem in error.problems:
             typer.echo(str(problem), err=True)
@@ -474,7 +489,7 @@ def _load_or_exit(path: str) -> Any:
 
 @app.command()
 def replay(
-    scenario_file: Annotated[str, typer.Argument(metavar="SCENARIO", help="A scenario file.")],
+    scenario_file: Annotated[str, SCENARIO],
     fault: Annotated[
         str | None, typer.Option("--fault", help="Only this fault (and the healthy run).")
     ] = None,
@@ -554,7 +569,7 @@ def _replay_report(
 
 @app.command()
 def plot(
-    scenario_file: Annotated[str, typer.Argument(metavar="SCENARIO", help="A scenario file.")],
+    scenario_file: Annotated[str, SCENARIO],
     out: Annotated[str, typer.Option("--out", "-o", help="Output file: .png, .svg or .pdf.")],
     fault: Annotated[
         str | None, typer.Option("--fault", help="Only this case (a fault name or healthy).")
@@ -605,7 +620,7 @@ def plot(
 
 @app.command()
 def sweep(
-    scenario_file: Annotated[str, typer.Argument(metavar="SCENARIO", help="A scenario file.")],
+    scenario_file: Annotated[str, SCENARIO],
     fault: Annotated[
         str | None, typer.Option("--fault", help="The fault whose severity varies.")
     ] = None,
@@ -650,12 +665,10 @@ def sweep(
     plot_file: Annotated[
         str | None, typer.Option("--plot", help="Also write the figure (png/svg/pdf).")
     ] = None,
-    jobs: Annotated[
-        int,
-        typer.Option("--jobs", "-j", min=1, help="Parallel processes (at most the CPU count)."),
-    ] = 1,
-    dask: Annotated[str | None, typer.Option("--dask", envvar=DASK_ENV, help=DASK_HELP)] = None,
+    jobs: Annotated[int, JOBS] = 1,
+    dask: Annotated[str | None, DASK] = None,
     case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
+    limit: Annotated[list[str] | None, LIMIT] = None,
 ) -> None:
     """How much of an actuator can the plant lose? Bracket the critical fault severity.
 
@@ -691,7 +704,7 @@ def sweep(
             _check_target(target)
     from .scenario.limits import with_case_time_limit
 
-    scenario = with_case_time_limit(_load_or_exit(scenario_file), case_time_limit)
+    scenario = with_case_time_limit(_load_or_exit(scenario_file, _limits(limit)), case_time_limit)
     block = scenario.sweep
     fault = fault if fault is not None or block is None else block.fault
     input_name = input_name if input_name is not None or block is None else block.input

@@ -28,7 +28,15 @@ from rich.text import Text
 
 from ..sweep import SweepMap, SweepPoint, SweepResult
 from .document import steps_text
+from .proofs import proof_text
 from .table import COLOURS
+
+
+def point_proof(point: SweepPoint) -> str:
+    """The proof sentence of a point, or why a failed point proves nothing."""
+    if point.reason is None:
+        return f"the assessment failed ({point.error}): no proof at this value"
+    return proof_text(point.reason)
 
 
 def _point(point: SweepPoint, timings: bool = True) -> dict[str, Any]:
@@ -39,7 +47,7 @@ def _point(point: SweepPoint, timings: bool = True) -> dict[str, Any]:
         "upper_bound": point.upper,
         "scanned": point.scanned,
         "never": point.never,
-        "proof": point.proof,
+        "proof": point_proof(point),
     }
     if timings:
         out["seconds"] = round(point.seconds, 3)
@@ -82,30 +90,20 @@ def sweep_csv(result: SweepResult | SweepMap) -> str:
     """One row per assessed value (a map: one row per value and max_steps)."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    axis = result.axis
+    axis = (result.axis.fault, result.axis.input, result.axis.kind)
     if isinstance(result, SweepMap):
         writer.writerow(
             ["fault", "input", "kind", "value", "max_steps", "verdict", "lower", "upper"]
         )
-        for point, row in zip(result.points, result.verdicts, strict=True):
-            for steps, verdict in zip(result.steps, row, strict=True):
-                writer.writerow(
-                    [
-                        axis.fault,
-                        axis.input,
-                        axis.kind,
-                        point.value,
-                        steps,
-                        verdict,
-                        point.lower,
-                        point.upper,
-                    ]
-                )
-        return buffer.getvalue()
-    writer.writerow(["fault", "input", "kind", "value", "verdict", "lower", "upper", "proof"])
-    for p in result.points:
-        writer.writerow(
-            [axis.fault, axis.input, axis.kind, p.value, p.verdict, p.lower, p.upper, p.proof]
+        writer.writerows(
+            [*axis, p.value, steps, verdict, p.lower, p.upper]
+            for p, row in zip(result.points, result.verdicts, strict=True)
+            for steps, verdict in zip(result.steps, row, strict=True)
+        )
+    else:
+        writer.writerow(["fault", "input", "kind", "value", "verdict", "lower", "upper", "proof"])
+        writer.writerows(
+            [*axis, p.value, p.verdict, p.lower, p.upper, point_proof(p)] for p in result.points
         )
     return buffer.getvalue()
 
@@ -145,7 +143,7 @@ def render_sweep(result: SweepResult, console: Console) -> None:
             console.print(Text(f"{label}: no proof in the range"))
         else:
             console.print(
-                Text(f"{label} {axis.input} {axis.kind} = {point.value:g}: {point.proof}")
+                Text(f"{label} {axis.input} {axis.kind} = {point.value:g}: {point_proof(point)}")
             )
     for note in result.notes:
         console.print(Text(f"note: {note}", style="yellow"))
