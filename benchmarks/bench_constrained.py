@@ -263,3 +263,49 @@ def ratio_rows(results: dict[str, Any]) -> Iterator[str]:
             )
             medians = "  ".join(f"{name} {t / 1e3:7.2f} s" for name, t in times.items())
             yield f"n={n:2d} N={steps:3d}: {medians}   {ratios}"
+
+
+def side_by_side(
+    sizes: tuple[int, ...], horizons: tuple[int, ...], methods: tuple[str, ...], repeats: int
+) -> Iterator[str]:
+    """One line per (n, N): each method's median of ``repeats`` timed runs (after a warm-up
+    run), taken in turns in one process, its answer, and ftceval's ratios to the others."""
+    for n in sizes:
+        system, target, x0 = _problem(n)
+        for steps in horizons:
+            samples: dict[str, list[float]] = {name: [] for name in methods}
+            answers = {name: METHODS[name](system, target, x0, steps) for name in methods}
+            for _ in range(repeats):
+                for name in methods:
+                    start = time.perf_counter()
+                    METHODS[name](system, target, x0, steps)
+                    samples[name].append(time.perf_counter() - start)
+            medians = {name: float(np.median(t)) for name, t in samples.items()}
+            cells = "  ".join(f"{k} {v:8.3f} s ({answers[k]})" for k, v in medians.items())
+            ratios = "  ".join(
+                f"cz/{k} {medians['constrained'] / v:6.3f}"
+                for k, v in medians.items()
+                if k != "constrained" and "constrained" in medians
+            )
+            yield f"n={n:2d} N={steps:3d}: {cells}   {ratios}"
+
+
+if __name__ == "__main__":
+    import argparse
+
+    parser = argparse.ArgumentParser(description=side_by_side.__doc__)
+    parser.add_argument("--sizes", default="8,16,32")
+    parser.add_argument("--horizons", default="30,100")
+    parser.add_argument("--methods", default="constrained,oracle,zonoopt")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--memory", type=int, default=0, help="also the peak at this n, N = 30")
+    args = parser.parse_args()
+    for row in side_by_side(
+        tuple(int(v) for v in args.sizes.split(",")),
+        tuple(int(v) for v in args.horizons.split(",")),
+        tuple(args.methods.split(",")),
+        args.repeats,
+    ):
+        print(row, flush=True)
+    if args.memory:
+        print(f"peak memory n={args.memory} N=30: {peak_memory(args.memory)}", flush=True)

@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
 from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
 
@@ -15,14 +17,17 @@ from ftceval.plot.figures import (
     clip_to_box,
     disturbance_caption,
     misleading_steps,
+    outline,
     polygon_contains,
     robot_path,
 )
 from ftceval.replay import replay_case, replay_scenario
 from ftceval.scenario import load_scenario, load_text
-from ftceval.sets import Zonotope
+from ftceval.sets import ConstrainedZonotope, Zonotope
 from ftceval.viability.evaluation import CaseSets
 from ftceval.viability.kernel import KernelResult
+
+from .strategies import at_most
 
 DIVERGING = Path(__file__).parent / "replay-scenarios" / "unstable-lost.yaml"
 SQUARE = np.array([[-2.0, -2.0], [2.0, -2.0], [2.0, 2.0], [-2.0, 2.0]])
@@ -178,3 +183,46 @@ def test_set_panels_state_in_words_which_basin_first_holds_the_start() -> None:
     assert capture_caption([None, "misses"], True) == "initial state in no C_k, k <= 1 (proven)"
     assert "unknown: k = 1" in capture_caption(["misses", "unknown"], True)
     assert "not capturable" in capture_caption([], True)
+
+
+HALF = ConstrainedZonotope.from_bounds([-1, -1], [1, 1]).intersect_halfspace([1, 1], 0.0)
+
+
+def test_constrained_basins_and_kernels_are_drawn_exactly() -> None:
+    """A constrained zonotope is drawn as its own polygon (the triangle of the half box),
+    not as a zonotope enclosure (the box): its outline has the exact area, the kernel panel
+    draws the constrained kernel, and the relations use its certified membership."""
+    s = load_text(SCENARIO)
+    box = (s.states.lower, s.states.upper)
+    shape = outline(HALF, (0, 1), box)
+    assert abs(_area(shape) - 2.0) < 1e-8
+    kernel = KernelResult(Zonotope.from_bounds([-1, -1], [1, 1]), "converged", 3, 4, HALF)
+    sets = CaseSets(kernel, (HALF, None))
+    start = Zonotope.point([0.5, 0.4])  # in the box, not in the triangle
+    assert basin_relations(sets.basins, start) == ("misses", None)
+    figure = plot_sets(s, s.cases[:1], [sets])
+    drawn = [line for line in _lines(figure.axes[0]) if line.get_zorder() == 2]
+    assert len(drawn) == 1
+    xy = np.column_stack([drawn[0].get_xdata(), drawn[0].get_ydata()])
+    assert abs(_area(xy[:-1]) - 2.0) < 1e-8  # closed outline: first point repeated
+    fills = [p for p in figure.axes[0].patches if p.get_alpha() == 0.15]
+    assert fills and abs(_area(np.asarray(fills[0].get_xy())[:-1]) - 2.0) < 1e-8
+
+
+@at_most(30)
+@given(st.integers(1, 3), st.integers(0, 2**32 - 1))
+def test_constrained_outline_contains_every_sampled_member(cuts: int, seed: int) -> None:
+    """Members of a box cut by random half-planes (sampled, then kept if they satisfy
+    every cut) lie in the drawn outline, and its vertices are members (not certified
+    outside): the outline is the set's exact polygon."""
+    rng = np.random.default_rng(seed)
+    cz = ConstrainedZonotope.from_bounds([-1, -2], [3, 1])
+    normals = rng.standard_normal((cuts, 2))
+    offsets = rng.uniform(0.1, 1.0, cuts) + normals @ np.array([1.0, -0.5])
+    for normal, offset in zip(normals, offsets, strict=True):
+        cz = cz.intersect_halfspace(normal, float(offset))
+    shape = outline(cz, (0, 1), (np.full(2, -10.0), np.full(2, 10.0)))
+    samples = rng.uniform([-1, -2], [3, 1], (400, 2))
+    members = samples[np.all(samples @ normals.T <= offsets, axis=1)]
+    assert all(polygon_contains(shape, p, tol=1e-7) for p in members)
+    assert not any(cz.membership(v).outside for v in shape)

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from scipy.optimize import linprog
 
 from ftceval.model import LPVModel
@@ -26,6 +27,8 @@ from ftceval.viability import (
     viability_kernel,
 )
 from ftceval.viability.evaluation import case_system
+
+from .horizon import horizon_feasible
 
 ROOT = Path(__file__).resolve().parent.parent
 CONSTRAINED = ViabilitySettings(sets="constrained")
@@ -197,36 +200,12 @@ def test_capture_steps_on_constrained_basins_match_the_horizon_lp() -> None:
         Zonotope.point(x0),
     )
     assert lower.value is not None and lower.value > 0
-    assert set(lower.evidence[:-1]) == {"outside"}
+    assert set(lower.evidence[:-1]) <= {"outside", "farkas"}
 
     # the first k with a feasible horizon LP (a target grown by 1e-7 for the "no" side)
-    assert _reach(system, x0, lower.value, goal)
+    assert horizon_feasible(system, x0, lower.value, goal)
     grown = (goal[0] - 1e-7, goal[1] + 1e-7)
-    assert not any(_reach(system, x0, k, grown) for k in range(lower.value))
-
-
-def _reach(system: System, x0: np.ndarray, steps: int, goal: tuple[np.ndarray, np.ndarray]) -> bool:
-    """Is there an input sequence taking ``x0`` into ``goal`` in ``steps`` steps through X?"""
-    if steps == 0:
-        return bool(np.all(x0 >= goal[0]) and np.all(x0 <= goal[1]))
-    a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
-    n, m = b.shape
-    phi, gamma = np.eye(n), np.zeros((n, steps * m))
-    rows, rhs = [], []
-    for j in range(1, steps + 1):
-        phi, gamma = a @ phi, a @ gamma
-        gamma[:, (j - 1) * m : j * m] += b
-        lo, hi = goal if j == steps else system.states
-        rows += [gamma, -gamma]
-        rhs += [hi - phi @ x0, -(lo - phi @ x0)]
-    result = linprog(
-        np.zeros(steps * m),
-        A_ub=np.vstack(rows),
-        b_ub=np.concatenate(rhs),
-        bounds=[(-1.0, 1.0)] * (steps * m),
-        method="highs",
-    )
-    return bool(result.status == 0)
+    assert not any(horizon_feasible(system, x0, k, grown) for k in range(lower.value))
 
 
 def test_zonoopt_basins_have_our_support_values() -> None:
@@ -320,3 +299,47 @@ def test_capped_kernel_is_reduced_and_contains_the_exact_kernel() -> None:
     assert capped.kernel is not None  # the zonotope enclosure contains it too
     for x in members(exact, 8, 2):
         assert capped.kernel.membership(x).status != "outside"
+
+
+def _delay_system(bounds: tuple[float, float]) -> tuple[System, Zonotope, np.ndarray]:
+    """``scenarios/examples/delay.yaml`` read as plain YAML (the loader refuses its singular
+    A until it accepts one with ``analysis.sets: constrained``), with the input bounds of
+    a case."""
+    spec = yaml.safe_load((ROOT / "scenarios" / "examples" / "delay.yaml").read_text())
+    model, states = spec["model"], spec["constraints"]["states"]
+    system = System(
+        LPVModel.from_matrices(np.array(model["A"], float), np.array(model["B"], float)),
+        (np.array(states["lower"], float), np.array(states["upper"], float)),
+        (np.array([bounds[0]]), np.array([bounds[1]])),
+        (np.zeros(0), np.zeros(0)),
+    )
+    centre, radius = (np.array(spec["target"][k], float) for k in ("center", "radius"))
+    return (
+        system,
+        Zonotope.from_bounds(centre - radius, centre + radius),
+        np.array(spec["initial"]["point"], float),
+    )
+
+
+@pytest.mark.parametrize(("bounds", "steps"), [((-1.0, 1.0), 5), ((-0.1, 0.1), 12)])
+def test_delay_scenario_is_assessed_exactly_on_constrained_zonotopes(
+    bounds: tuple[float, float], steps: int
+) -> None:
+    """The pure-delay example (singular A): the kernel is strictly inside X, and the first
+    capture step is that of the horizon LP: one more than the double integrator's (4 and
+    11 steps), for the delay."""
+    system, target, x0 = _delay_system(bounds)
+    with pytest.raises(np.linalg.LinAlgError):
+        backward_operator(system, ViabilitySettings())
+    operator = backward_operator(system, ViabilitySettings(sets="constrained", max_iterations=6))
+    kernel = viability_kernel(operator)
+    assert kernel.constrained is not None
+    assert kernel.constrained.support(np.array([1.0, 1.0, 0.0])).upper < 13.0 - 1e-3
+    viable = ConstrainedZonotope.from_zonotope(system.state_zonotope())
+    lower = capture_lower_bound(
+        iter_capture_basins(operator, target, viable, 14), Zonotope.point(x0)
+    )
+    assert lower.value == steps
+    lo, hi = target.interval_hull()
+    assert horizon_feasible(system, x0, steps, (lo - 1e-7, hi + 1e-7))
+    assert not any(horizon_feasible(system, x0, k, (lo + 1e-7, hi - 1e-7)) for k in range(steps))

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..replay import ReplayResult
 from ..scenario import Case, Scenario
-from ..sets import Zonotope, point_membership
+from ..sets import ConstrainedZonotope, Zonotope, polygon
 from ..viability.evaluation import CaseSets
 
 if TYPE_CHECKING:
@@ -73,16 +73,20 @@ def polygon_contains(polygon: Polygon, point: np.ndarray, tol: float = 1e-9) -> 
     return bool(np.all(cross >= -scale) or np.all(cross <= scale))
 
 
-def basin_relations(basins: Sequence[Zonotope | None], initial: Zonotope) -> tuple[str | None, ...]:
-    """Per basin: ``"contains"`` (certified), ``"misses"`` (certified: the initial point or
-    set is not inside), ``"unknown"``, or ``None`` for a basin proven empty. One LP each."""
+Drawable = Zonotope | ConstrainedZonotope
+
+
+def basin_relations(basins: Sequence[Drawable | None], initial: Zonotope) -> tuple[str | None, ...]:
+    """Per basin (zonotope or constrained zonotope): ``"contains"`` (certified),
+    ``"misses"`` (certified: the initial point or set is not inside), ``"unknown"``, or
+    ``None`` for a basin proven empty. One LP each."""
     point = initial.remove_zero_generators().n_generators == 0
     relations: list[str | None] = []
     for basin in basins:
         if basin is None:
             relations.append(None)
         elif point:
-            membership = point_membership(basin, initial.center).status
+            membership = basin.membership(initial.center).status
             relations.append({"inside": "contains", "outside": "misses"}.get(membership, "unknown"))
         else:
             containment = basin.contains(initial).status
@@ -112,28 +116,40 @@ def capture_caption(relations: Sequence[str | None], point: bool) -> str:
     return f"{start} in no C_k, k <= {last} (proven)"
 
 
-def _outline(z: Zonotope, dims: tuple[int, int], box: tuple[np.ndarray, np.ndarray]) -> Polygon:
+def outline(z: Drawable, dims: tuple[int, int], box: tuple[np.ndarray, np.ndarray]) -> Polygon:
+    """The projection of ``z`` on ``dims``, clipped to the state box: a zonotope's exact
+    vertices, or a constrained zonotope's exact polygon (design §6: support LPs with
+    certified edges, :func:`ftceval.sets.polygon`; its vertices are points of the set, and
+    the set extends beyond them by at most the polygon's certified ``gap``, about 1e-9
+    relative). An empty set has no outline."""
     index = list(dims)
-    return clip_to_box(z.project(index).vertices_2d(), box[0][index], box[1][index])
+    projected = z.project(index)
+    vertices = (
+        polygon(projected).vertices
+        if isinstance(projected, ConstrainedZonotope)
+        else projected.vertices_2d()
+    )
+    return clip_to_box(vertices, box[0][index], box[1][index])
 
 
 def misleading_steps(
-    basins: Sequence[Zonotope | None],
+    basins: Sequence[Drawable | None],
     relations: Sequence[str | None],
     initial: Zonotope,
     dims: tuple[int, int],
     box: tuple[np.ndarray, np.ndarray],
+    outlines: Sequence[Polygon | None] | None = None,
 ) -> tuple[int, ...]:
     """The steps ``k`` whose drawn (projected, clipped) outline encloses the projected centre
     of the initial set although ``C_k`` is proven not to contain it: the 2-D figure would
-    suggest the opposite of the n-D answer."""
+    suggest the opposite of the n-D answer. ``outlines``: the drawn ones, if already
+    computed (:func:`outline` of each basin; a constrained one costs support LPs)."""
     centre = initial.center[list(dims)]
+    drawn = outlines or [None if b is None else outline(b, dims, box) for b in basins]
     return tuple(
         k
-        for k, (basin, relation) in enumerate(zip(basins, relations, strict=True))
-        if basin is not None
-        and relation == "misses"
-        and polygon_contains(_outline(basin, dims, box), centre)
+        for k, (shape, relation) in enumerate(zip(drawn, relations, strict=True))
+        if shape is not None and relation == "misses" and polygon_contains(shape, centre)
     )
 
 
@@ -210,8 +226,8 @@ def plot_sets(
     for k, (ax, case, s) in enumerate(zip(axes, cases, sets, strict=True)):
         initial = case.initial.zonotope()
         point = point and initial.n_generators == 0
-        if s.kernel.kernel is not None:
-            _draw(ax, _outline(s.kernel.kernel, dims, box), True, color="tab:blue", alpha=0.15)
+        if s.kernel.viable is not None:
+            _draw(ax, outline(s.kernel.viable, dims, box), True, color="tab:blue", alpha=0.15)
         else:
             ax.text(
                 0.5,
@@ -225,17 +241,18 @@ def plot_sets(
                 zorder=6,
             )
         relations = basin_relations(s.basins, initial)
-        for step, (basin, relation) in enumerate(zip(s.basins, relations, strict=True)):
-            if basin is not None and relation is not None:
+        outlines = [None if b is None else outline(b, dims, box) for b in s.basins]
+        for step, (shape, relation) in enumerate(zip(outlines, relations, strict=True)):
+            if shape is not None and relation is not None:
                 _draw(
                     ax,
-                    _outline(basin, dims, box),
+                    shape,
                     color=cmap(norm(step)),
                     linewidth=1.2,
                     linestyle=BASIN_LINES[relation],
                     zorder=2,
                 )
-        target = _outline(scenario.target.zonotope(), dims, box)
+        target = outline(scenario.target.zonotope(), dims, box)
         _draw(ax, target, True, color="tab:green", alpha=0.8, zorder=3)
         _draw(ax, target, color="tab:green", linewidth=1.5, zorder=3)  # visible when thin
         if initial.n_generators:
@@ -251,7 +268,7 @@ def plot_sets(
             zorder=4,
         )
         _draw(ax, whole.project(index).vertices_2d(), zorder=5, **CONSTRAINT_STYLE)
-        misleading = misleading_steps(s.basins, relations, initial, dims, box)
+        misleading = misleading_steps(s.basins, relations, initial, dims, box, outlines)
         if misleading:
             listed = ", ".join(str(m) for m in misleading)
             ax.annotate(

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import overload
+from typing import Any, Generic, TypeVar, overload
 
 import numpy as np
 
@@ -30,6 +30,8 @@ from ..sets import ConstrainedZonotope, Zonotope, factor_bounds, intersection_me
 from .backward import BackwardOperator
 from .combine import intersect_sets
 from .settings import BasinMode
+
+BasinSet = TypeVar("BasinSet", Zonotope, ConstrainedZonotope)
 
 
 @dataclass(frozen=True)
@@ -49,6 +51,32 @@ def _cut(first: Zonotope, second: Zonotope, scale: np.ndarray) -> Zonotope | Non
     return intersect_sets(first, second, scale)
 
 
+@dataclass(frozen=True)
+class BasinScan(Generic[BasinSet]):
+    """The basins ``C_0 .. C_steps`` as a lazy sequence that knows how it is built: each
+    iteration yields them one at a time (callers that stop early save the rest), in the
+    representation of ``viable``; :func:`.steps.capture_lower_bound` reads ``operator`` to
+    add the cheap exclusions of an LTI system (:mod:`.reach`) and to skip building basins
+    it does not need to test."""
+
+    operator: BackwardOperator
+    target: Zonotope
+    viable: Zonotope | ConstrainedZonotope
+    steps: int
+    mode: BasinMode
+
+    def __iter__(self) -> Iterator[BasinSet | None]:
+        if isinstance(self.viable, ConstrainedZonotope):
+            basins: Iterator[Any] = _constrained_basins(
+                self.operator, self.target, self.viable, self.steps, self.mode
+            )
+        else:
+            basins = _zonotope_basins(
+                self.operator, self.target, self.viable, self.steps, self.mode
+            )
+        return basins
+
+
 @overload
 def iter_capture_basins(
     operator: BackwardOperator,
@@ -56,7 +84,7 @@ def iter_capture_basins(
     viable: Zonotope,
     steps: int,
     mode: BasinMode | None = None,
-) -> Iterator[Zonotope | None]: ...
+) -> BasinScan[Zonotope]: ...
 
 
 @overload
@@ -66,7 +94,7 @@ def iter_capture_basins(
     viable: ConstrainedZonotope,
     steps: int,
     mode: BasinMode | None = None,
-) -> Iterator[ConstrainedZonotope | None]: ...
+) -> BasinScan[ConstrainedZonotope]: ...
 
 
 def iter_capture_basins(
@@ -75,13 +103,11 @@ def iter_capture_basins(
     viable: Zonotope | ConstrainedZonotope,
     steps: int,
     mode: BasinMode | None = None,
-) -> Iterator[Zonotope | None] | Iterator[ConstrainedZonotope | None]:
-    """Yield ``C_0 .. C_steps`` one at a time (callers that stop early save the rest), in the
-    representation of ``viable`` (a zonotope ``viable`` keeps the zonotope path)."""
+) -> BasinScan[Zonotope] | BasinScan[ConstrainedZonotope]:
+    """The basins ``C_0 .. C_steps``, lazily (:class:`BasinScan`), in the representation of
+    ``viable`` (a zonotope ``viable`` keeps the zonotope path)."""
     chosen = operator.settings.basin if mode is None else mode
-    if isinstance(viable, ConstrainedZonotope):
-        return _constrained_basins(operator, target, viable, steps, chosen)
-    return _zonotope_basins(operator, target, viable, steps, chosen)
+    return BasinScan(operator, target, viable, steps, chosen)
 
 
 def _zonotope_basins(

@@ -19,14 +19,16 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from scipy.spatial import ConvexHull
 
 from .. import deadline
 from ..sets import (
     ConstrainedZonotope,
+    Polygon,
     Zonotope,
     affine_certificate,
     intersection_membership,
-    polygon_containment,
+    polygon,
 )
 from .backward import BackwardOperator
 from .combine import intersect_sets, smallest
@@ -105,55 +107,128 @@ def viability_kernel(
 N_PROBE_DIRECTIONS = 16
 
 
-def _sticks_out(
-    previous: ConstrainedZonotope, current: ConstrainedZonotope, tolerance: float, scale: np.ndarray
-) -> bool:
-    """Certified ``previous ⊄ current ⊕ tolerance * scale * B`` along a probe direction
-    (seeded random ones, then the axes): a verified point of ``previous`` beyond the dual
-    bound of ``current``. Two support LPs per direction, stopping at the first found: cheap
-    next to the containment LP, which it spares while the iterates still shrink."""
+def _probe_directions(dim: int) -> np.ndarray:
+    """Seeded random directions, then the axes, each with both signs."""
     rng = np.random.default_rng(20261213)
-    probes = np.vstack(
-        [rng.standard_normal((N_PROBE_DIRECTIONS, current.dim)), np.eye(current.dim)]
-    )
-    for d in np.vstack([probes, -probes]):
-        slack = tolerance * float(np.abs(d) @ scale)
-        if previous.support(d).lower > current.support(d).upper + slack:
-            return True
-    return False
+    probes = np.vstack([rng.standard_normal((N_PROBE_DIRECTIONS, dim)), np.eye(dim)])
+    return np.vstack([probes, -probes])
+
+
+@dataclass(frozen=True)
+class _Probe:
+    """What the shrink probe knows of the current iterate: its verified lower supports
+    along the probe directions computed so far, the probe direction to try first (the last
+    one along which an iterate shrank), and ``hint``, a direction to try before all (for an
+    LTI step, ``A' e`` for the last shrink direction ``e``: where ``K_t`` shrank along
+    ``e``, ``Pre(K_t)`` shrinks along ``A' e``, since ``h_Pre(K)(A' e) = h_K(e) + h_-BU(e)``
+    up to the intersection with X)."""
+
+    lower: dict[int, float]
+    first: int = 0
+    hint: np.ndarray | None = None
+
+
+def _sticks_out(
+    previous: ConstrainedZonotope,
+    current: ConstrainedZonotope,
+    probe: _Probe,
+    tolerance: float,
+    scale: np.ndarray,
+    forward: np.ndarray | None,
+) -> tuple[bool, bool, _Probe]:
+    """Certified ``previous ⊄ current ⊕ tolerance * scale * B`` along a probe direction: a
+    verified point of ``previous`` (its lower support, remembered from the iteration
+    before where possible) beyond the dual bound of ``current``. Returns ``(sticks out,
+    current proven empty, the probe for current)``; ``forward`` is the LTI ``A`` for the
+    next hint. One or two support LPs per direction tried while the iterates shrink,
+    usually only the first direction: cheap next to the containment test, which it spares."""
+    directions = _probe_directions(current.dim)
+    order: list[int | None] = [probe.first]
+    order += [i for i in range(len(directions)) if i != probe.first]
+    if probe.hint is not None:
+        order.insert(0, None)
+    seen: dict[int, float] = {}
+    for i in order:
+        d = probe.hint if i is None else directions[i]
+        assert d is not None
+        now = current.support(d)
+        if now.upper == -np.inf:
+            return False, True, _Probe({})
+        if i is not None:
+            seen[i] = now.lower
+        before = probe.lower[i] if i in probe.lower else previous.support(d).lower
+        if before > now.upper + tolerance * float(np.abs(d) @ scale):
+            hint = None if forward is None else forward.T @ d
+            if hint is not None and not np.any(hint):
+                hint = None
+            return True, False, _Probe(seen, probe.first if i is None else i, hint)
+    return False, False, _Probe(seen, probe.first)
 
 
 def _constrained_converged(
     previous: ConstrainedZonotope, current: ConstrainedZonotope, tolerance: float, scale: np.ndarray
 ) -> bool:
-    """``previous ⊆ current ⊕ tolerance * scale * B``, certified: in 2-D by polygons
-    (complete up to the LP tolerances), otherwise by the affine-map LP after the cheap
-    :func:`_sticks_out` (sufficient only: an affine map of the factors must exist, which can
-    lag the true convergence by some iterations; an uncertified step just continues)."""
+    """``previous ⊆ current ⊕ tolerance * scale * B``, certified by the affine-map LP
+    (sufficient only: an affine map of the factors must exist, which can lag the true
+    convergence by some iterations; an uncertified step just continues)."""
     bloat = current + Zonotope(np.zeros(current.dim), np.diag(tolerance * scale))
-    if current.dim == 2:
-        return polygon_containment(bloat, previous).contained
-    if _sticks_out(previous, current, tolerance, scale):
-        return False
     return affine_certificate(bloat, previous) is not None
+
+
+def _polygons_converged(
+    previous: Polygon, current: Polygon, tolerance: float, scale: np.ndarray
+) -> bool:
+    """2-D ``K_t ⊆ K_{t+1} ⊕ tolerance * scale * B`` from the polygons of both iterates, no
+    LP: every vertex of the certified *outer* polygon of ``K_t`` lies in the convex hull of
+    the verified points of ``K_{t+1}`` (inside ``K_{t+1}``) grown by the box. Sound (the
+    outer polygon contains ``K_t``); complete up to the polygon tolerances. Cost: one
+    convex hull of ``4 v`` points."""
+    corners = previous.outer_vertices()
+    radius = tolerance * scale
+    if current.vertices.shape[0] == 0 or corners.shape[0] == 0 or np.any(radius <= 0):
+        return False
+    signs = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]])
+    grown = (current.vertices[:, None, :] + signs[None, :, :] * radius).reshape(-1, 2)
+    hull = ConvexHull(grown)
+    inside = corners @ hull.equations[:, :2].T + hull.equations[:, 2] <= 0.0
+    return bool(np.all(inside))
 
 
 def _constrained_kernel(operator: BackwardOperator, cap: int, tol: float) -> KernelResult:
     """Algorithm 1 with exact intersections (module docstring). Cost per iteration: one
-    backward step, one emptiness LP and one containment LP (which grows with the iterates'
-    generators: that LP is the price of a certified stop)."""
+    backward step and, while the iterates shrink, about one support LP (:func:`_sticks_out`
+    finds the shrink and certifies emptiness or not); only where no probe shrinks, the
+    stop test: in 2-D the polygons of both iterates (O(edges) support LPs each, the
+    previous one kept), otherwise one emptiness LP and one containment LP (which grows with
+    the iterates' generators: that LP is the price of a certified stop)."""
     system = operator.system
     x = ConstrainedZonotope.from_zonotope(system.state_zonotope())
     current, reduced = x, False
+    probe = _Probe({})
+    shape: Polygon | None = None
     for iteration in range(1, cap + 1):
         deadline.check()
         step = operator.within(current, x)
         reduced = reduced or not step.exact
         nxt = step.set
-        if nxt.emptiness().empty:
+        forward = None if operator.forward is None else operator.forward[0]
+        shrinks, empty, probe = _sticks_out(current, nxt, probe, tol, system.scale, forward)
+        if empty:
             return KernelResult(None, "empty", iteration, 0, None, reduced)
-        if _constrained_converged(current, nxt, tol, system.scale):
-            return _constrained_result(operator, nxt, "converged", iteration, reduced)
+        if not shrinks:
+            if x.dim == 2:
+                before, shape = shape or polygon(current), polygon(nxt)
+                if shape.vertices.shape[0] == 0:
+                    return KernelResult(None, "empty", iteration, 0, None, reduced)
+                if _polygons_converged(before, shape, tol, system.scale):
+                    return _constrained_result(operator, nxt, "converged", iteration, reduced)
+            else:
+                if nxt.emptiness().empty:
+                    return KernelResult(None, "empty", iteration, 0, None, reduced)
+                if _constrained_converged(current, nxt, tol, system.scale):
+                    return _constrained_result(operator, nxt, "converged", iteration, reduced)
+        else:
+            shape = None
         current = nxt
     return _constrained_result(operator, current, "max_iterations", cap, reduced)
 

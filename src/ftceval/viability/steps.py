@@ -4,21 +4,27 @@
   over-approximated basin ``C_k`` that may contain the initial condition. A ``k`` is ruled
   out only by *proof*: ``C_k`` empty, a certified non-membership of the point, or a certified
   non-containment of the box. An ``unknown`` answer stops the scan (counts as "maybe"). Since
-  ``C_k`` contains the true basin, the true minimum is ``>= lower``.
+  ``C_k`` contains the true basin, the true minimum is ``>= lower``. For an LTI system the
+  forward reachable zonotope of the initial centre rules most ``k`` out without an LP on
+  ``C_k`` (:mod:`.reach`); Definition 2.2 asks for the target *at* ``k``, so only its
+  viability part is monotone in ``k``, and that is the part the scan may stop on.
 - **upper**: the shortest *checked* witness (:mod:`.witness`), searched from ``lower`` up.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping, Sequence
+import itertools
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
 from .. import deadline
 from ..sets import ConstrainedZonotope, Zonotope
 from .backward import Box, System
-from .basin import CaptureBasins
+from .basin import BasinScan, CaptureBasins
+from .reach import ReachExclusion, reach_exclusions
 from .witness import Witness, find_witness
 
 
@@ -48,6 +54,28 @@ class CaptureSteps:
         return self.upper - self.lower
 
 
+_END = object()
+
+
+def _reach(
+    basins: CaptureBasins | Iterable[Zonotope | ConstrainedZonotope | None], initial: Zonotope
+) -> Iterator[ReachExclusion] | None:
+    """The cheap exclusions of :mod:`.reach` for the basins of an LTI system (from the
+    centre of ``initial``: a set is captured at ``k`` only if its centre is)."""
+    if not isinstance(basins, BasinScan) or basins.operator.forward is None:
+        return None
+    system = basins.operator.system
+    disturbances = system.disturbance_zonotope() if system.model.n_disturbances else None
+    return reach_exclusions(
+        basins.operator.forward,
+        system.input_zonotope(),
+        disturbances,
+        initial.center,
+        basins.target,
+        system.states,
+    )
+
+
 def capture_lower_bound(
     basins: CaptureBasins | Iterable[Zonotope | ConstrainedZonotope | None],
     initial: Zonotope,
@@ -58,12 +86,36 @@ def capture_lower_bound(
 
     ``exclude(k)``, when given, is a second proof of impossibility (e.g. the certified
     Farkas test of an LTI system, :func:`ftceval.viability.witness.lti_impossible`), tried
-    where the basin could not rule ``k`` out; its exclusions are recorded as ``"farkas"``."""
+    where the basin could not rule ``k`` out; its exclusions are recorded as ``"farkas"``.
+
+    For the :class:`.BasinScan` of an LTI system, the forward reachable zonotope of the
+    centre (:func:`.reach.reach_exclusions`) is tried first at every ``k``: where it proves
+    the target out of reach, ``k`` is recorded as ``"farkas"`` (its certificate is one of the
+    horizon LP) without building or testing ``C_k``; where it proves that X cannot be kept
+    for ``k`` steps, so are all later ``k`` and the scan ends. Basins are then built only up
+    to the last ``k`` that needs its own LP test. The answer is the same as without it
+    (both proofs are exact exclusions), only cheaper."""
     evidence: list[str] = []
     point = initial.remove_zero_generators().n_generators == 0
     sequence = basins.basins if isinstance(basins, CaptureBasins) else basins
+    reach = _reach(basins, initial)
+    last = basins.steps if isinstance(basins, BasinScan) else None
+    built = iter(sequence)
+    position, basin = -1, None
     k = -1
-    for k, basin in enumerate(sequence):
+    for k in itertools.count() if last is None else range(last + 1):
+        label = None if reach is None else next(reach)
+        if label == "states" and last is not None:
+            evidence += ["farkas"] * (last + 1 - k)
+            return LowerBound(None, tuple(evidence), last)
+        if label == "target":
+            evidence.append("farkas")
+            continue
+        while position < k:
+            nxt = next(built, _END)
+            if nxt is _END:
+                return LowerBound(None, tuple(evidence), k - 1)
+            position, basin = position + 1, cast("Zonotope | ConstrainedZonotope | None", nxt)
         if basin is None:
             evidence.append("empty")
             continue

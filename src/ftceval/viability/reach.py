@@ -1,0 +1,122 @@
+"""Cheap certified exclusions of capture steps for an LTI system from a point: the forward
+reachable zonotope without state constraints (design §4, §6).
+
+From ``x0``, the states reachable in exactly ``k`` steps with inputs in ``U`` and
+disturbances in ``D``, *ignoring X*, form the zonotope
+
+``Z_k = A^k x0 ⊕ A^(k-1) [B Bd] (U × D) ⊕ ... ⊕ [B Bd] (U × D)``
+
+(one new generator block per step, the old ones unchanged). Every trajectory of the
+``k``-step capture problem (Definition 2.2: states in X, ``x_k`` in T) ends in ``Z_k``, so
+
+- ``Z_k ∩ T = ∅`` proves that ``x0`` is in no ``k``-step capture basin (``"target"``);
+- ``Z_j ∩ X = ∅`` proves that no trajectory stays in X for ``j`` steps, hence none is
+  captured at any ``k >= j`` (``"states"``, the monotone part of Definition 2.2: the
+  ``j``-step viable sets are nested).
+
+Both are relaxations of the horizon LP (its Farkas certificates with zero multipliers on
+the dropped rows), so they never exclude a ``k`` the exact basin admits; they may fail to
+exclude one it rules out (then the caller solves the basin's LP).
+
+Certificates (design §3: no LP status is believed): ``Z_k ∩ T = ∅`` by a direction ``w``
+with ``|w'(t - c_k)| > (1 + NORM_TOL) ||[G_k G_T]'w||_1`` plus the rounding bound below
+(``T = <t, G_T>``), tried first with the previous step's ``w`` (closed form) and otherwise
+taken from the elastic membership LP of ``t - c_k`` in ``<0, [G_k G_T]>`` (``n`` rows);
+``Z_j ∩ X = ∅`` by a coordinate of the interval hull of ``Z_j`` outside X (no LP).
+Rounding: ``c_k`` and the blocks are computed in floating point; ``e_k`` bounds the
+distance of the true ``Z_k`` from the computed one per coordinate by the standard a-priori
+bound ``|fl(M v) - M v| <= gamma |M| |v|`` (``gamma = 2 (p + 2) u``, ``p`` the inner
+dimension, ``u`` the unit roundoff) carried through the steps with ``|A|``.
+Cost per step: one ``n x n`` times ``n x (m + q)`` product, ``O(n^2)`` for the bounds, a
+dot product per generator for the closed-form check, and at most one LP with ``n`` rows.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Literal
+
+import numpy as np
+
+from .. import deadline
+from ..sets import NORM_TOL, Zonotope
+from ..sets.constrained_lp import elastic_membership
+from .backward import Box
+
+ReachExclusion = Literal["target", "states"] | None
+
+UNIT_ROUNDOFF = 2.0**-53
+
+
+def _separates(
+    w: np.ndarray, generators: np.ndarray, offset: np.ndarray, slack: np.ndarray
+) -> bool:
+    """``|w'r| - |w|'slack > (1 + NORM_TOL) ||M'w||_1``: no ``xi`` with ``||xi||_inf <= 1``
+    solves ``M xi = r + e`` for any ``|e| <= slack``."""
+    gap = abs(float(w @ offset)) - float(np.abs(w) @ slack)
+    return gap > (1.0 + NORM_TOL) * float(np.sum(np.abs(generators.T @ w)))
+
+
+def reach_exclusions(
+    forward: tuple[np.ndarray, np.ndarray, np.ndarray],
+    inputs: Zonotope,
+    disturbances: Zonotope | None,
+    x0: np.ndarray,
+    target: Zonotope,
+    states: Box,
+) -> Iterator[ReachExclusion]:
+    """Yield, for ``k = 0, 1, 2, ...``, ``"target"`` (``Z_k ∩ T = ∅`` certified),
+    ``"states"`` (no trajectory stays in X for ``k`` steps: every later ``k`` is
+    ``"states"`` too) or ``None`` (not excluded here). Lazy: a caller that stops early
+    pays only for the steps it read. Soundness and cost: module docstring."""
+    a, b, bd = forward
+    n = a.shape[0]
+    drive = b @ inputs.generators
+    shift = b @ inputs.center
+    inner = n + b.shape[1]
+    if disturbances is not None and disturbances.dim:
+        drive = np.hstack([drive, bd @ disturbances.generators])
+        shift = shift + bd @ disturbances.center
+        inner += bd.shape[1]
+    gamma = 2.0 * (inner + 2) * UNIT_ROUNDOFF
+    abs_a = np.abs(a)
+    shift_error = gamma * (np.abs(b) @ np.abs(inputs.center))
+    if disturbances is not None and disturbances.dim:
+        shift_error = shift_error + gamma * (np.abs(bd) @ np.abs(disturbances.center))
+    drive_error = gamma * (np.abs(b) @ np.sum(np.abs(inputs.generators), axis=1))
+    if disturbances is not None and disturbances.dim:
+        drive_error = drive_error + gamma * (
+            np.abs(bd) @ np.sum(np.abs(disturbances.generators), axis=1)
+        )
+    x_lo, x_hi = states
+    centre = np.asarray(x0, dtype=np.float64)
+    centre_error = np.zeros(n)
+    block, block_error = drive, drive_error
+    blocks: list[np.ndarray] = [target.generators]
+    radius = np.zeros(n)
+    blocks_error = np.zeros(n)
+    direction: np.ndarray | None = None
+    while True:
+        deadline.check()
+        slack = centre_error + blocks_error + gamma * (np.abs(centre) + radius)
+        if np.any(centre + radius + slack < x_lo) or np.any(centre - radius - slack > x_hi):
+            while True:
+                yield "states"
+        generators = np.hstack(blocks)
+        offset = target.center - centre
+        slack_t = slack + gamma * np.abs(target.center)
+        if direction is None or not _separates(direction, generators, offset, slack_t):
+            direction = None
+            answer = elastic_membership(generators, offset)
+            found = answer.direction if answer.outside else None
+            if found is not None and _separates(found, generators, offset, slack_t):
+                direction = found
+        yield None if direction is None else "target"
+        # one step: c <- A c + shift, one new block A^k drive, bounds carried with |A|
+        centre_error = abs_a @ centre_error + gamma * (abs_a @ np.abs(centre)) + shift_error
+        centre = a @ centre + shift
+        blocks.append(block)
+        radius = radius + np.sum(np.abs(block), axis=1)
+        blocks_error = blocks_error + block_error
+        block_error = abs_a @ block_error + gamma * (abs_a @ np.sum(np.abs(block), axis=1))
+        block = a @ block

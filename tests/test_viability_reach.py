@@ -1,0 +1,143 @@
+"""The forward-reach exclusions of LTI capture steps (viability.reach) against the horizon LP,
+and the capture-step scan that uses them against the plain basin scan."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from ftceval.model import LPVModel
+from ftceval.sets import ConstrainedZonotope, Zonotope
+from ftceval.viability import (
+    System,
+    ViabilitySettings,
+    backward_operator,
+    capture_lower_bound,
+    iter_capture_basins,
+)
+from ftceval.viability.reach import reach_exclusions
+
+from .horizon import horizon_feasible
+from .strategies import at_most
+
+STEPS = 8
+
+
+@st.composite
+def lti_problems(draw: st.DrawFn) -> tuple[System, np.ndarray, Zonotope]:
+    """A small random LTI system (sometimes with a disturbance range, sometimes flipping
+    its sign every step, so that a target off the origin is reachable at every other
+    ``k`` only), a start in X and a box target: capture takes a few steps or never
+    happens."""
+    n = draw(st.integers(2, 4))
+    m = draw(st.integers(1, 2))
+    q = draw(st.integers(0, 1))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    a = np.eye(n) + draw(st.sampled_from([0.05, 0.2, 0.4])) * rng.standard_normal((n, n))
+    a = draw(st.sampled_from([1.0, -1.0])) * a
+    b = draw(st.sampled_from([0.3, 1.0])) * rng.standard_normal((n, m))
+    bd = 0.05 * rng.standard_normal((n, q))
+    x_box = draw(st.sampled_from([2.0, 4.0, 10.0]))
+    system = System(
+        LPVModel.from_matrices(a, b, bd if q else None),
+        (-x_box * np.ones(n), x_box * np.ones(n)),
+        (-np.ones(m), np.ones(m)),
+        (-np.ones(q), np.ones(q)),
+    )
+    x0 = rng.uniform(-0.6 * x_box, 0.6 * x_box, n)
+    radius = draw(st.sampled_from([0.3, 1.0])) * x_box / 4
+    centre = draw(st.sampled_from([0.0, 0.5])) * rng.uniform(-x_box, x_box, n)
+    return system, x0, Zonotope.from_bounds(centre - radius, centre + radius)
+
+
+def _exclusions(system: System, x0: np.ndarray, target: Zonotope) -> list[str | None]:
+    operator = backward_operator(system, ViabilitySettings(sets="constrained"))
+    assert operator.forward is not None
+    d = system.disturbance_zonotope() if system.model.n_disturbances else None
+    labels = reach_exclusions(
+        operator.forward, system.input_zonotope(), d, x0, target, system.states
+    )
+    return list(itertools.islice(labels, STEPS + 1))
+
+
+def _grown(target: Zonotope, by: float) -> tuple[np.ndarray, np.ndarray]:
+    lo, hi = target.interval_hull()
+    return lo - by, hi + by
+
+
+@at_most(60)
+@given(lti_problems())
+def test_reach_exclusions_never_rule_out_a_feasible_horizon(
+    problem: tuple[System, np.ndarray, Zonotope],
+) -> None:
+    """Every ``k`` the reach certificates exclude has an infeasible horizon LP (checked on a
+    target grown by 1e-7, so that the LP's own tolerance cannot excuse a wrong exclusion),
+    and once X is proven lost it stays lost."""
+    system, x0, target = problem
+    labels = _exclusions(system, x0, target)
+    for k, label in enumerate(labels):
+        if label is not None:
+            assert not horizon_feasible(system, x0, k, _grown(target, 1e-7)), (k, label)
+    first = labels.index("states") if "states" in labels else len(labels)
+    assert all(label == "states" for label in labels[first:])
+
+
+@at_most(40)
+@given(lti_problems(), st.sampled_from(["constrained", "zonotope"]))
+def test_capture_steps_with_reach_equal_the_plain_scan_and_the_horizon_lp(
+    problem: tuple[System, np.ndarray, Zonotope], sets: str
+) -> None:
+    """On constrained basins the scan with the reach exclusions gives the plain scan's answer
+    (a plain iterator of the same basins has no operator to read), which is the first ``k``
+    with a feasible horizon LP (up to the LP tolerances: a target grown or shrunk by 1e-7).
+    On zonotope basins it is a lower bound at least the plain one and at most the truth."""
+    system, x0, target = problem
+    settings = ViabilitySettings(sets=sets, max_capture_steps=STEPS)  # type: ignore[arg-type]
+    operator = backward_operator(system, settings)
+    states = system.state_zonotope()
+    viable = ConstrainedZonotope.from_zonotope(states) if sets == "constrained" else states
+    scan = iter_capture_basins(operator, target, viable, STEPS)
+    point = Zonotope.point(x0)
+    fast = capture_lower_bound(scan, point)
+    plain = capture_lower_bound(iter(scan), point)
+    if sets == "constrained":
+        assert fast.value == plain.value
+    else:  # zonotope basins over-approximate: the exact exclusions can only raise the bound
+        assert plain.value is None or (fast.value is None or fast.value >= plain.value)
+    assert "unknown" not in fast.evidence
+    if fast.value is not None and sets == "constrained":
+        assert horizon_feasible(system, x0, fast.value, _grown(target, 1e-7))
+    last = STEPS if fast.value is None else fast.value
+    shrunk = _grown(target, -1e-7)
+    assert not any(horizon_feasible(system, x0, k, shrunk) for k in range(last))
+
+
+def test_reach_exclusions_spare_the_basin_lps(monkeypatch: pytest.MonkeyPatch) -> None:
+    """On a system whose target is out of reach even without X, no basin is built or tested
+    (the benchmark's case): every ``k`` is ruled out by a reach certificate."""
+    rng = np.random.default_rng(12)
+    n = 8
+    a = np.eye(n) + 0.05 * rng.standard_normal((n, n))
+    b = 0.1 * rng.standard_normal((n, n // 2))
+    system = System(
+        LPVModel.from_matrices(a, b),
+        (-10 * np.ones(n), 10 * np.ones(n)),
+        (-np.ones(n // 2), np.ones(n // 2)),
+        (np.zeros(0), np.zeros(0)),
+    )
+    tested: list[int] = []
+    monkeypatch.setattr(
+        ConstrainedZonotope, "membership", lambda self, x: tested.append(1)
+    )  # any basin LP would fail loudly here
+    operator = backward_operator(system, ViabilitySettings(sets="constrained"))
+    target = Zonotope.from_bounds(-0.5 * np.ones(n), 0.5 * np.ones(n))
+    scan = iter_capture_basins(
+        operator, target, ConstrainedZonotope.from_zonotope(system.state_zonotope()), 30
+    )
+    lower = capture_lower_bound(scan, Zonotope.point(np.full(n, 3.0)))
+    assert lower.value is None and lower.scanned == 30
+    assert set(lower.evidence) == {"farkas"} and not tested
