@@ -6,7 +6,10 @@ the peak memory of the constrained path at n = 64.
 
 Every method scans k = 0..N and stops at the first k whose basin contains x0 (or whose
 horizon LP is feasible). The systems need more than N steps or close to it, so the scan is
-long: the case that proves ``not_tolerant``.
+long: the case that proves ``not_tolerant``. ftceval's scan first tries the certified
+forward-reach exclusions (:mod:`ftceval.viability.reach`); on the default problem they rule
+out every k, so no basin LP is solved: ``python bench_constrained.py --problem 2,1,0.8``
+times a problem where X binds and some k need the basin LP.
 """
 
 from __future__ import annotations
@@ -43,23 +46,31 @@ HORIZONS = (30, 100) if FULL else (30,)
 REPEATS = 5 if FULL else 3
 
 
-def lti_system(n: int, seed: int) -> System:
-    """``A = I + 0.05 randn``, weak inputs ``B = 0.1 randn`` (n, n/2), X = ±10, U = ±1."""
+def lti_system(n: int, seed: int, x_box: float = 10.0) -> System:
+    """``A = I + 0.05 randn``, weak inputs ``B = 0.1 randn`` (n, n/2), X = ±x_box, U = ±1."""
     rng = np.random.default_rng(seed)
     a = np.eye(n) + 0.05 * rng.standard_normal((n, n))
     b = 0.1 * rng.standard_normal((n, max(1, n // 2)))
     m = b.shape[1]
     return System(
         LPVModel.from_matrices(a, b),
-        (-10 * np.ones(n), 10 * np.ones(n)),
+        (-x_box * np.ones(n), x_box * np.ones(n)),
         (-np.ones(m), np.ones(m)),
         (np.zeros(0), np.zeros(0)),
     )
 
 
-def _problem(n: int) -> tuple[System, Zonotope, np.ndarray]:
-    system = lti_system(n, 12)
-    return system, Zonotope.from_bounds(-0.5 * np.ones(n), 0.5 * np.ones(n)), np.full(n, 3.0)
+def _problem(
+    n: int, x_box: float = 10.0, start: float = 3.0, radius: float = 0.5
+) -> tuple[System, Zonotope, np.ndarray]:
+    """The benchmark problem: from ``start * 1`` into the box ``±radius`` through X. By
+    default the target is out of reach even without X (every ``k`` is excluded by the
+    forward reach of :mod:`ftceval.viability.reach`); with e.g. ``x_box = 2``, ``start =
+    1``, ``radius = 0.8`` X binds, capture takes 27 steps at n = 8, and some ``k`` need
+    the basin's own LP."""
+    system = lti_system(n, 12, x_box)
+    target = Zonotope.from_bounds(-radius * np.ones(n), radius * np.ones(n))
+    return system, target, np.full(n, start)
 
 
 def constrained_steps(system: System, target: Zonotope, x0: np.ndarray, steps: int) -> int | None:
@@ -266,12 +277,17 @@ def ratio_rows(results: dict[str, Any]) -> Iterator[str]:
 
 
 def side_by_side(
-    sizes: tuple[int, ...], horizons: tuple[int, ...], methods: tuple[str, ...], repeats: int
+    sizes: tuple[int, ...],
+    horizons: tuple[int, ...],
+    methods: tuple[str, ...],
+    repeats: int,
+    problem: tuple[float, float, float] = (10.0, 3.0, 0.5),
 ) -> Iterator[str]:
     """One line per (n, N): each method's median of ``repeats`` timed runs (after a warm-up
-    run), taken in turns in one process, its answer, and ftceval's ratios to the others."""
+    run), taken in turns in one process, its answer, and ftceval's ratios to the others.
+    ``problem``: X half-width, start, target radius (:func:`_problem`)."""
     for n in sizes:
-        system, target, x0 = _problem(n)
+        system, target, x0 = _problem(n, *problem)
         for steps in horizons:
             samples: dict[str, list[float]] = {name: [] for name in methods}
             answers = {name: METHODS[name](system, target, x0, steps) for name in methods}
@@ -299,12 +315,15 @@ if __name__ == "__main__":
     parser.add_argument("--methods", default="constrained,oracle,zonoopt")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--memory", type=int, default=0, help="also the peak at this n, N = 30")
+    parser.add_argument("--problem", default="10,3,0.5", help="X half-width, start, radius")
     args = parser.parse_args()
+    x_box, start, radius = (float(v) for v in args.problem.split(","))
     for row in side_by_side(
         tuple(int(v) for v in args.sizes.split(",")),
         tuple(int(v) for v in args.horizons.split(",")),
         tuple(args.methods.split(",")),
         args.repeats,
+        (x_box, start, radius),
     ):
         print(row, flush=True)
     if args.memory:

@@ -23,6 +23,10 @@ GOLDEN = {
     ("double-integrator", "weak-actuator"): ("not_tolerant", 11, 11),
     ("double-integrator", "half-effective"): ("tolerant", 6, 6),
     ("double-integrator", "actuator-lost"): ("not_tolerant", None, None),
+    # singular A (a delay state): assessed once the loader accepts it with sets: constrained
+    ("delay", "healthy"): ("tolerant", 5, 5),
+    ("delay", "weak-actuator"): ("not_tolerant", 12, 12),
+    ("delay", "actuator-lost"): ("not_tolerant", None, None),
     ("pasteurization-heater-10-steps", "healthy"): ("tolerant", 3, 3),
     ("pasteurization-heater-10-steps", "P-max-500"): ("not_tolerant", 16, 16),
     ("pasteurization-heater-10-steps", "P-max-1000"): ("tolerant", 6, 6),
