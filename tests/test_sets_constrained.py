@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.linalg import null_space
 
-from ftceval.sets import ConstrainedZonotope, Zonotope
+from ftceval.sets import ConstrainedZonotope, Zonotope, factor_bounds
 
 from .strategies import finite, zonotopes
 
@@ -240,3 +240,14 @@ def test_disjoint_intersection_is_certified_empty() -> None:
     assert box.intersect_halfspace([1.0, 0.0], -2.0).is_empty()
     assert box.intersect_strip([0.0, 1.0], -5.0, 5.0) is box
     assert ConstrainedZonotope.empty(3).is_empty()
+
+
+def test_factor_bounds_of_a_tiny_coefficient_give_no_bound_instead_of_nan() -> None:
+    """A row coefficient so small that dividing by it overflows: the propagation learns
+    nothing from it (no NaN, no warning) and still bounds the factors every feasible
+    point has (``xi_2 = 0.5 - 1e-310 xi_1``)."""
+    cz = ConstrainedZonotope([0.0], [[1.0, 1.0]], [[1e-310, 1.0]], [0.5])
+    with np.errstate(all="raise"):
+        lo, hi = factor_bounds(cz)
+    assert np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))
+    assert lo[0] == -1.0 and hi[0] == 1.0 and lo[1] <= 0.5 <= hi[1]

@@ -88,7 +88,8 @@ def _implied(a: FloatArray, b: FloatArray, lo: FloatArray, hi: FloatArray) -> Im
     """For every non-zero ``A_ij`` (row indices ``i``, column indices ``j``): an interval
     ``[r_lo, r_hi] ⊇ {xi_j : A_i xi = b_i, xi_k in [lo_k, hi_k] for k != j}``, padded
     outward by ``PROPAGATION_PAD``. Works on the non-zeros only (the rows of a basin are
-    sparse): O(nnz) time and memory."""
+    sparse): O(nnz) time and memory. A coefficient so small that the division overflows
+    gives no bound (``±inf``), never ``inf - inf = NaN``."""
     rows, cols = np.nonzero(a)
     v = a[rows, cols]
     p1, p2 = v * lo[cols], v * hi[cols]
@@ -96,11 +97,14 @@ def _implied(a: FloatArray, b: FloatArray, lo: FloatArray, hi: FloatArray) -> Im
     count = a.shape[0]
     rest_lo = np.bincount(rows, p_lo, minlength=count)[rows] - p_lo
     rest_hi = np.bincount(rows, p_hi, minlength=count)[rows] - p_hi
-    t1, t2 = (b[rows] - rest_hi) / v, (b[rows] - rest_lo) / v
     size = np.abs(v) * np.maximum(np.abs(lo[cols]), np.abs(hi[cols]))
     magnitude = np.abs(b) + np.bincount(rows, size, minlength=count)
-    pad = PROPAGATION_PAD * magnitude[rows] / np.abs(v)
-    return rows, cols, np.minimum(t1, t2) - pad, np.maximum(t1, t2) + pad
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        t1, t2 = (b[rows] - rest_hi) / v, (b[rows] - rest_lo) / v
+        pad = PROPAGATION_PAD * magnitude[rows] / np.abs(v)
+        r_lo, r_hi = np.minimum(t1, t2) - pad, np.maximum(t1, t2) + pad
+    r_lo = np.nan_to_num(r_lo, nan=-np.inf, posinf=np.inf, neginf=-np.inf)
+    return rows, cols, r_lo, np.nan_to_num(r_hi, nan=np.inf, posinf=np.inf, neginf=-np.inf)
 
 
 def factor_bounds(
