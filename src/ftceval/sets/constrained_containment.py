@@ -21,7 +21,6 @@ import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import linprog
 from scipy.sparse import csr_matrix, hstack, identity, kron, vstack
 
 from ._arrays import FloatArray
@@ -35,6 +34,7 @@ from .containment import (
     VERTEX_LIMIT,
     ContainmentStatus,
 )
+from .lp import solve_lp
 from .zonotope import Zonotope
 
 N_RANDOM_DIRECTIONS = 16
@@ -141,14 +141,13 @@ def affine_certificate(
     cost = np.zeros(2 * n_p + n_r + 1)
     cost[-1] = 1.0
     bounds = [(None, None)] * n_p + [(0.0, None)] * n_p + [(None, None)] * n_r + [(0.0, None)]
-    result = linprog(
+    result = solve_lp(
         cost,
         A_ub=a_ub,
         b_ub=np.zeros(2 * n_p + g_out),
         A_eq=a_eq,
         b_eq=rhs.reshape(-1),
         bounds=bounds,
-        method="highs",
         options=HIGHS_OPTIONS,
     )
     if result.x is None:

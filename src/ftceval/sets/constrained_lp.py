@@ -20,7 +20,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import linprog
 from scipy.sparse import csr_matrix, hstack, identity
 
 from ._arrays import FloatArray, as_vector
@@ -32,6 +31,7 @@ from .containment import (
     InconclusiveTestError,
     PointMembership,
 )
+from .lp import solve_lp
 
 EmptinessStatus = Literal["empty", "nonempty", "unknown"]
 
@@ -73,9 +73,7 @@ def elastic_membership(generators: FloatArray, offset: FloatArray) -> PointMembe
     a_eq = hstack([csr_matrix(generators), slack, -slack], format="csr")
     cost = np.concatenate([np.zeros(g), np.ones(2 * rows)])
     bounds = [(-1.0, 1.0)] * g + [(0.0, None)] * (2 * rows)
-    result = linprog(
-        cost, A_eq=a_eq, b_eq=offset, bounds=bounds, method="highs", options=HIGHS_OPTIONS
-    )
+    result = solve_lp(cost, A_eq=a_eq, b_eq=offset, bounds=bounds, options=HIGHS_OPTIONS)
     factors: FloatArray | None = None
     norm_upper, norm_lower = float("inf"), 0.0
     if result.x is not None:
@@ -200,14 +198,7 @@ def support(cz: ConstrainedZonotope, direction: ArrayLike) -> Support:
         xi = np.sign(q)
         value = float(d @ cz.center + np.sum(np.abs(q)))
         return Support(value, value, cz.center + cz.generators @ xi, np.zeros(0))
-    result = linprog(
-        -q,
-        A_eq=cz.A,
-        b_eq=cz.b,
-        bounds=(-1.0, 1.0),
-        method="highs",
-        options=HIGHS_OPTIONS,
-    )
+    result = solve_lp(-q, A_eq=cz.A, b_eq=cz.b, bounds=(-1.0, 1.0), options=HIGHS_OPTIONS)
     candidates = [np.zeros(cz.n_constraints)]
     marginals = getattr(getattr(result, "eqlin", None), "marginals", None)
     if marginals is not None:
