@@ -35,15 +35,14 @@ GOLDEN = {
     ("robot-omega-faults", "healthy"): ("tolerant", 3, 3),
     ("robot-omega-faults", "omega-0.2"): ("tolerant", 3, 3),
     ("robot-omega-faults", "omega-0.01"): ("not_tolerant", 8, 13),
-    # truth not_tolerant for stuck-coolant and motor-lost (tests/test_dynamics_scenarios.py):
-    # the backward bounds 38 and 36 are proven, the forward prover does not run on
-    # model.dynamics yet
-    ("cstr-coolant-faults", "healthy"): ("tolerant", 6, 13),
-    ("cstr-coolant-faults", "weak-coolant"): ("tolerant", 9, 19),
-    ("cstr-coolant-faults", "stuck-coolant"): ("inconclusive", 38, None),
-    ("pendulum-motor-faults", "healthy"): ("tolerant", 10, 11),
-    ("pendulum-motor-faults", "half-torque"): ("tolerant", 15, 17),
-    ("pendulum-motor-faults", "motor-lost"): ("inconclusive", 36, None),
+    # the forward prover raises the backward lower bounds (6, 9, 38 and 10, 15, 36) and
+    # proves every N up to the scan cap impossible for stuck-coolant and motor-lost
+    ("cstr-coolant-faults", "healthy"): ("tolerant", 11, 13),
+    ("cstr-coolant-faults", "weak-coolant"): ("tolerant", 15, 19),
+    ("cstr-coolant-faults", "stuck-coolant"): ("not_tolerant", 50, None),
+    ("pendulum-motor-faults", "healthy"): ("tolerant", 11, 11),
+    ("pendulum-motor-faults", "half-torque"): ("tolerant", 16, 17),
+    ("pendulum-motor-faults", "motor-lost"): ("not_tolerant", 60, None),
 }
 
 

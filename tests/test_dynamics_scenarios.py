@@ -106,7 +106,7 @@ def never_captured(scenario: Scenario, case: Case) -> bool:
 def test_the_unique_faulty_trajectory_is_proven_never_captured(path: Path, name: str) -> None:
     scenario = load_scenario(path)
     case = scenario.case(name)
-    assert case.expect is None  # truth not_tolerant; ftceval cannot prove it yet (no expect:)
+    assert case.expect == "not_tolerant"
     assert never_captured(scenario, case)
 
 

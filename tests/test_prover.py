@@ -12,7 +12,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ftceval.model import LPVModel, MatrixFunction, Parameter, compile_expression
+from ftceval.model import (
+    DynamicsModel,
+    LPVModel,
+    MatrixFunction,
+    Parameter,
+    compile_expression,
+)
 from ftceval.scenario import load_scenario
 from ftceval.sets import Zonotope
 from ftceval.viability import System
@@ -79,6 +85,49 @@ def nonlinear_systems(draw: st.DrawFn) -> Problem:
     return Problem(system, (0.0, 1.0) if with_rho else None)
 
 
+@st.composite
+def dynamics_systems(draw: st.DrawFn) -> Problem:
+    """The same sizes written as ``model.dynamics`` rows, nonlinear in the inputs too
+    (``u**2``, ``tanh(u)``, ``x u / (2 + x^2)``), discrete or Euler with T = 0.5."""
+    c = [draw(st.floats(-0.3, 0.3)) for _ in range(9)]
+    m = draw(st.integers(1, 2))
+    with_rho = draw(st.booleans())
+    continuous = draw(st.booleans())
+    inputs = tuple(f"u{i}" for i in range(m))
+    names = {"x0", "x1", "d0", *inputs} | ({"rho"} if with_rho else set())
+    rho = "rho" if with_rho else "0.5"
+    last = inputs[-1]
+    rows = (
+        f"{c[0]}*sin(x1) + u0*(1 + {c[1]}*x1) + {c[2]}*tanh({last}) + 0.1*d0",
+        f"{c[3]}*cos(x0)*x1 + {c[4]}*{rho} + (0.5 + {c[5]}*exp(-x0**2))*u0"
+        f" + {c[6]}*u0**2 + {c[7]}*x0*{last}/(2 + x1**2) + {c[8]}*cos(x1)*d0",
+    )
+    if not continuous:  # a discrete map near the identity
+        rows = (f"x0 + {rows[0]}", f"x1 + {rows[1]}")
+    model = DynamicsModel(
+        states=("x0", "x1"),
+        inputs=inputs,
+        disturbances=("d0",),
+        rows=tuple(compile_expression(r, names) for r in rows),
+        parameters=(Parameter("rho", 0.0, 1.0, 3),) if with_rho else (),
+        time="continuous" if continuous else "discrete",
+        sample_time=0.5 if continuous else 1.0,
+    )
+    system = System(
+        model,
+        (-10 * np.ones(2), 10 * np.ones(2)),
+        (-np.ones(m), np.ones(m)),
+        (np.array([-0.2]), np.array([0.2])),
+        tuple(model.parameter_cells()),
+    )
+    return Problem(system, (0.0, 1.0) if with_rho else None)
+
+
+def both_forms() -> st.SearchStrategy[Problem]:
+    """Random plants in either model form (A/B/Bd matrices or ``dynamics`` rows)."""
+    return st.one_of(nonlinear_systems(), dynamics_systems())
+
+
 def _sample_path(
     problem: Problem, x0: np.ndarray, inputs: np.ndarray, rng: np.random.Generator
 ) -> np.ndarray:
@@ -92,8 +141,8 @@ def _sample_path(
     return np.array(path)
 
 
-@settings(max_examples=20, deadline=None)
-@given(nonlinear_systems(), st.integers(1, 4), st.integers(0, 10**6))
+@settings(max_examples=40, deadline=None)
+@given(both_forms(), st.integers(1, 4), st.integers(0, 10**6))
 def test_forward_enclosure_contains_every_sampled_trajectory(
     problem: Problem, steps: int, seed: int
 ) -> None:
@@ -107,7 +156,6 @@ def test_forward_enclosure_contains_every_sampled_trajectory(
     wide = (np.full((steps, 2), -1e6), np.full((steps, 2), 1e6))
     enclosures = enclose(ForwardModel.of(system), x0, lo, hi, wide)
     assert enclosures.alive.all()
-    assert enclosures.s is not None and enclosures.r is not None
     for _ in range(20):
         u = rng.uniform(lo[0], hi[0])
         path = _sample_path(problem, x0, u.reshape(steps, m), rng)
@@ -122,8 +170,8 @@ def test_forward_enclosure_contains_every_sampled_trajectory(
         assert np.all(box.lo[0] <= path[1:]) and np.all(path[1:] <= box.hi[0])
 
 
-@settings(max_examples=20, deadline=None)
-@given(nonlinear_systems(), st.integers(1, 4), st.integers(0, 10**6))
+@settings(max_examples=40, deadline=None)
+@given(both_forms(), st.integers(1, 4), st.integers(0, 10**6))
 def test_prover_never_rules_out_a_horizon_that_a_sampled_sequence_reaches(
     problem: Problem, steps: int, seed: int
 ) -> None:

@@ -57,12 +57,17 @@ faults:
     description: "the coolant valve is stuck: T_c = 300 K, the steady-state value"
     strategy: accommodation
     inputs: {tC: [300, 300]}
-    # truth: not_tolerant (the unique trajectory misses the target: arb simulation in
-    # tests/test_dynamics_scenarios.py); ftceval proves at least 38 steps, not yet > 40:
-    # the forward prover does not handle model.dynamics yet. No expect: until it does.
+    # the backward sets prove 38 steps, the forward prover every N up to 49 (one box each);
+    # the truth (the unique trajectory misses the target) is checked in arb arithmetic in
+    # tests/test_dynamics_scenarios.py
+    expect: not_tolerant
 target: {center: [0.5, 350], radius: [0.02, 1.0]}
 initial: {point: [0.55, 345]}
 specification: {max_steps: 40}
-analysis: {semantics: varying, max_capture_steps: 50}
+analysis:
+  {semantics: varying, max_capture_steps: 50,
+   # boxes per horizon of the forward prover: healthy N = 11 and weak N = 15 stay open
+   # (they need more than 20,000 and about 3,000); the figures are the same on any machine
+   prover: {max_boxes: 1000}}
 healthy: {expect: tolerant}
 mpc: {horizon: 10, Q: [100, 1], R: [0.01], duration: 2.0}

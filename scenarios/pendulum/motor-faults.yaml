@@ -38,12 +38,17 @@ faults:
     description: "the motor is lost: no torque at all"
     strategy: reconfiguration
     removed: [u]
-    # truth: not_tolerant (the unique falling trajectory leaves X: arb simulation in
-    # tests/test_dynamics_scenarios.py); ftceval proves at least 36 steps, not yet > 50:
-    # the forward prover does not handle model.dynamics yet. No expect: until it does.
+    # the backward sets prove 36 steps, the forward prover every N up to 59 (one box each);
+    # the truth (the unique falling trajectory leaves X) is checked in arb arithmetic in
+    # tests/test_dynamics_scenarios.py
+    expect: not_tolerant
 target: {center: [0, 0], radius: [0.02, 0.2]}
 initial: {point: [0.15, 0.0]}
 specification: {max_steps: 50}
-analysis: {semantics: varying, max_capture_steps: 60}
+analysis:
+  {semantics: varying, max_capture_steps: 60,
+   # boxes per horizon of the forward prover: half-torque N = 16 stays open (not within
+   # 200 boxes, 10 ms each); the same bound on any machine
+   prover: {max_boxes: 64}}
 healthy: {expect: tolerant}
 mpc: {horizon: 20, Q: [100, 1], R: [1000], duration: 1.0}

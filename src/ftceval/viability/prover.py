@@ -182,7 +182,6 @@ def _contract(
     mean-value form stays valid on any sub-box: same centre, same ``[S]``, ``[r]``).
     Returns the contracted ``lo, hi`` and the mask of boxes that stay non-empty. Sound:
     every feasible sequence of a box stays in it."""
-    assert enclosures.s is not None and enclosures.r is not None
     non_empty = np.ones(lo.shape[0], dtype=bool)
     rows = np.flatnonzero(~np.all(enclosures.inside, axis=0).ravel())
     if rows.size == 0:
@@ -222,10 +221,8 @@ def _split_coordinate(
     enclosures: Enclosures, lo: np.ndarray, hi: np.ndarray, limits: tuple[np.ndarray, np.ndarray]
 ) -> np.ndarray:
     """Per box, the coordinate of largest smear over the undecided rows (module docstring,
-    step 4); the widest coordinate where the model has no derivatives."""
+    step 4); the widest coordinate where no undecided row depends on any."""
     width = hi - lo
-    if enclosures.s is None:
-        return np.asarray(np.argmax(width, axis=1))
     halfwidth = np.maximum((limits[1] - limits[0]) / 2, 1e-300)  # (steps, n)
     weight = np.where(enclosures.inside, 0.0, 1.0 / halfwidth)  # (B, steps, n)
     magnitude = enclosures.s.magnitude
@@ -447,11 +444,8 @@ def _branch(
 ) -> None:
     """Contract the surviving boxes, then push them back whole (contracted enough) or
     bisected."""
-    alive = enclosures.alive
-    new_lo, new_hi = lo, hi
-    if enclosures.s is not None:
-        new_lo, new_hi, non_empty = _contract(enclosures, lo, hi, limits, budget.sweeps)
-        alive = alive & non_empty
+    new_lo, new_hi, non_empty = _contract(enclosures, lo, hi, limits, budget.sweeps)
+    alive = enclosures.alive & non_empty
     coordinate = _split_coordinate(enclosures, lo, hi, limits)
     width = hi - lo
     shrink = np.max(

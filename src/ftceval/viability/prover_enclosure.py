@@ -1,62 +1,62 @@
-"""Batched forward enclosures of ``x_{k+1} = A(rho, x) x + B(rho, x) u + Bd(rho, x) d`` over
-boxes of input sequences (design §8), the inner loop of :mod:`.prover`.
+"""Batched forward enclosures of one plant step ``x_{k+1} = f(x_k, u_k, d_k; rho)`` over
+boxes of input sequences (design §8), the inner loop of :mod:`.prover`. Both model forms
+(the A/B/Bd matrices of Eq. (1) and ``model.dynamics``) go through their
+:class:`~ftceval.model.plant.StepMap` and its graph enclosure ``f(z) ∈ [f(ẑ)] + [J](z − ẑ)``
+(design §7.1), so there is one implementation.
 
 For a batch of input-sequence boxes ``V_b = [lo_b, hi_b]`` (each ``steps * m`` coordinates)
 and one initial point ``x0``, every step computes two guaranteed enclosures of the reachable
 states and keeps their intersection:
 
-- **natural** interval evaluation ``[A](X_k) X_k + [B](X_k) U_k + [Bd](X_k) D``;
+- **one step** mean value over the box ``Z_k = hull(X_k, x̂_k) × U_k × D``:
+  ``[f(c_k)] + [J_k](Z_k − c_k)``, ``c_k`` its centre;
 - **mean value over the whole sequence** (a centred form, first order in the box width):
   ``x_k ∈ x̂_k + [S_k] (u - û) + [r_k]`` with ``û`` the box centre, ``[S_k]`` enclosing
   ``dx_k/du`` over the box and ``[r_k]`` the rest (rounding, ``d``, ``rho``). By the mean
-  value theorem row by row, with ``[J]`` the interval Jacobian ``df/dx`` over
-  ``hull(X_k, x̂_k) × U_k × D``:
+  value theorem row by row, with ``[J_k] = [J_x, J_u, J_d]`` the interval slope of ``f``
+  over ``Z_k`` (which holds both ``(x_k, u_k, d_k)`` and ``(x̂_k, û_k, d̂)``):
 
-      S_{k+1} = [J] S_k + [B](X_k) E_k,
-      r_{k+1} = ([F_k] - x̂_{k+1}) + [J] r_k + [Bd](X_k) (D - d̂),
+      S_{k+1} = [J_x] S_k + [J_u] E_k,
+      r_{k+1} = ([F_k] - x̂_{k+1}) + [J_x] r_k + [J_d] (D - d̂),
 
   where ``[F_k] ∋ f(x̂_k, û_k, d̂, rho)`` for every ``rho`` of the range and ``x̂_{k+1}`` its
   midpoint. The representation is linear in ``u - û``, so the prover can also *contract*
   boxes with it (interval Gauss-Seidel on ``[S_k] δ ∈ C_k - x̂_k - [r_k]``).
 
-Exogenous parameters are free at every step within the system's cells (varying semantics:
-the hull over the cells, each evaluated on its own; frozen: the one degenerate cell).
+Exogenous parameters are free at every step in the hull of the system's cells (varying
+semantics: *exists rho*; frozen: the one degenerate cell), cut into pieces by the step map.
 Disturbances are free in D at every step (*exists d*). Trajectories are only followed while
 they stay in the step's constraint box ``C_k`` (X before the horizon, the target at it):
 each enclosure is intersected with ``C_k`` before it is used for the Jacobians of the next
 step, which is sound for the question asked (trajectories that leave ``C_k`` do not count).
 
-Soundness: the matrix entries are enclosed by :class:`~ftceval.model.interval.Interval`
-evaluation of their expressions (one-ulp outward rounding per operation), then widened
-further by ``ENTRY_RELATIVE`` of their magnitude plus ``ENTRY_ABSOLUTE``: libm does not
-promise correctly rounded ``sin``, ``cos``, ``exp``..., and their errors (a few ulp) would
-otherwise be trusted as exact. The products and sums of the propagation work on raw
+Soundness: ``[f(ẑ)]`` and ``[J]`` are the step map's guaranteed enclosures
+(:class:`~ftceval.model.interval.Interval` arithmetic, outward rounding, library functions
+widened by ``LIBRARY_ULPS``). The products and sums of the propagation work on raw
 ``(lo, hi)`` pairs (:class:`Bounds`) instead of :class:`Interval` objects, whose validation
 on every construction dominated the run time; each dot product is rounded outward once
 with Higham's bound ``|fl(x'y) - x'y| <= gamma_K |x|'|y|`` (Higham 2002, Eq. (3.5)), valid
 for any summation order (numpy's pairwise sums included), plus an underflow term.
 
-Cost per batch of ``B`` boxes: ``steps`` × (two evaluations of the matrix entries and one of
-the ``n`` derivative matrices, on arrays of length ``B``, plus ``O(B n^2 steps m)`` array
-work for ``[S_k]``).
+Cost per batch of ``B`` boxes: ``steps`` × (one graph enclosure of ``2B`` boxes, plus
+``O(B n^2 steps m)`` array work for ``[S_k]``).
 """
 
 from __future__ import annotations
 
 import ast
+import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
-from ..model import EnclosureError, Expression, LPVModel, MatrixFunction, ModelError
+from ..model import EnclosureError, ModelError, StepMap
 from ..model.expressions import CONSTANTS, FUNCTIONS, ExpressionError
 from ..model.interval import Interval
 from .backward import System
 
-ENTRY_RELATIVE = 1e-12
-ENTRY_ABSOLUTE = 1e-14
 _UNIT_ROUNDOFF = 2.0**-53
 _UNDERFLOW = 1e-300  # > the error of one product that underflows (half the least subnormal)
 
@@ -153,197 +153,106 @@ def divide(a: Bounds, b: Bounds) -> Bounds:
     return Bounds(down(lo), up(hi))
 
 
-def _widen(value: Interval) -> Bounds:
-    """Extra outward widening of expression results (see the module docstring)."""
-    return Bounds(
-        down(value.lo - (ENTRY_RELATIVE * np.abs(value.lo) + ENTRY_ABSOLUTE)),
-        up(value.hi + (ENTRY_RELATIVE * np.abs(value.hi) + ENTRY_ABSOLUTE)),
-    )
+# ------------------------------------------------------------------ the step over boxes
+def _cell_hull(cells: Sequence[Cell]) -> dict[str, tuple[float, float]]:
+    """The box hull of the parameter cells (they tile the scheduling range, design §2):
+    the step map cuts it into its own pieces (``PARAMETER_PIECES``)."""
+    names = {name for cell in cells for name in cell}
+    return {
+        name: (
+            min(float(c[name][0]) for c in cells if name in c),
+            max(float(c[name][1]) for c in cells if name in c),
+        )
+        for name in sorted(names)
+    }
 
 
-# ------------------------------------------------------------------ matrices over boxes
-@dataclass(frozen=True)
-class PreparedMatrix:
-    """A :class:`MatrixFunction` split into its constant part (numbers and expressions of
-    constants only, enclosed once) and the entries that vary with states or parameters."""
-
-    shape: tuple[int, int]
-    constant: Bounds
-    varying: tuple[tuple[int, int, Expression], ...]
-
-    @classmethod
-    def of(cls, function: MatrixFunction, constants: Mapping[str, float]) -> PreparedMatrix:
-        rows, cols = function.shape
-        lo, hi = np.zeros((rows, cols)), np.zeros((rows, cols))
-        varying = []
-        env = {k: Interval.point(v) for k, v in constants.items()}
-        for i, row in enumerate(function.entries):
-            for j, entry in enumerate(row):
-                if not isinstance(entry, Expression):
-                    lo[i, j] = hi[i, j] = entry
-                elif entry.names <= set(constants):
-                    value = _widen(entry.enclose(env))
-                    lo[i, j], hi[i, j] = value.lo, value.hi
-                else:
-                    varying.append((i, j, entry))
-        return cls((rows, cols), Bounds(lo, hi), tuple(varying))
-
-    @property
-    def is_zero(self) -> bool:
-        return not self.varying and not np.any(self.constant.lo) and not np.any(self.constant.hi)
-
-    def enclose(self, env: Mapping[str, Interval], count: int) -> Bounds:
-        """Enclosure over ``count`` boxes (env arrays of length ``count``): (count, r, c)."""
-        shape = (count, *self.shape)
-        lo = np.broadcast_to(self.constant.lo, shape)
-        hi = np.broadcast_to(self.constant.hi, shape)
-        if not self.varying:
-            return Bounds(lo, hi)
-        lo, hi = lo.copy(), hi.copy()
-        for i, j, expression in self.varying:
-            value = _widen(expression.enclose(env))
-            lo[:, i, j] = value.lo
-            hi[:, i, j] = value.hi
-        return Bounds(lo, hi)
-
-
-def _hull(values: Sequence[Bounds]) -> Bounds:
-    out = values[0]
-    for v in values[1:]:
-        out = out.hull(v)
-    return out
-
-
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ForwardModel:
-    """The discrete step of a :class:`System` evaluated over batches of state boxes.
+    """The discrete step of a :class:`System`, either model form, through its
+    :class:`~ftceval.model.plant.StepMap` (design §7.1): graph enclosures
+    ``f(z) ∈ [f(ẑ)] + [J](z − ẑ)`` over batches of boxes of ``z = (x, u, d)``, every
+    parameter of the scheduling range (the hull of the system's cells: *exists rho*).
 
-    ``derivatives[j]`` holds ``(dA/dx_j, dB/dx_j, dBd/dx_j)`` with identically zero matrices
-    as ``None``; ``derivatives`` is ``None`` when some entry is not differentiable (abs, min,
-    max of a state), and then only the natural enclosure is used.
+    ``step`` is a private copy of the model's step map: the prover's boxes never repeat, so
+    its enclosures are kept out of the model's shared cache (they are dropped with this
+    object).
     """
 
-    model: LPVModel
-    cells: tuple[Cell, ...]
-    matrices_: tuple[PreparedMatrix, PreparedMatrix, PreparedMatrix]
+    step: StepMap
+    n_states: int
+    n_inputs: int
+    cell: Mapping[str, tuple[float, float]]
     disturbance: Bounds
     disturbance_centre: np.ndarray
-    derivatives: tuple[tuple[PreparedMatrix | None, ...], ...] | None
 
     @classmethod
     def of(cls, system: System) -> ForwardModel:
         """Prepare ``system``.
 
         Raises:
-            ModelError: for a zero-order-hold model (no interval form), or a model written
-                as ``model.dynamics``.
+            ModelError: for a zero-order-hold model (no expression form of its step), or a
+                step without symbolic derivatives.
         """
         model = system.model
-        if not isinstance(model, LPVModel):
-            raise ModelError(
-                "the prover's mean-value enclosure is built from the A/B/Bd matrices; "
-                "it does not handle models written as model.dynamics yet"
-            )
-        if model.time == "continuous" and model.discretization == "zoh":
-            raise ModelError("zero-order hold has no interval form: the prover needs one")
-        d_lo, d_hi = (np.asarray(v, dtype=np.float64) for v in system.disturbances)
-
-        def prepare(function: MatrixFunction) -> PreparedMatrix:
-            return PreparedMatrix.of(function, model.constants)
-
-        derivatives: tuple[tuple[PreparedMatrix | None, ...], ...] | None
+        step = dataclasses.replace(model.step_map)
         try:
-            # symbolic derivatives, chain rule through definitions (cached on the model)
-            raw = model._state_derivatives
-        except ExpressionError:
-            derivatives = None
-        else:
-            derivatives = tuple(
-                tuple(None if p.is_zero else p for p in map(prepare, triple)) for triple in raw
-            )
+            step.jacobian  # noqa: B018  (derived once, here, so that failures are located)
+        except ExpressionError as error:
+            raise ModelError(f"the prover needs the step's derivatives: {error}") from error
+        d_lo, d_hi = (np.asarray(v, dtype=np.float64) for v in system.disturbances)
         return cls(
-            model,
-            tuple(system.cells) or ({},),
-            (prepare(model.a), prepare(model.b), prepare(model.bd)),
+            step,
+            model.n_states,
+            model.n_inputs,
+            _cell_hull(tuple(system.cells)),
             Bounds(d_lo, d_hi),
             (d_lo + d_hi) / 2,
-            derivatives,
         )
 
-    def _env(self, cell: Cell, box: Bounds) -> dict[str, Interval]:
-        return self.model._interval_env(cell, (box.lo.T, box.hi.T))
+    def linearise(
+        self, box: Bounds, x_hat: np.ndarray, inputs: Bounds, u_hat: np.ndarray
+    ) -> Linearisation:
+        """One step over the boxes ``box × inputs × D`` (B rows) and at the reference points
+        ``(x_hat, u_hat, d̂)``, from one graph enclosure of the 2B stacked rows (the box
+        must contain ``x_hat``: the slope ``[J]`` then covers the segment between them).
 
-    def _discrete(self, a: Bounds, b: Bounds, bd: Bounds) -> tuple[Bounds, Bounds, Bounds]:
-        if self.model.time == "discrete":
-            return a, b, bd
-        t = Bounds.point(np.asarray(self.model.sample_time))
-        eye = Bounds.point(np.eye(self.model.n_states))
-        return eye + multiply(t, a), multiply(t, b), multiply(t, bd)
-
-    def linearise(self, box: Bounds, x_hat: np.ndarray, inputs: Bounds) -> Linearisation:
-        """One step over the state boxes ``box`` (B, n) and at the reference points
-        ``x_hat`` (B, n), hulled over every cell, from a single evaluation of the entries
-        over the stacked rows: see :class:`Linearisation`."""
+        Raises:
+            EnclosureError: where some box has no finite enclosure.
+        """
         count = box.lo.shape[0]
-        stacked = Bounds(np.concatenate([box.lo, x_hat]), np.concatenate([box.hi, x_hat]))
-        d = Bounds(
-            np.broadcast_to(self.disturbance.lo, (count, self.disturbance.lo.shape[0])),
-            np.broadcast_to(self.disturbance.hi, (count, self.disturbance.hi.shape[0])),
+        d_lo = np.broadcast_to(self.disturbance.lo, (count, self.disturbance.lo.shape[0]))
+        d_hi = np.broadcast_to(self.disturbance.hi, d_lo.shape)
+        d_hat = np.broadcast_to(self.disturbance_centre, d_lo.shape)
+        reference = np.concatenate([x_hat, u_hat, d_hat], axis=1)
+        graph = self.step.graph_enclosure(
+            np.concatenate([np.concatenate([box.lo, inputs.lo, d_lo], axis=1), reference]),
+            np.concatenate([np.concatenate([box.hi, inputs.hi, d_hi], axis=1), reference]),
+            self.cell,
         )
-        t = Bounds.point(
-            np.asarray(self.model.sample_time if self.model.time == "continuous" else 1.0)
-        )
-        parts: list[tuple[Bounds, Bounds, Bounds]] = []
-        extras: list[list[Bounds]] = []
-        for cell in self.cells:
-            env = self._env(cell, stacked)
-            a, b, bd = (p.enclose(env, 2 * count) for p in self.matrices_)
-            parts.append(self._discrete(a, b, bd))
-            extras.append([])
-            for triple in self.derivatives or ():
-                terms = [
-                    matvec(p.enclose(env, 2 * count).take(slice(0, count)), factor)
-                    for p, factor in zip(triple, (box, inputs, d), strict=True)
-                    if p is not None
-                ]
-                extra = terms[0] if terms else Bounds.point(np.zeros_like(box.lo))
-                for term in terms[1:]:
-                    extra = extra + term
-                extras[-1].append(multiply(t, extra))
-        a, b, bd = (_hull([p[i] for p in parts]) for i in range(3))
         top, bottom = slice(0, count), slice(count, 2 * count)
-        jacobian = None
-        if self.derivatives is not None:
-            lo, hi = a.lo[top].copy(), a.hi[top].copy()
-            for j in range(self.model.n_states):
-                column = Bounds(lo[:, :, j], hi[:, :, j]) + _hull([e[j] for e in extras])
-                lo[:, :, j], hi[:, :, j] = column.lo, column.hi
-            jacobian = Bounds(lo, hi)
+        jacobian = Bounds(graph.jacobian_lo[top], graph.jacobian_hi[top])
+        z = Bounds(
+            np.concatenate([box.lo, inputs.lo, d_lo], axis=1),
+            np.concatenate([box.hi, inputs.hi, d_hi], axis=1),
+        )
+        centre = graph.centre[top]
+        offset = Bounds(down(z.lo - centre), up(z.hi - centre))
+        one_step = Bounds(graph.value_lo[top], graph.value_hi[top]) + matvec(jacobian, offset)
         return Linearisation(
-            a.take(top),
-            b.take(top),
-            bd.take(top),
-            a.take(bottom),
-            b.take(bottom),
-            bd.take(bottom),
-            jacobian,
+            one_step, Bounds(graph.value_lo[bottom], graph.value_hi[bottom]), jacobian
         )
 
 
 @dataclass(frozen=True)
 class Linearisation:
-    """``[A], [B], [Bd]`` over the state boxes; ``a0, b0, bd0`` at the reference points;
-    ``jacobian``: ``[df/dx]`` over the boxes × the inputs × D, ``J_ij = A_ij +
-    sum_k dA_ik/dx_j x_k + sum_l dB_il/dx_j u_l + sum_l dBd_il/dx_j d_l`` (derivative
-    terms times T for a continuous model); ``None`` without derivatives."""
+    """One step over B boxes: ``one_step`` (B, n) the mean-value enclosure of ``f`` over each
+    box; ``at_reference`` (B, n) an enclosure of ``f`` at the reference point; ``jacobian``
+    (B, n, n+m+p) the interval slope ``[df/dz]`` over the box."""
 
-    a: Bounds
-    b: Bounds
-    bd: Bounds
-    a0: Bounds
-    b0: Bounds
-    bd0: Bounds
-    jacobian: Bounds | None
+    one_step: Bounds
+    at_reference: Bounds
+    jacobian: Bounds
 
 
 # ------------------------------------------------------------------ one batch of boxes
@@ -356,14 +265,14 @@ class Enclosures:
     (index ``k - 1``): the reference ``x_hat`` (B, steps, n), the sensitivity ``s`` (B, steps,
     n, P) and rest ``r`` (B, steps, n) of the mean-value form, and ``inside`` (B, steps, n):
     the enclosure of coordinate i at step k lies inside ``C_k`` (that row decides nothing);
-    ``boxes`` (B, steps, n): the enclosure itself (natural ∩ mean value, before ``C_k``).
-    ``s`` and ``r`` are ``None`` when the model has no derivatives (natural enclosure only).
+    ``boxes`` (B, steps, n): the enclosure itself (one-step ∩ sequence mean value, before
+    ``C_k``).
     """
 
     alive: np.ndarray
     x_hat: np.ndarray
-    s: Bounds | None
-    r: Bounds | None
+    s: Bounds
+    r: Bounds
     inside: np.ndarray
     boxes: Bounds
 
@@ -387,23 +296,15 @@ def enclose(
     ``limits`` (steps, n) each: the constraint box ``C_k`` of step ``k = 1..steps``.
 
     Raises:
-        EnclosureError: when some entry has no finite enclosure over some box of the batch
+        EnclosureError: when the step has no finite enclosure over some box of the batch
             (the caller splits the batch).
     """
-    model = forward.model
-    n, m = model.n_states, model.n_inputs
+    n, m = forward.n_states, forward.n_inputs
     count, width = lo.shape
     steps = limits[0].shape[0]
     centre = (lo + hi) / 2
     delta = Bounds(down(lo - centre), up(hi - centre))
-    q = forward.disturbance.lo.shape[0]
-    d_box = Bounds(
-        np.broadcast_to(forward.disturbance.lo, (count, q)),
-        np.broadcast_to(forward.disturbance.hi, (count, q)),
-    )
-    d_hat = Bounds.point(np.broadcast_to(forward.disturbance_centre, (count, q)))
-    d_offset = d_box - d_hat
-    mean_value = forward.derivatives is not None
+    d_offset = forward.disturbance - Bounds.point(forward.disturbance_centre)
 
     alive = np.ones(count, dtype=bool)
     x_hat_all = np.zeros((count, steps, n))
@@ -420,29 +321,25 @@ def enclose(
     for k in range(steps):
         cols = slice(k * m, (k + 1) * m)
         u = Bounds(lo[rows, cols], hi[rows, cols])
-        u_hat = Bounds.point(centre[rows, cols])
-        d_k, d_hat_k, d_off_k = d_box.take(rows), d_hat.take(rows), d_offset.take(rows)
-        jbox = box.hull(Bounds.point(x_hat))
-        step = forward.linearise(jbox, x_hat, u)
-        a, b, bd = step.a, step.b, step.bd
-        natural = matvec(_stack(a, b, bd), _stack(box, u, d_k))
-        lower, upper = natural.lo, natural.hi
-        if step.jacobian is not None:
-            jacobian = step.jacobian
-            f = matvec(
-                _stack(step.a0, step.b0, step.bd0), _stack(Bounds.point(x_hat), u_hat, d_hat_k)
-            )
-            x_hat = (f.lo + f.hi) / 2
-            s = matmul(jacobian, s)
-            column = Bounds(s.lo[:, :, cols], s.hi[:, :, cols]) + b
-            s.lo[:, :, cols], s.hi[:, :, cols] = column.lo, column.hi
-            r = (f - Bounds.point(x_hat)) + matvec(_stack(jacobian, bd), _stack(r, d_off_k))
-            mv = Bounds.point(x_hat) + matvec(s, delta.take(rows)) + r
-            lower, upper = np.maximum(lower, mv.lo), np.minimum(upper, mv.hi)
-            s_all.lo[rows, k], s_all.hi[rows, k] = s.lo, s.hi
-            r_all.lo[rows, k], r_all.hi[rows, k] = r.lo, r.hi
-        else:
-            x_hat = (lower + upper) / 2
+        step = forward.linearise(box.hull(Bounds.point(x_hat)), x_hat, u, centre[rows, cols])
+        j_x = Bounds(step.jacobian.lo[:, :, :n], step.jacobian.hi[:, :, :n])
+        j_u = Bounds(step.jacobian.lo[:, :, n : n + m], step.jacobian.hi[:, :, n : n + m])
+        j_d = Bounds(step.jacobian.lo[:, :, n + m :], step.jacobian.hi[:, :, n + m :])
+        f = step.at_reference
+        x_hat = (f.lo + f.hi) / 2
+        s = matmul(j_x, s)
+        column = Bounds(s.lo[:, :, cols], s.hi[:, :, cols]) + j_u
+        s.lo[:, :, cols], s.hi[:, :, cols] = column.lo, column.hi
+        d_rows = Bounds(
+            np.broadcast_to(d_offset.lo, (rows.size, d_offset.lo.shape[0])),
+            np.broadcast_to(d_offset.hi, (rows.size, d_offset.hi.shape[0])),
+        )
+        r = (f - Bounds.point(x_hat)) + matvec(_stack(j_x, j_d), _stack(r, d_rows))
+        mv = Bounds.point(x_hat) + matvec(s, delta.take(rows)) + r
+        lower = np.maximum(step.one_step.lo, mv.lo)
+        upper = np.minimum(step.one_step.hi, mv.hi)
+        s_all.lo[rows, k], s_all.hi[rows, k] = s.lo, s.hi
+        r_all.lo[rows, k], r_all.hi[rows, k] = r.lo, r.hi
         if np.isnan(lower).any() or np.isnan(upper).any():
             raise EnclosureError("the forward enclosure produced NaN")
         c_lo, c_hi = limits[0][k], limits[1][k]
@@ -458,14 +355,7 @@ def enclose(
         box = Bounds(lower[keep], upper[keep])
         x_hat = x_hat[keep]
         s, r = s.take(keep), r.take(keep)
-    return Enclosures(
-        alive,
-        x_hat_all,
-        s_all if mean_value else None,
-        r_all if mean_value else None,
-        inside,
-        boxes,
-    )
+    return Enclosures(alive, x_hat_all, s_all, r_all, inside, boxes)
 
 
 # ------------------------------------------------------------------ trajectory contraction
