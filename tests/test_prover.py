@@ -193,6 +193,31 @@ def test_prover_never_rules_out_a_horizon_that_a_sampled_sequence_reaches(
         assert np.all(outcome.trajectory[-1] <= target[1] + 1e-12)
 
 
+@settings(max_examples=30, deadline=None)
+@given(both_forms(), st.integers(2, 4), st.integers(0, 10**6))
+def test_prover_meeting_the_basins_never_rules_out_a_horizon_that_a_sampled_sequence_reaches(
+    problem: Problem, steps: int, seed: int
+) -> None:
+    """Meet in the middle: boxes standing in for the basin hulls (any over-approximation of
+    the states ``x_{N-j}`` of a trajectory that reaches the target at N: here the sampled
+    path ± a small random margin) confine the intermediate states; the sampled sequence
+    must still not be ruled out."""
+    rng = np.random.default_rng(seed)
+    system = problem.system
+    m = system.model.n_inputs
+    x0 = rng.uniform(-1, 1, 2)
+    inputs = rng.uniform(-1, 1, (steps, m))
+    path = _sample_path(problem, x0, inputs, rng)
+    if np.max(np.abs(path)) > 9:
+        return
+    target = (path[-1] - 0.01, path[-1] + 0.01)
+    margins = rng.uniform(0.0, 0.05, path.shape)
+    # basins[j] holds x_{N-j}: j = 0 the end point, up to j = N - 1 the first step
+    basins = [(path[-1 - j] - margins[j], path[-1 - j] + margins[j]) for j in range(steps)]
+    outcome = prove_unreachable(system, x0, steps, target, SMALL, basins)
+    assert outcome.status != "proved_impossible"
+
+
 def test_prover_proves_an_unreachable_target_and_finds_a_reachable_one() -> None:
     """Scalar ``x+ = x + u``, |u| <= 1, from 0: the target [2.5, 3] needs 3 steps."""
     model = LPVModel.from_matrices(np.eye(1), np.eye(1))

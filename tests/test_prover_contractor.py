@@ -83,9 +83,10 @@ def test_trajectory_contraction_keeps_every_sampled_admissible_sequence(
     margin[-1] = 0.01
     limits = (states - margin, states + margin)
     contractor = TrajectoryContractor.of(system)
-    new_lo, new_hi, alive = contractor.contract(x0, lo[None, :], hi[None, :], limits)
+    new_lo, new_hi, alive, (x_lo, x_hi) = contractor.contract(x0, lo[None, :], hi[None, :], limits)
     assert alive[0]
     assert np.all(new_lo[0] <= u) and np.all(u <= new_hi[0])
+    assert np.all(x_lo[0] <= states) and np.all(states <= x_hi[0])  # the domains it proved
     assert np.all(lo <= new_lo[0]) and np.all(new_hi[0] <= hi)
 
 
@@ -104,6 +105,6 @@ def test_contraction_removes_a_box_that_cannot_reach_the_target() -> None:
     far = (np.array([[-10.0], [2.5]]), np.array([[10.0], [3.0]]))
     assert not contractor.contract(np.zeros(1), lo, hi, far)[2][0]
     near = (np.array([[-10.0], [1.5]]), np.array([[10.0], [2.0]]))
-    new_lo, new_hi, alive = contractor.contract(np.zeros(1), lo, hi, near)
+    new_lo, new_hi, alive, _ = contractor.contract(np.zeros(1), lo, hi, near)
     assert alive[0]
     assert np.allclose(new_lo[0], [0.5, 0.5]) and np.allclose(new_hi[0], [1.0, 1.0])

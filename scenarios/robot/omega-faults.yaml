@@ -59,8 +59,9 @@ analysis:
   {semantics: varying, reduction: girard, order: 20, max_iterations: 50, max_capture_steps: 15,
    input_pieces: 64,
    # a box budget, not a clock, bounds the forward prover: the same bound on any machine
-   # (N = 7 is proven in about 1,300 boxes; N = 8 needs about 38,000)
-   prover: {max_boxes: 3000, max_seconds: 300}}
+   # (its states confined to the backward basins C_0..C_6, N = 8 is proven in 1,496 boxes;
+   # N = 9 needs more than 40,000)
+   prover: {max_boxes: 2000, max_seconds: 300}}
 healthy: {expect: tolerant}
 # Eq. (25). The full-timeline replay tracks a circle (v_r = 1 m/s, omega_r = -0.5 rad/s,
 # radius 2 m), so that both faults strike while the robot turns (the assessment keeps the

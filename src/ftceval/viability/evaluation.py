@@ -31,7 +31,7 @@ from ..sets import ConstrainedZonotope, Zonotope
 from .backward import Box, System, backward_operator
 from .basin import iter_capture_basins
 from .kernel import KernelResult, viability_kernel
-from .prover import ProverBudget, forward_lower_bound
+from .prover import BasinHulls, ProverBudget, forward_lower_bound
 from .settings import ViabilitySettings
 from .steps import CaptureSteps, LowerBound, capture_lower_bound, combine, shortest_witness
 from .witness import Witness, lti_impossible, viable_end
@@ -228,12 +228,16 @@ def _verdict(
         achievable = True if reference.inside else None
     target = (scenario.target.lower, scenario.target.upper)
     domain = basin_domain(scenario, system, kernel, settings)
+    hulls = BasinHulls((), system.model.n_states)  # the forward prover meets these (design §8)
     if proven and domain is not None:
-        basins = iter_capture_basins(
-            operator,
-            scenario.target.zonotope(),
-            domain,
-            settings.max_capture_steps,
+        basins = hulls = BasinHulls(
+            iter_capture_basins(
+                operator,
+                scenario.target.zonotope(),
+                domain,
+                settings.max_capture_steps,
+            ),
+            system.model.n_states,
         )
         exclude = None
         if system.is_lti:  # exact for LTI: a certified infeasible horizon LP rules k out too
@@ -270,6 +274,7 @@ def _verdict(
             settings.max_capture_steps if witness is None else witness.steps,
             scenario,
             warnings,
+            hulls.boxes if operator.guaranteed else (),
         )
     if witness is None and lower.value is not None and _search_past_spec(scenario, witness_systems):
         # an upper bound past the specification still narrows the bracket (design §1)
@@ -317,6 +322,7 @@ def _forward(
     last: int,
     scenario: Scenario,
     warnings: list[str],
+    basins: Sequence[Box] = (),
 ) -> tuple[LowerBound, dict[int, list[np.ndarray]]]:
     """The backward lower bound raised by the forward prover (design §8), scanning
     ``lower.value .. last - 1`` (``last``: a witness's length, or past the scan cap): the
@@ -331,14 +337,14 @@ def _forward(
     seconds = spec.max_seconds if left is None else min(spec.max_seconds, left)
     budget = ProverBudget(max_boxes=spec.max_boxes, max_seconds=seconds)
     try:
-        bound = forward_lower_bound(system, initial, target, lower.value, last - 1, budget)
+        bound = forward_lower_bound(system, initial, target, lower.value, last - 1, budget, basins)
     except (ModelError, EnclosureError) as error:
         warnings.append(f"forward prover not applicable: {error}")
         return lower, {}
     figures = ", ".join(
         f"N={h.steps}: {h.status} ({h.boxes} boxes, {h.seconds:.2f} s)" for h in bound.horizons
     )
-    warnings.append(f"forward prover: {figures}")
+    warnings.append(f"forward prover ({bound.method}): {figures}")
     warm = {
         h.steps: [s]
         for h in bound.horizons

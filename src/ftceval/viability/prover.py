@@ -58,14 +58,16 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import time
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
 
 from .. import deadline
 from ..model import EnclosureError, ModelError
-from ..sets import Zonotope
+from ..sets import ConstrainedZonotope, Zonotope
 from .backward import Box, System
 from .prover_enclosure import (
     Bounds,
@@ -156,12 +158,41 @@ class ForwardBound:
 
 
 # ------------------------------------------------------------------ constraints per step
-def _limits(system: System, target: Box, steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """``C_k`` for k = 1..steps: X before the horizon, the target at it."""
+class BasinHulls:
+    """Pass the capture basins ``C_0, C_1, ...`` through (to whoever scans them, e.g.
+    :func:`~ftceval.viability.steps.capture_lower_bound`), remembering each one consumed;
+    :attr:`boxes` are their interval hulls, for :func:`forward_lower_bound` (*meet in the
+    middle*, module docstring), computed only when asked (a constrained zonotope's hull
+    costs ``2 n`` LPs). An empty basin (``None``) gives the empty box ``[inf, -inf]``."""
+
+    def __init__(self, basins: Iterable[Zonotope | ConstrainedZonotope | None], n: int) -> None:
+        self._basins, self._n = basins, n
+        self._seen: list[Zonotope | ConstrainedZonotope | None] = []
+
+    def __iter__(self) -> Iterator[Zonotope | ConstrainedZonotope | None]:
+        for basin in self._basins:
+            self._seen.append(basin)
+            yield basin
+
+    @cached_property
+    def boxes(self) -> tuple[Box, ...]:
+        """The hulls of the basins consumed so far (fixed at the first call)."""
+        empty = (np.full(self._n, np.inf), np.full(self._n, -np.inf))
+        return tuple(empty if b is None else b.interval_hull() for b in self._seen)
+
+
+def _limits(
+    system: System, target: Box, steps: int, basins: Sequence[Box] = ()
+) -> tuple[np.ndarray, np.ndarray]:
+    """``C_k`` for k = 1..steps: X before the horizon, the target at it, each met with the
+    box ``basins[steps - k]`` where given (module docstring, *meet in the middle*)."""
     x_lo, x_hi = (np.asarray(v, dtype=np.float64) for v in system.states)
     lo = np.tile(x_lo, (steps, 1))
     hi = np.tile(x_hi, (steps, 1))
     lo[-1], hi[-1] = target[0], target[1]
+    for left, (b_lo, b_hi) in enumerate(basins[:steps]):
+        lo[steps - 1 - left] = np.maximum(lo[steps - 1 - left], b_lo)
+        hi[steps - 1 - left] = np.minimum(hi[steps - 1 - left], b_hi)
     return lo, hi
 
 
@@ -190,7 +221,7 @@ def _contract(
     ks, js = np.unravel_index(rows, (steps, n))
     s = Bounds(enclosures.s.lo[:, ks, js, :], enclosures.s.hi[:, ks, js, :])  # (B, R, P)
     r = Bounds(enclosures.r.lo[:, ks, js], enclosures.r.hi[:, ks, js])  # (B, R)
-    bound = Bounds(limits[0][ks, js], limits[1][ks, js])
+    bound = Bounds(limits[0][:, ks, js], limits[1][:, ks, js])
     residual = bound - Bounds.point(enclosures.x_hat[:, ks, js]) - r  # (B, R)
     mignitude = np.where((s.lo > 0) | (s.hi < 0), np.minimum(np.abs(s.lo), np.abs(s.hi)), 0.0)
     usable = mignitude > 1e-12
@@ -223,7 +254,7 @@ def _split_coordinate(
     """Per box, the coordinate of largest smear over the undecided rows (module docstring,
     step 4); the widest coordinate where no undecided row depends on any."""
     width = hi - lo
-    halfwidth = np.maximum((limits[1] - limits[0]) / 2, 1e-300)  # (steps, n)
+    halfwidth = np.maximum((limits[1] - limits[0]) / 2, 1e-300)  # (B, steps, n)
     weight = np.where(enclosures.inside, 0.0, 1.0 / halfwidth)  # (B, steps, n)
     magnitude = enclosures.s.magnitude
     smear = np.einsum("bkip,bki->bp", magnitude, weight) * width
@@ -231,16 +262,50 @@ def _split_coordinate(
     return np.asarray(np.where(undecided, np.argmax(smear, axis=1), np.argmax(width, axis=1)))
 
 
-def _bisect(
-    lo: np.ndarray, hi: np.ndarray, coordinate: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Both halves of every box, split at the midpoint of ``coordinate``."""
-    rows = np.arange(lo.shape[0])
-    middle = (lo[rows, coordinate] + hi[rows, coordinate]) / 2
-    left_hi, right_lo = hi.copy(), lo.copy()
-    left_hi[rows, coordinate] = middle
-    right_lo[rows, coordinate] = middle
-    return np.concatenate([lo, right_lo]), np.concatenate([left_hi, hi])
+@dataclass(frozen=True)
+class _Boxes:
+    """A batch of search boxes: input sequences ``[lo, hi]`` (B, steps*m) and, per box, the
+    state domains ``[x_lo, x_hi]`` (B, steps, n) that every admissible trajectory of the box
+    lies in (``C_k`` at first, then what the contractor proved)."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    x_lo: np.ndarray
+    x_hi: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.lo.shape[0])
+
+    @property
+    def limits(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.x_lo, self.x_hi
+
+    def take(self, rows: np.ndarray | slice) -> _Boxes:
+        return _Boxes(self.lo[rows], self.hi[rows], self.x_lo[rows], self.x_hi[rows])
+
+    @staticmethod
+    def join(parts: list[_Boxes]) -> _Boxes:
+        if len(parts) == 1:
+            return parts[0]
+        return _Boxes(*(np.concatenate([getattr(p, f) for p in parts]) for f in _BOX_FIELDS))
+
+    def bisect(self, coordinate: np.ndarray) -> _Boxes:
+        """Both halves of every box, its input sequence split at the midpoint of
+        ``coordinate`` (the state domains are shared)."""
+        rows = np.arange(len(self))
+        middle = (self.lo[rows, coordinate] + self.hi[rows, coordinate]) / 2
+        left_hi, right_lo = self.hi.copy(), self.lo.copy()
+        left_hi[rows, coordinate] = middle
+        right_lo[rows, coordinate] = middle
+        return _Boxes(
+            np.concatenate([self.lo, right_lo]),
+            np.concatenate([left_hi, self.hi]),
+            np.concatenate([self.x_lo, self.x_lo]),
+            np.concatenate([self.x_hi, self.x_hi]),
+        )
+
+
+_BOX_FIELDS = ("lo", "hi", "x_lo", "x_hi")
 
 
 # ------------------------------------------------------------------ the search
@@ -248,30 +313,28 @@ def _bisect(
 class _Search:
     """Mutable state of one branch-and-bound run (local to :func:`prove_unreachable`)."""
 
-    stack: list[tuple[np.ndarray, np.ndarray]]
+    stack: list[_Boxes]
     boxes: int = 0
     best: np.ndarray | None = None
     best_distance: float = np.inf
 
-    def pop(self, batch: int) -> tuple[np.ndarray, np.ndarray]:
+    def pop(self, batch: int) -> _Boxes:
         """Up to ``batch`` boxes from the top of the stack (depth first)."""
-        taken: list[tuple[np.ndarray, np.ndarray]] = []
+        taken: list[_Boxes] = []
         count = 0
         while self.stack and count < batch:
-            lo, hi = self.stack.pop()
-            if count + lo.shape[0] > batch:
+            boxes = self.stack.pop()
+            if count + len(boxes) > batch:
                 keep = batch - count
-                self.stack.append((lo[keep:], hi[keep:]))
-                lo, hi = lo[:keep], hi[:keep]
-            taken.append((lo, hi))
-            count += lo.shape[0]
-        if len(taken) == 1:
-            return taken[0]
-        return np.concatenate([t[0] for t in taken]), np.concatenate([t[1] for t in taken])
+                self.stack.append(boxes.take(slice(keep, None)))
+                boxes = boxes.take(slice(0, keep))
+            taken.append(boxes)
+            count += len(boxes)
+        return _Boxes.join(taken)
 
-    def push(self, lo: np.ndarray, hi: np.ndarray) -> None:
-        if lo.shape[0]:
-            self.stack.append((lo, hi))
+    def push(self, boxes: _Boxes) -> None:
+        if len(boxes):
+            self.stack.append(boxes)
 
 
 def _simulate_batch(
@@ -363,6 +426,7 @@ def prove_unreachable(
     steps: int,
     target: Box,
     budget: ProverBudget | None = None,
+    basins: Sequence[Box] = (),
 ) -> ProverResult:
     """Decide whether ``x0`` can be brought into ``target`` in exactly ``steps`` steps
     through X (module docstring): ``proved_impossible`` / ``found`` / ``budget_exhausted``.
@@ -390,32 +454,40 @@ def prove_unreachable(
         contractor: TrajectoryContractor | None = TrajectoryContractor.of(system)
     except ModelError:
         contractor = None  # the mean-value enclosure alone still decides
-    limits = _limits(system, target, steps)
+    limits = _limits(system, target, steps, basins)
+    if np.any(limits[0] > limits[1]):  # some basin hull misses X or the target
+        return result("proved_impossible", 0)
     u_lo, u_hi = (np.asarray(v, dtype=np.float64) for v in system.inputs)
-    search = _Search([(np.tile(u_lo, steps)[None, :], np.tile(u_hi, steps)[None, :])])
+    root = _Boxes(
+        np.tile(u_lo, steps)[None, :], np.tile(u_hi, steps)[None, :], *(c[None] for c in limits)
+    )
+    search = _Search([root])
     centre_t = (target[0] + target[1]) / 2
     scale_t = np.maximum((target[1] - target[0]) / 2, 1e-12)
     while search.stack:
         deadline.check()
         if search.boxes >= chosen.max_boxes or time.perf_counter() - began > chosen.max_seconds:
             return result("budget_exhausted", search.boxes, best=search.best)
-        lo, hi = search.pop(chosen.batch)
-        search.boxes += lo.shape[0]
+        boxes = search.pop(chosen.batch)
+        search.boxes += len(boxes)
         if contractor is not None:
-            lo, hi, consistent = contractor.contract(point, lo, hi, limits, chosen.propagation)
-            lo, hi = lo[consistent], hi[consistent]
-            if lo.shape[0] == 0:
+            lo, hi, consistent, states = contractor.contract(
+                point, boxes.lo, boxes.hi, boxes.limits, chosen.propagation
+            )
+            boxes = _Boxes(lo, hi, *states).take(consistent)
+            if len(boxes) == 0:
                 continue
+        lo, hi = boxes.lo, boxes.hi
         try:
-            enclosures = enclose(forward, point, lo, hi, limits)
+            enclosures = enclose(forward, point, lo, hi, boxes.limits)
         except EnclosureError:
-            if lo.shape[0] > 1:  # one bad box must not stop the others: halve the batch
-                half = lo.shape[0] // 2
-                search.boxes -= lo.shape[0]
-                search.push(lo[half:], hi[half:])
-                search.push(lo[:half], hi[:half])
+            if len(boxes) > 1:  # one bad box must not stop the others: halve the batch
+                half = len(boxes) // 2
+                search.boxes -= len(boxes)
+                search.push(boxes.take(slice(half, None)))
+                search.push(boxes.take(slice(0, half)))
             else:
-                search.push(*_bisect(lo, hi, np.argmax(hi - lo, axis=1)))
+                search.push(boxes.bisect(np.argmax(hi - lo, axis=1)))
             continue
         for inputs in _candidates(system, point, enclosures, lo, hi, target)[:4]:
             path = _check(system, point, inputs, target)
@@ -430,31 +502,26 @@ def prove_unreachable(
         if distance[nearest] < search.best_distance:
             search.best_distance = float(distance[nearest])
             search.best = ((lo[nearest] + hi[nearest]) / 2).reshape(steps, m)
-        _branch(search, enclosures, lo, hi, limits, chosen)
+        _branch(search, enclosures, boxes, chosen)
     return result("proved_impossible", search.boxes)
 
 
-def _branch(
-    search: _Search,
-    enclosures: Enclosures,
-    lo: np.ndarray,
-    hi: np.ndarray,
-    limits: tuple[np.ndarray, np.ndarray],
-    budget: ProverBudget,
-) -> None:
+def _branch(search: _Search, enclosures: Enclosures, boxes: _Boxes, budget: ProverBudget) -> None:
     """Contract the surviving boxes, then push them back whole (contracted enough) or
     bisected."""
-    new_lo, new_hi, non_empty = _contract(enclosures, lo, hi, limits, budget.sweeps)
+    lo, hi = boxes.lo, boxes.hi
+    new_lo, new_hi, non_empty = _contract(enclosures, lo, hi, boxes.limits, budget.sweeps)
     alive = enclosures.alive & non_empty
-    coordinate = _split_coordinate(enclosures, lo, hi, limits)
+    coordinate = _split_coordinate(enclosures, lo, hi, boxes.limits)
     width = hi - lo
     shrink = np.max(
         np.where(width > 0, 1 - (new_hi - new_lo) / np.where(width > 0, width, 1.0), 0.0), axis=1
     )
     again = alive & (shrink >= budget.contraction_gain)
     split = alive & ~again
-    search.push(*_bisect(new_lo[split], new_hi[split], coordinate[split]))
-    search.push(new_lo[again], new_hi[again])
+    contracted = _Boxes(new_lo, new_hi, boxes.x_lo, boxes.x_hi)
+    search.push(contracted.take(split).bisect(coordinate[split]))
+    search.push(contracted.take(again))
 
 
 def _points(initial: Zonotope, max_corners: int) -> list[np.ndarray]:
@@ -476,6 +543,7 @@ def forward_lower_bound(
     first: int,
     last: int,
     budget: ProverBudget | None = None,
+    basins: Sequence[Box] = (),
 ) -> ForwardBound:
     """Scan ``N = first..last`` upward (basins are not nested: no bisection) and return the
     first N that no tried point of ``initial`` is proven unable to reach ``target`` in.
@@ -487,6 +555,12 @@ def forward_lower_bound(
         ModelError: for a zero-order-hold model (no interval form).
     """
     chosen = budget or ProverBudget()
+    method = METHOD
+    if basins:
+        method += (
+            f", every x_k confined to the interval hull of the backward basin C_(N-k) "
+            f"(given for N - k <= {len(basins) - 1}): both provers"
+        )
     horizons: list[ProverResult] = []
     for steps in range(max(first, 0), last + 1):
         began = time.perf_counter()
@@ -499,7 +573,7 @@ def forward_lower_bound(
                 max_boxes=max(chosen.max_boxes - used, 1),
                 max_seconds=max(chosen.max_seconds - (time.perf_counter() - began), 0.0),
             )
-            outcome = prove_unreachable(system, point, steps, target, left)
+            outcome = prove_unreachable(system, point, steps, target, left, basins)
             used += outcome.boxes
             centre_result = centre_result or outcome
             if outcome.status == "proved_impossible":
@@ -511,6 +585,6 @@ def forward_lower_bound(
         if deciding is None:
             assert centre_result is not None
             horizons.append(dataclasses.replace(centre_result, boxes=used, seconds=elapsed))
-            return ForwardBound(steps, first, last, tuple(horizons))
+            return ForwardBound(steps, first, last, tuple(horizons), method)
         horizons.append(dataclasses.replace(deciding, boxes=used, seconds=elapsed))
-    return ForwardBound(None, first, last, tuple(horizons))
+    return ForwardBound(None, first, last, tuple(horizons), method)

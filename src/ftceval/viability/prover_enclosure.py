@@ -293,7 +293,8 @@ def enclose(
 ) -> Enclosures:
     """Propagate the batch ``[lo, hi]`` (B, steps*m) from ``x0`` (module docstring).
 
-    ``limits`` (steps, n) each: the constraint box ``C_k`` of step ``k = 1..steps``.
+    ``limits`` (steps, n) or per box (B, steps, n) each: the constraint box ``C_k`` of
+    step ``k = 1..steps``.
 
     Raises:
         EnclosureError: when the step has no finite enclosure over some box of the batch
@@ -301,7 +302,9 @@ def enclose(
     """
     n, m = forward.n_states, forward.n_inputs
     count, width = lo.shape
-    steps = limits[0].shape[0]
+    steps = limits[0].shape[-2]
+    lim_lo = np.broadcast_to(limits[0], (count, steps, n))
+    lim_hi = np.broadcast_to(limits[1], (count, steps, n))
     centre = (lo + hi) / 2
     delta = Bounds(down(lo - centre), up(hi - centre))
     d_offset = forward.disturbance - Bounds.point(forward.disturbance_centre)
@@ -342,7 +345,7 @@ def enclose(
         r_all.lo[rows, k], r_all.hi[rows, k] = r.lo, r.hi
         if np.isnan(lower).any() or np.isnan(upper).any():
             raise EnclosureError("the forward enclosure produced NaN")
-        c_lo, c_hi = limits[0][k], limits[1][k]
+        c_lo, c_hi = lim_lo[rows, k], lim_hi[rows, k]
         inside[rows, k] = (lower >= c_lo) & (upper <= c_hi)
         boxes.lo[rows, k], boxes.hi[rows, k] = lower, upper
         lower, upper = np.maximum(lower, c_lo), np.minimum(upper, c_hi)
@@ -557,13 +560,15 @@ class TrajectoryContractor:
         hi: np.ndarray,
         limits: tuple[np.ndarray, np.ndarray],
         sweeps: int = 8,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
         """Contract the batch of input-sequence boxes ``[lo, hi]`` (B, steps*m) from ``x0``
-        under the constraint boxes ``limits`` (steps, n each), by up to ``sweeps`` forward
-        and backward sweeps (fewer once the input boxes shrink by less than 1 %). Returns
-        the contracted ``lo, hi`` and the mask of boxes not proven empty."""
+        under the constraint boxes ``limits`` ((steps, n) or per box (B, steps, n) each),
+        by up to ``sweeps`` forward and backward sweeps (fewer once the input boxes shrink
+        by less than 1 %). Returns the contracted ``lo, hi``, the mask of boxes not proven
+        empty, and the contracted state domains (B, steps, n) each: every admissible
+        trajectory of a box has ``x_k`` in them (sound constraint boxes for its sub-boxes)."""
         count = lo.shape[0]
-        steps, n = limits[0].shape
+        steps, n = limits[0].shape[-2:]
         m, p = len(self.inputs), len(self.disturbances)
         x_lo = np.empty((count, steps + 1, n))
         x_hi = np.empty((count, steps + 1, n))
@@ -607,4 +612,5 @@ class TrajectoryContractor:
             & np.all(x_lo <= x_hi, axis=(1, 2))
             & np.all(d_lo <= d_hi, axis=(1, 2))
         )
-        return u_lo.reshape(count, -1), u_hi.reshape(count, -1), alive
+        states = (x_lo[:, 1:], x_hi[:, 1:])
+        return u_lo.reshape(count, -1), u_hi.reshape(count, -1), alive, states
