@@ -37,8 +37,8 @@ GOLDEN = {
     ("robot-omega-faults", "omega-0.01"): ("not_tolerant", 9, 13),
     # the forward prover raises the backward lower bounds (6, 9, 38 and 10, 15, 36) and
     # proves every N up to the scan cap impossible for stuck-coolant and motor-lost
-    ("cstr-coolant-faults", "healthy"): ("tolerant", 11, 13),
-    ("cstr-coolant-faults", "weak-coolant"): ("tolerant", 15, 19),
+    ("cstr-coolant-faults", "healthy"): ("tolerant", 12, 13),
+    ("cstr-coolant-faults", "weak-coolant"): ("tolerant", 17, 19),
     ("cstr-coolant-faults", "stuck-coolant"): ("not_tolerant", 50, None),
     ("pendulum-motor-faults", "healthy"): ("tolerant", 11, 11),
     ("pendulum-motor-faults", "half-torque"): ("tolerant", 16, 17),

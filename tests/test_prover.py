@@ -24,6 +24,7 @@ from ftceval.sets import Zonotope
 from ftceval.viability import System
 from ftceval.viability.evaluation import case_system
 from ftceval.viability.prover import (
+    BasinHulls,
     ProverBudget,
     forward_lower_bound,
     prove_unreachable,
@@ -319,3 +320,26 @@ def test_one_uncapturable_corner_excludes_a_horizon_for_the_set() -> None:
     assert bound.horizons[3].status == "proved_impossible"
     assert bound.horizons[3].start[0] == pytest.approx(-1.0)
     assert bound.horizons[3].boxes >= 2  # the centre's search counts too
+
+
+def test_basin_hulls_keep_what_the_scan_consumed_and_an_empty_basin_excludes() -> None:
+    """:class:`BasinHulls` passes the basins through and keeps the hulls of those consumed
+    (``None``, an empty basin, as an empty box); an empty ``C_1`` rules out every N >= 2
+    without a single box, while the scalar ``x+ = x + u`` still reaches [2.5, 3] in 3
+    steps when the basins allow it."""
+    basins = [Zonotope.from_bounds([2.5], [3.0]), Zonotope.from_bounds([1.5], [3.0]), None]
+    hulls = BasinHulls(iter(basins), 1)
+    assert [b is None for b in hulls][:2] == [False, False]
+    assert np.allclose(hulls.boxes[1][0], [1.5]) and np.isinf(hulls.boxes[2][0][0])
+    model = LPVModel.from_matrices(np.eye(1), np.eye(1))
+    system = System(
+        model,
+        (np.array([-10.0]), np.array([10.0])),
+        (-np.ones(1), np.ones(1)),
+        (np.zeros(0), np.zeros(0)),
+    )
+    target = (np.array([2.5]), np.array([3.0]))
+    excluded = prove_unreachable(system, np.zeros(1), 3, target, SMALL, hulls.boxes)
+    assert excluded.status == "proved_impossible" and excluded.boxes == 0
+    found = prove_unreachable(system, np.zeros(1), 3, target, SMALL, hulls.boxes[:2])
+    assert found.status == "found"

@@ -66,8 +66,10 @@ initial: {point: [0.55, 345]}
 specification: {max_steps: 40}
 analysis:
   {semantics: varying, max_capture_steps: 50,
-   # boxes per horizon of the forward prover: healthy N = 11 and weak N = 15 stay open
-   # (they need more than 20,000 and about 3,000); the figures are the same on any machine
-   prover: {max_boxes: 1000}}
+   # boxes per horizon of the forward prover (its states confined to the backward basins):
+   # weak N = 16 is proven in 25 boxes, healthy N = 12 and weak N = 17 stay open; a box of
+   # these long sequences costs tens of ms, so the box budget binds before the clock and
+   # the figures are the same on any machine
+   prover: {max_boxes: 32}}
 healthy: {expect: tolerant}
 mpc: {horizon: 10, Q: [100, 1], R: [0.01], duration: 2.0}

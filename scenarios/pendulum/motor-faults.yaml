@@ -47,8 +47,9 @@ initial: {point: [0.15, 0.0]}
 specification: {max_steps: 50}
 analysis:
   {semantics: varying, max_capture_steps: 60,
-   # boxes per horizon of the forward prover: half-torque N = 16 stays open (not within
-   # 200 boxes, 10 ms each); the same bound on any machine
-   prover: {max_boxes: 64}}
+   # boxes per horizon of the forward prover (its states confined to the backward basins):
+   # half-torque N = 16 stays open (not within 64 boxes); the box budget binds before the
+   # clock, so the figures are the same on any machine
+   prover: {max_boxes: 16}}
 healthy: {expect: tolerant}
 mpc: {horizon: 20, Q: [100, 1], R: [1000], duration: 1.0}

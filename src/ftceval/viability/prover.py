@@ -8,17 +8,30 @@ of d and rho). This is the question the capture basin ``C_N`` answers (design §
 forward and independently of the backward sets: two provers that agree are worth more
 than one.
 
-Algorithm (interval branch and bound over the input-sequence box, Moore/Hansen style):
+*Meet in the middle*: a trajectory that reaches T at step N has ``x_k`` in ``C_{N-k}`` for
+every k, ``C_j`` the backward capture basins (over-approximations, design §4), so where the
+caller gives their interval hulls (``basins[j]`` for ``C_j``, :class:`BasinHulls`) they
+confine the states ``x_k`` from the start. The lower bound then rests on both provers (the
+method string says so); every ``C_j`` is sound on its own, so the bound is as sound as
+either.
+
+Algorithm (interval branch and bound over the input-sequence box, Moore/Hansen style). A
+search box is an input-sequence box together with its *state domains*: boxes ``x_k`` that
+every admissible trajectory of the box lies in (``C_k``: X before the horizon, the target
+at it, each met with its basin hull; then what propagation proved, inherited by the
+sub-boxes):
 
 1. take a batch of boxes from a stack (depth first: memory stays small) and *propagate
    constraints* over the whole trajectory (:class:`.prover_enclosure.TrajectoryContractor`:
-   HC4 projections through the model's step, states ``x_1..x_N`` as unknowns with domains
-   X and T): the target then bounds the early inputs and the start the late ones, and a
-   row that is affine in an input (the robot's heading, ``e_theta + Ts (omega_r - omega)``;
-   its ``v`` in ``e_x``) is inverted exactly; boxes whose domains empty are discarded;
-2. enclose the trajectories of every box (:func:`.prover_enclosure.enclose`: natural
-   interval evaluation ∩ a mean-value form over the whole sequence, both guaranteed);
-   discard boxes whose enclosure leaves X before N or misses T at N;
+   HC4 projections through the model's step, states ``x_1..x_N`` as unknowns with the box's
+   state domains): the target then bounds the early inputs and the start the late ones,
+   and a row that is affine in an input (the robot's heading, ``e_theta + Ts (omega_r -
+   omega)``; its ``v`` in ``e_x``) is inverted exactly; boxes whose domains empty are
+   discarded, the others keep their contracted state domains;
+2. enclose the trajectories of every box (:func:`.prover_enclosure.enclose`: a one-step
+   mean-value enclosure ∩ a mean-value form over the whole sequence, both guaranteed, for
+   either model form through its step map); discard boxes whose enclosure leaves a state
+   domain;
 3. *contract* the rest: the mean-value form ``x_k ∈ x̂_k + [S_k] δ + [r_k]`` is linear in
    ``δ = u - û``, so every constraint row ``C_{k,i}`` gives, for each coordinate j with
    ``0 ∉ [S_k]_{ij}``, ``δ_j ∈ (C_{k,i} - x̂_{k,i} - [r_{k,i}] - Σ_{l≠j} [S]_{il} Δ_l) / [S]_{ij}``
@@ -36,10 +49,11 @@ Algorithm (interval branch and bound over the input-sequence box, Moore/Hansen s
    (:func:`.witness.simulate`, disturbance at the centre of D, parameters at the system's
    point) and checked against every bound: ``found``.
 
-Measured (``benchmarks/bench_prover.py``, robot second E0 centre, 2 shared cores under
-load): N <= 4 fail on the first box, N = 6 in 83 boxes, N = 7 in 1,317 boxes (about 7 s;
-218,938 boxes and 69 s without the propagation), N = 8 in about 38,000 to 65,000 boxes
-(a minute); the true minimum is 12, so N = 9..11 remain out of reach of this prover.
+Measured (``benchmarks/bench_prover.py``, robot second E0 centre, boxes per N; seconds on
+2 cores shared with other jobs): alone, N = 7 in 935 boxes and N = 8 in 17,573 (39,729
+without the inherited state domains, about 30 s); with the basins ``C_0..C_6`` of the
+assessment, N = 7 in 74 boxes and N = 8 in 1,496 (about 8 s), N = 9 not within 40,000.
+The true minimum is 12, so N = 9..11 remain out of reach of this prover.
 
 Three answers: ``proved_impossible`` (no box left: a proof), ``found`` (a checked point
 sequence: N is not excluded, and for a fixed disturbance and no exogenous parameter it is
@@ -430,9 +444,12 @@ def prove_unreachable(
 ) -> ProverResult:
     """Decide whether ``x0`` can be brought into ``target`` in exactly ``steps`` steps
     through X (module docstring): ``proved_impossible`` / ``found`` / ``budget_exhausted``.
+    ``basins[j]``, where given: a box holding every state from which the target can be
+    reached in exactly ``j`` steps through X (the hull of an over-approximated ``C_j``).
 
     Raises:
-        ModelError: for a zero-order-hold model (no interval form).
+        ModelError: for a zero-order-hold model (no interval form), or a step without
+            symbolic derivatives.
     """
     chosen = budget or ProverBudget()
     began = time.perf_counter()
@@ -549,7 +566,8 @@ def forward_lower_bound(
     first N that no tried point of ``initial`` is proven unable to reach ``target`` in.
 
     Sound lower bound on the minimum capture steps *provided* every N below ``first`` is
-    already excluded (the caller's backward bound, or ``first = 0``).
+    already excluded (the caller's backward bound, or ``first = 0``) and every
+    ``basins[j]`` holds the over-approximated basin ``C_j`` (:func:`prove_unreachable`).
 
     Raises:
         ModelError: for a zero-order-hold model (no interval form).
