@@ -68,8 +68,8 @@ analysis:
   {semantics: varying, max_capture_steps: 50,
    # boxes per horizon of the forward prover (its states confined to the backward basins):
    # weak N = 16 is proven in 25 boxes, healthy N = 12 and weak N = 17 stay open; a box of
-   # these long sequences costs tens of ms, so the box budget binds before the clock and
-   # the figures are the same on any machine
-   prover: {max_boxes: 32}}
+   # these long sequences costs tens of ms; a box budget and a generous clock make the
+   # figures the same on any machine, however loaded
+   prover: {max_boxes: 32, max_seconds: 300}}
 healthy: {expect: tolerant}
 mpc: {horizon: 10, Q: [100, 1], R: [0.01], duration: 2.0}

@@ -48,8 +48,8 @@ specification: {max_steps: 50}
 analysis:
   {semantics: varying, max_capture_steps: 60,
    # boxes per horizon of the forward prover (its states confined to the backward basins):
-   # half-torque N = 16 stays open (not within 64 boxes); the box budget binds before the
-   # clock, so the figures are the same on any machine
-   prover: {max_boxes: 16}}
+   # half-torque N = 16 stays open (not within 64 boxes); a box budget and a generous
+   # clock make the figures the same on any machine, however loaded
+   prover: {max_boxes: 16, max_seconds: 300}}
 healthy: {expect: tolerant}
 mpc: {horizon: 20, Q: [100, 1], R: [1000], duration: 1.0}
