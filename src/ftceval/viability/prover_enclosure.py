@@ -225,17 +225,15 @@ class ForwardModel:
         d_hi = np.broadcast_to(self.disturbance.hi, d_lo.shape)
         d_hat = np.broadcast_to(self.disturbance_centre, d_lo.shape)
         reference = np.concatenate([x_hat, u_hat, d_hat], axis=1)
-        graph = self.step.graph_enclosure(
-            np.concatenate([np.concatenate([box.lo, inputs.lo, d_lo], axis=1), reference]),
-            np.concatenate([np.concatenate([box.hi, inputs.hi, d_hi], axis=1), reference]),
-            self.cell,
-        )
-        top, bottom = slice(0, count), slice(count, 2 * count)
-        jacobian = Bounds(graph.jacobian_lo[top], graph.jacobian_hi[top])
         z = Bounds(
             np.concatenate([box.lo, inputs.lo, d_lo], axis=1),
             np.concatenate([box.hi, inputs.hi, d_hi], axis=1),
         )
+        graph = self.step.graph_enclosure(
+            np.concatenate([z.lo, reference]), np.concatenate([z.hi, reference]), self.cell
+        )
+        top, bottom = slice(0, count), slice(count, 2 * count)
+        jacobian = Bounds(graph.jacobian_lo[top], graph.jacobian_hi[top])
         centre = graph.centre[top]
         offset = Bounds(down(z.lo - centre), up(z.hi - centre))
         one_step = Bounds(graph.value_lo[top], graph.value_hi[top]) + matvec(jacobian, offset)
