@@ -322,7 +322,7 @@ def _forward(
     last: int,
     scenario: Scenario,
     warnings: list[str],
-    basins: Sequence[Box] = (),
+    basins: Sequence[tuple[np.ndarray, np.ndarray]] = (),
 ) -> tuple[LowerBound, dict[int, list[np.ndarray]]]:
     """The backward lower bound raised by the forward prover (design §8), scanning
     ``lower.value .. last - 1`` (``last``: a witness's length, or past the scan cap): the
