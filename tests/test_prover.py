@@ -12,12 +12,19 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ftceval.model import LPVModel, MatrixFunction, Parameter, compile_expression
+from ftceval.model import (
+    DynamicsModel,
+    LPVModel,
+    MatrixFunction,
+    Parameter,
+    compile_expression,
+)
 from ftceval.scenario import load_scenario
 from ftceval.sets import Zonotope
 from ftceval.viability import System
 from ftceval.viability.evaluation import case_system
 from ftceval.viability.prover import (
+    BasinHulls,
     ProverBudget,
     forward_lower_bound,
     prove_unreachable,
@@ -79,6 +86,49 @@ def nonlinear_systems(draw: st.DrawFn) -> Problem:
     return Problem(system, (0.0, 1.0) if with_rho else None)
 
 
+@st.composite
+def dynamics_systems(draw: st.DrawFn) -> Problem:
+    """The same sizes written as ``model.dynamics`` rows, nonlinear in the inputs too
+    (``u**2``, ``tanh(u)``, ``x u / (2 + x^2)``), discrete or Euler with T = 0.5."""
+    c = [draw(st.floats(-0.3, 0.3)) for _ in range(9)]
+    m = draw(st.integers(1, 2))
+    with_rho = draw(st.booleans())
+    continuous = draw(st.booleans())
+    inputs = tuple(f"u{i}" for i in range(m))
+    names = {"x0", "x1", "d0", *inputs} | ({"rho"} if with_rho else set())
+    rho = "rho" if with_rho else "0.5"
+    last = inputs[-1]
+    rows = (
+        f"{c[0]}*sin(x1) + u0*(1 + {c[1]}*x1) + {c[2]}*tanh({last}) + 0.1*d0",
+        f"{c[3]}*cos(x0)*x1 + {c[4]}*{rho} + (0.5 + {c[5]}*exp(-x0**2))*u0"
+        f" + {c[6]}*u0**2 + {c[7]}*x0*{last}/(2 + x1**2) + {c[8]}*cos(x1)*d0",
+    )
+    if not continuous:  # a discrete map near the identity
+        rows = (f"x0 + {rows[0]}", f"x1 + {rows[1]}")
+    model = DynamicsModel(
+        states=("x0", "x1"),
+        inputs=inputs,
+        disturbances=("d0",),
+        rows=tuple(compile_expression(r, names) for r in rows),
+        parameters=(Parameter("rho", 0.0, 1.0, 3),) if with_rho else (),
+        time="continuous" if continuous else "discrete",
+        sample_time=0.5 if continuous else 1.0,
+    )
+    system = System(
+        model,
+        (-10 * np.ones(2), 10 * np.ones(2)),
+        (-np.ones(m), np.ones(m)),
+        (np.array([-0.2]), np.array([0.2])),
+        tuple(model.parameter_cells()),
+    )
+    return Problem(system, (0.0, 1.0) if with_rho else None)
+
+
+def both_forms() -> st.SearchStrategy[Problem]:
+    """Random plants in either model form (A/B/Bd matrices or ``dynamics`` rows)."""
+    return st.one_of(nonlinear_systems(), dynamics_systems())
+
+
 def _sample_path(
     problem: Problem, x0: np.ndarray, inputs: np.ndarray, rng: np.random.Generator
 ) -> np.ndarray:
@@ -92,8 +142,8 @@ def _sample_path(
     return np.array(path)
 
 
-@settings(max_examples=20, deadline=None)
-@given(nonlinear_systems(), st.integers(1, 4), st.integers(0, 10**6))
+@settings(max_examples=40, deadline=None)
+@given(both_forms(), st.integers(1, 4), st.integers(0, 10**6))
 def test_forward_enclosure_contains_every_sampled_trajectory(
     problem: Problem, steps: int, seed: int
 ) -> None:
@@ -107,7 +157,6 @@ def test_forward_enclosure_contains_every_sampled_trajectory(
     wide = (np.full((steps, 2), -1e6), np.full((steps, 2), 1e6))
     enclosures = enclose(ForwardModel.of(system), x0, lo, hi, wide)
     assert enclosures.alive.all()
-    assert enclosures.s is not None and enclosures.r is not None
     for _ in range(20):
         u = rng.uniform(lo[0], hi[0])
         path = _sample_path(problem, x0, u.reshape(steps, m), rng)
@@ -122,8 +171,8 @@ def test_forward_enclosure_contains_every_sampled_trajectory(
         assert np.all(box.lo[0] <= path[1:]) and np.all(path[1:] <= box.hi[0])
 
 
-@settings(max_examples=20, deadline=None)
-@given(nonlinear_systems(), st.integers(1, 4), st.integers(0, 10**6))
+@settings(max_examples=40, deadline=None)
+@given(both_forms(), st.integers(1, 4), st.integers(0, 10**6))
 def test_prover_never_rules_out_a_horizon_that_a_sampled_sequence_reaches(
     problem: Problem, steps: int, seed: int
 ) -> None:
@@ -143,6 +192,31 @@ def test_prover_never_rules_out_a_horizon_that_a_sampled_sequence_reaches(
         assert outcome.inputs is not None and outcome.trajectory is not None
         assert np.all(outcome.trajectory[-1] >= target[0] - 1e-12)
         assert np.all(outcome.trajectory[-1] <= target[1] + 1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(both_forms(), st.integers(2, 4), st.integers(0, 10**6))
+def test_prover_meeting_the_basins_never_rules_out_a_horizon_that_a_sampled_sequence_reaches(
+    problem: Problem, steps: int, seed: int
+) -> None:
+    """Meet in the middle: boxes standing in for the basin hulls (any over-approximation of
+    the states ``x_{N-j}`` of a trajectory that reaches the target at N: here the sampled
+    path ± a small random margin) confine the intermediate states; the sampled sequence
+    must still not be ruled out."""
+    rng = np.random.default_rng(seed)
+    system = problem.system
+    m = system.model.n_inputs
+    x0 = rng.uniform(-1, 1, 2)
+    inputs = rng.uniform(-1, 1, (steps, m))
+    path = _sample_path(problem, x0, inputs, rng)
+    if np.max(np.abs(path)) > 9:
+        return
+    target = (path[-1] - 0.01, path[-1] + 0.01)
+    margins = rng.uniform(0.0, 0.05, path.shape)
+    # basins[j] holds x_{N-j}: j = 0 the end point, up to j = N - 1 the first step
+    basins = [(path[-1 - j] - margins[j], path[-1 - j] + margins[j]) for j in range(steps)]
+    outcome = prove_unreachable(system, x0, steps, target, SMALL, basins)
+    assert outcome.status != "proved_impossible"
 
 
 def test_prover_proves_an_unreachable_target_and_finds_a_reachable_one() -> None:
@@ -246,3 +320,26 @@ def test_one_uncapturable_corner_excludes_a_horizon_for_the_set() -> None:
     assert bound.horizons[3].status == "proved_impossible"
     assert bound.horizons[3].start[0] == pytest.approx(-1.0)
     assert bound.horizons[3].boxes >= 2  # the centre's search counts too
+
+
+def test_basin_hulls_keep_what_the_scan_consumed_and_an_empty_basin_excludes() -> None:
+    """:class:`BasinHulls` passes the basins through and keeps the hulls of those consumed
+    (``None``, an empty basin, as an empty box); an empty ``C_1`` rules out every N >= 2
+    without a single box, while the scalar ``x+ = x + u`` still reaches [2.5, 3] in 3
+    steps when the basins allow it."""
+    basins = [Zonotope.from_bounds([2.5], [3.0]), Zonotope.from_bounds([1.5], [3.0]), None]
+    hulls = BasinHulls(iter(basins), 1)
+    assert [b is None for b in hulls][:2] == [False, False]
+    assert np.allclose(hulls.boxes[1][0], [1.5]) and np.isinf(hulls.boxes[2][0][0])
+    model = LPVModel.from_matrices(np.eye(1), np.eye(1))
+    system = System(
+        model,
+        (np.array([-10.0]), np.array([10.0])),
+        (-np.ones(1), np.ones(1)),
+        (np.zeros(0), np.zeros(0)),
+    )
+    target = (np.array([2.5]), np.array([3.0]))
+    excluded = prove_unreachable(system, np.zeros(1), 3, target, SMALL, hulls.boxes)
+    assert excluded.status == "proved_impossible" and excluded.boxes == 0
+    found = prove_unreachable(system, np.zeros(1), 3, target, SMALL, hulls.boxes[:2])
+    assert found.status == "found"
