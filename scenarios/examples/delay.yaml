@@ -27,5 +27,8 @@ target: {center: [0, 0, 0], radius: [0.25, 0.25, 1]}
 initial: {point: [4, 0, 0]}
 specification: {max_steps: 8}
 healthy: {expect: tolerant}
-analysis: {sets: constrained}
+# The healthy kernel converges at iteration 10. The weak actuator's shrinks slowly and each
+# certified stop test costs a growing LP (over 10 minutes): it stops at the cap, still an outer
+# approximation of the kernel, which is all a not_tolerant proof needs.
+analysis: {sets: constrained, max_iterations: 12}
 mpc: {horizon: 10, Q: [1, 1, 0], R: [0.1], duration: 20}
