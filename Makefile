@@ -50,10 +50,14 @@ schema: $(STAMP)
 	$(BIN)/ftceval schema > scenarios/ftceval.schema.json
 
 # Mutation testing of the enclosure and certificate code (design §3; not part of make test).
-# Configured in pyproject.toml [tool.mutmut] (modules to mutate, tests to run); MUTANTS narrows
-# it, e.g. make mutate MUTANTS='ftceval.sets.containment*'; MUTATE_JOBS workers (default 1:
-# the machine is shared), niced. Results and wall-clock time: build/mutation.md. mutmut caches
-# mutants and results in mutants/; remove it after a run interrupted while generating mutants.
+# Configured in pyproject.toml [tool.mutmut] (modules to mutate, tests to run) and
+# benchmarks/mutation_scope.toml (functions kept out: messages, formatting, witness search).
+# MUTANTS narrows it, e.g. make mutate MUTANTS='ftceval.sets.containment*' (a named mutant is
+# rerun even when mutants/ holds its result); MUTATE_JOBS workers (default 1: the machine is
+# shared), at nice 19. Results and wall-clock time: build/mutation.md. mutmut caches mutants
+# and results in mutants/; remove it after a run interrupted while generating mutants, or
+# after a change of benchmarks/mutation_scope.toml (mutants are regenerated only for changed
+# sources).
 MUTANTS ?=
 MUTATE_JOBS ?= 1
 .PHONY: mutate
@@ -61,6 +65,7 @@ mutate: $(STAMP)
 	mkdir -p build
 	start=$$(date +%s) && \
 	env -u PYTHONPATH FTCEVAL_HYPOTHESIS_PROFILE=mutation OPENBLAS_NUM_THREADS=1 \
-		nice -n 10 $(BIN)/mutmut run --max-children $(MUTATE_JOBS) $(MUTANTS) && \
+		COVERAGE_RCFILE=$(CURDIR)/benchmarks/mutation_scope.toml \
+		nice -n 19 $(BIN)/mutmut run --max-children $(MUTATE_JOBS) $(MUTANTS) && \
 	$(BIN)/python benchmarks/mutation_report.py --output build/mutation.md \
 		--runtime $$(( $$(date +%s) - start ))

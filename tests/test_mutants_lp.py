@@ -9,6 +9,7 @@ import warnings
 import numpy as np
 import pytest
 
+from ftceval import deadline
 from ftceval.sets import lp
 from ftceval.sets.lp import equilibrate_rows, solve_lp
 
@@ -59,3 +60,26 @@ def test_equilibrate_rows_divides_by_the_largest_magnitude() -> None:
     np.testing.assert_array_equal(equilibrate_rows(matrix), [2.0, 0.25, 1.0, 1.0, 8.0])
     assert equilibrate_rows(np.zeros((0, 3))).shape == (0,)
     assert equilibrate_rows(np.zeros((2, 0))).tolist() == [1.0, 1.0]
+
+
+def test_the_case_deadline_shortens_the_time_limit_handed_to_highs(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    limits: list[float] = []
+
+    def spy(*args: object, options: dict[str, float], **kwargs: object) -> object:
+        limits.append(options["time_limit"])
+        return linprog(*args, options=options, **kwargs)
+
+    linprog = lp.linprog
+    monkeypatch.setattr(lp, "linprog", spy)
+    solve_lp(COST, A_ub=A_UB, b_ub=B_UB, bounds=BOUNDS, time_limit=7.0)
+    with deadline.limit(1000.0):  # the LP's own limit ends first
+        solve_lp(COST, A_ub=A_UB, b_ub=B_UB, bounds=BOUNDS, time_limit=7.0)
+    with deadline.limit(3.0):  # the case deadline ends first
+        solve_lp(COST, A_ub=A_UB, b_ub=B_UB, bounds=BOUNDS, time_limit=7.0)
+    assert limits[:2] == [7.0, 7.0]
+    assert 0.0 < limits[2] <= 3.0
+    monkeypatch.setattr(deadline, "remaining", lambda: 0.0)  # a deadline that has just passed
+    solve_lp(COST, A_ub=A_UB, b_ub=B_UB, bounds=BOUNDS, time_limit=7.0)
+    assert limits[3] == lp.MIN_TIME_LIMIT

@@ -286,3 +286,16 @@ def test_an_lp_stopped_by_its_time_limit_proves_no_impossibility(
     assert lti_impossible(system, np.array([0.0]), 1, _box(5.0, 6.0)) is True
     monkeypatch.setattr(lp, "LP_TIME_LIMIT", 0.0)
     assert lti_impossible(system, np.array([0.0]), 1, _box(5.0, 6.0)) is False
+
+
+def test_impossibility_needs_a_gap_beyond_the_rounding_tolerance_of_its_magnitudes() -> None:
+    # x+ = x + u, |u| <= 1e6: one step reaches [-1e6, 1e6]. The re-check's magnitude is
+    # |h|'y + |G|'y reach = 2e6, so its tolerance is 1e-9 (1 + 2e6) ~ 2e-3: a target 1e-4
+    # beyond reach is truly unreachable but not proven (a gap that rounding of numbers of
+    # that size could produce), one 1e-2 beyond is proven.
+    system = _scalar(1.0, 1.0, states=(-1e7, 1e7), inputs=(-1e6, 1e6))
+    x0 = np.array([0.0])
+    assert lti_impossible(system, x0, 1, _box(1e6 + 1e-4, 2e6)) is False
+    assert lti_impossible(system, x0, 1, _box(-2e6, -1e6 - 1e-4)) is False
+    assert lti_impossible(system, x0, 1, _box(1e6 + 1e-2, 2e6)) is True
+    assert lti_impossible(system, x0, 1, _box(-2e6, -1e6 - 1e-2)) is True
