@@ -299,3 +299,13 @@ def test_impossibility_needs_a_gap_beyond_the_rounding_tolerance_of_its_magnitud
     assert lti_impossible(system, x0, 1, _box(-2e6, -1e6 - 1e-4)) is False
     assert lti_impossible(system, x0, 1, _box(1e6 + 1e-2, 2e6)) is True
     assert lti_impossible(system, x0, 1, _box(-2e6, -1e6 - 1e-2)) is True
+
+
+def test_impossibility_by_a_gap_just_above_the_absolute_tolerance_is_proven() -> None:
+    # x+ = x + u, |u| <= 1e-12: magnitudes near 0, so the re-check's tolerance is its
+    # absolute part, 1e-9; a target 1.5e-9 beyond reach is proven unreachable, 0.5e-9 is not
+    system = _scalar(1.0, 1.0, inputs=(-1e-12, 1e-12))
+    x0 = np.array([0.0])
+    assert lti_impossible(system, x0, 1, _box(1e-12 + 1.5e-9, 1.0)) is True
+    assert lti_impossible(system, x0, 1, _box(-1.0, -1e-12 - 1.5e-9)) is True
+    assert lti_impossible(system, x0, 1, _box(1e-12 + 0.5e-9, 1.0)) is False
