@@ -328,3 +328,46 @@ def test_operations_keep_the_shape_of_array_intervals() -> None:
     for result in (box.power(0), box.power(2), box.abs(), box.cos(), box.exp()):
         assert result.lo.shape == result.hi.shape == (1, 2)
     np.testing.assert_array_equal(box.power(0).lo, [[1.0, 1.0]])
+
+
+# sinc over boxes inside [-3, 3] (SINC_SPLIT), where only its endpoint values bound it, and the
+# clipping of sinc and tanh to their true ranges (clipping loses nothing): pins that the
+# sampled tests above, over wide boxes, do not see (make mutate)
+# boxes: positive, negative, straddling 0, a point, the split; then boxes across the split
+INNER_BOXES = [(1.0, 2.0), (-2.5, -0.5), (-1.0, 2.0), (0.0, 3.0), (2.0, 2.0), (-3.0, 3.0)]
+ACROSS_BOXES = [(1.0, 6.0), (-6.0, 2.0), (2.5, 10.0), (-0.5, 4.5)]
+
+
+def _float_sinc(x: np.ndarray) -> np.ndarray:
+    safe = np.where(x == 0, 1.0, x)
+    return np.where(x == 0, 1.0, np.sin(safe) / safe)
+
+
+@pytest.mark.parametrize(("lo", "hi"), INNER_BOXES + ACROSS_BOXES)
+def test_sinc_of_a_box_inside_or_across_the_split_contains_sinc_of_every_sample(
+    lo: float, hi: float
+) -> None:
+    enclosure = Interval(lo, hi).sinc()
+    samples = _float_sinc(np.linspace(lo, hi, 201))
+    assert np.all(enclosure.lo <= samples) and np.all(samples <= enclosure.hi)
+
+
+def test_sinc_inside_the_split_is_bounded_by_its_endpoint_values() -> None:
+    # sinc decreases on [0, SINC_SPLIT]: over |x| in [1, 2] its range is [sinc(2), sinc(1)]
+    enclosure = Interval(np.array([1.0, -2.0]), np.array([2.0, -1.0])).sinc()
+    np.testing.assert_allclose(enclosure.hi, np.sin(1.0), rtol=1e-12)
+    np.testing.assert_allclose(enclosure.lo, np.sin(2.0) / 2.0, rtol=1e-12)
+
+
+def test_sinc_beyond_the_split_is_the_interval_quotient_over_the_box_only() -> None:
+    # over [5, 6]: sin in [sin 5, sin 6] = [-0.959, -0.279], 1/x in [1/6, 1/5], so the
+    # quotient lies in [-0.192, -0.047]; the whole tail from 3 on would reach [SINC_MIN, 0.047]
+    enclosure = Interval(5.0, 6.0).sinc()
+    np.testing.assert_allclose(enclosure.lo, np.sin(5.0) / 5.0, rtol=1e-12)
+    np.testing.assert_allclose(enclosure.hi, np.sin(6.0) / 6.0, rtol=1e-12)
+
+
+def test_tanh_of_a_wide_box_and_sinc_around_zero_are_clipped_to_their_true_ranges() -> None:
+    enclosure = Interval(-50.0, 50.0).tanh()
+    assert float(enclosure.lo) == -1.0 and float(enclosure.hi) == 1.0
+    assert float(Interval(-1.0, 1.0).sinc().hi) == 1.0
