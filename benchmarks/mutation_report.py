@@ -100,12 +100,12 @@ def _minutes(seconds: float) -> str:
 
 
 def _row(label: str, c: Counter[str], seconds: float) -> str:
-    main = ("killed", "new test", "survived", "explained")
+    main = ("killed", "new test", "survived", "explained", "timed")
     other = ", ".join(f"{k} {v}" for k, v in sorted(c.items()) if k not in main) or "0"
-    ran = sum(c[k] for k in (*RUN, "new test"))
-    mean = f"{seconds / ran:.2f}" if ran else "-"
+    timed = c["timed"]
+    mean = f"{seconds / timed:.2f}" if timed else "-"
     return (
-        f"| {label} | {sum(c.values())} | {c['killed'] + c['new test']} | {c['new test']} "
+        f"| {label} | {sum(c.values()) - timed} | {c['killed'] + c['new test']} | {c['new test']} "
         f"| {c['survived']} | {c['explained']} | {other} | {_minutes(seconds)} | {mean} |"
     )
 
@@ -119,7 +119,9 @@ def counts(
     for name, status in results.items():
         module = module_of(name)
         by_module.setdefault(module, Counter())[classify(status, name, notes)] += 1
-        seconds[module] += durations.get(name, 0.0)
+        if durations.get(name, 0.0) > 0.0:  # mutmut's forkserver runner records 0 s
+            by_module[module]["timed"] += 1
+            seconds[module] += durations[name]
     return by_module, seconds
 
 
@@ -207,13 +209,14 @@ def unmutated_functions(
 
 def estimate(results: dict[str, str], durations: dict[str, float]) -> str:
     """The time of a run of every mutant at the mean time of the mutants run so far."""
-    ran = [durations[n] for n in results if n in durations]
+    ran = [durations[n] for n in results if durations.get(n, 0.0) > 0.0]
     if not ran:
-        return "No mutant has run yet."
+        return "No mutant has a recorded time yet."
     mean = sum(ran) / len(ran)
     return (
-        f"{len(ran)} of {len(results)} mutants have run, {mean:.2f} s each on average: a "
-        f"full run takes about {len(results) * mean / 3600:.1f} h on one worker."
+        f"{len(ran)} of {len(results)} mutants have a recorded time (mutmut's forkserver "
+        f"runner records none), {mean:.2f} s each on average: a full run takes about "
+        f"{len(results) * mean / 3600:.1f} h on one worker at that rate."
     )
 
 
@@ -232,7 +235,7 @@ def render(
         "test failed (*by new tests*: a test written for that mutant, named in",
         "`benchmarks/mutation_equivalents.txt`); explained means it survived for the reason",
         "given there; minutes are the time mutmut spent on the module's mutants, s/mutant the",
-        "mean over the mutants that ran.",
+        "mean over the mutants with a recorded time.",
         "",
         *module_table(results, notes, durations),
         "",
