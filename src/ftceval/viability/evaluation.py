@@ -599,16 +599,16 @@ class CaseSets:
     """The sets of one case for plotting: the over-approximated kernel and basins."""
 
     kernel: KernelResult
-    basins: tuple[Zonotope | None, ...]
+    basins: tuple[Zonotope | ConstrainedZonotope | None, ...]
 
 
 def case_sets(
     scenario: Scenario, case: Case, steps: int | None = None, grid_point: int | None = None
 ) -> CaseSets:
     """Kernel and basins ``C_0..C_steps`` of ``case`` (varying semantics over the cells, or
-    the frozen grid point ``grid_point``), for plots and notebooks. Always on zonotopes (the
-    figures draw zonotope outlines; constrained basins are not drawn yet)."""
-    settings = replace(settings_for(scenario), sets="zonotope")
+    the frozen grid point ``grid_point``), for plots and notebooks, in the scenario's set
+    representation (``analysis.sets``: the figures draw constrained sets exactly)."""
+    settings = settings_for(scenario)
     model = scenario.model
     if grid_point is not None and model.parameters:
         system = frozen_systems(scenario, case)[grid_point]
@@ -618,7 +618,7 @@ def case_sets(
     kernel = viability_kernel(operator)
     count = case.max_steps if steps is None else steps
     domain = basin_domain(scenario, system, kernel, settings)
-    if not isinstance(domain, Zonotope):  # proven empty (zonotope settings: never constrained)
+    if domain is None:  # proven empty
         return CaseSets(kernel, ())
     basins = tuple(iter_capture_basins(operator, scenario.target.zonotope(), domain, count))
     return CaseSets(kernel, basins)
