@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 
 from ftceval.scenario import ScenarioError, load_text
+from ftceval.scenario.checks import Collector, check_bounds
+from ftceval.scenario.yaml_nodes import parse_yaml
 from ftceval.viability import assess_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -70,3 +72,24 @@ def test_the_cross_field_checks_live_where_the_schema_says() -> None:
 
     assert "ftceval.scenario.checks" in (schema.__doc__ or "")
     assert callable(checks.check_model_values) and np.isfinite(checks.MAX_MAGNITUDE)
+
+
+@pytest.mark.parametrize(
+    ("lower", "upper", "bad"),
+    [([0.0, -1.0], [1.0, 1.0], []), ([2.0, -1.0], [1.0, 1.0], [0]), ([0.0, 3.0], [0.0, 1.0], [1])],
+)
+def test_check_bounds_locates_every_inverted_pair(
+    lower: list[float], upper: list[float], bad: list[int]
+) -> None:
+    """``check_bounds``: a box where every lower bound is at most its upper bound (a point is
+    allowed), otherwise one located error per inverted coordinate and no box."""
+    document = parse_yaml("states: {lower: [0, 0], upper: [1, 1]}\n")
+    collector = Collector("x.yaml", document)
+    box = check_bounds(collector, ("states",), lower, upper, 2, "state")
+    assert [p.path for p in collector.errors] == [("states", "lower", i) for i in bad]
+    if bad:
+        assert box is None
+        assert all("exceeds upper bound" in p.message for p in collector.errors)
+    else:
+        assert box is not None
+        assert np.array_equal(box.lower, lower) and np.array_equal(box.upper, upper)

@@ -29,7 +29,7 @@ from ftceval.viability.prover import (
     forward_lower_bound,
     prove_unreachable,
 )
-from ftceval.viability.prover_enclosure import Bounds, ForwardModel, enclose, matvec
+from ftceval.viability.prover_enclosure import Bounds, ForwardModel, _cell_hull, enclose, matvec
 from ftceval.viability.witness import lti_impossible, lti_witness
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -343,3 +343,22 @@ def test_basin_hulls_keep_what_the_scan_consumed_and_an_empty_basin_excludes() -
     assert excluded.status == "proved_impossible" and excluded.boxes == 0
     found = prove_unreachable(system, np.zeros(1), 3, target, SMALL, hulls.boxes[:2])
     assert found.status == "found"
+
+
+_CELL = st.tuples(st.floats(-10, 10), st.floats(0, 5)).map(lambda t: (t[0], t[0] + t[1]))
+
+
+@given(st.lists(st.dictionaries(st.sampled_from(["p", "q"]), _CELL, min_size=1), min_size=1))
+def test_cell_hull_contains_every_cell_and_no_more(
+    cells: list[dict[str, tuple[float, float]]],
+) -> None:
+    """``_cell_hull`` (the prover's *exists rho* range): every cell lies inside it, and each
+    bound is some cell's bound (not wider than the cells' union needs)."""
+    hull = _cell_hull(cells)
+    assert set(hull) == {name for cell in cells for name in cell}
+    for cell in cells:
+        for name, (lo, hi) in cell.items():
+            assert hull[name][0] <= lo and hi <= hull[name][1]
+    for name, (lo, hi) in hull.items():
+        assert lo in [c[name][0] for c in cells if name in c]
+        assert hi in [c[name][1] for c in cells if name in c]

@@ -17,7 +17,13 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from ftceval.model import Interval, LPVModel, ModelError, compile_expression
-from ftceval.model.enclosures import interval_inverse, interval_inverses, interval_matmul
+from ftceval.model.enclosures import (
+    interval_backward_enclosure,
+    interval_inverse,
+    interval_inverses,
+    interval_matmul,
+    sampled_backward_enclosure,
+)
 from ftceval.model.expressions import derivative
 from ftceval.sets import IntervalMatrix, Zonotope, point_membership
 from ftceval.viability import System, verify
@@ -265,3 +271,40 @@ def test_a_verified_witness_keeps_every_sampled_trajectory_in_the_target() -> No
         for u in inputs:
             x = plant.model.step(x, u, rng.uniform(*plant.disturbances))
         assert np.all(x >= target[0]) and np.all(x <= target[1]), x
+
+
+@at_most(20)
+@given(st.sampled_from(sorted(PLANTS)), st.sampled_from([0.05, 0.5]), st.integers(0, 10**6))
+def test_interval_backward_enclosure_contains_the_backward_matrices_of_every_sample(
+    name: str, fraction: float, seed: int
+) -> None:
+    """``interval_backward_enclosure`` (Eq. (4)-(5)): for rho in the cell and x in the state
+    box, ``A^-1``, ``-A^-1 B`` and ``-A^-1 Bd`` lie in the guaranteed enclosure; the sampled
+    enclosure contains the samples it was built from (its corners and centres)."""
+    plant = PLANTS[name]
+    model = plant.model
+    rng = np.random.default_rng(seed)
+    lo, hi = plant.states
+    centre = rng.uniform(lo, hi)
+    half = fraction * (hi - lo) / 2
+    box = (np.maximum(centre - half, lo), np.minimum(centre + half, hi))
+    cells = plant.cells or [{}]
+    for cell in cells:
+        guaranteed = interval_backward_enclosure(model, cell, box)
+        sampled = sampled_backward_enclosure(model, cell, box)
+        assert guaranteed.guaranteed and not sampled.guaranteed
+        count = 12
+        params = {n: rng.uniform(a, b, count) for n, (a, b) in cell.items()}
+        states = rng.uniform(box[0], box[1], (count, model.n_states))
+        a, b, bd = model.discrete_matrices(params, states, count)
+        centre_params = {n: (a_ + b_) / 2 for n, (a_, b_) in cell.items()}
+        a0, b0, bd0 = model.discrete_matrices(centre_params, ((box[0] + box[1]) / 2)[None, :], 1)
+        for i in range(count):
+            a_inv = np.linalg.inv(a[i])
+            assert _encloses_matrix(guaranteed.a_inv, a_inv), (name, cell, i)
+            assert _encloses_matrix(guaranteed.neg_a_inv_b, -a_inv @ b[i]), (name, cell, i)
+            assert _encloses_matrix(guaranteed.neg_a_inv_bd, -a_inv @ bd[i]), (name, cell, i)
+        a0_inv = np.linalg.inv(a0[0])
+        assert _encloses_matrix(sampled.a_inv, a0_inv)
+        assert _encloses_matrix(sampled.neg_a_inv_b, -a0_inv @ b0[0])
+        assert _encloses_matrix(sampled.neg_a_inv_bd, -a0_inv @ bd0[0])
