@@ -26,6 +26,7 @@ from ftceval.viability.evaluation import case_system
 from ftceval.viability.prover import (
     BasinHulls,
     ProverBudget,
+    _outward_hull,
     forward_lower_bound,
     prove_unreachable,
 )
@@ -362,3 +363,26 @@ def test_cell_hull_contains_every_cell_and_no_more(
     for name, (lo, hi) in hull.items():
         assert lo in [c[name][0] for c in cells if name in c]
         assert hi in [c[name][1] for c in cells if name in c]
+
+
+@given(st.integers(1, 4), st.integers(1, 12), st.integers(0, 10**6))
+def test_outward_hull_contains_every_sampled_member_of_a_zonotope_basin(
+    n: int, p: int, seed: int
+) -> None:
+    """``_outward_hull`` (the prover's hard bound on ``x_k``): contains the plain hull and every
+    member ``c + G xi`` evaluated in exact rational arithmetic, corners included."""
+    from fractions import Fraction
+
+    rng = np.random.default_rng(seed)
+    scale = 10.0 ** rng.integers(-3, 4)
+    basin = Zonotope(scale * rng.standard_normal(n), scale * rng.standard_normal((n, p)))
+    lo, hi = _outward_hull(basin)
+    plain_lo, plain_hi = basin.interval_hull()
+    assert np.all(lo <= plain_lo) and np.all(plain_hi <= hi)
+    for _ in range(8):
+        xi = np.sign(rng.standard_normal(p))
+        for i in range(n):
+            exact = Fraction(basin.center[i]) + sum(
+                Fraction(g) * Fraction(s) for g, s in zip(basin.generators[i], xi, strict=True)
+            )
+            assert Fraction(lo[i]) <= exact <= Fraction(hi[i])

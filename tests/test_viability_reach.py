@@ -141,3 +141,22 @@ def test_reach_exclusions_spare_the_basin_lps(monkeypatch: pytest.MonkeyPatch) -
     lower = capture_lower_bound(scan, Zonotope.point(np.full(n, 3.0)))
     assert lower.value is None and lower.scanned == 30
     assert set(lower.evidence) == {"farkas"} and not tested
+
+
+def test_the_states_exclusion_survives_a_radius_sum_that_loses_its_small_terms() -> None:
+    """A hull radius summed in plain floating point loses every term below half an ulp of the
+    running total (here 1e-16 per step against 1), while the centre moves exactly: the
+    "X cannot be kept" exclusion then fired at k = 58 although u = (-1, 0, 1) keeps
+    x_1 = -1 in X at every step and reaches T at k = 60 (checked exactly below). The
+    radius is now summed upward (found by an adversarial review)."""
+    small = 1e-16
+    a = np.array([[0.0, 1.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    b = np.diag([1.0, small, 1.0])
+    inputs = Zonotope.from_bounds(np.array([-1.0, 0.0, 0.0]), np.array([1.0, 2.0, 1.0]))
+    states = (np.array([-10.0, -10.0, -1.0]), np.array([-1.0 + 2e-15, 10.0, 100.0]))
+    target = Zonotope.from_bounds(np.array([-1.5, -1.0, 59.5]), np.array([-0.5, 1.0, 61.0]))
+    x0 = np.array([-5.0, 0.0, 0.0])
+    # the witness, exactly: x_1 = -1 from step 1 on (in X), x_3 = k, x_60 in T
+    assert -1.0 <= -1.0 + 2e-15 and 59.5 <= 60 <= 61
+    labels = reach_exclusions((a, b, np.zeros((3, 0))), inputs, None, x0, target, states)
+    assert "states" not in list(itertools.islice(labels, 61))

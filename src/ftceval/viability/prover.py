@@ -192,7 +192,18 @@ class BasinHulls:
     def boxes(self) -> tuple[Box, ...]:
         """The hulls of the basins consumed so far (fixed at the first call)."""
         empty = (np.full(self._n, np.inf), np.full(self._n, -np.inf))
-        return tuple(empty if b is None else b.interval_hull() for b in self._seen)
+        return tuple(empty if b is None else _outward_hull(b) for b in self._seen)
+
+
+def _outward_hull(basin: Zonotope | ConstrainedZonotope) -> Box:
+    """The basin's interval hull, rounded outward for a zonotope (``c ± Σ|G|`` in floating
+    point is off by at most ``p u (|c| + Σ|G|)``, ``p`` generators): the prover treats it as a
+    hard bound. A constrained zonotope's hull comes from certified LPs."""
+    lo, hi = basin.interval_hull()
+    if isinstance(basin, Zonotope):
+        pad = 2.0 * (basin.n_generators + 2) * np.finfo(np.float64).eps * (np.abs(lo) + np.abs(hi))
+        lo, hi = np.nextafter(lo - pad, -np.inf), np.nextafter(hi + pad, np.inf)
+    return lo, hi
 
 
 def _limits(

@@ -26,7 +26,8 @@ taken from the elastic membership LP of ``t - c_k`` in ``<0, [G_k G_T]>`` (``n``
 Rounding: ``c_k`` and the blocks are computed in floating point; ``e_k`` bounds the
 distance of the true ``Z_k`` from the computed one per coordinate by the standard a-priori
 bound ``|fl(M v) - M v| <= gamma |M| |v|`` (``gamma = 2 (p + 2) u``, ``p`` the inner
-dimension, ``u`` the unit roundoff) carried through the steps with ``|A|``.
+dimension, ``u`` the unit roundoff) carried through the steps with ``|A|``; the hull
+radius is summed upward (:func:`_upward_sum`), since a plain running sum loses terms.
 Cost per step: one ``n x n`` times ``n x (m + q)`` product, ``O(n^2)`` for the bounds, a
 dot product per generator for the closed-form check, and at most one LP with ``n`` rows.
 """
@@ -55,6 +56,16 @@ def _separates(
     solves ``M xi = r + e`` for any ``|e| <= slack``."""
     gap = abs(float(w @ offset)) - float(np.abs(w) @ slack)
     return gap > (1.0 + NORM_TOL) * float(np.sum(np.abs(generators.T @ w)))
+
+
+def _upward_sum(radius: np.ndarray, block: np.ndarray) -> np.ndarray:
+    """``radius + Σ_j |block_ij|`` rounded upward: the row sums carry a relative error of at
+    most ``p u`` (``p`` terms), the addition one more rounding, so the running hull radius
+    never falls below the true one however many steps are added (a plain running sum loses
+    terms below half an ulp of the total)."""
+    terms = np.sum(np.abs(block), axis=1)
+    terms = terms * (1.0 + 2.0 * (block.shape[1] + 1) * UNIT_ROUNDOFF)
+    return np.asarray(np.nextafter(radius + terms, np.inf), dtype=np.float64)
 
 
 def reach_exclusions(
@@ -116,7 +127,7 @@ def reach_exclusions(
         centre_error = abs_a @ centre_error + gamma * (abs_a @ np.abs(centre)) + shift_error
         centre = a @ centre + shift
         blocks.append(block)
-        radius = radius + np.sum(np.abs(block), axis=1)
+        radius = _upward_sum(radius, block)
         blocks_error = blocks_error + block_error
         block_error = abs_a @ block_error + gamma * (abs_a @ np.sum(np.abs(block), axis=1))
         block = a @ block
