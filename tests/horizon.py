@@ -3,12 +3,27 @@ written out (dense, inputs and disturbances as variables), sharing no code with 
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 from scipy.optimize import linprog
 
 from ftceval.viability import System
 
 Box = tuple[np.ndarray, np.ndarray]
+
+
+def predictions(
+    a: np.ndarray, drive: np.ndarray, steps: int
+) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
+    """``(j, Phi_j, Gamma_j)`` for j = 1..steps: ``x_j = Phi_j x0 + Gamma_j (w_0..w_{steps-1})``
+    with ``Phi_j = A^j`` and ``Gamma_j`` the block row ``[A^(j-1) W .. W 0 ..]`` (``W`` = drive)."""
+    n, m = drive.shape
+    phi, gamma = np.eye(n), np.zeros((n, steps * m))
+    for j in range(1, steps + 1):
+        phi, gamma = a @ phi, a @ gamma
+        gamma[:, (j - 1) * m : j * m] += drive
+        yield j, phi, gamma
 
 
 def horizon_feasible(system: System, x0: np.ndarray, steps: int, goal: Box) -> bool:
@@ -26,17 +41,13 @@ def horizon_feasible(system: System, x0: np.ndarray, steps: int, goal: Box) -> b
         drive = np.hstack([b, bd])
         lower = np.concatenate([lower, system.disturbances[0]])
         upper = np.concatenate([upper, system.disturbances[1]])
-    n, m = drive.shape
-    phi, gamma = np.eye(n), np.zeros((n, steps * m))
     rows, rhs = [], []
-    for j in range(1, steps + 1):
-        phi, gamma = a @ phi, a @ gamma
-        gamma[:, (j - 1) * m : j * m] += drive
+    for j, phi, gamma in predictions(a, drive, steps):
         lo, hi = end if j == steps else (x_lo, x_hi)
         rows += [gamma, -gamma]
         rhs += [hi - phi @ x0, -(lo - phi @ x0)]
     result = linprog(
-        np.zeros(steps * m),
+        np.zeros(steps * drive.shape[1]),
         A_ub=np.vstack(rows),
         b_ub=np.concatenate(rhs),
         bounds=list(zip(np.tile(lower, steps), np.tile(upper, steps), strict=True)),

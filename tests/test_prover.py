@@ -45,6 +45,18 @@ class Problem:
     rho: tuple[float, float] | None
 
 
+def _problem(model: LPVModel | DynamicsModel, m: int, with_rho: bool) -> Problem:
+    """The random plants' common boxes: X = ±10, U = ±1, D = ±0.2, rho in [0, 1]."""
+    system = System(
+        model,
+        (-10 * np.ones(2), 10 * np.ones(2)),
+        (-np.ones(m), np.ones(m)),
+        (np.array([-0.2]), np.array([0.2])),
+        tuple(model.parameter_cells()),
+    )
+    return Problem(system, (0.0, 1.0) if with_rho else None)
+
+
 @st.composite
 def nonlinear_systems(draw: st.DrawFn) -> Problem:
     """Two states, one or two inputs, a disturbance, optionally an exogenous ``rho`` that
@@ -77,14 +89,7 @@ def nonlinear_systems(draw: st.DrawFn) -> Problem:
         time="continuous" if continuous else "discrete",
         sample_time=0.5 if continuous else 1.0,
     )
-    system = System(
-        model,
-        (-10 * np.ones(2), 10 * np.ones(2)),
-        (-np.ones(m), np.ones(m)),
-        (np.array([-0.2]), np.array([0.2])),
-        tuple(model.parameter_cells()),
-    )
-    return Problem(system, (0.0, 1.0) if with_rho else None)
+    return _problem(model, m, with_rho)
 
 
 @st.composite
@@ -115,14 +120,7 @@ def dynamics_systems(draw: st.DrawFn) -> Problem:
         time="continuous" if continuous else "discrete",
         sample_time=0.5 if continuous else 1.0,
     )
-    system = System(
-        model,
-        (-10 * np.ones(2), 10 * np.ones(2)),
-        (-np.ones(m), np.ones(m)),
-        (np.array([-0.2]), np.array([0.2])),
-        tuple(model.parameter_cells()),
-    )
-    return Problem(system, (0.0, 1.0) if with_rho else None)
+    return _problem(model, m, with_rho)
 
 
 def both_forms() -> st.SearchStrategy[Problem]:

@@ -28,7 +28,7 @@ from ftceval.viability import (
 )
 from ftceval.viability.evaluation import case_system
 
-from .horizon import horizon_feasible
+from .horizon import horizon_feasible, predictions
 
 ROOT = Path(__file__).resolve().parent.parent
 CONSTRAINED = ViabilitySettings(sets="constrained")
@@ -57,13 +57,10 @@ def _horizon_support(
     in ``goal`` — the exact basin's support, as one LP in ``(x0, u_0..u_{steps-1})`` with the
     predictions ``x_j = A^j x0 + sum_i A^(j-1-i) B u_i`` written out (no CZ involved)."""
     a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
-    n, m = b.shape
+    m = b.shape[1]
     x_lo, x_hi = system.states
-    phi, gamma = np.eye(n), np.zeros((n, steps * m))
     rows, rhs = [], []
-    for j in range(1, steps + 1):
-        phi, gamma = a @ phi, a @ gamma
-        gamma[:, (j - 1) * m : j * m] += b
+    for j, phi, gamma in predictions(a, b, steps):
         lo, hi = goal if j == steps else (x_lo, x_hi)
         block = np.hstack([phi, gamma])
         rows += [block, -block]
