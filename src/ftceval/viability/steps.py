@@ -93,8 +93,9 @@ def capture_lower_bound(
     the target out of reach, ``k`` is recorded as ``"farkas"`` (its certificate is one of the
     horizon LP) without building or testing ``C_k``; where it proves that X cannot be kept
     for ``k`` steps, so are all later ``k`` and the scan ends. Basins are then built only up
-    to the last ``k`` that needs its own LP test. The answer is the same as without it
-    (both proofs are exact exclusions), only cheaper."""
+    to the last ``k`` that needs its own LP test. Both are exclusions of the exact horizon
+    LP, so the answer never exceeds the true minimum; on exact (constrained) basins it is the
+    same as without them, on zonotope basins it can be higher (tighter), never lower."""
     evidence: list[str] = []
     point = initial.remove_zero_generators().n_generators == 0
     sequence = basins.basins if isinstance(basins, CaptureBasins) else basins
