@@ -21,7 +21,7 @@ model:
     k_p: "1.3426e-12*F_h**4 - 2.3729e-9*F_h**3 + 1.6624e-6*F_h**2 - 0.0006*F_h + 0.1189"
     z_d: "3.8483e-8*F_h**4 - 6.7677e-5*F_h**3 + 0.0471*F_h**2 - 16.8007*F_h + 3303.7905"
     z_p: "3.8483e-8*F_h**4 - 6.7677e-5*F_h**3 + 0.0471*F_h**2 - 16.8007*F_h + 3303.7905"
-  # Eq. (19) as we read it (NOTES §5): two decoupled first-order lags,
+  # Eq. (19) as we read it (design §5): two decoupled first-order lags,
   # x_p' = -x_p/z_p + (k_p/z_p) P,  x_d' = -x_d/z_d + (k_d/z_d) T_iw
   A: [["-1/z_p", 0], [0, "-1/z_d"]]
   B: [["k_p/z_p"], [0]]
