@@ -1,4 +1,4 @@
-"""Constrained-zonotope benchmarks (issue 12): exact LTI minimum capture steps from a point,
+"""Constrained-zonotope benchmarks: exact LTI minimum capture steps from a point,
 side by side — ftceval's constrained zonotopes, the naive one-LP-per-N horizon oracle, the
 zonotope path (with its Farkas LP per step), ZonoOpt's exact CZ basins with its own
 membership each step — plus the support ratio of the zonotope basins to the exact ones, and

@@ -1,4 +1,4 @@
-"""Replay benchmarks (issue 7): full robot replay wall time; OSQP solve times per step."""
+"""Replay benchmarks: full robot replay wall time; OSQP solve times per step."""
 
 from __future__ import annotations
 

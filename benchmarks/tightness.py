@@ -1,4 +1,4 @@
-"""Tightness of the capture-step bounds against ground truth (issue 8), for ``make bench``.
+"""Tightness of the capture-step bounds against ground truth, for ``make bench``.
 
 - Pasteurization: closed-form minimum steps per frozen F_h and the varying-F_h minimum by the
   1-D recursion over the grid (the best flow at every step).

@@ -50,7 +50,7 @@ def zonotope_pairs(draw: st.DrawFn, max_generators: int = 5) -> tuple[Zonotope, 
     )
 
 
-# ---------------------------------------------------------------- interval boxes (issue 11)
+# ---------------------------------------------------------------- interval boxes
 BOX_KINDS = ("generic", "critical", "zero", "wide", "tiny", "huge")
 
 
@@ -90,7 +90,7 @@ def box_samples(lo: float, hi: float, count: int, seed: int) -> list[float]:
     return [min(max(v, lo), hi) for v in points]
 
 
-# ---------------------------------------------------------------- small models (issue 11)
+# ---------------------------------------------------------------- small models
 def lpv_model(
     states: tuple[str, ...],
     a: list[list[str | float]],

@@ -1,4 +1,4 @@
-"""Numerical robustness of the core (issue 19), each finding against an independent truth:
+"""Numerical robustness of the core, each finding against an independent truth:
 LP time limits and row scaling, exactness of LTI models written with parameters, singular
 A inside a parameter cell, intersections with ill-conditioned operands."""
 

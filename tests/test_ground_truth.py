@@ -1,4 +1,4 @@
-"""Tightness against ground truth (issue 8): the pasteurization heater is two decoupled
+"""Tightness against ground truth: the pasteurization heater is two decoupled
 first-order lags, so the minimum number of steps has a closed form per frozen F_h, and the
 varying-F_h minimum follows from a 1-D recursion over the grid."""
 

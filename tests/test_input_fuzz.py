@@ -1,4 +1,4 @@
-"""Fuzzing the scenario loader (issue 17): hypothesis-driven mutations of every shipped
+"""Fuzzing the scenario loader: hypothesis-driven mutations of every shipped
 scenario, of the kinds an attacker tried (hostile values, unknown and label-like keys,
 missing keys, raw YAML snippets), through ``ftceval check``.
 

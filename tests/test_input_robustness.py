@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -319,19 +320,30 @@ def test_euler_far_past_the_fastest_time_constant_is_a_warning() -> None:
     assert load_text(calm, "e.yaml").warnings == ()
 
 
+def _two_files_one_misbehaving(
+    folder: Path, monkeypatch: pytest.MonkeyPatch, name: str, misbehave: Callable[[], None]
+) -> None:
+    """Scenario files ``a`` and ``name`` in ``folder``; assessing ``name`` first runs
+    ``misbehave`` (in the worker process)."""
+    for file in ("a", name):
+        _tiny(folder, file)
+    original = ftceval.assess.assess_scenario
+
+    def patched(scenario: Any) -> Any:
+        if scenario.name == name:
+            misbehave()
+        return original(scenario)
+
+    monkeypatch.setattr(ftceval.assess, "assess_scenario", patched)
+
+
 def test_a_dead_worker_is_an_internal_error_not_a_lost_run(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    for name in ("a", "b"):
-        _tiny(tmp_path, name)
-    original = ftceval.assess.assess_scenario
+    def die() -> None:
+        os._exit(9)  # as if killed for using too much memory
 
-    def dying(scenario: Any) -> Any:
-        if scenario.name == "b":
-            os._exit(9)  # as if killed for using too much memory
-        return original(scenario)
-
-    monkeypatch.setattr(ftceval.assess, "assess_scenario", dying)
+    _two_files_one_misbehaving(tmp_path, monkeypatch, "b", die)
     result = runner.invoke(app, ["assess", str(tmp_path), "-f", "json", "-j", "2"])
     assert result.exit_code == 3, result.output
     scenarios = json.loads(result.stdout)["scenarios"]
@@ -344,16 +356,7 @@ def test_a_dead_worker_is_an_internal_error_not_a_lost_run(
 def test_a_file_over_the_time_limit_is_an_error_and_the_others_are_reported(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, jobs: str
 ) -> None:
-    for name in ("a", "slow"):
-        _tiny(tmp_path, name)
-    original = ftceval.assess.assess_scenario
-
-    def slow(scenario: Any) -> Any:
-        if scenario.name == "slow":
-            time.sleep(30)
-        return original(scenario)
-
-    monkeypatch.setattr(ftceval.assess, "assess_scenario", slow)
+    _two_files_one_misbehaving(tmp_path, monkeypatch, "slow", lambda: time.sleep(30))
     start = time.perf_counter()
     arguments = ["assess", str(tmp_path), "-f", "json", "-j", jobs, "--time-limit", "1"]
     result = runner.invoke(app, arguments)

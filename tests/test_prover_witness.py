@@ -1,4 +1,4 @@
-"""The witness search's analytic sensitivities (issue 14), against finite differences on the
+"""The witness search's analytic sensitivities, against finite differences on the
 robot of the paper, and warm starts taken from the forward prover."""
 
 from __future__ import annotations

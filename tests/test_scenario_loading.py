@@ -57,7 +57,7 @@ def test_the_malformed_corpus_covers_every_required_mistake() -> None:
         "empty",
         "singular-a",
     }
-    # issue 17: one regression file per finding
+    # one regression file per finding
     required |= {
         "control-characters-in-name",
         "definitions-150-deep",

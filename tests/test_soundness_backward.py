@@ -1,4 +1,4 @@
-"""Sampled soundness of every backward regime of :mod:`ftceval.viability.backward` (issue 11).
+"""Sampled soundness of every backward regime of :mod:`ftceval.viability.backward`.
 
 ``Pre(K) = {x : exists u in U, d in D, rho in the range: f(x, u, d, rho) in K}``: sample
 ``x in X, u in U, d in D`` and ``rho`` in a cell; whenever ``f(x, u, d, rho)`` is certified

@@ -1,4 +1,4 @@
-"""Sampled soundness of every :class:`~ftceval.model.Interval` operation (issue 11).
+"""Sampled soundness of every :class:`~ftceval.model.Interval` operation.
 
 For each operation: sample points of the argument boxes, compute the true result of each
 point *rigorously* — exact rationals (:class:`fractions.Fraction`) for the arithmetic,

@@ -1,4 +1,4 @@
-"""Sampled soundness of the model's enclosures (issue 11): the interval matrix product, the
+"""Sampled soundness of the model's enclosures: the interval matrix product, the
 interval inverse, interval Jacobians and symbolic derivatives, the one-step enclosure
 ``step_enclosure`` and the witness check built on it.
 

@@ -1,4 +1,4 @@
-"""Golden values for what sampled soundness cannot pin (issue 11): which generators an order
+"""Golden values for what sampled soundness cannot pin: which generators an order
 reduction keeps (both choices are sound; only one is Girard's or Combastel's), and exact
 support values, hulls and memberships of small sets computed by hand.
 

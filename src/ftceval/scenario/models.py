@@ -9,6 +9,7 @@ definitions, parameters and the operating point. Every problem is recorded on th
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -154,7 +155,7 @@ def build_model(c: Collector, spec: ScenarioSpec) -> Model | None:
     point = _operating_point(c, m, len(states), len(inputs))
     units = {**_units(m.states), **_units(m.inputs), **_units(m.disturbances)}
     units.update({k: v.unit for k, v in spec.parameters.items() if v.unit})
-    common = {
+    common: dict[str, Any] = {
         "states": tuple(states),
         "inputs": tuple(inputs),
         "disturbances": tuple(disturbances),
@@ -167,9 +168,10 @@ def build_model(c: Collector, spec: ScenarioSpec) -> Model | None:
         "units": units,
         "operating_point": point,
     }
+    parts = _Declared(allowed, costs, common)
     if written_as == "dynamics":
-        return _dynamics_model(c, spec, allowed, costs, common)
-    return _lpv_model(c, spec, allowed, costs, common)
+        return _dynamics_model(c, spec, parts)
+    return _lpv_model(c, spec, parts)
 
 
 def _model_form(c: Collector, m: ModelSpec) -> str | None:
@@ -225,14 +227,18 @@ def _read_through(definitions: Iterable[tuple[str, Expression]], used: set[str])
     return used
 
 
-def _lpv_model(
-    c: Collector,
-    spec: ScenarioSpec,
-    allowed: frozenset[str],
-    costs: dict[str, Cost],
-    common: dict[str, Any],
-) -> LPVModel | None:
-    m = spec.model
+@dataclass(frozen=True)
+class _Declared:
+    """What both model forms are built from: the names an expression may use, their costs,
+    and the keyword arguments common to :class:`LPVModel` and :class:`DynamicsModel`."""
+
+    allowed: frozenset[str]
+    costs: dict[str, Cost]
+    common: dict[str, Any]
+
+
+def _lpv_model(c: Collector, spec: ScenarioSpec, declared: _Declared) -> LPVModel | None:
+    m, allowed, costs, common = spec.model, declared.allowed, declared.costs, declared.common
     n, nu, nd = len(common["states"]), len(common["inputs"]), len(common["disturbances"])
     assert m.A is not None and m.B is not None  # _model_form
     a = _matrix(c, ("model", "A"), m.A, (n, n), allowed, costs, "A")
@@ -264,16 +270,10 @@ def _lpv_model(
     return model
 
 
-def _dynamics_model(
-    c: Collector,
-    spec: ScenarioSpec,
-    allowed: frozenset[str],
-    costs: dict[str, Cost],
-    common: dict[str, Any],
-) -> Model | None:
+def _dynamics_model(c: Collector, spec: ScenarioSpec, declared: _Declared) -> Model | None:
     """One compiled expression per state; a model that is exactly linear becomes an LTI
     :class:`LPVModel` (:func:`~ftceval.model.linear_form`)."""
-    dynamics = spec.model.dynamics
+    dynamics, common = spec.model.dynamics, declared.common
     assert dynamics is not None  # _model_form
     states = common["states"]
     rows: dict[str, Expression] = {}
@@ -283,12 +283,12 @@ def _dynamics_model(
             c.error(path, f"unknown state {name!r} (states: {', '.join(states)})", key=True)
             continue
         try:
-            compiled = compile_expression(text, allowed)
+            compiled = compile_expression(text, declared.allowed)
         except ExpressionError as error:
             column = f" (at character {error.column + 1})" if error.column is not None else ""
             c.error(path, f"bad expression {_shown(text)}: {error}{column}")
             continue
-        if check_cost(c, path, expression_cost(compiled, costs)):
+        if check_cost(c, path, expression_cost(compiled, declared.costs)):
             rows[name] = compiled
     missing = [s for s in states if s not in dynamics]
     if missing:
