@@ -115,7 +115,7 @@ specification: {{max_steps: 20}}
 def test_lti_model_written_with_zero_rho_terms_gets_the_exact_capture_steps(
     tmp_path: Path,
 ) -> None:
-    """Issue 19: ``+ 0*rho`` in every entry made this LTI model go through the interval
+    """``+ 0*rho`` in every entry made this LTI model go through the interval
     enclosures, [11, 16] instead of the exact [16, 16] (truth: the horizon-LP oracle)."""
     truth = oracle_min_steps(
         np.array(A3),
@@ -248,7 +248,7 @@ specification: {{max_steps: 8}}
 def test_singular_or_ill_conditioned_a_anywhere_in_a_cell_is_a_located_error(
     tmp_path: Path, a: str, parameters: str, message: str
 ) -> None:
-    """Issue 19: these loaded as valid (grid points only) and then crashed with
+    """These loaded as valid (grid points only) and then crashed with
     ``LinAlgError: Singular matrix``. Truth: det A and cond A in closed form."""
     path = tmp_path / "probe.yaml"
     path.write_text(two_state_scenario(a, parameters))
@@ -331,7 +331,7 @@ def test_nan_matrices_have_infinite_condition_not_a_linalg_error() -> None:
 
 # ------------------------------------------------------------------ ill-conditioned intersections
 def test_end_only_basins_with_an_ill_conditioned_a_stay_finite_and_sound(tmp_path: Path) -> None:
-    """Issue 19: ``basin: end_only`` with cond A = 5e7 overflowed ``P = G G'`` in the
+    """``basin: end_only`` with cond A = 5e7 overflowed ``P = G G'`` in the
     intersection ("zonotope center must be finite"). Truth: the horizon-LP oracle finds
     no k <= 40 (|p| falls by at most 0.015 per step from 4 to 0.25)."""
     path = tmp_path / "end-only.yaml"

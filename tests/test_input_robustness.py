@@ -1,4 +1,4 @@
-"""Issue 17: bad input never gets a traceback, small files cannot exhaust the machine, one bad
+"""Bad input never gets a traceback, small files cannot exhaust the machine, one bad
 file loses nothing. The malformed files themselves are in ``tests/malformed`` (checked by
 ``test_scenario_loading``); these tests cover the behaviour around them."""
 

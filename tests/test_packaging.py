@@ -37,16 +37,20 @@ def test_the_json_schema_is_package_data_printed_by_the_schema_command() -> None
 
 
 FOREIGN = ("NO" + "TES", "../" + "shared", "../" + "paper")  # spelt apart: not found here
+ISSUE = re.compile(r"\b[Ii]ssue #?[0-9]+")  # the issues live outside the repository
+TEXT = {".py", ".md", ".yaml", ".toml", ".cff"}
 
 
 def test_nothing_in_the_repository_cites_files_outside_it() -> None:
-    """Docstrings cite ``docs/design.md`` (design §N), never the developers' notes."""
+    """Docstrings and comments cite ``docs/design.md`` (design §N), never the developers'
+    notes or the issue tracker."""
+    files = [ROOT / "README.md", ROOT / "CHANGELOG.md", ROOT / "Makefile", ROOT / "pyproject.toml"]
+    for folder in ("src", "tests", "benchmarks", "docs", "scenarios"):
+        files += sorted(p for p in (ROOT / folder).rglob("*") if p.suffix in TEXT)
     offenders = [
         f"{path.relative_to(ROOT)}:{number}"
-        for folder in ("src", "tests", "benchmarks", "docs")
-        for path in sorted((ROOT / folder).rglob("*"))
-        if path.suffix in {".py", ".md"}
+        for path in files
         for number, line in enumerate(path.read_text().splitlines(), 1)
-        if any(word in line for word in FOREIGN)
+        if any(word in line for word in FOREIGN) or ISSUE.search(line)
     ]
     assert offenders == []
