@@ -186,18 +186,19 @@ def _scan_too_short(r: ScanTooShort) -> str:
     )
 
 
+def _proven_so_far(r: TimeLimit) -> str:
+    if r.scanned is None:
+        return "no bound (stopped before the basin scan)"
+    if r.lower is None:
+        return f"more than {r.scanned} steps"
+    return f"at least {r.lower} steps"
+
+
 @_sentence.register
 def _time_limit(r: TimeLimit) -> str:
-    lower = (
-        "no bound (stopped before the basin scan)"
-        if r.scanned is None
-        else f"more than {r.scanned} steps"
-        if r.lower is None
-        else f"at least {r.lower} steps"
-    )
     return (
         f"Time limit of {r.seconds:g} s per case reached (analysis.time_limit, or "
-        f"--case-time-limit) before a proof either way; proven so far: {lower}."
+        f"--case-time-limit) before a proof either way; proven so far: {_proven_so_far(r)}."
     )
 
 
