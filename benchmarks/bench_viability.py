@@ -3,6 +3,7 @@ assessment of the shipped nonlinear scenarios."""
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -157,3 +158,67 @@ def viability_benchmarks() -> Iterator[Benchmark]:
             varying_basins(_lpv_system(5, 2, 4), steps),
             3,
         )
+
+
+SHIPPED = tuple(sorted((ROOT / "scenarios").glob("*/*.yaml")))
+
+
+def _kernel_summary(case: Any, states: tuple[np.ndarray, np.ndarray]) -> str:
+    """``iterations/stop``, with ``<X`` when the kernel is certified to be strictly smaller
+    than X: its upper support bound in some sign direction (``d`` in {-1, 0, 1}^n) is below
+    X's by more than 1e-6 of ``|d|'`` times X's widths."""
+    kernel = case.kernel
+    if kernel.empty:
+        return f"{kernel.iterations}/empty"
+    viable, widths = kernel.viable, states[1] - states[0]
+    inside = False
+    for d in itertools.product((-1.0, 0.0, 1.0), repeat=widths.size):
+        direction = np.array(d)
+        if not np.any(direction):
+            continue
+        bound = viable.support(direction)
+        upper = bound if isinstance(bound, float) else bound.upper
+        box = float(np.maximum(direction * states[0], direction * states[1]).sum())
+        if upper < box - 1e-6 * float(np.abs(direction) @ widths):
+            inside = True
+            break
+    return f"{kernel.iterations}/{kernel.stop}{' <X' if inside else ''}"
+
+
+def representation_rows(repeats: int = 3) -> Iterator[str]:
+    """Every shipped scenario assessed with ``sets: zonotope`` and ``sets: constrained``
+    (in this process, one case after another): the median wall time of ``repeats`` runs,
+    and per case its bracket, verdict and kernel (:func:`_kernel_summary`)."""
+    import dataclasses
+    import time
+
+    from ftceval.viability.evaluation import settings_for
+
+    for path in SHIPPED:
+        scenario = load_scenario(path)
+        for sets in ("zonotope", "constrained"):
+            settings = dataclasses.replace(settings_for(scenario), sets=sets)
+            samples, result = [], None
+            try:
+                for _ in range(repeats):
+                    start = time.perf_counter()
+                    result = assess_scenario(scenario, settings)
+                    samples.append(time.perf_counter() - start)
+            except (ValueError, np.linalg.LinAlgError) as error:
+                yield f"{path.stem:24s} {sets:11s} not assessed: {error}"[:160]
+                continue
+            assert result is not None
+            states = (scenario.states.lower, scenario.states.upper)
+            cases = "  ".join(
+                f"{c.case}: [{c.capture.lower}, {c.capture.upper}] {c.verdict}"
+                f" K {_kernel_summary(c, states)}"
+                for c in result.cases
+            )
+            yield f"{path.stem:24s} {sets:11s} {float(np.median(samples)):7.2f} s  {cases}"
+
+
+if __name__ == "__main__":
+    import sys
+
+    for row in representation_rows(int(sys.argv[1]) if len(sys.argv) > 1 else 3):
+        print(row, flush=True)

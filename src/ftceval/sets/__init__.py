@@ -14,6 +14,7 @@ from .constrained_containment import (
 )
 from .constrained_lp import Emptiness, Support
 from .constrained_polygon import Polygon, polygon
+from .constrained_polytope import Polytope, polytope
 from .constrained_reduction import ConstraintReduction, factor_bounds
 from .containment import (
     NORM_TOL,
@@ -48,6 +49,7 @@ __all__ = [
     "IntervalMatrix",
     "PointMembership",
     "Polygon",
+    "Polytope",
     "ReductionMethod",
     "Support",
     "Zonotope",
@@ -63,6 +65,7 @@ __all__ = [
     "point_membership",
     "polygon",
     "polygon_containment",
+    "polytope",
     "reduce_order",
     "sadraddini_tedrake",
 ]

@@ -15,6 +15,7 @@ system ``K_t`` is then exactly the ``t``-step viable set, and a certified
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from typing import Literal
 
@@ -25,13 +26,17 @@ from .. import deadline
 from ..sets import (
     ConstrainedZonotope,
     Polygon,
+    Polytope,
     Zonotope,
     affine_certificate,
     intersection_membership,
     polygon,
+    polytope,
 )
 from .backward import BackwardOperator
 from .combine import intersect_sets, smallest
+
+POLYTOPE_MAX_DIM = 4  # above, the stop test is the affine-map LP
 
 KernelStop = Literal["converged", "empty", "max_iterations"]
 
@@ -175,22 +180,32 @@ def _constrained_converged(
     return affine_certificate(bloat, previous) is not None
 
 
-def _polygons_converged(
-    previous: Polygon, current: Polygon, tolerance: float, scale: np.ndarray
+def _outline(cz: ConstrainedZonotope) -> Polygon | Polytope | None:
+    """The certified outline of an iterate (``None``: proven empty): its polygon in 2-D,
+    else its polytope (3 or 4 dimensions): verified points inside, certified half-spaces
+    around."""
+    if cz.dim == 2:
+        shape = polygon(cz)
+        return None if shape.vertices.shape[0] == 0 else shape
+    return None if cz.emptiness().empty else polytope(cz)
+
+
+def _outlines_converged(
+    previous: Polygon | Polytope, current: Polygon | Polytope, tolerance: float, scale: np.ndarray
 ) -> bool:
-    """2-D ``K_t ⊆ K_{t+1} ⊕ tolerance * scale * B`` from the polygons of both iterates, no
-    LP: every vertex of the certified *outer* polygon of ``K_t`` lies in the convex hull of
-    the verified points of ``K_{t+1}`` (inside ``K_{t+1}``) grown by the box. Sound (the
-    outer polygon contains ``K_t``); complete up to the polygon tolerances. Cost: one
-    convex hull of ``4 v`` points."""
+    """``K_t ⊆ K_{t+1} ⊕ tolerance * scale * B`` from the outlines of both iterates, no LP:
+    every vertex of the certified *outer* outline of ``K_t`` lies in the convex hull of the
+    verified points of ``K_{t+1}`` (inside ``K_{t+1}``) grown by the box. Sound (the outer
+    outline contains ``K_t``); complete up to the outline tolerances. Cost: one convex hull
+    of ``2^n v`` points."""
     corners = previous.outer_vertices()
     radius = tolerance * scale
     if current.vertices.shape[0] == 0 or corners.shape[0] == 0 or np.any(radius <= 0):
         return False
-    signs = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]])
-    grown = (current.vertices[:, None, :] + signs[None, :, :] * radius).reshape(-1, 2)
+    signs = np.array(list(itertools.product((1.0, -1.0), repeat=radius.size)))
+    grown = (current.vertices[:, None, :] + signs[None, :, :] * radius).reshape(-1, radius.size)
     hull = ConvexHull(grown)
-    inside = corners @ hull.equations[:, :2].T + hull.equations[:, 2] <= 0.0
+    inside = corners @ hull.equations[:, :-1].T + hull.equations[:, -1] <= 0.0
     return bool(np.all(inside))
 
 
@@ -198,14 +213,15 @@ def _constrained_kernel(operator: BackwardOperator, cap: int, tol: float) -> Ker
     """Algorithm 1 with exact intersections (module docstring). Cost per iteration: one
     backward step and, while the iterates shrink, about one support LP (:func:`_sticks_out`
     finds the shrink and certifies emptiness or not); only where no probe shrinks, the
-    stop test: in 2-D the polygons of both iterates (O(edges) support LPs each, the
-    previous one kept), otherwise one emptiness LP and one containment LP (which grows with
-    the iterates' generators: that LP is the price of a certified stop)."""
+    stop test: in 2 to 4 dimensions the outlines of both iterates (a polygon or polytope:
+    O(vertices + facets) support LPs each, the previous one kept), otherwise one emptiness
+    LP and one affine-map containment LP (which grows with the product of the iterates'
+    generators: on the 3-D delay example it hit its 20 s limit at every iteration)."""
     system = operator.system
     x = ConstrainedZonotope.from_zonotope(system.state_zonotope())
     current, reduced = x, False
     probe = _Probe({})
-    shape: Polygon | None = None
+    shape: Polygon | Polytope | None = None
     for iteration in range(1, cap + 1):
         deadline.check()
         step = operator.within(current, x)
@@ -216,17 +232,20 @@ def _constrained_kernel(operator: BackwardOperator, cap: int, tol: float) -> Ker
         if empty:
             return KernelResult(None, "empty", iteration, 0, None, reduced)
         if not shrinks:
-            if x.dim == 2:
-                before, shape = shape or polygon(current), polygon(nxt)
-                if shape.vertices.shape[0] == 0:
+            if 2 <= x.dim <= POLYTOPE_MAX_DIM:
+                outline = _outline(nxt)
+                if outline is None:
                     return KernelResult(None, "empty", iteration, 0, None, reduced)
-                if _polygons_converged(before, shape, tol, system.scale):
-                    return _constrained_result(operator, nxt, "converged", iteration, reduced)
+                before, shape = shape or _outline(current), outline
+                converged = before is not None and _outlines_converged(
+                    before, shape, tol, system.scale
+                )
             else:
                 if nxt.emptiness().empty:
                     return KernelResult(None, "empty", iteration, 0, None, reduced)
-                if _constrained_converged(current, nxt, tol, system.scale):
-                    return _constrained_result(operator, nxt, "converged", iteration, reduced)
+                converged = _constrained_converged(current, nxt, tol, system.scale)
+            if converged:
+                return _constrained_result(operator, nxt, "converged", iteration, reduced)
         else:
             shape = None
         current = nxt
