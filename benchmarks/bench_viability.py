@@ -187,8 +187,9 @@ def _kernel_summary(case: Any, states: tuple[np.ndarray, np.ndarray]) -> str:
 
 def representation_rows(repeats: int = 3) -> Iterator[str]:
     """Every shipped scenario assessed with ``sets: zonotope`` and ``sets: constrained``
-    (in this process, one case after another): the median wall time of ``repeats`` runs,
-    and per case its bracket, verdict and kernel (:func:`_kernel_summary`)."""
+    (in this process, one case after another, as ``--jobs 1``): the median CPU time of
+    ``repeats`` runs (single-threaded BLAS: CPU time does not count the waits of a loaded
+    machine), and per case its bracket, verdict and kernel (:func:`_kernel_summary`)."""
     import dataclasses
     import time
 
@@ -201,9 +202,9 @@ def representation_rows(repeats: int = 3) -> Iterator[str]:
             samples, result = [], None
             try:
                 for _ in range(repeats):
-                    start = time.perf_counter()
+                    start = time.process_time()
                     result = assess_scenario(scenario, settings)
-                    samples.append(time.perf_counter() - start)
+                    samples.append(time.process_time() - start)
             except (ValueError, np.linalg.LinAlgError) as error:
                 yield f"{path.stem:24s} {sets:11s} not assessed: {error}"[:160]
                 continue
@@ -214,11 +215,14 @@ def representation_rows(repeats: int = 3) -> Iterator[str]:
                 f" K {_kernel_summary(c, states)}"
                 for c in result.cases
             )
-            yield f"{path.stem:24s} {sets:11s} {float(np.median(samples)):7.2f} s  {cases}"
+            yield f"{path.stem:24s} {sets:11s} {float(np.median(samples)):7.2f} s CPU  {cases}"
 
 
 if __name__ == "__main__":
     import sys
 
+    # python bench_viability.py [REPEATS [NAME]]: the table of representation_rows
+    if len(sys.argv) > 2:
+        SHIPPED = tuple(p for p in SHIPPED if sys.argv[2] in p.stem)
     for row in representation_rows(int(sys.argv[1]) if len(sys.argv) > 1 else 3):
         print(row, flush=True)

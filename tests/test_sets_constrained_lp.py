@@ -11,8 +11,9 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from scipy.spatial import ConvexHull
 
-from ftceval.sets import ConstrainedZonotope, Zonotope, affine_certificate, polygon
+from ftceval.sets import ConstrainedZonotope, Zonotope, affine_certificate, polygon, polytope
 
 from .test_sets_constrained import FAST, assert_member, constrained_zonotopes, members
 
@@ -209,3 +210,48 @@ def _clip_area(rotation: np.ndarray) -> float:
 def test_polygon_of_an_empty_set_has_no_vertices() -> None:
     assert ConstrainedZonotope.empty(2).vertices_2d().shape == (0, 2)
     assert ConstrainedZonotope.empty(2).area() == 0.0
+
+
+# --------------------------------------------------------------------------- polytope
+def _in_hull(points: np.ndarray, x: np.ndarray, tol: float) -> bool:
+    hull = ConvexHull(points)
+    return bool(np.all(hull.equations[:, :-1] @ x + hull.equations[:, -1] <= tol))
+
+
+@given(st.integers(3, 4), st.integers(0, 10**6), st.data())
+@FAST
+def test_polytope_has_member_vertices_and_certified_faces_around_every_member(
+    dim: int, seed: int, data: st.DataObject
+) -> None:
+    cz = data.draw(constrained_zonotopes(dim=dim, max_generators=7, max_rows=2))
+    shape = polytope(cz)
+    scale = 1.0 + float(np.max(np.abs(shape.vertices), initial=0.0))
+    for v in shape.vertices:
+        assert_member(cz, v)
+    points = members(cz, 12, seed)
+    for x in points:
+        assert np.all(shape.normals @ x <= shape.offsets + 1e-7 * scale)
+    corners = shape.outer_vertices()
+    if corners.shape[0] == 0:  # a flat set: no outer polytope is claimed
+        return
+    assert np.all(corners @ shape.normals.T <= shape.offsets + 1e-7 * scale)
+    for x in points:
+        assert _in_hull(corners, x, 1e-7 * scale)
+    if shape.complete:  # inner and outer polytopes agree: members are in the vertices' hull
+        for x in points:
+            assert _in_hull(shape.vertices, x, 1e-6 * scale)
+
+
+def test_polytope_of_a_cube_cut_by_a_plane_is_the_half_cube() -> None:
+    cube = ConstrainedZonotope.from_bounds(-np.ones(3), np.ones(3))
+    half = cube.intersect_halfspace(np.ones(3), 0.0)
+    shape = polytope(half)
+    assert shape.complete
+    volume = ConvexHull(shape.vertices).volume
+    assert volume == pytest.approx(4.0, rel=1e-9)  # x + y + z <= 0 halves the cube
+    assert ConvexHull(shape.outer_vertices()).volume == pytest.approx(4.0, rel=1e-6)
+
+
+def test_polytope_refuses_other_dimensions() -> None:
+    with pytest.raises(ValueError, match="dimension"):
+        polytope(ConstrainedZonotope.from_bounds(-np.ones(2), np.ones(2)))

@@ -66,7 +66,8 @@ def _horizon_support(
         rows += [block, -block]
         rhs += [hi, -lo]
     lo0, hi0 = (x_lo, x_hi) if steps else (np.maximum(goal[0], x_lo), np.minimum(goal[1], x_hi))
-    bounds = list(zip(lo0, hi0, strict=True)) + [(-1.0, 1.0)] * (steps * m)
+    inputs = list(zip(*system.inputs, strict=True))
+    bounds = list(zip(lo0, hi0, strict=True)) + inputs * steps
     cost = -np.concatenate([d, np.zeros(steps * m)])
     result = linprog(
         cost,
@@ -340,3 +341,39 @@ def test_delay_scenario_is_assessed_exactly_on_constrained_zonotopes(
     lo, hi = target.interval_hull()
     assert horizon_feasible(system, x0, steps, (lo - 1e-7, hi + 1e-7))
     assert not any(horizon_feasible(system, x0, k, (lo + 1e-7, hi - 1e-7)) for k in range(steps))
+
+
+@pytest.mark.parametrize(("bounds", "iterations"), [((-1.0, 1.0), 5), ((-0.1, 0.1), 21)])
+def test_delay_kernels_stop_by_their_polytopes_at_the_n_step_viable_set(
+    bounds: tuple[float, float], iterations: int
+) -> None:
+    """3-D iterates stop by the certified polytope test (:func:`ftceval.sets.polytope`), no
+    affine-map LP: at the iteration where the t-step viable sets stop shrinking, and the
+    kernel is then the 60-step viable set (horizon LP supports, strictly inside X)."""
+    system, _, _ = _delay_system(bounds)
+    kernel = viability_kernel(backward_operator(system, CONSTRAINED))
+    assert kernel.stop == "converged" and kernel.iterations == iterations
+    assert kernel.constrained is not None
+    rng = np.random.default_rng(7)
+    for d in np.vstack([rng.standard_normal((4, 3)), [[1.0, 1.0, 0.0]]]):
+        truth = _horizon_support(system, 60, system.states, d)
+        assert kernel.constrained.support(d).upper == pytest.approx(truth, abs=1e-6)
+    assert _horizon_support(system, 60, system.states, np.array([1.0, 1.0, 0.0])) < 13.0 - 1e-3
+
+
+@pytest.mark.parametrize("dim", [2, 3, 4])
+def test_the_outline_stop_test_sees_a_cut_corner_and_accepts_an_equal_set(dim: int) -> None:
+    """``K_t ⊆ K_{t+1} ⊕ tol B`` from the outlines: a box with one corner cut off by 1e-3 is
+    not a converged successor of the box (the corner sticks out by far more than the
+    tolerance), the box itself and the box cut by less than the tolerance are."""
+    from ftceval.viability.kernel import _outline, _outlines_converged
+
+    box = ConstrainedZonotope.from_bounds(-np.ones(dim), np.ones(dim))
+    scale = 2.0 * np.ones(dim)
+    ones = np.ones(dim)
+    outline = _outline(box)
+    assert outline is not None
+    for cut, converged in ((1e-3, False), (1e-9, True), (0.0, True)):
+        successor = _outline(box.intersect_halfspace(ones, dim - cut) if cut else box)
+        assert successor is not None
+        assert _outlines_converged(outline, successor, 1e-6, scale) is converged, cut

@@ -27,8 +27,9 @@ target: {center: [0, 0, 0], radius: [0.25, 0.25, 1]}
 initial: {point: [4, 0, 0]}
 specification: {max_steps: 8}
 healthy: {expect: tolerant}
-# The healthy kernel converges at iteration 10. The weak actuator's shrinks slowly and each
-# certified stop test costs a growing LP (over 10 minutes): it stops at the cap, still an outer
-# approximation of the kernel, which is all a not_tolerant proof needs.
-analysis: {sets: constrained, max_iterations: 12}
+# Kernels (certified polytope stop test, design §6): the healthy one converges at iteration 5,
+# the weak actuator's at 21; without the actuator the iterates approach the flat kernel
+# (speed and delayed force 0) without reaching it and stop at the iteration cap, still an
+# outer approximation of the kernel.
+analysis: {sets: constrained}
 mpc: {horizon: 10, Q: [1, 1, 0], R: [0.1], duration: 20}

@@ -28,6 +28,10 @@ target: {center: [0, 0], radius: 0.25}
 initial: {point: [4, 0]}
 specification: {max_steps: 8}
 healthy: {expect: tolerant}
+# Constrained zonotopes intersect exactly, so the kernel is the real one, strictly inside X
+# (iterations 4, 21, 7; without the actuator the cap of 100): zonotopes cannot represent
+# X ∩ Pre(X) and stop at X itself after one iteration. Same verdicts and brackets.
+analysis: {sets: constrained}
 mpc: {horizon: 10, Q: [1, 1], R: [0.1], duration: 20}
 # `ftceval sweep scenarios/examples/double-integrator.yaml`: how little effectiveness is enough?
 sweep: {fault: half-effective, input: f, kind: effectiveness, mildest: 1, harshest: 0, resolution: 0.02}
