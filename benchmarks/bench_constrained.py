@@ -313,18 +313,25 @@ if __name__ == "__main__":
     parser.add_argument("--sizes", default="8,16,32")
     parser.add_argument("--horizons", default="30,100")
     parser.add_argument("--methods", default="constrained,oracle,zonoopt")
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--memory", type=int, default=0, help="also the peak at this n, N = 30")
-    parser.add_argument("--problem", default="10,3,0.5", help="X half-width, start, radius")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--memory", type=int, default=64, help="also the peak at this n, N = 30")
+    parser.add_argument(
+        "--problems",
+        default="2,1,0.8;10,3,0.5",
+        help="X half-width, start, radius; several separated by ';' (default: X binds, "
+        "capture at k = 27 / 5 / 12 for n = 8 / 16 / 32; then the target out of reach)",
+    )
     args = parser.parse_args()
-    x_box, start, radius = (float(v) for v in args.problem.split(","))
-    for row in side_by_side(
-        tuple(int(v) for v in args.sizes.split(",")),
-        tuple(int(v) for v in args.horizons.split(",")),
-        tuple(args.methods.split(",")),
-        args.repeats,
-        (x_box, start, radius),
-    ):
-        print(row, flush=True)
+    for problem in args.problems.split(";"):
+        x_box, start, radius = (float(v) for v in problem.split(","))
+        print(f"problem: X = +-{x_box:g}, x0 = {start:g} * 1, T = +-{radius:g}", flush=True)
+        for row in side_by_side(
+            tuple(int(v) for v in args.sizes.split(",")),
+            tuple(int(v) for v in args.horizons.split(",")),
+            tuple(args.methods.split(",")),
+            args.repeats,
+            (x_box, start, radius),
+        ):
+            print(row, flush=True)
     if args.memory:
         print(f"peak memory n={args.memory} N=30: {peak_memory(args.memory)}", flush=True)

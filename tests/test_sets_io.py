@@ -134,10 +134,10 @@ def test_assess_sets_out_writes_every_case_and_the_basins_agree_with_the_bounds(
         if bound["lower_bound_kind"] == "basin":  # C_k misses the start below the bound
             for k in range(min(bound["lower_bound"], len(basins))):
                 basin = basins[k]
-                assert basin is None or point_membership(basin, start).status == "outside"
+                assert basin is None or basin.membership(start).status == "outside"
             if bound["lower_bound"] < len(basins):
                 found = basins[bound["lower_bound"]]
-                assert found is not None and point_membership(found, start).status != "outside"
+                assert found is not None and found.membership(start).status != "outside"
 
 
 def test_sets_out_into_an_unwritable_place_is_a_usage_error(tmp_path: Path) -> None:
@@ -151,7 +151,8 @@ def test_sets_out_into_an_unwritable_place_is_a_usage_error(tmp_path: Path) -> N
 
 
 def test_constrained_basins_are_exported_with_their_constraints() -> None:
-    text = DOUBLE_INTEGRATOR.read_text() + "analysis: {sets: constrained}\n"
+    text = DOUBLE_INTEGRATOR.read_text()
+    assert "analysis: {sets: constrained}" in text  # the file's own setting
     scenario = load_text(text)
     document = json.loads(json.dumps(sets_document(scenario), allow_nan=False))
     assert document["representation"] == "constrained"

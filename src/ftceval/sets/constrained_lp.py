@@ -20,7 +20,7 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.sparse import csr_matrix, hstack, identity
+from scipy.sparse import csc_array
 
 from ._arrays import FloatArray, as_vector
 from .constrained import ConstrainedZonotope
@@ -34,6 +34,20 @@ from .containment import (
 from .lp import solve_lp
 
 EmptinessStatus = Literal["empty", "nonempty", "unknown"]
+
+# LPs with at least this many constraint-matrix entries (rows x columns) go to HiGHS's
+# interior-point solver (with its crossover to a vertex, so primal and duals are as the
+# simplex's): on the membership LP of a 32-state, 30-step basin it took 374 ms against
+# 3,967 ms for the dual simplex, 66 against 280 ms at 16 states; below it the simplex is
+# faster (7.3 against 9.7 ms at 112 x 376 entries).
+IPM_ENTRIES = 100_000
+
+
+def _options(rows: int, columns: int) -> dict[str, float | str]:
+    """The HiGHS options of an LP of this size (:data:`IPM_ENTRIES`)."""
+    if rows * columns < IPM_ENTRIES:
+        return dict(HIGHS_OPTIONS)
+    return {**HIGHS_OPTIONS, "solver": "ipm"}
 
 
 @dataclass(frozen=True)
@@ -55,36 +69,36 @@ class Emptiness:
         return self.status == "nonempty"
 
 
-def elastic_membership(generators: FloatArray, offset: FloatArray) -> PointMembership:
-    """Certified membership of ``r`` in ``<0, M>`` (``M = generators``), by the elastic LP
-    ``min ||s||_1 s.t. M xi + s = r, -1 <= xi <= 1``.
-
-    Certificates, re-checked in numpy: *inside* by the primal ``xi`` (clipped to the box,
-    residual ``||M xi - r||_inf <= RESIDUAL_TOL * scale``); *outside* by the equality
-    marginals ``w``, whose bound ``|w'r| / ||M'w||_1 > 1 + NORM_TOL`` proves that no
-    ``||xi||_inf <= 1 + NORM_TOL`` solves ``M xi = r`` (Eq. (28): ``w'r = w'M xi <=
-    ||M'w||_1 ||xi||_inf``). ``norm_upper`` is ``||xi||_inf`` (``<= 1``) or ``inf``.
-    Cost: one LP with ``g + 2 rows`` bounded variables and ``rows`` equality rows.
-    """
+def _elastic_rows(generators: FloatArray) -> csc_array:
+    """``[M, I, -I]`` in compressed-column form, built in numpy: scipy's sparse stacking
+    cost as much as solving the LP of a 16-row membership test (1.4 ms)."""
     rows, g = generators.shape
+    transposed = generators.T
+    mask = transposed != 0
+    counts = np.cumsum(np.count_nonzero(mask, axis=1))
+    nonzeros = int(counts[-1]) if g else 0
+    start = np.concatenate([[0], counts, nonzeros + np.arange(1, 2 * rows + 1)])
+    index = np.concatenate([np.nonzero(mask)[1], np.arange(rows), np.arange(rows)])
+    value = np.concatenate([transposed[mask], np.ones(rows), -np.ones(rows)])
+    return csc_array((value, index, start), shape=(rows, g + 2 * rows))
+
+
+def _certified(
+    generators: FloatArray, offset: FloatArray, xi: FloatArray | None, w: FloatArray | None
+) -> PointMembership:
+    """The membership answer that a primal ``xi`` and a dual ``w`` certify (module
+    docstring of :func:`elastic_membership`), ``unknown`` if neither does."""
     scale = 1.0 + float(np.max(np.abs(offset), initial=0.0))
     scale += float(np.max(np.abs(generators), initial=0.0))
-    slack = identity(rows, format="csr")
-    a_eq = hstack([csr_matrix(generators), slack, -slack], format="csr")
-    cost = np.concatenate([np.zeros(g), np.ones(2 * rows)])
-    bounds = [(-1.0, 1.0)] * g + [(0.0, None)] * (2 * rows)
-    result = solve_lp(cost, A_eq=a_eq, b_eq=offset, bounds=bounds, options=HIGHS_OPTIONS)
-    factors: FloatArray | None = None
-    norm_upper, norm_lower = float("inf"), 0.0
-    if result.x is not None:
-        xi = np.clip(np.asarray(result.x[:g], dtype=np.float64), -1.0, 1.0)
-        residual = float(np.max(np.abs(generators @ xi - offset), initial=0.0))
+    norm_lower = 0.0
+    if xi is not None:
+        factors = np.clip(xi, -1.0, 1.0)
+        residual = float(np.max(np.abs(generators @ factors - offset), initial=0.0))
         if residual <= RESIDUAL_TOL * scale:
-            factors, norm_upper = xi, float(np.max(np.abs(xi), initial=0.0))
+            norm = float(np.max(np.abs(factors), initial=0.0))
+            return PointMembership("inside", norm, norm_lower, factors, None)
     direction: FloatArray | None = None
-    marginals = getattr(getattr(result, "eqlin", None), "marginals", None)
-    if factors is None and marginals is not None:
-        w = np.asarray(marginals, dtype=np.float64)
+    if w is not None:
         numerator = abs(float(w @ offset))
         denominator = float(np.sum(np.abs(generators.T @ w)))
         if numerator > 0.0:
@@ -92,11 +106,45 @@ def elastic_membership(generators: FloatArray, offset: FloatArray) -> PointMembe
                 float("inf") if denominator <= numerator * 1e-14 else numerator / denominator
             )
             direction = np.sign(float(w @ offset)) * w / float(np.linalg.norm(w))
-    if factors is not None:
-        return PointMembership("inside", norm_upper, norm_lower, factors, None)
-    if norm_lower > 1.0 + NORM_TOL:
-        return PointMembership("outside", norm_upper, norm_lower, None, direction)
-    return PointMembership("unknown", norm_upper, norm_lower, None, direction)
+    status = "outside" if norm_lower > 1.0 + NORM_TOL else "unknown"
+    return PointMembership(status, float("inf"), norm_lower, None, direction)  # type: ignore[arg-type]
+
+
+def elastic_membership(generators: FloatArray, offset: FloatArray) -> PointMembership:
+    """Certified membership of ``r`` in ``<0, M>`` (``M = generators``).
+
+    Small problems (fewer than :data:`IPM_ENTRIES` entries) first solve the feasibility LP
+    ``M xi = r, -1 <= xi <= 1`` (dual simplex, no presolve: HiGHS then returns its Farkas
+    ray on infeasibility; 4.1 against 6.2 ms at 112 rows); where that certifies nothing,
+    and for large problems (interior point), the elastic LP ``min ||s||_1 s.t.
+    M xi + s = r, -1 <= xi <= 1``, whose equality marginals are the dual.
+
+    Certificates, re-checked in numpy: *inside* by the primal ``xi`` (clipped to the box,
+    residual ``||M xi - r||_inf <= RESIDUAL_TOL * scale``); *outside* by a dual ``w`` (the
+    ray, or the marginals) whose bound ``|w'r| / ||M'w||_1 > 1 + NORM_TOL`` proves that no
+    ``||xi||_inf <= 1 + NORM_TOL`` solves ``M xi = r`` (Eq. (28): ``w'r = w'M xi <=
+    ||M'w||_1 ||xi||_inf``). ``norm_upper`` is ``||xi||_inf`` (``<= 1``) or ``inf``.
+    Cost: one LP with ``g`` variables, or with ``g + 2 rows``, and ``rows`` equality rows.
+    """
+    rows, g = generators.shape
+    if rows * g < IPM_ENTRIES:
+        options: dict[str, float | str] = {**HIGHS_OPTIONS, "presolve": "off"}
+        result = solve_lp(
+            np.zeros(g), A_eq=generators, b_eq=offset, bounds=(-1.0, 1.0), options=options
+        )
+        ray = result.get("dual_ray")
+        answer = _certified(generators, offset, result.x, ray)
+        if answer.status != "unknown":
+            return answer
+    a_eq = _elastic_rows(generators)
+    cost = np.concatenate([np.zeros(g), np.ones(2 * rows)])
+    bounds = [(-1.0, 1.0)] * g + [(0.0, None)] * (2 * rows)
+    options = _options(rows, g + 2 * rows)
+    result = solve_lp(cost, A_eq=a_eq, b_eq=offset, bounds=bounds, options=options)
+    xi = None if result.x is None else np.asarray(result.x[:g], dtype=np.float64)
+    marginals = getattr(getattr(result, "eqlin", None), "marginals", None)
+    w = None if marginals is None else np.asarray(marginals, dtype=np.float64)
+    return _certified(generators, offset, xi, w)
 
 
 def emptiness(cz: ConstrainedZonotope) -> Emptiness:
@@ -198,7 +246,8 @@ def support(cz: ConstrainedZonotope, direction: ArrayLike) -> Support:
         xi = np.sign(q)
         value = float(d @ cz.center + np.sum(np.abs(q)))
         return Support(value, value, cz.center + cz.generators @ xi, np.zeros(0))
-    result = solve_lp(-q, A_eq=cz.A, b_eq=cz.b, bounds=(-1.0, 1.0), options=HIGHS_OPTIONS)
+    options = _options(cz.n_constraints, cz.n_generators)
+    result = solve_lp(-q, A_eq=cz.A, b_eq=cz.b, bounds=(-1.0, 1.0), options=options)
     candidates = [np.zeros(cz.n_constraints)]
     marginals = getattr(getattr(result, "eqlin", None), "marginals", None)
     if marginals is not None:

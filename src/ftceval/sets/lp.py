@@ -57,7 +57,7 @@ _STATUS = {
 _FIXED_OPTIONS: dict[str, Any] = {
     "output_flag": False,
     "log_to_console": False,
-    "simplex_strategy": 1,  # dual simplex, as scipy
+    "simplex_strategy": 1,
 }
 
 
@@ -82,8 +82,10 @@ def _columns(
     matrix objects: their construction cost more than the solve of a small LP), sparse
     blocks through scipy."""
     blocks = [b for b in (upper_rows, equality_rows) if b is not None]
+    if len(blocks) == 1 and isinstance(blocks[0], csc_array):
+        return blocks[0].indptr, blocks[0].indices, blocks[0].data, int(blocks[0].shape[0])
     if any(issparse(b) for b in blocks):
-        matrix = csc_array(sparse_vstack(blocks, format="csc")) if blocks else csc_array((0, n))
+        matrix = csc_array(sparse_vstack(blocks, format="csc"))
         return matrix.indptr, matrix.indices, matrix.data, int(matrix.shape[0])
     dense = np.vstack(
         [np.atleast_2d(np.asarray(b, dtype=np.float64)) for b in blocks] or [np.zeros((0, n))]
@@ -103,13 +105,15 @@ def linprog(
     A_eq: Any = None,
     b_eq: ArrayLike | None = None,
     bounds: Sequence[Bound] | Bound | None = None,
-    options: Mapping[str, Any] | None = None,
+    options: Mapping[str, float | str] | None = None,
 ) -> OptimizeResult:
     """``scipy.optimize.linprog(..., method="highs", options=options)`` by HiGHS directly.
 
     Output: ``x``, ``fun``, ``status``, ``success``, ``message`` and the ``ineqlin`` and
     ``eqlin`` marginals (scipy's signs: HiGHS's row duals) when HiGHS reports an optimum;
-    otherwise ``x = None`` and no duals, as scipy. An unknown option warns
+    otherwise ``x = None`` and no duals, as scipy, except that an infeasible LP carries
+    HiGHS's Farkas ray of its rows as ``dual_ray`` when HiGHS has one (an extension: never
+    a proof by itself, callers re-check it). An unknown option warns
     (``OptimizeWarning``) and is ignored, as scipy. Cost: one HiGHS solve.
     """
     c = np.asarray(cost, dtype=np.float64).ravel()
@@ -132,8 +136,8 @@ def linprog(
     model.a_matrix_.start_ = start
     model.a_matrix_.index_ = index
     model.a_matrix_.value_ = value
-    solver = highs._Highs()
-    for key, value in {**_FIXED_OPTIONS, **(options or {})}.items():
+    solver = highs._Highs()  # a fresh one: an instance's clock runs on across solves
+    for key, value in {**_FIXED_OPTIONS, **(options or {})}.items():  # caller's win
         if solver.setOptionValue(key, value) != highs.HighsStatus.kOk:
             warnings.warn(
                 f"Unrecognized options detected: {{{key!r}: {value!r}}}",
@@ -146,7 +150,12 @@ def linprog(
     status = _STATUS.get(state, 4)
     message = solver.modelStatusToString(state)
     if status != 0:
-        return OptimizeResult(x=None, fun=None, status=status, success=False, message=message)
+        result = OptimizeResult(x=None, fun=None, status=status, success=False, message=message)
+        if state == highs.HighsModelStatus.kInfeasible:
+            _, found, ray = solver.getDualRay()
+            if found:
+                result["dual_ray"] = np.asarray(ray, dtype=np.float64)
+        return result
     solution = solver.getSolution()
     duals = np.asarray(solution.row_dual, dtype=np.float64)
     return OptimizeResult(
@@ -168,7 +177,7 @@ def solve_lp(
     A_eq: Any = None,
     b_eq: ArrayLike | None = None,
     bounds: Sequence[Bound] | Bound | None = None,
-    options: Mapping[str, float] | None = None,
+    options: Mapping[str, float | str] | None = None,
     time_limit: float | None = None,
 ) -> OptimizeResult:
     """``min cost'x`` s.t. ``A_ub x <= b_ub``, ``A_eq x = b_eq``, ``bounds`` by HiGHS, stopped

@@ -20,7 +20,8 @@ exclude one it rules out (then the caller solves the basin's LP).
 
 Certificates (design §3: no LP status is believed): ``Z_k ∩ T = ∅`` by a direction ``w``
 with ``|w'(t - c_k)| > (1 + NORM_TOL) ||[G_k G_T]'w||_1`` plus the rounding bound below
-(``T = <t, G_T>``), tried first with the previous step's ``w`` (closed form) and otherwise
+(``T = <t, G_T>``), tried first with the previous step's ``w`` and then with the best
+coordinate axis (both closed form: the axis test is that of the interval hulls), otherwise
 taken from the elastic membership LP of ``t - c_k`` in ``<0, [G_k G_T]>`` (``n`` rows);
 ``Z_j ∩ X = ∅`` by a coordinate of the interval hull of ``Z_j`` outside X (no LP).
 Rounding: ``c_k`` and the blocks are computed in floating point; ``e_k`` bounds the
@@ -56,6 +57,16 @@ def _separates(
     solves ``M xi = r + e`` for any ``|e| <= slack``."""
     gap = abs(float(w @ offset)) - float(np.abs(w) @ slack)
     return gap > (1.0 + NORM_TOL) * float(np.sum(np.abs(generators.T @ w)))
+
+
+def _axis(generators: np.ndarray, offset: np.ndarray, slack: np.ndarray) -> np.ndarray | None:
+    """The coordinate ``± e_i`` that separates best (the interval hulls of ``Z_k`` and ``T``
+    are disjoint along it), if it passes :func:`_separates`; ``None`` otherwise. No LP."""
+    gap = np.abs(offset) - slack - (1.0 + NORM_TOL) * np.sum(np.abs(generators), axis=1)
+    best = int(np.argmax(gap))
+    w = np.zeros(offset.size)
+    w[best] = 1.0 if offset[best] >= 0 else -1.0
+    return w if _separates(w, generators, offset, slack) else None
 
 
 def _upward_sum(radius: np.ndarray, block: np.ndarray) -> np.ndarray:
@@ -117,7 +128,8 @@ def reach_exclusions(
         offset = target.center - centre
         slack_t = slack + gamma * np.abs(target.center)
         if direction is None or not _separates(direction, generators, offset, slack_t):
-            direction = None
+            direction = _axis(generators, offset, slack_t)
+        if direction is None:
             answer = elastic_membership(generators, offset)
             found = answer.direction if answer.outside else None
             if found is not None and _separates(found, generators, offset, slack_t):
