@@ -80,24 +80,26 @@ def _horizon_support(
     return float(-result.fun)
 
 
-@pytest.mark.parametrize(("n", "seed", "steps"), [(2, 0, 30), (4, 1, 30), (8, 2, 12), (16, 3, 30)])
-def test_lti_basins_have_the_support_of_the_horizon_lp(n: int, seed: int, steps: int) -> None:
-    system = _random_system(n, seed)
+@pytest.mark.parametrize("n", [2, 3, 4, 6, 8, 11, 16])
+def test_lti_basins_have_the_support_of_the_horizon_lp(n: int) -> None:
+    """Exact LTI basins: at every k = 0..30, the support of C_k in two random directions
+    equals the horizon LP's (primal and dual bound within 1e-7), for n = 2..16."""
+    steps = 30
+    system = _random_system(n, n)
     operator = backward_operator(system, CONSTRAINED)
     goal = (-0.5 * np.ones(n), 0.5 * np.ones(n))
     viable = ConstrainedZonotope.from_zonotope(system.state_zonotope())
     basins = list(iter_capture_basins(operator, Zonotope.from_bounds(*goal), viable, steps))
-    rng = np.random.default_rng(seed)
-    checked = {0, 1, steps}
-    for k in sorted(checked):
-        basin = basins[k]
+    assert len(basins) == steps + 1
+    rng = np.random.default_rng(n)
+    for k, basin in enumerate(basins):
         assert basin is not None
-        for d in rng.standard_normal((3, n)):
+        for d in rng.standard_normal((2, n)):
             ours = basin.support(d)
             truth = _horizon_support(system, k, goal, d)
             tol = 1e-7 * (1.0 + abs(truth))
-            assert ours.upper == pytest.approx(truth, abs=tol)
-            assert ours.lower == pytest.approx(truth, abs=tol)
+            assert ours.upper == pytest.approx(truth, abs=tol), k
+            assert ours.lower == pytest.approx(truth, abs=tol), k
 
 
 def test_kernel_iterates_are_the_n_step_viable_sets() -> None:
