@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog
 from scipy.sparse import csc_matrix
+from tests.horizon import predictions  # the horizon LP's predictions, shared with the tests
 
 from ftceval.model import LPVModel
 from ftceval.sets import ConstrainedZonotope, Zonotope
@@ -93,16 +94,13 @@ def zonotope_steps(system: System, target: Zonotope, x0: np.ndarray, steps: int)
 def oracle_steps(system: System, target: Zonotope, x0: np.ndarray, steps: int) -> int | None:
     """The naive oracle: one horizon LP per k (dense predictions, inputs only)."""
     a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
-    n, m = b.shape
+    m = b.shape[1]
     t_lo, t_hi = target.interval_hull()
     if np.all(x0 >= t_lo) and np.all(x0 <= t_hi):
         return 0
     for k in range(1, steps + 1):
-        phi, gamma = np.eye(n), np.zeros((n, k * m))
         rows, rhs = [], []
-        for j in range(1, k + 1):
-            phi, gamma = a @ phi, a @ gamma
-            gamma[:, (j - 1) * m : j * m] += b
+        for j, phi, gamma in predictions(a, b, k):
             lo, hi = (t_lo, t_hi) if j == k else system.states
             rows += [gamma, -gamma]
             rhs += [hi - phi @ x0, -(lo - phi @ x0)]
@@ -173,13 +171,10 @@ def horizon_support(system: System, steps: int, target: Zonotope, d: np.ndarray)
     ``x_k`` in the target, inputs in U) as one LP in ``(x0, u)`` with the predictions written
     out: the reference for the support ratios, independent of the CZ code."""
     a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
-    n, m = b.shape
+    m = b.shape[1]
     t_lo, t_hi = target.interval_hull()
-    phi, gamma = np.eye(n), np.zeros((n, steps * m))
     rows, rhs = [], []
-    for j in range(1, steps + 1):
-        phi, gamma = a @ phi, a @ gamma
-        gamma[:, (j - 1) * m : j * m] += b
+    for j, phi, gamma in predictions(a, b, steps):
         lo, hi = (t_lo, t_hi) if j == steps else system.states
         block = np.hstack([phi, gamma])
         rows += [block, -block]

@@ -121,13 +121,10 @@ def _n_step_viable(system: System, x: np.ndarray, steps: int, margin: float) -> 
     """Is there an input sequence keeping ``x`` in X (shrunk by ``margin`` when > 0, grown
     when < 0) for ``steps`` steps? (horizon LP feasibility)."""
     a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
-    n, m = b.shape
+    m = b.shape[1]
     lo, hi = system.states[0] + margin, system.states[1] - margin
-    phi, gamma = np.eye(n), np.zeros((n, steps * m))
     rows, rhs = [], []
-    for j in range(1, steps + 1):
-        phi, gamma = a @ phi, a @ gamma
-        gamma[:, (j - 1) * m : j * m] += b
+    for _, phi, gamma in predictions(a, b, steps):
         rows += [gamma, -gamma]
         rhs += [hi - phi @ x, -(lo - phi @ x)]
     result = linprog(

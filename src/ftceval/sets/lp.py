@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, TypedDict, Unpack
 
 import numpy as np
 import scipy.optimize._highspy._core as highs
@@ -97,15 +97,19 @@ def _columns(
     return start, index, transposed[mask], int(dense.shape[0])
 
 
+class Problem(TypedDict, total=False):
+    """The rows and bounds of an LP, as scipy's ``linprog`` names them (``A_ub`` and
+    ``A_eq`` dense or sparse)."""
+
+    A_ub: Any
+    b_ub: ArrayLike | None
+    A_eq: Any
+    b_eq: ArrayLike | None
+    bounds: Sequence[Bound] | Bound | None
+
+
 def linprog(
-    cost: ArrayLike,
-    *,
-    A_ub: Any = None,
-    b_ub: ArrayLike | None = None,
-    A_eq: Any = None,
-    b_eq: ArrayLike | None = None,
-    bounds: Sequence[Bound] | Bound | None = None,
-    options: Mapping[str, float | str] | None = None,
+    cost: ArrayLike, *, options: Mapping[str, float | str] | None = None, **problem: Unpack[Problem]
 ) -> OptimizeResult:
     """``scipy.optimize.linprog(..., method="highs", options=options)`` by HiGHS directly.
 
@@ -118,10 +122,11 @@ def linprog(
     """
     c = np.asarray(cost, dtype=np.float64).ravel()
     n = c.size
+    b_ub, b_eq = problem.get("b_ub"), problem.get("b_eq")
     b_upper = np.asarray([] if b_ub is None else b_ub, dtype=np.float64).ravel()
     b_equal = np.asarray([] if b_eq is None else b_eq, dtype=np.float64).ravel()
-    start, index, value, rows = _columns(A_ub, A_eq, n)
-    lower, upper = _column_bounds(bounds, n)
+    start, index, value, rows = _columns(problem.get("A_ub"), problem.get("A_eq"), n)
+    lower, upper = _column_bounds(problem.get("bounds"), n)
     model = highs.HighsLp()
     model.num_col_ = n
     model.num_row_ = rows
@@ -172,13 +177,9 @@ def linprog(
 def solve_lp(
     cost: ArrayLike,
     *,
-    A_ub: Any = None,
-    b_ub: ArrayLike | None = None,
-    A_eq: Any = None,
-    b_eq: ArrayLike | None = None,
-    bounds: Sequence[Bound] | Bound | None = None,
     options: Mapping[str, float | str] | None = None,
     time_limit: float | None = None,
+    **problem: Unpack[Problem],
 ) -> OptimizeResult:
     """``min cost'x`` s.t. ``A_ub x <= b_ub``, ``A_eq x = b_eq``, ``bounds`` by HiGHS, stopped
     after ``time_limit`` seconds (default :data:`LP_TIME_LIMIT`, read at call time) or at
@@ -197,15 +198,7 @@ def solve_lp(
     left = deadline.remaining()
     settings = dict(options or {})
     settings["time_limit"] = own if left is None else max(min(own, left), MIN_TIME_LIMIT)
-    result = linprog(
-        cost,
-        A_ub=A_ub,
-        b_ub=b_ub,
-        A_eq=A_eq,
-        b_eq=b_eq,
-        bounds=bounds,
-        options=settings,
-    )
+    result = linprog(cost, options=settings, **problem)
     if result.status == SOLVER_LIMIT_STATUS:
         return OptimizeResult(
             x=None, status=result.status, success=False, message=str(result.message)
