@@ -19,7 +19,7 @@ from ftceval.viability import (
     capture_lower_bound,
     iter_capture_basins,
 )
-from ftceval.viability.reach import reach_exclusions
+from ftceval.viability.reach import _axis, reach_exclusions
 
 from .horizon import horizon_feasible
 from .strategies import at_most
@@ -160,3 +160,15 @@ def test_the_states_exclusion_survives_a_radius_sum_that_loses_its_small_terms()
     assert -1.0 <= -1.0 + 2e-15 and 59.5 <= 60 <= 61
     labels = reach_exclusions((a, b, np.zeros((3, 0))), inputs, None, x0, target, states)
     assert "states" not in list(itertools.islice(labels, 61))
+
+
+def test_the_axis_separation_counts_the_rounding_slack() -> None:
+    """The closed-form axis test separates the interval hulls only beyond the rounding
+    slack: |offset_i| must exceed (1 + NORM_TOL) times the row's radius *plus* slack_i."""
+    generators = np.array([[1.0, 0.0], [0.0, 2.0]])
+    offset = np.array([1.0 + 5e-9, 0.5])
+    axis = _axis(generators, offset, np.zeros(2))
+    assert axis is not None and axis.tolist() == [1.0, 0.0]
+    assert _axis(generators, -offset, np.zeros(2)).tolist() == [-1.0, 0.0]  # type: ignore[union-attr]
+    assert _axis(generators, offset, np.array([1e-8, 0.0])) is None  # within the slack
+    assert _axis(generators, np.array([0.5, -1.0]), np.zeros(2)) is None  # hulls overlap
