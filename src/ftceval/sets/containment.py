@@ -38,8 +38,8 @@ N_RANDOM_DIRECTIONS = 32
 # point on the boundary could get neither certificate
 HIGHS_OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
 SOLVER = (
-    "scipy.optimize.linprog(method='highs', feasibility tolerances 1e-10, "
-    f"time limit {LP_TIME_LIMIT:g} s)"
+    "HiGHS through scipy's bindings (as scipy.optimize.linprog(method='highs')), "
+    f"feasibility tolerances 1e-10, time limit {LP_TIME_LIMIT:g} s"
 )
 
 Status = Literal["inside", "outside", "unknown"]
