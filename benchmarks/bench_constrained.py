@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog
 from scipy.sparse import csc_matrix
+from tests.horizon import predictions  # the horizon LP's predictions, shared with the tests
 
 from ftceval.model import LPVModel
 from ftceval.sets import ConstrainedZonotope, Zonotope
@@ -93,16 +94,13 @@ def zonotope_steps(system: System, target: Zonotope, x0: np.ndarray, steps: int)
 def oracle_steps(system: System, target: Zonotope, x0: np.ndarray, steps: int) -> int | None:
     """The naive oracle: one horizon LP per k (dense predictions, inputs only)."""
     a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
-    n, m = b.shape
+    m = b.shape[1]
     t_lo, t_hi = target.interval_hull()
     if np.all(x0 >= t_lo) and np.all(x0 <= t_hi):
         return 0
     for k in range(1, steps + 1):
-        phi, gamma = np.eye(n), np.zeros((n, k * m))
         rows, rhs = [], []
-        for j in range(1, k + 1):
-            phi, gamma = a @ phi, a @ gamma
-            gamma[:, (j - 1) * m : j * m] += b
+        for j, phi, gamma in predictions(a, b, k):
             lo, hi = (t_lo, t_hi) if j == k else system.states
             rows += [gamma, -gamma]
             rhs += [hi - phi @ x0, -(lo - phi @ x0)]
@@ -173,13 +171,10 @@ def horizon_support(system: System, steps: int, target: Zonotope, d: np.ndarray)
     ``x_k`` in the target, inputs in U) as one LP in ``(x0, u)`` with the predictions written
     out: the reference for the support ratios, independent of the CZ code."""
     a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
-    n, m = b.shape
+    m = b.shape[1]
     t_lo, t_hi = target.interval_hull()
-    phi, gamma = np.eye(n), np.zeros((n, steps * m))
     rows, rhs = [], []
-    for j in range(1, steps + 1):
-        phi, gamma = a @ phi, a @ gamma
-        gamma[:, (j - 1) * m : j * m] += b
+    for j, phi, gamma in predictions(a, b, steps):
         lo, hi = (t_lo, t_hi) if j == steps else system.states
         block = np.hstack([phi, gamma])
         rows += [block, -block]
@@ -313,18 +308,25 @@ if __name__ == "__main__":
     parser.add_argument("--sizes", default="8,16,32")
     parser.add_argument("--horizons", default="30,100")
     parser.add_argument("--methods", default="constrained,oracle,zonoopt")
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--memory", type=int, default=0, help="also the peak at this n, N = 30")
-    parser.add_argument("--problem", default="10,3,0.5", help="X half-width, start, radius")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--memory", type=int, default=64, help="also the peak at this n, N = 30")
+    parser.add_argument(
+        "--problems",
+        default="2,1,0.8;10,3,0.5",
+        help="X half-width, start, radius; several separated by ';' (default: X binds, "
+        "capture at k = 27 / 5 / 12 for n = 8 / 16 / 32; then the target out of reach)",
+    )
     args = parser.parse_args()
-    x_box, start, radius = (float(v) for v in args.problem.split(","))
-    for row in side_by_side(
-        tuple(int(v) for v in args.sizes.split(",")),
-        tuple(int(v) for v in args.horizons.split(",")),
-        tuple(args.methods.split(",")),
-        args.repeats,
-        (x_box, start, radius),
-    ):
-        print(row, flush=True)
+    for problem in args.problems.split(";"):
+        x_box, start, radius = (float(v) for v in problem.split(","))
+        print(f"problem: X = +-{x_box:g}, x0 = {start:g} * 1, T = +-{radius:g}", flush=True)
+        for row in side_by_side(
+            tuple(int(v) for v in args.sizes.split(",")),
+            tuple(int(v) for v in args.horizons.split(",")),
+            tuple(args.methods.split(",")),
+            args.repeats,
+            (x_box, start, radius),
+        ):
+            print(row, flush=True)
     if args.memory:
         print(f"peak memory n={args.memory} N=30: {peak_memory(args.memory)}", flush=True)
