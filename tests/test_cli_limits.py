@@ -13,7 +13,11 @@ from ftceval.scenario import ScenarioError, load_text
 from ftceval.scenario.limits import parse_limits
 
 ROOT = Path(__file__).resolve().parent.parent
-DOUBLE = (ROOT / "scenarios" / "examples" / "double-integrator.yaml").read_text()
+DOUBLE = (
+    (ROOT / "scenarios" / "examples" / "double-integrator.yaml")
+    .read_text()
+    .replace("analysis: {sets: constrained}\n", "")
+)
 LONG = DOUBLE.replace("specification: {max_steps: 8}", "specification: {max_steps: 600}")
 runner = CliRunner()
 

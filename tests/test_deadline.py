@@ -17,7 +17,7 @@ from typer.testing import CliRunner
 from ftceval import deadline
 from ftceval.cli import app
 from ftceval.report.proofs import proof_text
-from ftceval.scenario import load_scenario, load_text
+from ftceval.scenario import load_text
 from ftceval.scenario.limits import with_case_time_limit
 from ftceval.sets.lp import solve_lp
 from ftceval.viability import evaluation
@@ -100,12 +100,18 @@ def test_case_time_limit_option_gives_parseable_json_with_the_reason(tmp_path: P
     assert all(c["capture_steps"]["lower_bound_kind"] != "never" for c in cases)
 
 
-FAST = ROOT / "scenarios" / "examples" / "double-integrator.yaml"
+# the double integrator in its zonotope form (the shipped file asks for constrained sets)
+FAST = load_text(
+    (ROOT / "scenarios" / "examples" / "double-integrator.yaml")
+    .read_text()
+    .replace("analysis: {sets: constrained}\n", ""),
+    "double-integrator.yaml",
+)
 
 
 @functools.cache
 def _unlimited() -> dict[str, CaseResult]:
-    return {c.case: c for c in assess_scenario(load_scenario(FAST)).cases}
+    return {c.case: c for c in assess_scenario(FAST).cases}
 
 
 @settings(max_examples=6, deadline=None)
@@ -115,7 +121,7 @@ def test_a_time_limit_never_changes_a_proven_verdict_nor_overstates_a_bound(
 ) -> None:
     """Whatever the limit, each case is the unlimited verdict or ``inconclusive`` (reason
     "time limit"), and its proven lower bound is at most the unlimited one."""
-    for case in assess_scenario(with_case_time_limit(load_scenario(FAST), seconds)).cases:
+    for case in assess_scenario(with_case_time_limit(FAST, seconds)).cases:
         full = _unlimited()[case.case]
         if not case.timed_out:
             assert (case.verdict, case.capture.lower) == (full.verdict, full.capture.lower)
@@ -137,7 +143,7 @@ def test_a_stop_during_the_witness_search_keeps_the_proven_lower_bound(
         deadline.check()
 
     monkeypatch.setattr(evaluation, "shortest_witness", stall)
-    for case in assess_scenario(with_case_time_limit(load_scenario(FAST), 1.5)).cases:
+    for case in assess_scenario(with_case_time_limit(FAST, 1.5)).cases:
         full = _unlimited()[case.case]
         if full.capture.lower is None:  # scan exhausted: no witness search to stall
             continue

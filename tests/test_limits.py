@@ -17,7 +17,11 @@ from ftceval.scenario.limits import LIMITS, LimitsSpec, work
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = sorted((ROOT / "scenarios").rglob("*.yaml"))
 MALFORMED = ROOT / "tests" / "malformed"
-DOUBLE = (ROOT / "scenarios" / "examples" / "double-integrator.yaml").read_text()
+DOUBLE = (
+    (ROOT / "scenarios" / "examples" / "double-integrator.yaml")
+    .read_text()
+    .replace("analysis: {sets: constrained}\n", "")
+)
 runner = CliRunner()
 
 

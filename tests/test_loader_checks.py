@@ -15,7 +15,11 @@ from ftceval.scenario.yaml_nodes import parse_yaml
 from ftceval.viability import assess_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
-DOUBLE_INTEGRATOR = (ROOT / "scenarios" / "examples" / "double-integrator.yaml").read_text()
+DOUBLE_INTEGRATOR = (
+    (ROOT / "scenarios" / "examples" / "double-integrator.yaml")
+    .read_text()
+    .replace("analysis: {sets: constrained}\n", "")
+)
 SINGULAR = DOUBLE_INTEGRATOR.replace("A: [[1, 1], [0, 1]]", "A: [[1, 1], [0, 0]]")
 CONSTRAINED = "specification: {max_steps: 8}\nanalysis: {sets: constrained}"
 

@@ -89,3 +89,20 @@ def test_column_bounds_follow_scipys_conventions(kind: str) -> None:
         assert lower.tolist() == [-1.0] * 3 and upper.tolist() == [2.0] * 3
     else:
         assert lower.shape == upper.shape == (3,) and np.all(lower <= upper)
+
+
+def test_without_scipys_private_bindings_the_public_linprog_answers(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A scipy that moved ``_highspy`` gets ``scipy.optimize.linprog`` (no ``dual_ray``), and
+    the membership certificates then come from the elastic LP: same answers."""
+    from ftceval.sets import ConstrainedZonotope
+
+    strip = ConstrainedZonotope(np.zeros(2), np.eye(2), np.array([[1.0, 1.0]]), np.array([0.5]))
+    fast = [strip.contains_point(p) for p in ([0.25, 0.25], [0.9, 0.9], [1.0, -0.5])]
+    monkeypatch.setattr(lp, "highs", None)
+    result = lp.linprog([1.0, 1.0], A_ub=[[-1.0, -1.0]], b_ub=[-1.0], bounds=(0.0, None))
+    assert result.status == 0 and result.fun == pytest.approx(1.0)
+    assert "dual_ray" not in lp.linprog([1.0], A_eq=[[0.0]], b_eq=[1.0])
+    slow = [strip.contains_point(p) for p in ([0.25, 0.25], [0.9, 0.9], [1.0, -0.5])]
+    assert fast == slow == [True, False, True]

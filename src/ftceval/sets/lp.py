@@ -15,7 +15,10 @@ mapped back and re-checked on the original, unscaled data.
 :func:`linprog` is ``scipy.optimize.linprog(method="highs")`` for the arguments this package
 passes, through scipy's own HiGHS bindings without scipy's per-call input cleaning and option
 validation: the same solver, options and result fields, and a third of the time on the small
-LPs of the set tests (measured: 1.4 ms against 4.5 ms for 14 variables and 5 rows).
+LPs of the set tests (measured: 1.4 ms against 4.5 ms for 14 variables and 5 rows). The
+bindings are private to scipy: where an installed scipy no longer has them, :func:`linprog`
+is scipy's public function (slower, and without HiGHS's Farkas ray, which callers then do
+without: they fall back to their elastic LPs).
 
 Under a case deadline (:mod:`ftceval.deadline`) each solve first checks it and gets at most
 the time left: a solve cut short by it is again "no certificate", and the next check stops
@@ -29,9 +32,9 @@ from collections.abc import Mapping, Sequence
 from typing import Any, TypedDict, Unpack
 
 import numpy as np
-import scipy.optimize._highspy._core as highs
 from numpy.typing import ArrayLike
 from scipy.optimize import OptimizeResult, OptimizeWarning
+from scipy.optimize import linprog as scipy_linprog
 from scipy.sparse import csc_array, issparse
 from scipy.sparse import vstack as sparse_vstack
 
@@ -44,15 +47,24 @@ SOLVER_LIMIT_STATUS = 1  # scipy's status for "iteration or time limit reached"
 
 Bound = tuple[float | None, float | None]
 
+try:  # scipy's private HiGHS bindings (scipy 1.17); a scipy that moves them gets linprog
+    import scipy.optimize._highspy._core as highs
+except ImportError:  # pragma: no cover - depends on the installed scipy
+    highs = None
+
 # scipy's status codes (``scipy.optimize.linprog``) for the HiGHS model statuses
-_STATUS = {
-    highs.HighsModelStatus.kOptimal: 0,
-    highs.HighsModelStatus.kTimeLimit: SOLVER_LIMIT_STATUS,
-    highs.HighsModelStatus.kIterationLimit: SOLVER_LIMIT_STATUS,
-    highs.HighsModelStatus.kInfeasible: 2,
-    highs.HighsModelStatus.kUnbounded: 3,
-    highs.HighsModelStatus.kUnboundedOrInfeasible: 3,
-}
+_STATUS = (
+    {}
+    if highs is None
+    else {
+        highs.HighsModelStatus.kOptimal: 0,
+        highs.HighsModelStatus.kTimeLimit: SOLVER_LIMIT_STATUS,
+        highs.HighsModelStatus.kIterationLimit: SOLVER_LIMIT_STATUS,
+        highs.HighsModelStatus.kInfeasible: 2,
+        highs.HighsModelStatus.kUnbounded: 3,
+        highs.HighsModelStatus.kUnboundedOrInfeasible: 3,
+    }
+)
 # what scipy's linprog(method="highs") sets besides the caller's options
 _FIXED_OPTIONS: dict[str, Any] = {
     "output_flag": False,
@@ -120,6 +132,11 @@ def linprog(
     a proof by itself, callers re-check it). An unknown option warns
     (``OptimizeWarning``) and is ignored, as scipy. Cost: one HiGHS solve.
     """
+    if highs is None:  # the bindings moved: the public function, without ``dual_ray``
+        public: dict[str, float | str | bool] = dict(options or {})
+        if "presolve" in public:  # scipy's presolve is a bool
+            public["presolve"] = public["presolve"] != "off"
+        return scipy_linprog(cost, method="highs", options=public, **problem)
     c = np.asarray(cost, dtype=np.float64).ravel()
     n = c.size
     b_ub, b_eq = problem.get("b_ub"), problem.get("b_eq")
