@@ -95,6 +95,7 @@ from .prover_enclosure import (
     multiply,
     up,
 )
+from .prover_lp import BasinRows, prune, relaxation
 from .witness import simulate
 
 ProverStatus = Literal["proved_impossible", "found", "budget_exhausted"]
@@ -115,6 +116,8 @@ class ProverBudget:
       fraction of its width is enclosed again instead of split.
     - ``max_corners``: a set is tried at its centre and, if it has at most this many
       generators, at its ``2^g`` corners.
+    - ``lp``: boxes that the interval tests keep and that would be split are first tried
+      by the certified joint LP (:mod:`.prover_lp`).
     """
 
     max_boxes: int = 200_000
@@ -124,6 +127,7 @@ class ProverBudget:
     propagation: int = 8
     contraction_gain: float = 0.2
     max_corners: int = 4
+    lp: bool = True
 
 
 @dataclass(frozen=True)
@@ -187,6 +191,11 @@ class BasinHulls:
         for basin in self._basins:
             self._seen.append(basin)
             yield basin
+
+    @property
+    def sets(self) -> tuple[Zonotope | ConstrainedZonotope | None, ...]:
+        """The basins consumed so far, as sets (for the joint LP, :mod:`.prover_lp`)."""
+        return tuple(self._seen)
 
     @cached_property
     def boxes(self) -> tuple[Box, ...]:
@@ -452,11 +461,13 @@ def prove_unreachable(
     target: Box,
     budget: ProverBudget | None = None,
     basins: Sequence[Box] = (),
+    basin_sets: Sequence[Zonotope | ConstrainedZonotope | None] = (),
 ) -> ProverResult:
     """Decide whether ``x0`` can be brought into ``target`` in exactly ``steps`` steps
     through X (module docstring): ``proved_impossible`` / ``found`` / ``budget_exhausted``.
     ``basins[j]``, where given: a box holding every state from which the target can be
-    reached in exactly ``j`` steps through X (the hull of an over-approximated ``C_j``).
+    reached in exactly ``j`` steps through X (the hull of an over-approximated ``C_j``);
+    ``basin_sets[j]``, where given, that over-approximation itself (for the joint LP).
 
     Raises:
         ModelError: for a zero-order-hold model (no interval form), or a step without
@@ -490,6 +501,11 @@ def prove_unreachable(
         np.tile(u_lo, steps)[None, :], np.tile(u_hi, steps)[None, :], *(c[None] for c in limits)
     )
     search = _Search([root])
+    joint = _Joint(
+        point,
+        forward.disturbance,
+        tuple(None if b is None else BasinRows.of(b) for b in basin_sets),
+    )
     centre_t = (target[0] + target[1]) / 2
     scale_t = np.maximum((target[1] - target[0]) / 2, 1e-12)
     while search.stack:
@@ -530,13 +546,51 @@ def prove_unreachable(
         if distance[nearest] < search.best_distance:
             search.best_distance = float(distance[nearest])
             search.best = ((lo[nearest] + hi[nearest]) / 2).reshape(steps, m)
-        _branch(search, enclosures, boxes, chosen)
+        _branch(search, enclosures, boxes, chosen, joint)
     return result("proved_impossible", search.boxes)
 
 
-def _branch(search: _Search, enclosures: Enclosures, boxes: _Boxes, budget: ProverBudget) -> None:
-    """Contract the surviving boxes, then push them back whole (contracted enough) or
-    bisected."""
+@dataclass(frozen=True)
+class _Joint:
+    """What the joint LP (:mod:`.prover_lp`) needs besides a box: the start ``x0``, the
+    disturbance box and the basins ``C_j`` as rows."""
+
+    x0: np.ndarray
+    disturbance: Bounds
+    basins: tuple[BasinRows | None, ...]
+
+
+def _lp_discards(
+    enclosures: Enclosures, boxes: _Boxes, contracted: _Boxes, rows: np.ndarray, joint: _Joint
+) -> np.ndarray:
+    """Per box ``rows[i]``: whether the joint LP of its enclosures (over the contracted
+    box, around the centre they were built at) is certified infeasible."""
+    centre = (boxes.lo + boxes.hi) / 2
+    out = np.zeros(rows.size, dtype=bool)
+    for i, b in enumerate(rows):
+        relax = relaxation(
+            enclosures,
+            b,
+            joint.x0,
+            centre[b],
+            Bounds(down(contracted.lo[b] - centre[b]), up(contracted.hi[b] - centre[b])),
+            (boxes.x_lo[b], boxes.x_hi[b]),
+            joint.disturbance,
+            joint.basins,
+        )
+        out[i] = prune(relax).infeasible
+    return out
+
+
+def _branch(
+    search: _Search,
+    enclosures: Enclosures,
+    boxes: _Boxes,
+    budget: ProverBudget,
+    joint: _Joint,
+) -> None:
+    """Contract the surviving boxes, then push them back whole (contracted enough) or,
+    unless the joint LP discards them, bisected."""
     lo, hi = boxes.lo, boxes.hi
     new_lo, new_hi, non_empty = _contract(enclosures, lo, hi, boxes.limits, budget.sweeps)
     alive = enclosures.alive & non_empty
@@ -548,8 +602,56 @@ def _branch(search: _Search, enclosures: Enclosures, boxes: _Boxes, budget: Prov
     again = alive & (shrink >= budget.contraction_gain)
     split = alive & ~again
     contracted = _Boxes(new_lo, new_hi, boxes.x_lo, boxes.x_hi)
+    if budget.lp and np.any(split):
+        rows = np.flatnonzero(split)
+        split[rows[_lp_discards(enclosures, boxes, contracted, rows, joint)]] = False
     search.push(contracted.take(split).bisect(coordinate[split]))
     search.push(contracted.take(again))
+
+
+def fixed_input_exclusions(
+    system: System, x0: np.ndarray, target: Box, last: int, basins: Sequence[Box] = ()
+) -> frozenset[int]:
+    """The horizons ``1 <= N <= last`` proven impossible from ``x0`` when U is a point (a
+    stuck or removed actuator: ``U^N`` is one sequence), all from one enclosure of its
+    trajectory (:func:`.prover_enclosure.enclose`, X as every step's constraint box): N is
+    impossible when the enclosure of ``x_N`` misses ``T ∩ basins[0]``, that of some ``x_k``
+    (``k < N``) misses ``X ∩ basins[N-k]``, or X alone emptied it at some ``k < N``.
+
+    Sound for the claim of :func:`prove_unreachable`: the enclosure of ``x_k`` holds every
+    trajectory that stays in X before k, which every admissible one for ``N >= k`` does.
+    Cost: one enclosure of ``last`` steps, instead of one per horizon. An enclosure that
+    fails (:class:`~ftceval.model.EnclosureError`) excludes nothing."""
+    x_lo, x_hi = (np.asarray(v, dtype=np.float64) for v in system.states)
+    limits = (np.tile(x_lo, (last, 1)), np.tile(x_hi, (last, 1)))
+    inputs = np.tile(np.asarray(system.inputs[0], dtype=np.float64), last)[None, :]
+    try:
+        enclosures = enclose(ForwardModel.of(system), x0, inputs, inputs, limits)
+    except EnclosureError:
+        return frozenset()
+    lo, hi = enclosures.boxes.lo[0], enclosures.boxes.hi[0]  # (last, n): x_1 .. x_last
+    left_x = np.any((lo > x_hi) | (hi < x_lo), axis=1)
+    died = int(np.argmax(left_x)) + 1 if np.any(left_x) else last + 1  # x_died leaves X
+
+    def misses(k: int, box: Box) -> bool:
+        return bool(np.any((lo[k - 1] > box[1]) | (hi[k - 1] < box[0])))
+
+    excluded = set()
+    for steps in range(1, last + 1):
+        if died < steps:
+            excluded.add(steps)
+            continue
+        at_end = [target, *basins[:1]]
+        before = [(k, basins[steps - k]) for k in range(1, steps) if steps - k < len(basins)]
+        if any(misses(steps, box) for box in at_end) or any(misses(k, b) for k, b in before):
+            excluded.add(steps)
+    return frozenset(excluded)
+
+
+def _fixed_inputs(system: System) -> bool:
+    """Whether U is a single point (every input stuck or removed)."""
+    u_lo, u_hi = (np.asarray(v, dtype=np.float64) for v in system.inputs)
+    return bool(np.all(u_lo == u_hi))
 
 
 def _points(initial: Zonotope, max_corners: int) -> list[np.ndarray]:
@@ -572,6 +674,7 @@ def forward_lower_bound(
     last: int,
     budget: ProverBudget | None = None,
     basins: Sequence[Box] = (),
+    basin_sets: Sequence[Zonotope | ConstrainedZonotope | None] = (),
 ) -> ForwardBound:
     """Scan ``N = first..last`` upward (basins are not nested: no bisection) and return the
     first N that no tried point of ``initial`` is proven unable to reach ``target`` in.
@@ -591,18 +694,27 @@ def forward_lower_bound(
             f"(given for N - k <= {len(basins) - 1}): both provers"
         )
     horizons: list[ProverResult] = []
+    points = _points(initial, chosen.max_corners)
+    fixed: dict[int, frozenset[int]] = {}  # per point, U a point: the horizons excluded
     for steps in range(max(first, 0), last + 1):
         began = time.perf_counter()
         used = 0
         deciding: ProverResult | None = None
         centre_result: ProverResult | None = None
-        for point in _points(initial, chosen.max_corners):
-            left = dataclasses.replace(
-                chosen,
-                max_boxes=max(chosen.max_boxes - used, 1),
-                max_seconds=max(chosen.max_seconds - (time.perf_counter() - began), 0.0),
-            )
-            outcome = prove_unreachable(system, point, steps, target, left, basins)
+        for i, point in enumerate(points):
+            if _fixed_inputs(system) and i not in fixed:
+                fixed[i] = fixed_input_exclusions(system, point, target, last, basins)
+            if steps in fixed.get(i, ()):
+                outcome = ProverResult(
+                    "proved_impossible", steps, point, 1, time.perf_counter() - began
+                )
+            else:
+                left = dataclasses.replace(
+                    chosen,
+                    max_boxes=max(chosen.max_boxes - used, 1),
+                    max_seconds=max(chosen.max_seconds - (time.perf_counter() - began), 0.0),
+                )
+                outcome = prove_unreachable(system, point, steps, target, left, basins, basin_sets)
             used += outcome.boxes
             centre_result = centre_result or outcome
             if outcome.status == "proved_impossible":

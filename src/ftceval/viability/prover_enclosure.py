@@ -236,9 +236,14 @@ class ForwardModel:
         jacobian = Bounds(graph.jacobian_lo[top], graph.jacobian_hi[top])
         centre = graph.centre[top]
         offset = Bounds(down(z.lo - centre), up(z.hi - centre))
-        one_step = Bounds(graph.value_lo[top], graph.value_hi[top]) + matvec(jacobian, offset)
+        value = Bounds(graph.value_lo[top], graph.value_hi[top])
+        one_step = value + matvec(jacobian, offset)
         return Linearisation(
-            one_step, Bounds(graph.value_lo[bottom], graph.value_hi[bottom]), jacobian
+            one_step,
+            Bounds(graph.value_lo[bottom], graph.value_hi[bottom]),
+            jacobian,
+            centre,
+            value,
         )
 
 
@@ -246,11 +251,15 @@ class ForwardModel:
 class Linearisation:
     """One step over B boxes: ``one_step`` (B, n) the mean-value enclosure of ``f`` over each
     box; ``at_reference`` (B, n) an enclosure of ``f`` at the reference point; ``jacobian``
-    (B, n, n+m+p) the interval slope ``[df/dz]`` over the box."""
+    (B, n, n+m+p) the interval slope ``[df/dz]`` over the box; ``centre`` (B, n+m+p) the
+    box's centre ``c`` and ``value`` (B, n) an enclosure of ``f(c)``: ``f(z) ∈ value +
+    jacobian (z - c)`` for every ``z`` of the box."""
 
     one_step: Bounds
     at_reference: Bounds
     jacobian: Bounds
+    centre: np.ndarray
+    value: Bounds
 
 
 # ------------------------------------------------------------------ one batch of boxes
@@ -264,7 +273,8 @@ class Enclosures:
     n, P) and rest ``r`` (B, steps, n) of the mean-value form, and ``inside`` (B, steps, n):
     the enclosure of coordinate i at step k lies inside ``C_k`` (that row decides nothing);
     ``boxes`` (B, steps, n): the enclosure itself (one-step ∩ sequence mean value, before
-    ``C_k``).
+    ``C_k``). ``steps_graph``: the one-step graph enclosures the steps were built from
+    (:class:`StepGraphs`, index k for the step from ``x_k`` to ``x_{k+1}``).
     """
 
     alive: np.ndarray
@@ -273,6 +283,22 @@ class Enclosures:
     r: Bounds
     inside: np.ndarray
     boxes: Bounds
+    steps_graph: StepGraphs
+
+
+@dataclass(frozen=True)
+class StepGraphs:
+    """Per box and step ``k = 0..steps-1`` the graph enclosure of the step from ``x_k``:
+    ``domain`` (B, steps, n) a box holding ``x_k`` of every admissible trajectory, ``centre``
+    (B, steps, n+m+p) the centre ``c`` of ``domain × U_k × D``, ``value`` (B, steps, n) an
+    enclosure of ``f(c)`` and ``slope`` (B, steps, n, n+m+p) of ``df/dz`` over that box:
+    ``x_{k+1} ∈ value + slope (z_k - c)`` (design §7.1; the joint LP of :mod:`.prover_lp`
+    reads it)."""
+
+    domain: Bounds
+    centre: np.ndarray
+    value: Bounds
+    slope: Bounds
 
 
 def _stack(*parts: Bounds) -> Bounds:
@@ -314,6 +340,13 @@ def enclose(
     s_all = Bounds(np.zeros((count, steps, n, width)), np.zeros((count, steps, n, width)))
     r_all = Bounds(np.zeros((count, steps, n)), np.zeros((count, steps, n)))
 
+    q = n + m + forward.disturbance.lo.shape[0]
+    graphs = StepGraphs(
+        Bounds(np.zeros((count, steps, n)), np.zeros((count, steps, n))),
+        np.zeros((count, steps, q)),
+        Bounds(np.zeros((count, steps, n)), np.zeros((count, steps, n))),
+        Bounds(np.zeros((count, steps, n, q)), np.zeros((count, steps, n, q))),
+    )
     rows = np.arange(count)
     x_hat = np.broadcast_to(np.asarray(x0, dtype=np.float64), (count, n)).copy()
     box = Bounds.point(x_hat)
@@ -322,7 +355,12 @@ def enclose(
     for k in range(steps):
         cols = slice(k * m, (k + 1) * m)
         u = Bounds(lo[rows, cols], hi[rows, cols])
-        step = forward.linearise(box.hull(Bounds.point(x_hat)), x_hat, u, centre[rows, cols])
+        domain = box.hull(Bounds.point(x_hat))
+        step = forward.linearise(domain, x_hat, u, centre[rows, cols])
+        graphs.domain.lo[rows, k], graphs.domain.hi[rows, k] = domain.lo, domain.hi
+        graphs.centre[rows, k] = step.centre
+        graphs.value.lo[rows, k], graphs.value.hi[rows, k] = step.value.lo, step.value.hi
+        graphs.slope.lo[rows, k], graphs.slope.hi[rows, k] = step.jacobian.lo, step.jacobian.hi
         j_x = Bounds(step.jacobian.lo[:, :, :n], step.jacobian.hi[:, :, :n])
         j_u = Bounds(step.jacobian.lo[:, :, n : n + m], step.jacobian.hi[:, :, n : n + m])
         j_d = Bounds(step.jacobian.lo[:, :, n + m :], step.jacobian.hi[:, :, n + m :])
@@ -356,7 +394,7 @@ def enclose(
         box = Bounds(lower[keep], upper[keep])
         x_hat = x_hat[keep]
         s, r = s.take(keep), r.take(keep)
-    return Enclosures(alive, x_hat_all, s_all, r_all, inside, boxes)
+    return Enclosures(alive, x_hat_all, s_all, r_all, inside, boxes, graphs)
 
 
 # ------------------------------------------------------------------ trajectory contraction
