@@ -117,7 +117,9 @@ class ProverBudget:
     - ``max_corners``: a set is tried at its centre and, if it has at most this many
       generators, at its ``2^g`` corners.
     - ``lp``: boxes that the interval tests keep and that would be split are first tried
-      by the certified joint LP (:mod:`.prover_lp`).
+      by the certified joint LP (:mod:`.prover_lp`). Off by default: on the shipped plants
+      it saves 1-15 % of the boxes and costs more time than it saves
+      (``benchmarks/bench_prover.py``).
     """
 
     max_boxes: int = 200_000
@@ -127,7 +129,7 @@ class ProverBudget:
     propagation: int = 8
     contraction_gain: float = 0.2
     max_corners: int = 4
-    lp: bool = True
+    lp: bool = False
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,192 @@
+"""The prover's certified joint LP (design §8) and its one-enclosure path for fixed inputs,
+against sampled trajectories of random nonlinear plants in both model forms, with basins
+as zonotopes and constrained zonotopes."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ftceval.model import LPVModel
+from ftceval.sets import ConstrainedZonotope, Zonotope
+from ftceval.viability import System
+from ftceval.viability.prover import (
+    ProverBudget,
+    _outward_hull,
+    fixed_input_exclusions,
+    prove_unreachable,
+)
+from ftceval.viability.prover_enclosure import Bounds, ForwardModel, down, enclose, up
+from ftceval.viability.prover_lp import BasinRows, farkas_bound, prune, relaxation
+
+from .test_prover import Problem, _sample_path, both_forms
+
+WITH_LP = ProverBudget(max_boxes=2000, max_seconds=2.0, batch=256, lp=True)
+NO_LP = dataclasses.replace(WITH_LP, lp=False)
+
+
+def _basin_around(
+    x: np.ndarray, margin: np.ndarray, constrained: bool, rng: np.random.Generator
+) -> tuple[Zonotope | ConstrainedZonotope, np.ndarray]:
+    """A basin holding ``x`` (a box around it, cut by a random half-space through a point
+    beyond ``x`` when ``constrained``), with factors ``η`` of ``x`` in it."""
+    box = Zonotope.from_bounds(x - margin, x + margin)
+    if not constrained:
+        return box, (x - box.center) / np.diag(box.generators)
+    h = rng.standard_normal(x.shape[0])
+    cz = ConstrainedZonotope.from_zonotope(box).intersect_halfspace(h, float(h @ x) + 0.01)
+    membership = cz.membership(x)
+    assert membership.factors is not None
+    return cz, membership.factors
+
+
+@settings(max_examples=40, deadline=None)
+@given(both_forms(), st.integers(1, 4), st.booleans(), st.integers(0, 10**6))
+def test_joint_lp_relaxation_contains_every_sampled_trajectory(
+    problem: Problem, steps: int, constrained: bool, seed: int
+) -> None:
+    """Every sampled trajectory of a (contracted) box, with its basin factors, satisfies
+    every row of :func:`relaxation` (mean-value rows, each step's graph rows, the basins as
+    sets), so no ``y >= 0`` gives a positive :func:`farkas_bound` and :func:`prune` never
+    discards the box."""
+    rng = np.random.default_rng(seed)
+    system = problem.system
+    m = system.model.n_inputs
+    x0 = rng.uniform(-1, 1, 2)
+    centre = rng.uniform(-0.5, 0.5, steps * m)
+    radius = rng.uniform(0.0, 0.5, steps * m)
+    lo, hi = centre - radius, centre + radius
+    wide = (np.full((steps, 2), -1e6), np.full((steps, 2), 1e6))
+    enclosures = enclose(ForwardModel.of(system), x0, lo[None], hi[None], wide)
+    sub_lo = lo + rng.uniform(0, 0.3, lo.shape) * (hi - lo)  # a contracted box
+    sub_hi = hi - rng.uniform(0, 0.3, hi.shape) * (hi - lo)
+    u = rng.uniform(sub_lo, sub_hi)
+    path = _sample_path(problem, x0, u.reshape(steps, m), rng)
+    if np.max(np.abs(path)) > 1e3:
+        return
+    basins, factors = [], []
+    for j in range(steps):
+        basin, eta = _basin_around(path[steps - j], rng.uniform(0.01, 0.1, 2), constrained, rng)
+        basins.append(BasinRows.of(basin))
+        factors.append(eta)
+    delta = Bounds(down(sub_lo - centre), up(sub_hi - centre))
+    disturbance = Bounds(*(np.asarray(v, dtype=np.float64) for v in system.disturbances))
+    relax = relaxation(enclosures, 0, x0, centre, delta, wide, disturbance, basins)
+    z = np.concatenate([u - centre, path[1:].ravel(), *factors])
+    scale = 1e-9 * (1 + np.abs(relax.b) + np.abs(relax.a) @ np.abs(z))
+    assert np.all(relax.a @ z <= relax.b + scale)
+    assert np.all(relax.lower - 1e-9 <= z) and np.all(z <= relax.upper + 1e-9)
+    for _ in range(5):
+        y = rng.exponential(1.0, relax.b.shape[0]) * (rng.random(relax.b.shape[0]) < 0.3)
+        assert farkas_bound(relax, y) <= float(y @ scale)
+    assert not prune(relax).infeasible
+
+
+def _plant(b: np.ndarray, u: tuple[float, float]) -> System:
+    """``x+ = x + B u`` with ``X = ±10`` and every input in ``u``."""
+    n, m = b.shape
+    return System(
+        LPVModel.from_matrices(np.eye(n), b),
+        (np.full(n, -10.0), np.full(n, 10.0)),
+        (np.full(m, u[0]), np.full(m, u[1])),
+        (np.zeros(0), np.zeros(0)),
+    )
+
+
+def test_joint_lp_proves_on_the_first_box_what_row_by_row_tests_must_split() -> None:
+    """One step of ``x+ = x + B u``, ``u`` in ``[0, 1]^3``, into ``u_0 + u_1, u_1 + u_2,
+    u_0 + u_2 >= 1`` and ``u_0 + u_1 + u_2 <= 1.4``: the first three sum to ``>= 1.5``, so
+    no input reaches the target, but every row alone (and the interval contraction on each)
+    leaves the whole box. The joint LP certifies it without a split."""
+    system = _plant(np.array([[1, 1, 0], [0, 1, 1], [1, 0, 1], [1, 1, 1.0]]), (0.0, 1.0))
+    target = (np.array([1.0, 1.0, 1.0, -10.0]), np.array([10.0, 10.0, 10.0, 1.4]))
+    alone = prove_unreachable(system, np.zeros(4), 1, target, NO_LP)
+    joint = prove_unreachable(system, np.zeros(4), 1, target, WITH_LP)
+    assert joint.status == "proved_impossible" and joint.boxes == 1
+    assert alone.status == "proved_impossible" and alone.boxes > 1
+
+
+def test_joint_lp_meets_the_basin_set_where_its_hull_allows_the_target() -> None:
+    """``x+ = x + u`` in the plane, ``|u| <= 1``, from 0 into ``[1.5, 2] x [-2, -1.5]`` in
+    two steps through the diagonal segment from (-1, -1) to (1, 1) as ``C_1``: its hull
+    ``[-1, 1]^2`` allows the target, the segment does not (``x_1 = (s, s)`` needs ``s >=
+    0.5`` and ``s <= -0.5``). The root box's LP is certified infeasible with the set, not
+    with its hull alone."""
+    system = _plant(np.eye(2), (-1.0, 1.0))
+    target = (np.array([1.5, -2.0]), np.array([2.0, -1.5]))
+    segment = Zonotope(np.zeros(2), np.array([[1.0], [1.0]]))
+    basins = (BasinRows.of(Zonotope.from_bounds(*target)), BasinRows.of(segment))
+    hull = _outward_hull(segment)
+    limits = (np.stack([hull[0], target[0]]), np.stack([hull[1], target[1]]))
+    lo, hi = -np.ones((1, 4)), np.ones((1, 4))
+    enclosures = enclose(ForwardModel.of(system), np.zeros(2), lo, hi, limits)
+    assert enclosures.alive[0]  # the interval tests keep the box
+    delta = Bounds(lo[0], hi[0])
+    d = Bounds(np.zeros(0), np.zeros(0))
+    centre = np.zeros(4)
+    with_set = relaxation(enclosures, 0, np.zeros(2), centre, delta, limits, d, basins)
+    hull_only = relaxation(enclosures, 0, np.zeros(2), centre, delta, limits, d)
+    assert prune(with_set).infeasible
+    assert not prune(hull_only).infeasible
+
+
+@settings(max_examples=30, deadline=None)
+@given(both_forms(), st.integers(2, 4), st.booleans(), st.integers(0, 10**6))
+def test_prover_with_the_joint_lp_and_basin_sets_never_rules_out_a_sampled_sequence(
+    problem: Problem, steps: int, constrained: bool, seed: int
+) -> None:
+    """Meet in the middle with the sets: basins holding the sampled path's states (boxes, or
+    boxes cut by a half-space), their hulls and the sets themselves given to the prover with
+    the joint LP on; the sampled sequence must not be ruled out."""
+    rng = np.random.default_rng(seed)
+    system = problem.system
+    m = system.model.n_inputs
+    x0 = rng.uniform(-1, 1, 2)
+    inputs = rng.uniform(-1, 1, (steps, m))
+    path = _sample_path(problem, x0, inputs, rng)
+    if np.max(np.abs(path)) > 9:
+        return
+    target = (path[-1] - 0.01, path[-1] + 0.01)
+    sets = [
+        _basin_around(path[-1 - j], rng.uniform(0.0, 0.05, 2) + 1e-3, constrained, rng)[0]
+        for j in range(steps)
+    ]
+    hulls = [_outward_hull(b) if isinstance(b, Zonotope) else b.interval_hull() for b in sets]
+    outcome = prove_unreachable(system, x0, steps, target, WITH_LP, hulls, sets)
+    assert outcome.status != "proved_impossible"
+
+
+def test_fixed_inputs_one_enclosure_excludes_exactly_the_unreachable_horizons() -> None:
+    """``x+ = x + u`` with ``u`` stuck at 1, from 0: only N = 3 ends in [2.9, 3.1]; with X
+    ending at 3.5 the trajectory leaves X at step 4, which excludes every later N even for a
+    target far beyond X; a basin ``C_1`` excludes the N whose ``x_{N-1}`` it misses."""
+    system = _plant(np.eye(1), (1.0, 1.0))
+    target = (np.array([2.9]), np.array([3.1]))
+    assert fixed_input_exclusions(system, np.zeros(1), target, 8) == frozenset(range(1, 9)) - {3}
+    short = dataclasses.replace(system, states=(np.array([-10.0]), np.array([3.5])))
+    far = (np.array([-1.0]), np.array([100.0]))
+    assert fixed_input_exclusions(short, np.zeros(1), far, 8) == frozenset(range(5, 9))
+    basins = [far, (np.array([5.0]), np.array([6.0]))]  # x_{N-1} = N - 1 in C_1: N = 6, 7
+    excluded = fixed_input_exclusions(system, np.zeros(1), far, 8, basins)
+    assert excluded == frozenset(range(2, 9)) - {6, 7}
+
+
+@settings(max_examples=30, deadline=None)
+@given(both_forms(), st.integers(1, 6), st.integers(0, 10**6))
+def test_fixed_input_exclusions_never_exclude_a_horizon_a_sampled_trajectory_reaches(
+    problem: Problem, steps: int, seed: int
+) -> None:
+    """U a random point: the sampled trajectory (d, rho drawn per step) ends in a small
+    target around its own end at ``steps`` through X, so that horizon is not excluded."""
+    rng = np.random.default_rng(seed)
+    u = rng.uniform(-1, 1, problem.system.model.n_inputs)
+    system = dataclasses.replace(problem.system, inputs=(u, u))
+    x0 = rng.uniform(-1, 1, 2)
+    path = _sample_path(problem, x0, np.tile(u, (steps, 1)), rng)
+    if np.max(np.abs(path)) > 9:
+        return
+    target = (path[-1] - 0.01, path[-1] + 0.01)
+    assert steps not in fixed_input_exclusions(system, x0, target, steps + 2)
