@@ -1,22 +1,25 @@
 """Forward prover and witness-search benchmarks (design §8): per robot case, the boxes and
-seconds per horizon N of the forward branch-and-bound prover from the E0 centre, alone and
-with its states confined to the backward basins the assessment computes (*meet in the
-middle*), and the shortest checked witnesses past the specification (centre point and whole
-E0 box).
+seconds per horizon N of the forward branch-and-bound prover from the E0 centre, its states
+confined to the backward basins the assessment computes (*meet in the middle*), without and
+with the certified joint LP, and the shortest checked witnesses past the specification
+(centre point and whole E0 box).
 
-``python benchmarks/bench_prover.py`` prints the rows; ``benchmarks/run.py`` stores them.
+``python benchmarks/bench_prover.py [--no-witness]`` prints the rows; ``benchmarks/run.py``
+stores them.
 Box budgets, not clocks, bound every run, so the box counts are the same on any machine.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from ftceval.scenario import load_scenario
 from ftceval.sets import Zonotope
-from ftceval.viability.backward import Box, backward_operator
+from ftceval.viability.backward import backward_operator
 from ftceval.viability.basin import iter_capture_basins
 from ftceval.viability.evaluation import basin_domain, case_system, settings_for
 from ftceval.viability.kernel import viability_kernel
@@ -24,18 +27,17 @@ from ftceval.viability.prover import BasinHulls, ProverBudget, forward_lower_bou
 from ftceval.viability.steps import capture_lower_bound, shortest_witness
 
 ROOT = Path(__file__).resolve().parent.parent
-# without the basins N = 8 takes about 17,600 boxes; with them N = 9 more than 40,000
-BUDGETS = {
-    "alone": ProverBudget(max_boxes=20_000, max_seconds=600.0),
-    "basins": ProverBudget(max_boxes=10_000, max_seconds=600.0),
-}
-LAST = 12
+# with the basins C_0..C_6, N = 8 of the second E0 takes 1,496 boxes and N = 9 more than
+# 40,000: 3,000 boxes show the growth without running for minutes; the joint LP costs tens
+# of ms per box at N = 9 (about 90 s for 3,000 boxes), so its scan stops at N = 8
+BUDGET = ProverBudget(max_boxes=3_000, max_seconds=600.0)
+VARIANTS = {"basins": (BUDGET, 12), "basins_lp": (dataclasses.replace(BUDGET, lp=True), 8)}
 WITNESS_FIRST, WITNESS_LAST = 11, 13  # second E0: 12 from the centre, 13 for the box
 
 
-def _basin_hulls(fault: str) -> tuple[Box, ...]:
-    """The interval hulls of the basins ``C_0 .. C_L`` the assessment scans for the E0 of
-    ``fault`` (``L`` its backward lower bound)."""
+def _basins(fault: str) -> tuple[int, BasinHulls]:
+    """The backward lower bound of the E0 of ``fault`` and the basins ``C_0 .. C_L`` the
+    assessment scans for it (``L`` that bound), hulls and sets."""
     robot = load_scenario(ROOT / "scenarios" / "robot" / "omega-faults.yaml")
     case = robot.case(fault)
     system = case_system(robot, case)
@@ -46,15 +48,18 @@ def _basin_hulls(fault: str) -> tuple[Box, ...]:
     steps = settings.max_capture_steps
     basins = iter_capture_basins(operator, robot.target.zonotope(), domain, steps)
     hulls = BasinHulls(basins, system.model.n_states)
-    capture_lower_bound(hulls, case.initial.zonotope())
-    return hulls.boxes
+    lower = capture_lower_bound(hulls, case.initial.zonotope())
+    assert lower.value is not None
+    return lower.value, hulls
 
 
-def prover_figures() -> dict[str, Any]:
-    """Per robot case and variant (``alone``, ``basins``): the forward lower bound from the
-    E0 centre and, per horizon, the status, boxes and seconds; for the second E0, the
-    shortest witnesses found from ``WITNESS_FIRST`` for the centre and for the box, with
-    their seconds."""
+def prover_figures(witnesses: bool = True) -> dict[str, Any]:
+    """Per robot case and variant (``basins``: the assessment's prover, its states confined
+    to the backward basins; ``basins_lp``: the same with the certified joint LP meeting the
+    basin sets), the forward lower bound from the E0 centre scanned up from the backward
+    bound and, per horizon, the status, boxes and seconds; with ``witnesses``, for the second
+    E0, the shortest witnesses found from ``WITNESS_FIRST`` for the centre and for the box,
+    with their seconds."""
     robot = load_scenario(ROOT / "scenarios" / "robot" / "omega-faults.yaml")
     target = (robot.target.lower, robot.target.upper)
     rows: dict[str, Any] = {}
@@ -62,12 +67,14 @@ def prover_figures() -> dict[str, Any]:
         case = robot.case(fault)
         system = case_system(robot, case)
         centre = Zonotope.point(case.initial.zonotope().center)
-        for variant, budget in BUDGETS.items():
-            hulls = _basin_hulls(fault) if variant == "basins" else ()
-            bound = forward_lower_bound(system, centre, target, 0, LAST, budget, hulls)
+        first, hulls = _basins(fault)
+        for variant, (budget, last) in VARIANTS.items():
+            bound = forward_lower_bound(
+                system, centre, target, first, last, budget, hulls.boxes, hulls.sets
+            )
             rows[f"prover/robot_{fault}_centre_{variant}"] = {
                 "lower": bound.lower,
-                "basins": len(hulls),
+                "basins": len(hulls.boxes),
                 "boxes": bound.boxes,
                 "seconds": round(bound.seconds, 3),
                 "horizons": [
@@ -80,6 +87,8 @@ def prover_figures() -> dict[str, Any]:
                     for h in bound.horizons
                 ],
             }
+    if not witnesses:
+        return rows
     case = robot.case("omega-0.01")
     system = case_system(robot, case)
     initial = case.initial.zonotope()
@@ -97,7 +106,7 @@ def prover_figures() -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    for name, row in prover_figures().items():
+    for name, row in prover_figures("--no-witness" not in sys.argv).items():
         if name.startswith("witness/"):
             print(f"{name:45s} steps {row['steps']}  {row['seconds']} s  ({row['check']})")
             continue

@@ -57,7 +57,8 @@ faults:
     description: "the coolant valve is stuck: T_c = 300 K, the steady-state value"
     strategy: accommodation
     inputs: {tC: [300, 300]}
-    # the backward sets prove 38 steps, the forward prover every N up to 49 (one box each);
+    # the backward sets prove 38 steps, the forward prover every N up to 49 (the coolant
+    # is stuck: one enclosure of the unique trajectory decides every N);
     # the truth (the unique trajectory misses the target) is checked in arb arithmetic in
     # tests/test_dynamics_scenarios.py
     expect: not_tolerant
@@ -67,9 +68,9 @@ specification: {max_steps: 40}
 analysis:
   {semantics: varying, max_capture_steps: 50,
    # boxes per horizon of the forward prover (its states confined to the backward basins):
-   # weak N = 16 is proven in 25 boxes, healthy N = 12 and weak N = 17 stay open; a box of
-   # these long sequences costs tens of ms; a box budget and a generous clock make the
-   # figures the same on any machine, however loaded
-   prover: {max_boxes: 32, max_seconds: 300}}
+   # weak N = 16 is proven in 25 boxes, N = 17 in 135; healthy N = 12 is open after 627
+   # and weak N = 18 after 1,579; a box of these long sequences costs a few ms; a box
+   # budget and a generous clock make the figures the same on any machine, however loaded
+   prover: {max_boxes: 140, max_seconds: 300}}
 healthy: {expect: tolerant}
 mpc: {horizon: 10, Q: [100, 1], R: [0.01], duration: 2.0}

@@ -38,7 +38,8 @@ faults:
     description: "the motor is lost: no torque at all"
     strategy: reconfiguration
     removed: [u]
-    # the backward sets prove 36 steps, the forward prover every N up to 59 (one box each);
+    # the backward sets prove 36 steps, the forward prover every N up to 59 (no input
+    # left: one enclosure of the unique trajectory decides every N);
     # the truth (the unique falling trajectory leaves X) is checked in arb arithmetic in
     # tests/test_dynamics_scenarios.py
     expect: not_tolerant
@@ -48,8 +49,9 @@ specification: {max_steps: 50}
 analysis:
   {semantics: varying, max_capture_steps: 60,
    # boxes per horizon of the forward prover (its states confined to the backward basins):
-   # half-torque N = 16 stays open (not within 64 boxes); a box budget and a generous
-   # clock make the figures the same on any machine, however loaded
-   prover: {max_boxes: 16, max_seconds: 300}}
+   # every proof here takes one box; half-torque N = 16 stays open (not within 1,511
+   # boxes), so a few boxes are all its attempt gets; a box budget and a generous clock
+   # make the figures the same on any machine, however loaded
+   prover: {max_boxes: 4, max_seconds: 300}}
 healthy: {expect: tolerant}
 mpc: {horizon: 20, Q: [100, 1], R: [1000], duration: 1.0}

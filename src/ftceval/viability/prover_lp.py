@@ -187,7 +187,7 @@ def relaxation(
             x_part = Bounds.point(-c_x)
             domain = Bounds(graphs.domain.lo[box, k], graphs.domain.hi[box, k])
             x_reach = _reach(domain, c_x)
-        u_reach = up(reach[k * m : (k + 1) * m] + np.maximum(np.abs(u_shift.lo), np.abs(u_shift.hi)))
+        u_reach = up(reach[k * m : (k + 1) * m] + _reach(u_shift, np.zeros(m)))
         w = np.concatenate([x_reach, u_reach, _reach(disturbance, c_d)])
         value = Bounds(graphs.value.lo[box, k], graphs.value.hi[box, k])
         rhs = value + _times(mid[:, :n], x_part) + _times(mid[:, n : n + m], u_shift)
