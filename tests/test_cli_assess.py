@@ -42,7 +42,7 @@ GOLDEN = {
     # the forward prover raises the backward lower bounds (6, 9, 38 and 10, 15, 36) and
     # proves every N up to the scan cap impossible for stuck-coolant and motor-lost
     ("cstr-coolant-faults", "healthy"): ("tolerant", 12, 13),
-    ("cstr-coolant-faults", "weak-coolant"): ("tolerant", 18, 19),
+    ("cstr-coolant-faults", "weak-coolant"): ("tolerant", 17, 19),
     ("cstr-coolant-faults", "stuck-coolant"): ("not_tolerant", 50, None),
     ("pendulum-motor-faults", "healthy"): ("tolerant", 11, 11),
     ("pendulum-motor-faults", "half-torque"): ("tolerant", 16, 17),

@@ -68,9 +68,9 @@ specification: {max_steps: 40}
 analysis:
   {semantics: varying, max_capture_steps: 50,
    # boxes per horizon of the forward prover (its states confined to the backward basins):
-   # weak N = 16 is proven in 25 boxes, N = 17 in 135; healthy N = 12 is open after 627
-   # and weak N = 18 after 1,579; a box of these long sequences costs a few ms; a box
-   # budget and a generous clock make the figures the same on any machine, however loaded
-   prover: {max_boxes: 140, max_seconds: 300}}
+   # weak N = 16 is proven in 25 boxes; N = 17 would take 135 (weak [18, 19]) at about 4 s
+   # more over the three cases, healthy N = 12 is open after 627 and weak N = 18 after
+   # 1,579; a box budget and a generous clock make the figures the same on any machine
+   prover: {max_boxes: 32, max_seconds: 300}}
 healthy: {expect: tolerant}
 mpc: {horizon: 10, Q: [100, 1], R: [0.01], duration: 2.0}
