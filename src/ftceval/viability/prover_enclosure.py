@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import ast
 import dataclasses
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -491,18 +491,32 @@ class _Revise:
         if not isinstance(node, ast.BinOp) or isinstance(node.op, ast.Pow):
             return
         a, b = self.values[id(node.left)], self.values[id(node.right)]
-        if isinstance(node.op, ast.Add):
-            self.backward(node.left, value - b)
-            self.backward(node.right, value - _meet(a, value - b))
-        elif isinstance(node.op, ast.Sub):
-            self.backward(node.left, value + b)
-            self.backward(node.right, _meet(a, value + b) - value)
-        elif isinstance(node.op, ast.Mult):
-            self.backward(node.left, _quotient(value, b))
-            self.backward(node.right, _quotient(value, _meet(a, _quotient(value, b))))
-        elif isinstance(node.op, ast.Div):
-            self.backward(node.left, multiply(value, b))
-            self.backward(node.right, _quotient(_meet(a, multiply(value, b)), value))
+        op = type(node.op)
+        if op not in _LEFT:
+            return
+        # each projection computed once, and only where an operand reads a variable (the
+        # left one is also what the right one's projection goes through)
+        left = _LEFT[op](value, b)
+        if id(node.left) in self.free:
+            self.backward(node.left, left)
+        if id(node.right) in self.free:
+            self.backward(node.right, _RIGHT[op](value, _meet(a, left)))
+
+
+# HC4 projections of ``a op b = v`` (:class:`_Revise`): ``a`` from ``v`` and ``b``, then
+# ``b`` from ``v`` and the projected ``a``
+_LEFT: dict[type[ast.operator], Callable[[Bounds, Bounds], Bounds]] = {
+    ast.Add: lambda v, b: v - b,
+    ast.Sub: lambda v, b: v + b,
+    ast.Mult: lambda v, b: _quotient(v, b),
+    ast.Div: lambda v, b: multiply(v, b),
+}
+_RIGHT: dict[type[ast.operator], Callable[[Bounds, Bounds], Bounds]] = {
+    ast.Add: lambda v, a: v - a,
+    ast.Sub: lambda v, a: a - v,
+    ast.Mult: lambda v, a: _quotient(v, a),
+    ast.Div: lambda v, a: _quotient(a, v),
+}
 
 
 def _call_power(a: Bounds, exponent: float) -> Bounds:
