@@ -49,11 +49,11 @@ sub-boxes):
    (:func:`.witness.simulate`, disturbance at the centre of D, parameters at the system's
    point) and checked against every bound: ``found``.
 
-Measured (``benchmarks/bench_prover.py``, robot second E0 centre, boxes per N; seconds on
-2 cores shared with other jobs): alone, N = 7 in 935 boxes and N = 8 in 17,573 (39,729
-without the inherited state domains, about 30 s); with the basins ``C_0..C_6`` of the
-assessment, N = 7 in 74 boxes and N = 8 in 1,496 (about 8 s), N = 9 not within 40,000.
-The true minimum is 12, so N = 9..11 remain out of reach of this prover.
+Measured (``benchmarks/bench_prover.py``, robot second E0 centre, boxes per N): with the
+basins ``C_0..C_6`` of the assessment and two propagation sweeps per batch, N = 7 in 74
+boxes and N = 8 in 1,711 (eight sweeps: 1,496, at 1.6 times the CPU time), N = 9 not
+within 40,000; the joint LP (``lp``) saves 4 and 13 boxes of these. The true minimum is 12,
+so N = 9..11 remain out of reach of this prover.
 
 Three answers: ``proved_impossible`` (no box left: a proof), ``found`` (a checked point
 sequence: N is not excluded, and for a fixed disturbance and no exogenous parameter it is
@@ -111,7 +111,8 @@ class ProverBudget:
     - ``batch``: boxes enclosed together (numpy arrays of this length).
     - ``sweeps``: Jacobi sweeps of the mean-value contraction per enclosure.
     - ``propagation``: forward-backward sweeps of the trajectory constraint propagation
-      (:class:`.prover_enclosure.TrajectoryContractor`) per batch.
+      (:class:`.prover_enclosure.TrajectoryContractor`) per batch (two: the robot's N = 8
+      takes 1,711 boxes in 1.8 CPU-s, eight sweeps 1,496 in 2.9 s, one 2,252 in 1.5 s).
     - ``contraction_gain``: a box whose contraction shrank some coordinate by at least this
       fraction of its width is enclosed again instead of split.
     - ``max_corners``: a set is tried at its centre and, if it has at most this many
@@ -126,7 +127,7 @@ class ProverBudget:
     max_seconds: float = 30.0
     batch: int = 2048
     sweeps: int = 3
-    propagation: int = 8
+    propagation: int = 2
     contraction_gain: float = 0.2
     max_corners: int = 4
     lp: bool = False
