@@ -20,7 +20,16 @@ from ftceval.viability.prover import (
     prove_unreachable,
 )
 from ftceval.viability.prover_enclosure import Bounds, ForwardModel, down, enclose, up
-from ftceval.viability.prover_lp import BasinRows, farkas_bound, prune, relaxation
+from ftceval.viability.prover_lp import (
+    BasinRows,
+    _linear,
+    _reach,
+    _spread,
+    _times,
+    farkas_bound,
+    prune,
+    relaxation,
+)
 
 from .test_prover import Problem, _sample_path, both_forms
 
@@ -190,3 +199,36 @@ def test_fixed_input_exclusions_never_exclude_a_horizon_a_sampled_trajectory_rea
         return
     target = (path[-1] - 0.01, path[-1] + 0.01)
     assert steps not in fixed_input_exclusions(system, x0, target, steps + 2)
+
+
+@given(st.integers(1, 4), st.integers(1, 5), st.integers(0, 10**6))
+def test_lp_row_bounds_enclose_every_sampled_product_and_deviation(
+    n: int, q: int, seed: int
+) -> None:
+    """The LP's rounded helpers: ``_linear`` gives ``M, R`` with ``[S] ⊆ M ± R``; ``_reach``
+    bounds ``|z - c|`` over a box; ``_spread`` bounds ``R |z|``; ``_times`` encloses ``M v``
+    for every ``v`` of a box (sampled members, exact rational arithmetic)."""
+    from fractions import Fraction
+
+    rng = np.random.default_rng(seed)
+    scale = 10.0 ** rng.integers(-3, 4)
+    s_lo = scale * rng.standard_normal((n, q))
+    s = Bounds(s_lo, s_lo + scale * rng.uniform(0, 1, (n, q)))
+    middle, radius = _linear(s)
+    assert np.all(middle - radius <= s.lo) and np.all(s.hi <= middle + radius)
+    v_lo = scale * rng.standard_normal(q)
+    v = Bounds(v_lo, v_lo + scale * rng.uniform(0, 1, q))
+    c = scale * rng.standard_normal(q)
+    reach = _reach(v, c)
+    product, spread = _times(middle, v), _spread(radius, reach)
+    for _ in range(10):
+        z = rng.uniform(v.lo, v.hi)
+        assert np.all(np.abs(z - c) <= reach)
+        for i in range(n):
+            exact = sum(Fraction(a) * Fraction(b) for a, b in zip(middle[i], z, strict=True))
+            assert Fraction(product.lo[i]) <= exact <= Fraction(product.hi[i])
+            deviation = sum(
+                Fraction(r) * abs(Fraction(a) - Fraction(b))
+                for r, a, b in zip(radius[i], z, c, strict=True)
+            )
+            assert deviation <= Fraction(spread.hi[i]) and Fraction(spread.lo[i]) == -spread.hi[i]
