@@ -30,7 +30,14 @@ from ftceval.viability.prover import (
     forward_lower_bound,
     prove_unreachable,
 )
-from ftceval.viability.prover_enclosure import Bounds, ForwardModel, _cell_hull, enclose, matvec
+from ftceval.viability.prover_enclosure import (
+    Bounds,
+    Enclosures,
+    ForwardModel,
+    _cell_hull,
+    enclose,
+    matvec,
+)
 from ftceval.viability.witness import lti_impossible, lti_witness
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -141,23 +148,61 @@ def _sample_path(
     return np.array(path)
 
 
+def integrator(b: np.ndarray, u: tuple[float, float]) -> System:
+    """``x+ = x + B u`` with ``X = ±10`` and every input in ``u``."""
+    n, m = b.shape
+    return System(
+        LPVModel.from_matrices(np.eye(n), b),
+        (np.full(n, -10.0), np.full(n, 10.0)),
+        (np.full(m, u[0]), np.full(m, u[1])),
+        (np.zeros(0), np.zeros(0)),
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class EnclosedBox:
+    """A random input-sequence box ``[lo, hi]`` around ``centre`` (in ``±0.5``), from a
+    random ``x0``, enclosed with the wide constraint boxes ``limits``."""
+
+    rng: np.random.Generator
+    x0: np.ndarray
+    centre: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    limits: tuple[np.ndarray, np.ndarray]
+    enclosures: Enclosures
+
+
+def enclosed_box(problem: Problem, steps: int, seed: int) -> EnclosedBox:
+    rng = np.random.default_rng(seed)
+    m = problem.system.model.n_inputs
+    x0 = rng.uniform(-1, 1, 2)
+    centre = rng.uniform(-0.5, 0.5, steps * m)
+    radius = rng.uniform(0.0, 0.5, steps * m)
+    lo, hi = centre - radius, centre + radius
+    wide = (np.full((steps, 2), -1e6), np.full((steps, 2), 1e6))
+    enclosures = enclose(ForwardModel.of(problem.system), x0, lo[None], hi[None], wide)
+    return EnclosedBox(rng, x0, centre, lo, hi, wide, enclosures)
+
+
 @settings(max_examples=40, deadline=None)
 @given(both_forms(), st.integers(1, 4), st.integers(0, 10**6))
 def test_forward_enclosure_contains_every_sampled_trajectory(
     problem: Problem, steps: int, seed: int
 ) -> None:
-    rng = np.random.default_rng(seed)
-    system = problem.system
-    m = system.model.n_inputs
-    x0 = rng.uniform(-1, 1, 2)
-    centre = rng.uniform(-0.5, 0.5, steps * m)
-    radius = rng.uniform(0.0, 0.5, steps * m)
-    lo, hi = (centre - radius)[None, :], (centre + radius)[None, :]
-    wide = (np.full((steps, 2), -1e6), np.full((steps, 2), 1e6))
-    enclosures = enclose(ForwardModel.of(system), x0, lo, hi, wide)
+    box = enclosed_box(problem, steps, seed)
+    rng, x0, centre, lo, hi, enclosures = (
+        box.rng,
+        box.x0,
+        box.centre,
+        box.lo,
+        box.hi,
+        box.enclosures,
+    )
+    m = problem.system.model.n_inputs
     assert enclosures.alive.all()
     for _ in range(20):
-        u = rng.uniform(lo[0], hi[0])
+        u = rng.uniform(lo, hi)
         path = _sample_path(problem, x0, u.reshape(steps, m), rng)
         if np.max(np.abs(path)) > 1e5:
             continue
@@ -166,8 +211,31 @@ def test_forward_enclosure_contains_every_sampled_trajectory(
         mv = Bounds.point(enclosures.x_hat[0]) + matvec(s, delta)
         mv = mv + Bounds(enclosures.r.lo[0], enclosures.r.hi[0])
         assert np.all(mv.lo <= path[1:]) and np.all(path[1:] <= mv.hi)
-        box = enclosures.boxes  # what the pruning uses: natural ∩ mean value
-        assert np.all(box.lo[0] <= path[1:]) and np.all(path[1:] <= box.hi[0])
+        kept = enclosures.boxes  # what the pruning uses: natural ∩ mean value
+        assert np.all(kept.lo[0] <= path[1:]) and np.all(path[1:] <= kept.hi[0])
+
+
+@dataclasses.dataclass(frozen=True)
+class Sampled:
+    """A sampled admissible trajectory ``path`` from ``x0`` and a tight target around its
+    end point (pruning is aggressive right next to it)."""
+
+    rng: np.random.Generator
+    x0: np.ndarray
+    path: np.ndarray
+    target: tuple[np.ndarray, np.ndarray]
+
+
+def sampled(problem: Problem, steps: int, seed: int) -> Sampled | None:
+    """A random sequence in U from a random start, ``None`` when its path leaves ``|x| <= 9``
+    (not admissible: X is ``±10``)."""
+    rng = np.random.default_rng(seed)
+    x0 = rng.uniform(-1, 1, 2)
+    inputs = rng.uniform(-1, 1, (steps, problem.system.model.n_inputs))
+    path = _sample_path(problem, x0, inputs, rng)
+    if np.max(np.abs(path)) > 9:
+        return None
+    return Sampled(rng, x0, path, (path[-1] - 0.01, path[-1] + 0.01))
 
 
 @settings(max_examples=40, deadline=None)
@@ -175,17 +243,11 @@ def test_forward_enclosure_contains_every_sampled_trajectory(
 def test_prover_never_rules_out_a_horizon_that_a_sampled_sequence_reaches(
     problem: Problem, steps: int, seed: int
 ) -> None:
-    rng = np.random.default_rng(seed)
-    system = problem.system
-    m = system.model.n_inputs
-    x0 = rng.uniform(-1, 1, 2)
-    inputs = rng.uniform(-1, 1, (steps, m))
-    path = _sample_path(problem, x0, inputs, rng)
-    if np.max(np.abs(path)) > 9:
+    case = sampled(problem, steps, seed)
+    if case is None:
         return
-    # a tight target around the sampled end point: pruning is aggressive right next to it
-    target = (path[-1] - 0.01, path[-1] + 0.01)
-    outcome = prove_unreachable(system, x0, steps, target, SMALL)
+    target = case.target
+    outcome = prove_unreachable(problem.system, case.x0, steps, target, SMALL)
     assert outcome.status != "proved_impossible"
     if outcome.status == "found":
         assert outcome.inputs is not None and outcome.trajectory is not None
@@ -202,31 +264,20 @@ def test_prover_meeting_the_basins_never_rules_out_a_horizon_that_a_sampled_sequ
     the states ``x_{N-j}`` of a trajectory that reaches the target at N: here the sampled
     path ± a small random margin) confine the intermediate states; the sampled sequence
     must still not be ruled out."""
-    rng = np.random.default_rng(seed)
-    system = problem.system
-    m = system.model.n_inputs
-    x0 = rng.uniform(-1, 1, 2)
-    inputs = rng.uniform(-1, 1, (steps, m))
-    path = _sample_path(problem, x0, inputs, rng)
-    if np.max(np.abs(path)) > 9:
+    case = sampled(problem, steps, seed)
+    if case is None:
         return
-    target = (path[-1] - 0.01, path[-1] + 0.01)
-    margins = rng.uniform(0.0, 0.05, path.shape)
+    path = case.path
+    margins = case.rng.uniform(0.0, 0.05, path.shape)
     # basins[j] holds x_{N-j}: j = 0 the end point, up to j = N - 1 the first step
     basins = [(path[-1 - j] - margins[j], path[-1 - j] + margins[j]) for j in range(steps)]
-    outcome = prove_unreachable(system, x0, steps, target, SMALL, basins)
+    outcome = prove_unreachable(problem.system, case.x0, steps, case.target, SMALL, basins)
     assert outcome.status != "proved_impossible"
 
 
 def test_prover_proves_an_unreachable_target_and_finds_a_reachable_one() -> None:
     """Scalar ``x+ = x + u``, |u| <= 1, from 0: the target [2.5, 3] needs 3 steps."""
-    model = LPVModel.from_matrices(np.eye(1), np.eye(1))
-    system = System(
-        model,
-        (np.array([-10.0]), np.array([10.0])),
-        (-np.ones(1), np.ones(1)),
-        (np.zeros(0), np.zeros(0)),
-    )
+    system = integrator(np.eye(1), (-1.0, 1.0))
     target = (np.array([2.5]), np.array([3.0]))
     bound = forward_lower_bound(system, Zonotope.point(np.zeros(1)), target, 0, 5, SMALL)
     assert bound.lower == 3
@@ -305,13 +356,7 @@ def test_robot_first_e0_lower_bound_is_three_as_in_the_paper(fault: str) -> None
 def test_one_uncapturable_corner_excludes_a_horizon_for_the_set() -> None:
     """x+ = x + u, |u| <= 1, E0 = [-1, 0], target [2.5, 3]: the centre reaches it in 3
     steps, the corner -1 needs 4, so 3 is ruled out for the set by that corner."""
-    model = LPVModel.from_matrices(np.eye(1), np.eye(1))
-    system = System(
-        model,
-        (np.array([-10.0]), np.array([10.0])),
-        (-np.ones(1), np.ones(1)),
-        (np.zeros(0), np.zeros(0)),
-    )
+    system = integrator(np.eye(1), (-1.0, 1.0))
     target = (np.array([2.5]), np.array([3.0]))
     initial = Zonotope.from_bounds([-1.0], [0.0])
     bound = forward_lower_bound(system, initial, target, 0, 6, SMALL)
@@ -330,13 +375,7 @@ def test_basin_hulls_keep_what_the_scan_consumed_and_an_empty_basin_excludes() -
     hulls = BasinHulls(iter(basins), 1)
     assert [b is None for b in hulls][:2] == [False, False]
     assert np.allclose(hulls.boxes[1][0], [1.5]) and np.isinf(hulls.boxes[2][0][0])
-    model = LPVModel.from_matrices(np.eye(1), np.eye(1))
-    system = System(
-        model,
-        (np.array([-10.0]), np.array([10.0])),
-        (-np.ones(1), np.ones(1)),
-        (np.zeros(0), np.zeros(0)),
-    )
+    system = integrator(np.eye(1), (-1.0, 1.0))
     target = (np.array([2.5]), np.array([3.0]))
     excluded = prove_unreachable(system, np.zeros(1), 3, target, SMALL, hulls.boxes)
     assert excluded.status == "proved_impossible" and excluded.boxes == 0

@@ -12,6 +12,8 @@ from ftceval.model import LPVModel, MatrixFunction, Parameter, compile_expressio
 from ftceval.viability import System
 from ftceval.viability.prover_enclosure import TrajectoryContractor
 
+from .test_prover import _problem
+
 
 @st.composite
 def rational_systems(draw: st.DrawFn) -> tuple[System, bool]:
@@ -45,14 +47,7 @@ def rational_systems(draw: st.DrawFn) -> tuple[System, bool]:
         parameters=(Parameter("rho", 0.0, 1.0, 3),) if with_rho else (),
         definitions=(("q", compile_expression("x0 / (1 + x1**2)", {"x0", "x1"})),),
     )
-    system = System(
-        model,
-        (-10 * np.ones(2), 10 * np.ones(2)),
-        (-np.ones(m), np.ones(m)),
-        (np.array([-0.2]), np.array([0.2])),
-        tuple(model.parameter_cells()),
-    )
-    return system, with_rho
+    return _problem(model, m, with_rho).system, with_rho
 
 
 @settings(max_examples=40, deadline=None)

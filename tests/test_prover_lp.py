@@ -10,9 +10,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ftceval.model import LPVModel
 from ftceval.sets import ConstrainedZonotope, Zonotope
-from ftceval.viability import System
 from ftceval.viability.prover import (
     ProverBudget,
     _outward_hull,
@@ -31,7 +29,7 @@ from ftceval.viability.prover_lp import (
     relaxation,
 )
 
-from .test_prover import Problem, _sample_path, both_forms
+from .test_prover import Problem, _sample_path, both_forms, enclosed_box, integrator, sampled
 
 WITH_LP = ProverBudget(max_boxes=2000, max_seconds=2.0, batch=256, lp=True)
 NO_LP = dataclasses.replace(WITH_LP, lp=False)
@@ -61,15 +59,10 @@ def test_joint_lp_relaxation_contains_every_sampled_trajectory(
     every row of :func:`relaxation` (mean-value rows, each step's graph rows, the basins as
     sets), so no ``y >= 0`` gives a positive :func:`farkas_bound` and :func:`prune` never
     discards the box."""
-    rng = np.random.default_rng(seed)
+    box = enclosed_box(problem, steps, seed)
+    rng, x0, centre, lo, hi, wide = box.rng, box.x0, box.centre, box.lo, box.hi, box.limits
     system = problem.system
     m = system.model.n_inputs
-    x0 = rng.uniform(-1, 1, 2)
-    centre = rng.uniform(-0.5, 0.5, steps * m)
-    radius = rng.uniform(0.0, 0.5, steps * m)
-    lo, hi = centre - radius, centre + radius
-    wide = (np.full((steps, 2), -1e6), np.full((steps, 2), 1e6))
-    enclosures = enclose(ForwardModel.of(system), x0, lo[None], hi[None], wide)
     sub_lo = lo + rng.uniform(0, 0.3, lo.shape) * (hi - lo)  # a contracted box
     sub_hi = hi - rng.uniform(0, 0.3, hi.shape) * (hi - lo)
     u = rng.uniform(sub_lo, sub_hi)
@@ -83,7 +76,7 @@ def test_joint_lp_relaxation_contains_every_sampled_trajectory(
         factors.append(eta)
     delta = Bounds(down(sub_lo - centre), up(sub_hi - centre))
     disturbance = Bounds(*(np.asarray(v, dtype=np.float64) for v in system.disturbances))
-    relax = relaxation(enclosures, 0, x0, centre, delta, wide, disturbance, basins)
+    relax = relaxation(box.enclosures, 0, x0, centre, delta, wide, disturbance, basins)
     z = np.concatenate([u - centre, path[1:].ravel(), *factors])
     scale = 1e-9 * (1 + np.abs(relax.b) + np.abs(relax.a) @ np.abs(z))
     assert np.all(relax.a @ z <= relax.b + scale)
@@ -94,23 +87,12 @@ def test_joint_lp_relaxation_contains_every_sampled_trajectory(
     assert not prune(relax).infeasible
 
 
-def _plant(b: np.ndarray, u: tuple[float, float]) -> System:
-    """``x+ = x + B u`` with ``X = ±10`` and every input in ``u``."""
-    n, m = b.shape
-    return System(
-        LPVModel.from_matrices(np.eye(n), b),
-        (np.full(n, -10.0), np.full(n, 10.0)),
-        (np.full(m, u[0]), np.full(m, u[1])),
-        (np.zeros(0), np.zeros(0)),
-    )
-
-
 def test_joint_lp_proves_on_the_first_box_what_row_by_row_tests_must_split() -> None:
     """One step of ``x+ = x + B u``, ``u`` in ``[0, 1]^3``, into ``u_0 + u_1, u_1 + u_2,
     u_0 + u_2 >= 1`` and ``u_0 + u_1 + u_2 <= 1.4``: the first three sum to ``>= 1.5``, so
     no input reaches the target, but every row alone (and the interval contraction on each)
     leaves the whole box. The joint LP certifies it without a split."""
-    system = _plant(np.array([[1, 1, 0], [0, 1, 1], [1, 0, 1], [1, 1, 1.0]]), (0.0, 1.0))
+    system = integrator(np.array([[1, 1, 0], [0, 1, 1], [1, 0, 1], [1, 1, 1.0]]), (0.0, 1.0))
     target = (np.array([1.0, 1.0, 1.0, -10.0]), np.array([10.0, 10.0, 10.0, 1.4]))
     alone = prove_unreachable(system, np.zeros(4), 1, target, NO_LP)
     joint = prove_unreachable(system, np.zeros(4), 1, target, WITH_LP)
@@ -124,7 +106,7 @@ def test_joint_lp_meets_the_basin_set_where_its_hull_allows_the_target() -> None
     ``[-1, 1]^2`` allows the target, the segment does not (``x_1 = (s, s)`` needs ``s >=
     0.5`` and ``s <= -0.5``). The root box's LP is certified infeasible with the set, not
     with its hull alone."""
-    system = _plant(np.eye(2), (-1.0, 1.0))
+    system = integrator(np.eye(2), (-1.0, 1.0))
     target = (np.array([1.5, -2.0]), np.array([2.0, -1.5]))
     segment = Zonotope(np.zeros(2), np.array([[1.0], [1.0]]))
     basins = (BasinRows.of(Zonotope.from_bounds(*target)), BasinRows.of(segment))
@@ -150,21 +132,16 @@ def test_prover_with_the_joint_lp_and_basin_sets_never_rules_out_a_sampled_seque
     """Meet in the middle with the sets: basins holding the sampled path's states (boxes, or
     boxes cut by a half-space), their hulls and the sets themselves given to the prover with
     the joint LP on; the sampled sequence must not be ruled out."""
-    rng = np.random.default_rng(seed)
-    system = problem.system
-    m = system.model.n_inputs
-    x0 = rng.uniform(-1, 1, 2)
-    inputs = rng.uniform(-1, 1, (steps, m))
-    path = _sample_path(problem, x0, inputs, rng)
-    if np.max(np.abs(path)) > 9:
+    case = sampled(problem, steps, seed)
+    if case is None:
         return
-    target = (path[-1] - 0.01, path[-1] + 0.01)
+    rng, path = case.rng, case.path
     sets = [
         _basin_around(path[-1 - j], rng.uniform(0.0, 0.05, 2) + 1e-3, constrained, rng)[0]
         for j in range(steps)
     ]
     hulls = [_outward_hull(b) if isinstance(b, Zonotope) else b.interval_hull() for b in sets]
-    outcome = prove_unreachable(system, x0, steps, target, WITH_LP, hulls, sets)
+    outcome = prove_unreachable(problem.system, case.x0, steps, case.target, WITH_LP, hulls, sets)
     assert outcome.status != "proved_impossible"
 
 
@@ -172,7 +149,7 @@ def test_fixed_inputs_one_enclosure_excludes_exactly_the_unreachable_horizons() 
     """``x+ = x + u`` with ``u`` stuck at 1, from 0: only N = 3 ends in [2.9, 3.1]; with X
     ending at 3.5 the trajectory leaves X at step 4, which excludes every later N even for a
     target far beyond X; a basin ``C_1`` excludes the N whose ``x_{N-1}`` it misses."""
-    system = _plant(np.eye(1), (1.0, 1.0))
+    system = integrator(np.eye(1), (1.0, 1.0))
     target = (np.array([2.9]), np.array([3.1]))
     assert fixed_input_exclusions(system, np.zeros(1), target, 8) == frozenset(range(1, 9)) - {3}
     short = dataclasses.replace(system, states=(np.array([-10.0]), np.array([3.5])))
