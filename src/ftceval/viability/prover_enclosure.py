@@ -407,6 +407,8 @@ def _meet(a: Bounds, b: Bounds) -> Bounds:
 def _quotient(a: Bounds, b: Bounds) -> Bounds:
     """``a / b`` where ``0 ∉ b``, else the whole line (no contraction)."""
     safe = (b.lo > 0) | (b.hi < 0)
+    if safe.all():  # the common case (a constant, a bounded-away factor): no masking
+        return divide(a, b)
     q = divide(a, Bounds(np.where(safe, b.lo, 1.0), np.where(safe, b.hi, 1.0)))
     return Bounds(np.where(safe, q.lo, -np.inf), np.where(safe, q.hi, np.inf))
 
