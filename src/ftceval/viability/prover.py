@@ -41,7 +41,9 @@ sub-boxes):
    ``omega`` sum that decides its heading, its ``v`` that decides ``e_x``), and a coordinate
    that depends on few inputs contracts them strongly. A box that contracts by at least
    ``contraction_gain`` in some coordinate is enclosed again as it is;
-4. otherwise split it at the midpoint of the coordinate of largest *smear*
+4. optionally (``ProverBudget.lp``) try the box first by the certified joint LP of
+   :mod:`.prover_lp` (all mean-value and step-graph rows at once, the basins as sets);
+   otherwise split it at the midpoint of the coordinate of largest *smear*
    ``w_j Σ |[S_k]_{ij}| / halfwidth(C_{k,i})`` over the undecided rows (the input whose
    uncertainty moves the undecided states most);
 5. near the target, candidate sequences (centres of surviving boxes whose reference ends
@@ -52,8 +54,11 @@ sub-boxes):
 Measured (``benchmarks/bench_prover.py``, robot second E0 centre, boxes per N): with the
 basins ``C_0..C_6`` of the assessment and two propagation sweeps per batch, N = 7 in 74
 boxes and N = 8 in 1,711 (eight sweeps: 1,496, at 1.6 times the CPU time), N = 9 not
-within 40,000; the joint LP (``lp``) saves 4 and 13 boxes of these. The true minimum is 12,
+within 40,000; the joint LP (``lp``) saves 4 and 22 boxes of these. The true minimum is 12,
 so N = 9..11 remain out of reach of this prover.
+
+When U is a single point (a stuck or removed actuator) there is one sequence, and
+:func:`fixed_input_exclusions` decides every horizon from one enclosure of its trajectory.
 
 Three answers: ``proved_impossible`` (no box left: a proof), ``found`` (a checked point
 sequence: N is not excluded, and for a fixed disturbance and no exogenous parameter it is
