@@ -5,12 +5,17 @@ as zonotopes and constrained zonotopes."""
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.optimize import OptimizeResult
 
+from ftceval.scenario import load_text
 from ftceval.sets import ConstrainedZonotope, Zonotope
+from ftceval.viability import assess_case, prover_lp
 from ftceval.viability.prover import (
     ProverBudget,
     _outward_hull,
@@ -209,3 +214,48 @@ def test_lp_row_bounds_enclose_every_sampled_product_and_deviation(
                 for r, a, b in zip(radius[i], z, c, strict=True)
             )
             assert deviation <= Fraction(spread.hi[i]) and Fraction(spread.lo[i]) == -spread.hi[i]
+
+
+def test_a_solver_claim_of_infeasibility_without_a_valid_certificate_discards_nothing(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """:func:`prune` trusts no solver status: a (mock) HiGHS answer "infeasible, t = 1" with
+    a wrong dual on a feasible relaxation (``x+ = x + u`` from 0 into the box ``[-1, 1]^2``,
+    reachable with ``u = 0``) keeps the box, because the Farkas bound is re-checked."""
+    system = integrator(np.eye(2), (-1.0, 1.0))
+    limits = (-np.ones((1, 2)), np.ones((1, 2)))
+    lo, hi = -np.ones((1, 2)), np.ones((1, 2))
+    enclosures = enclose(ForwardModel.of(system), np.zeros(2), lo, hi, limits)
+    relax = relaxation(
+        enclosures,
+        0,
+        np.zeros(2),
+        np.zeros(2),
+        Bounds(lo[0], hi[0]),
+        limits,
+        Bounds(np.zeros(0), np.zeros(0)),
+    )
+    rows, columns = relax.a.shape
+
+    def lying_solver(*_: object, **__: object) -> OptimizeResult:
+        return OptimizeResult(
+            x=np.concatenate([np.zeros(columns), [1.0]]),
+            status=0,
+            ineqlin=OptimizeResult(marginals=-np.full(rows, 1.0 / rows)),
+        )
+
+    monkeypatch.setattr(prover_lp, "solve_lp", lying_solver)
+    assert not prune(relax).infeasible
+
+
+def test_analysis_prover_lp_switches_the_joint_lp_on_in_an_assessment() -> None:
+    """``analysis.prover.lp: true`` reaches the prover (its method string says so) and keeps
+    the pendulum's half-torque bracket (GOLDEN: [16, 17]) or tightens it."""
+    path = Path(__file__).resolve().parent.parent / "scenarios" / "pendulum" / "motor-faults.yaml"
+    text = path.read_text()
+    assert "prover: {max_boxes: 4, max_seconds: 300}" in text
+    scenario = load_text(text.replace("max_boxes: 4,", "max_boxes: 4, lp: true,"), str(path))
+    result = assess_case(scenario, scenario.case("half-torque"))
+    assert any("certified joint LP" in w for w in result.warnings)
+    assert result.capture.lower is not None and result.capture.lower >= 16
+    assert result.capture.upper is not None and result.capture.upper <= 17

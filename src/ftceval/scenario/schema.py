@@ -195,6 +195,14 @@ class ProverSpec(Strict):
     )
     max_boxes: PositiveInt = Field(200_000, le=10_000_000, description="boxes per horizon N")
     max_seconds: float = Field(10.0, gt=0, le=3600, description="seconds per horizon N")
+    lp: bool = Field(
+        False,
+        description=(
+            "also prune by a certified joint LP over the whole trajectory with the backward "
+            "basins as sets (design §8); measured on the shipped plants: up to 15 % fewer "
+            "boxes for 1.3-8x the time, hence off"
+        ),
+    )
 
 
 class AnalysisSpec(Strict):

@@ -301,7 +301,7 @@ def _verdict(
             settings.max_capture_steps if witness is None else witness.steps,
             scenario,
             warnings,
-            hulls.boxes if operator.guaranteed else (),
+            hulls if operator.guaranteed else None,
         )
     if witness is None and lower.value is not None and _search_past_spec(scenario, witness_systems):
         # an upper bound past the specification still narrows the bracket (design §1)
@@ -328,7 +328,7 @@ def _forward(
     last: int,
     scenario: Scenario,
     warnings: list[str],
-    basins: Sequence[tuple[np.ndarray, np.ndarray]] = (),
+    hulls: BasinHulls | None = None,
 ) -> tuple[LowerBound, dict[int, list[np.ndarray]]]:
     """The backward lower bound raised by the forward prover (design §8), scanning
     ``lower.value .. last - 1`` (``last``: a witness's length, or past the scan cap): the
@@ -341,9 +341,12 @@ def _forward(
     spec = scenario.analysis.prover
     left = deadline.remaining()
     seconds = spec.max_seconds if left is None else min(spec.max_seconds, left)
-    budget = ProverBudget(max_boxes=spec.max_boxes, max_seconds=seconds)
+    budget = ProverBudget(max_boxes=spec.max_boxes, max_seconds=seconds, lp=spec.lp)
+    boxes, sets = ((), ()) if hulls is None else (hulls.boxes, hulls.sets if spec.lp else ())
     try:
-        bound = forward_lower_bound(system, initial, target, lower.value, last - 1, budget, basins)
+        bound = forward_lower_bound(
+            system, initial, target, lower.value, last - 1, budget, boxes, sets
+        )
     except (ModelError, EnclosureError) as error:
         warnings.append(f"forward prover not applicable: {error}")
         return lower, {}

@@ -701,6 +701,9 @@ def forward_lower_bound(
             f", every x_k confined to the interval hull of the backward basin C_(N-k) "
             f"(given for N - k <= {len(basins) - 1}): both provers"
         )
+    if chosen.lp:
+        method += ", boxes pruned by a certified joint LP over the trajectory"
+        method += " with the basins as sets" if basin_sets else ""
     horizons: list[ProverResult] = []
     points = _points(initial, chosen.max_corners)
     fixed: dict[int, frozenset[int]] = {}  # per point, U a point: the horizons excluded
