@@ -17,7 +17,7 @@ from ftceval.sets import ConstrainedZonotope
 from ftceval.viability import System, ViabilitySettings, backward_operator
 from ftceval.viability.backward import Box
 from ftceval.viability.evaluation import case_system
-from ftceval.viability.lifted import LiftedSettings, lifted_pre
+from ftceval.viability.lifted import LiftedSettings, lifted_hull, lifted_pre
 from tests.test_viability_constrained import ROOT, _horizon_support, _random_system
 
 Array = np.ndarray
@@ -172,26 +172,66 @@ def test_zero_order_hold_quasi_lpv_step_falls_back_without_the_lifted_cut() -> N
 @given(
     st.integers(1, 3),
     st.integers(0, 4),
+    st.integers(1, 4),
     st.integers(0, 10**6),
 )
-def test_propagated_hull_contains_the_lp_interval_hull_of_each_piece(
-    dim: int, rows: int, seed: int
+def test_batched_factor_bounds_contain_every_feasible_factor_of_each_system(
+    dim: int, rows: int, count: int, seed: int
 ) -> None:
-    """``propagated_hull`` (no LP) must contain the certified LP interval hull of a CZ, and
-    ``None`` (proven empty) only for a CZ the emptiness LP also finds empty."""
-    from ftceval.viability.lifted import propagated_hull
+    """``batched_factor_bounds`` (one propagation for ``count`` row systems) must contain
+    the certified LP interval hull of each system's CZ, and mark a system empty only where
+    the emptiness LP also finds it empty; a feasible factor sampled per system is inside."""
+    from ftceval.viability.lifted import batched_factor_bounds
 
     rng = np.random.default_rng(seed)
     g = dim + 2
-    point = rng.uniform(-1, 1, g)  # a feasible factor: the rows hold at it
-    a = rng.normal(size=(rows, g))
-    cz = ConstrainedZonotope(rng.normal(size=dim), rng.normal(size=(dim, g)), a, a @ point)
-    hull = propagated_hull(cz)
-    assert hull is not None  # feasible by construction
-    lo, hi = cz.interval_hull()
-    assert np.all(hull[0] <= lo + 1e-9) and np.all(hull[1] >= hi - 1e-9)
-    far = ConstrainedZonotope(np.zeros(dim), np.eye(dim, g), np.ones((1, g)), np.array([2.0 * g]))
-    assert propagated_hull(far) is None or far.is_empty()
+    points = rng.uniform(-1, 1, (count, g))  # feasible factors: the rows hold at them
+    a = rng.normal(size=(count, rows + 1, g))
+    b = np.einsum("kij,kj->ki", a, points)
+    b[-1, -1] += 3.0 * np.sum(np.abs(a[-1, -1]))  # the last system's last row: infeasible
+    lo, hi, alive = batched_factor_bounds(a, b)
+    assert not alive[-1] or ConstrainedZonotope(np.zeros(g), np.eye(g), a[-1], b[-1]).is_empty()
+    for k in range(count - 1):
+        assert alive[k]
+        assert np.all(lo[k] <= points[k] + 1e-12) and np.all(points[k] <= hi[k] + 1e-12)
+        cz = ConstrainedZonotope(np.zeros(g), np.eye(g), a[k], b[k])
+        h_lo, h_hi = cz.interval_hull()
+        assert np.all(lo[k] <= h_lo + 1e-9) and np.all(hi[k] >= h_hi - 1e-9)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    centre=CENTRE,
+    radius=st.tuples(BOX, BOX, BOX),
+    omega=st.floats(0.1, 6.3),
+    boxes=st.sampled_from([1, 4, 16]),
+    seed=st.integers(0, 2**16),
+)
+def test_lifted_hull_contains_every_sampled_state_that_maps_into_the_goal(
+    centre: tuple[float, float, float],
+    radius: tuple[float, float, float],
+    omega: float,
+    boxes: int,
+    seed: int,
+) -> None:
+    """Soundness of the box the backward step is cut to (design §7): every sampled robot
+    transition ``(x, u, d)`` with ``f(x, u, d) ∈ K`` has ``x`` in :func:`lifted_hull`; the
+    box is also the hull of the :func:`lifted_pre` pieces' propagated boxes (same loop)."""
+    goal = (np.array(centre) - radius, np.array(centre) + radius)
+    lower = np.array([-2.0, -2.0, -1.5, 0.0, -omega, 0.8, -0.2])
+    upper = np.array([2.0, 2.0, 1.5, 3.0, omega, 1.2, 0.2])
+    budget = LiftedSettings(boxes=boxes, rounds=4)
+    cz = ConstrainedZonotope.from_bounds(*goal)
+    hull = lifted_hull(_robot_graph, cz, lower, upper, 3, 2, budget)
+    hits = _hits(lower, upper, goal, seed)
+    if hull is None:
+        assert len(hits) == 0 and not lifted_pre(_robot_graph, cz, lower, upper, 3, 2, budget)
+        return
+    for x in hits:
+        assert np.all(hull[0] <= x) and np.all(x <= hull[1]), x
+    for piece in lifted_pre(_robot_graph, cz, lower, upper, 3, 2, budget):
+        p_lo, p_hi = piece.interval_hull()
+        assert np.all(hull[0] <= p_lo + 1e-9) and np.all(p_hi <= hull[1] + 1e-9)
 
 
 @settings(max_examples=10)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import ast
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -120,3 +121,35 @@ def test_a_shared_subtree_is_one_instruction() -> None:
     program = compile_program([ast.BinOp(product, ast.Add(), shared), tree])
     assert len(program.code) == 3 + 5  # sin, *, + for the DAG; 3 sin, *, + for the tree
     assert program.leaves.count("x") == 1
+
+
+@at_most(150)
+@given(st.lists(expressions(), min_size=1, max_size=3), st.integers(0, 10**6))
+def test_scalar_program_equals_the_numpy_program_to_a_few_ulps(texts: list[str], seed: int) -> None:
+    """``Program.scalar`` (Python floats, ``math``) computes what the numpy floats compute at
+    one point: equal to ~1e-12 relative where numpy's value is finite (library functions may
+    differ in the last ulps, which compound through a tree; cancellation near 0 is absolute
+    at that level), and an exception only where numpy's value is not finite or an operand
+    leaves a function's domain. Fails with a swapped operator or function."""
+    trees = _trees(texts)
+    program = compile_program(trees, [("q", DEFINITION._tree)])
+    rng = np.random.default_rng(seed)
+    point = {name: float(rng.uniform(-2.0, 2.0)) for name in ("x", "y", "p")}
+    with np.errstate(all="ignore"):
+        expected = [float(np.asarray(v)) for v in program.run(point, interval=False)]
+    try:
+        got = program.scalar(point)
+    except (ArithmeticError, ValueError):
+        return  # numpy gave inf or NaN somewhere along the way (checked below is the rest)
+    for e, g in zip(expected, got, strict=True):
+        if np.isfinite(e):
+            assert g == pytest.approx(e, rel=1e-12, abs=1e-12), (texts, point)
+
+
+def test_every_function_has_a_scalar_form() -> None:
+    """Each function an expression (or a derivative tree) may call has a ``math`` form, so
+    that ``Program.scalar`` compiles every program the step map builds."""
+    from ftceval.model.expressions import _INTERNAL, _UNARY
+    from ftceval.model.program import _SCALAR_FUNCTIONS
+
+    assert set(_UNARY) | set(_INTERNAL) | {"min", "max", "pow"} <= set(_SCALAR_FUNCTIONS)

@@ -262,19 +262,19 @@ class SteppedModel:
         n = len(self.states)
         return jacobian[:, :, :n], jacobian[:, :, n : n + len(self.inputs)]
 
-    def linearised_at(
+    def linearised_point(
         self,
-        params: Mapping[str, np.ndarray | float],
+        params: Mapping[str, float],
         x: np.ndarray,
         u: np.ndarray,
         d: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The step (count, n) with ``df/dx`` (count, n, n) and ``df/du`` (count, n, m) at
-        ``count`` points, from one evaluation of the step map (float arithmetic, a search
-        aid: a witness rollout and its sensitivities)."""
-        values, jacobian = self.step_map.linearised(params, x, u, d)
+        """The step (n,) with ``df/dx`` (n, n) and ``df/du`` (n, m) at one point, from one
+        evaluation of the step map in Python floats (:meth:`StepMap.linearised_point`; a
+        search aid: a witness rollout and its sensitivities)."""
+        values, jacobian = self.step_map.linearised_point(params, x, u, d)
         n = len(self.states)
-        return values, jacobian[:, :, :n], jacobian[:, :, n : n + len(self.inputs)]
+        return values, jacobian[:, :n], jacobian[:, n : n + len(self.inputs)]
 
     @property
     def structure(self) -> ModelStructure:

@@ -334,18 +334,19 @@ class LPVModel(SteppedModel):
             return a, b
         return super().jacobians_at(params, x, u, d)
 
-    def linearised_at(
+    def linearised_point(
         self,
-        params: Mapping[str, np.ndarray | float],
+        params: Mapping[str, float],
         x: np.ndarray,
         u: np.ndarray,
         d: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """As :meth:`SteppedModel.linearised_at`; zero-order hold: :meth:`step_batch` and
+        """As :meth:`SteppedModel.linearised_point`; zero-order hold: :meth:`step_batch` and
         the discrete ``A`` and ``B``."""
         if self.time == "continuous" and self.discretization == "zoh":
-            return (self.step_batch(params, x, u, d), *self.jacobians_at(params, x, u, d))
-        return super().linearised_at(params, x, u, d)
+            a, b = self.jacobians_at(params, x[None, :], u[None, :], d[None, :])
+            return self.step(x, u, d, params), a[0], b[0]
+        return super().linearised_point(params, x, u, d)
 
     @property
     def structure(self) -> ModelStructure:

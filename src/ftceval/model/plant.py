@@ -249,15 +249,33 @@ class StepMap:
         flat = self._programs[1].floats(env, count)
         return flat.reshape(count, len(self.rows), len(self.variables))
 
-    def linearised(
-        self, params: Params, x: np.ndarray, u: np.ndarray, d: np.ndarray
+    def linearised_point(
+        self, params: Mapping[str, float], x: np.ndarray, u: np.ndarray, d: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`values` and :meth:`jacobians` from one evaluation (shared subtrees, one
-        environment): the step of a witness rollout with its sensitivities."""
-        env, count = self._float_env(params, x, u, d)
-        both = self._programs[2].floats(env, count)
+        """``f`` (n,) and ``df/dz`` (n, n+m+p) at one point, from one evaluation in Python
+        floats (:attr:`ftceval.model.program.Program.scalar`): the step of a witness rollout
+        with its sensitivities, a search aid (never an enclosure). NaN where the point is
+        outside the domain of some operation (where numpy would give inf or NaN)."""
+        compiled = self._programs[2]
+        env = dict(self._scalar_constants)
+        if self.parameters:
+            env.update((name, float(value)) for name, value in self._checked(params).items())
+        point = np.concatenate([x, u, d]).tolist()
+        if len(point) != len(self.variables):
+            raise MapError(f"a point has {len(self.variables)} coordinates, not {len(point)}")
+        env.update(zip(self.variables, point, strict=True))
+        both = np.zeros(compiled.width)
+        try:
+            both[compiled.columns] = compiled.program.scalar(env)
+        except (ArithmeticError, ValueError):
+            both[:] = np.nan
         n = len(self.rows)
-        return both[:, :n], both[:, n:].reshape(count, n, len(self.variables))
+        return both[:n], both[n:].reshape(n, len(self.variables))
+
+    @cached_property
+    def _scalar_constants(self) -> dict[str, float]:
+        """:attr:`_float_constants` as Python floats (the scalar programs' environment)."""
+        return {name: float(value) for name, value in self._float_constants.items()}
 
     # ------------------------------------------------------------------ enclosures
     def graph_enclosure(self, lower: np.ndarray, upper: np.ndarray, cell: Cell) -> GraphEnclosure:

@@ -17,14 +17,23 @@ definition's instruction, evaluated once per run.
 
 Cost: compiling is linear in the number of distinct nodes; a run is one Python-level call
 per instruction.
+
+For a single point in floats (a witness rollout: one point per step, thousands of steps per
+search) even one numpy call per instruction dominates: :attr:`Program.scalar` is the same
+instruction list emitted once as Python source over Python floats (``math`` functions,
+inline operators), a search aid whose library functions may differ from numpy's in the last
+ulp and which raises ``ArithmeticError``/``ValueError`` where numpy would return inf or NaN.
+It never enters an enclosure.
 """
 
 from __future__ import annotations
 
 import ast
+import math
 import operator
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -81,16 +90,55 @@ _MIN_MAX: dict[str, tuple[Function, str]] = {
     "min": (np.minimum, "minimum"),
     "max": (np.maximum, "maximum"),
 }
+_SCALAR_OPERATORS: dict[type, str] = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/"}
+
+
+def _scalar_sinc(x: float) -> float:
+    """``sin(x) / x``, 1 at 0 (Python floats)."""
+    return 1.0 if x == 0.0 else math.sin(x) / x
+
+
+def _scalar_sinc_slope(x: float) -> float:
+    """sinc'(x) in Python floats, by its series near 0 (as the numpy form)."""
+    if abs(x) < 1e-3:
+        return -x / 3 + x**3 / 30
+    return (x * math.cos(x) - math.sin(x)) / x**2
+
+
+def _scalar_sign(x: float) -> float:
+    return float((x > 0.0) - (x < 0.0))
+
+
+# the functions a scalar program calls, by the expression's function name
+_SCALAR_FUNCTIONS: dict[str, Function] = {
+    "sin": math.sin,
+    "cos": math.cos,
+    "tan": math.tan,
+    "exp": math.exp,
+    "log": math.log,
+    "sqrt": math.sqrt,
+    "abs": abs,
+    "tanh": math.tanh,
+    "sinc": _scalar_sinc,
+    "min": min,
+    "max": max,
+    "_slope_sign": _scalar_sign,
+    "_sinc_slope": _scalar_sinc_slope,
+    "pow": math.pow,
+}
 
 
 class Instruction(NamedTuple):
     """``slots.append(function(slots[a]))`` (``b < 0``) or ``function(slots[a], slots[b])``,
-    with ``function`` given for float (``point``) and interval arithmetic."""
+    with ``function`` given for float (``point``) and interval arithmetic; ``scalar`` is the
+    same operation as a Python expression over Python floats, ``{a}`` and ``{b}`` standing
+    for the operands (:attr:`Program.scalar`)."""
 
     point: Function
     interval: Function
     a: int
     b: int = -1
+    scalar: str = "{a}"
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,12 +172,37 @@ class Program:
             slots.append(Interval.point(value) if interval and name not in env else value)
         append = slots.append
         if interval:
-            for _, f, a, b in self.code:
+            for _, f, a, b, _ in self.code:
                 append(f(slots[a]) if b < 0 else f(slots[a], slots[b]))
         else:
-            for f, _, a, b in self.code:
+            for f, _, a, b, _ in self.code:
                 append(f(slots[a]) if b < 0 else f(slots[a], slots[b]))
         return [slots[k] for k in self.outputs]
+
+    @cached_property
+    def scalar(self) -> Callable[[Mapping[str, float]], tuple[float, ...]]:
+        """The roots' values at one point in Python floats: ``scalar(env)`` with ``env``
+        binding every leaf name (except ``pi`` and ``e``) to a float (module docstring: a
+        search aid, not an enclosure). Generated once as Python source: each slot a local
+        variable, each instruction its :attr:`Instruction.scalar` expression; names enter
+        the source only as ``repr`` string literals."""
+        lines = ["def scalar(env):"]
+        for k, (name, number) in enumerate(zip(self.leaves, self.numbers, strict=True)):
+            if name is None:
+                value = repr(float(number))
+            elif name in CONSTANTS:
+                value = f"env.get({name!r}, {CONSTANTS[name]!r})"
+            else:
+                value = f"env[{name!r}]"
+            lines.append(f"    s{k} = {value}")
+        first = len(self.leaves)
+        for k, step in enumerate(self.code):
+            operands = {"a": f"s{step.a}", "b": f"s{step.b}"}
+            lines.append(f"    s{first + k} = {step.scalar.format(**operands)}")
+        lines.append(f"    return ({''.join(f's{k}, ' for k in self.outputs)})")
+        namespace: dict[str, Any] = {f"_{name}": f for name, f in _SCALAR_FUNCTIONS.items()}
+        exec(compile("\n".join(lines), "<scalar program>", "exec"), namespace)
+        return namespace["scalar"]  # type: ignore[no-any-return]
 
 
 def compile_program(
@@ -216,22 +289,28 @@ class _Compiler:
             if isinstance(node.op, ast.UAdd):
                 step = Instruction(_identity, _identity, slots[0])
             else:
-                step = Instruction(operator.neg, operator.neg, slots[0])
+                step = Instruction(operator.neg, operator.neg, slots[0], scalar="-{a}")
         elif isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
             exponent = _literal_number(node.right)
             assert exponent is not None  # checked at compile time
-            step = Instruction(_float_power(exponent), _interval_power(exponent), slots[0])
+            scalar = f"_pow({{a}}, {float(exponent)!r})"
+            step = Instruction(
+                _float_power(exponent), _interval_power(exponent), slots[0], scalar=scalar
+            )
         elif isinstance(node, ast.BinOp):
             point, method = _OPERATORS[type(node.op)]
-            step = Instruction(point, _interval_binary(method), slots[0], slots[1])
+            scalar = f"{{a}} {_SCALAR_OPERATORS[type(node.op)]} {{b}}"
+            step = Instruction(point, _interval_binary(method), slots[0], slots[1], scalar)
         elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
             name = node.func.id
             if name in _BINARY_FUNCTIONS:
                 point, method = _MIN_MAX[name]
-                step = Instruction(point, _interval_binary(method), slots[0], slots[1])
+                scalar = f"_{name}({{a}}, {{b}})"
+                step = Instruction(point, _interval_binary(method), slots[0], slots[1], scalar)
             else:
                 point, enclose = _UNARY.get(name) or _INTERNAL[name]
-                step = Instruction(point, _interval_unary(enclose), slots[0])
+                scalar = f"_{name}({{a}})"
+                step = Instruction(point, _interval_unary(enclose), slots[0], scalar=scalar)
         else:
             raise TypeError(f"{type(node).__name__} cannot be compiled")  # unreachable
         self.code.append(step)

@@ -52,7 +52,7 @@ from ..model import BackwardEnclosure, DynamicsModel, EnclosureError, LPVModel, 
 from ..model.enclosures import interval_inverses
 from ..sets import ConstrainedZonotope, ConstraintReduction, IntervalMatrix, Zonotope
 from .combine import smallest
-from .lifted import GraphMap, LiftedSettings, lifted_pre, propagated_hull
+from .lifted import GraphMap, LiftedSettings, lifted_hull
 from .settings import ViabilitySettings
 
 Box = tuple[np.ndarray, np.ndarray]
@@ -175,11 +175,12 @@ class BackwardOperator:
 
     def lifted_hull(self, k: ConstrainedZonotope) -> Box | None:
         """A box around ``Pre(K) ∩ X`` from the lifted graph (design §7): the hull of the
-        pieces of :func:`.lifted.lifted_pre` over ``X × U × D`` (its default budget), every
-        parameter cell; ``None`` when every piece is proven empty (``Pre(K) ∩ X = ∅``).
-        ``X`` itself (no cut) without graph maps or where the model has no guaranteed
-        enclosure (zero-order hold, a box without a finite enclosure). Sound: every piece
-        contains its part of the pre-image; the hulls come from interval propagation."""
+        pieces of :func:`.lifted.lifted_pre` over ``X × U × D`` (:func:`.lifted.lifted_hull`,
+        its default budget), every parameter cell; ``None`` when every piece is proven
+        empty (``Pre(K) ∩ X = ∅``). ``X`` itself (no cut) without graph maps or where the
+        model has no guaranteed enclosure (zero-order hold, a box without a finite
+        enclosure). Sound: every piece contains its part of the pre-image; the hulls come
+        from interval propagation."""
         system = self.system
         if not self.graphs:
             return system.states
@@ -188,16 +189,12 @@ class BackwardOperator:
         budget = LiftedSettings()
         model = system.model
         try:
-            pieces = [
-                piece
+            hulls = [
+                lifted_hull(graph, k, lower, upper, model.n_states, model.n_inputs, budget)
                 for graph in self.graphs
-                for piece in lifted_pre(
-                    graph, k, lower, upper, model.n_states, model.n_inputs, budget
-                )
             ]
         except (ModelError, EnclosureError):
             return system.states
-        hulls = [propagated_hull(piece) for piece in pieces]
         boxes = [h for h in hulls if h is not None]
         if not boxes:
             return None

@@ -30,14 +30,15 @@ every box.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..model import GraphEnclosure
-from ..sets import ConstrainedZonotope, factor_bounds
+from ..sets import ConstrainedZonotope
 from ..sets._arrays import FloatArray
+from ..sets.constrained_reduction import PROPAGATION_PAD, PROPAGATION_SWEEPS
 
 # Relative outward padding of the remainder radius: far above the rounding of the few float
 # operations that compute it and the generators ``J_m diag(rho)`` (a few ulps each).
@@ -108,20 +109,6 @@ def graph_preimage(
     return ConstrainedZonotope(line.centre[index][:keep], generators, a, b)
 
 
-def propagated_hull(cz: ConstrainedZonotope) -> tuple[FloatArray, FloatArray] | None:
-    """A box containing ``cz`` from interval propagation through its rows (Scott 2016,
-    §4.1; no LP, sound), ``None`` when propagation proves it empty."""
-    bounds = factor_bounds(cz)
-    if bounds is None:
-        return None
-    lo, hi = bounds
-    mid, half = (lo + hi) / 2, (hi - lo) / 2
-    centre = cz.center + cz.generators @ mid
-    spread = np.abs(cz.generators) @ half
-    pad = REMAINDER_PAD * (np.abs(centre) + spread) + 1e-300
-    return centre - spread - pad, centre + spread + pad
-
-
 @dataclass(frozen=True)
 class LiftedSettings:
     """Budgets of :func:`lifted_pre`: ``boxes`` per pre-image of one goal piece, and
@@ -138,8 +125,80 @@ def _scores(line: Linearisation, weights: FloatArray) -> tuple[FloatArray, np.nd
     return np.sum(line.remainder / weights, axis=1), np.argmax(share, axis=1)
 
 
+def _rows(line: Linearisation, goal: ConstrainedZonotope) -> tuple[FloatArray, FloatArray]:
+    """The rows ``A xi = b`` of every box's :func:`graph_preimage` at once, over the factors
+    ``(xi_z, xi_r, xi_goal)`` of each box: ``A`` (count, r + n, N + n + g), ``b`` (count,
+    r + n). Every coordinate of ``z`` is a factor (``radius > 0`` by construction)."""
+    count, n = line.remainder.shape
+    width = line.centre.shape[1]
+    g = goal.n_generators
+    a = np.zeros((count, goal.n_constraints + n, width + n + g))
+    a[:, : goal.n_constraints, width + n :] = goal.A
+    a[:, goal.n_constraints :, :width] = line.slope * line.radius[:, None, :]
+    diagonal = np.arange(n)
+    a[:, goal.n_constraints + diagonal, width + diagonal] = line.remainder
+    a[:, goal.n_constraints :, width + n :] = -goal.generators
+    b = np.empty((count, goal.n_constraints + n))
+    b[:, : goal.n_constraints] = goal.b
+    b[:, goal.n_constraints :] = goal.center - line.value
+    return a, b
+
+
+def batched_factor_bounds(
+    a: FloatArray, b: FloatArray, sweeps: int = PROPAGATION_SWEEPS
+) -> tuple[FloatArray, FloatArray, np.ndarray]:
+    """:func:`ftceval.sets.factor_bounds` (Scott 2016, §4.1: interval propagation through
+    the rows, ``sweeps`` sweeps) for a batch of row systems ``a[k] xi = b[k]`` (count,
+    rows, cols) at once, dense: per box a box ``[lo, hi] ⊆ [-1, 1]^cols`` containing every
+    feasible factor, and the mask of boxes not proven empty (``lo <= hi`` throughout).
+
+    Row ``i`` implies for ``xi_j`` (``a_ij != 0``) the interval ``(b_i - rest) / a_ij``,
+    ``rest`` the interval sum of the other terms, padded outward by ``PROPAGATION_PAD``
+    times the row's magnitude over ``|a_ij|`` (far above the rounding of the float sums); a
+    division that overflows gives no bound. Sound: no feasible factor is cut. Cost:
+    O(count rows cols) per sweep."""
+    count, _, cols = a.shape
+    lo, hi = -np.ones((count, cols)), np.ones((count, cols))
+    nonzero = a != 0
+    magnitude_a = np.abs(a)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        for _ in range(sweeps):
+            p1, p2 = a * lo[:, None, :], a * hi[:, None, :]
+            p_lo, p_hi = np.minimum(p1, p2), np.maximum(p1, p2)
+            rest_lo = np.sum(p_lo, axis=2, keepdims=True) - p_lo
+            rest_hi = np.sum(p_hi, axis=2, keepdims=True) - p_hi
+            size = magnitude_a * np.maximum(np.abs(lo), np.abs(hi))[:, None, :]
+            magnitude = np.abs(b) + np.sum(size, axis=2)
+            t1, t2 = (b[:, :, None] - rest_hi) / a, (b[:, :, None] - rest_lo) / a
+            pad = PROPAGATION_PAD * magnitude[:, :, None] / magnitude_a
+            r_lo = np.where(nonzero, np.minimum(t1, t2) - pad, -np.inf)
+            r_hi = np.where(nonzero, np.maximum(t1, t2) + pad, np.inf)
+            r_lo = np.nan_to_num(r_lo, nan=-np.inf, posinf=np.inf, neginf=-np.inf)
+            r_hi = np.nan_to_num(r_hi, nan=np.inf, posinf=np.inf, neginf=-np.inf)
+            lo = np.maximum(lo, np.max(r_lo, axis=1))
+            hi = np.minimum(hi, np.min(r_hi, axis=1))
+    alive = np.all(lo <= hi, axis=1)
+    return lo, hi, alive
+
+
+def _hulls(
+    line: Linearisation, goal: ConstrainedZonotope, keep: int
+) -> tuple[FloatArray, FloatArray, np.ndarray]:
+    """Per box, a box around the first ``keep`` coordinates of its graph pre-image (the
+    :func:`propagated_hull` of :func:`graph_preimage`, all boxes in one propagation), and
+    the mask of boxes whose pre-image is not proven empty."""
+    a, b = _rows(line, goal)
+    lo, hi, alive = batched_factor_bounds(a, b)
+    rho = line.radius[:, :keep]
+    centre = line.centre[:, :keep] + rho * (lo[:, :keep] + hi[:, :keep]) / 2
+    spread = rho * (hi[:, :keep] - lo[:, :keep]) / 2
+    pad = REMAINDER_PAD * (np.abs(centre) + spread) + 1e-300
+    return centre - spread - pad, centre + spread + pad, alive
+
+
 def _contract(
-    pieces: Sequence[ConstrainedZonotope | None],
+    line: Linearisation,
+    goal: ConstrainedZonotope,
     lower: FloatArray,
     upper: FloatArray,
     keep: int,
@@ -147,17 +206,11 @@ def _contract(
     """Each box's first ``keep`` coordinates cut to the hull of its pre-image (sound: the
     states and inputs that map into the goal from the box are in it); the mask of boxes
     whose pre-image is not proven empty."""
+    hull_lo, hull_hi, alive = _hulls(line, goal, keep)
     lo, hi = lower.copy(), upper.copy()
-    alive = np.zeros(len(pieces), dtype=bool)
-    for i, piece in enumerate(pieces):
-        hull = None if piece is None else propagated_hull(piece)
-        if hull is None:
-            continue
-        new_lo, new_hi = np.maximum(lo[i, :keep], hull[0]), np.minimum(hi[i, :keep], hull[1])
-        if np.any(new_lo > new_hi):
-            continue
-        lo[i, :keep], hi[i, :keep] = new_lo, new_hi
-        alive[i] = True
+    lo[:, :keep] = np.maximum(lo[:, :keep], hull_lo)
+    hi[:, :keep] = np.minimum(hi[:, :keep], hull_hi)
+    alive &= np.all(lo <= hi, axis=1)
     return lo, hi, alive
 
 
@@ -174,6 +227,79 @@ def _bisect(
     return np.vstack([lo_keep, lo, right_lo]), np.vstack([hi_keep, left_hi, hi])
 
 
+def _box_key(lower: FloatArray, upper: FloatArray) -> bytes:
+    return lower.tobytes() + upper.tobytes()
+
+
+def _enclosed(
+    graph: GraphMap,
+    lower: FloatArray,
+    upper: FloatArray,
+    known: tuple[FloatArray, FloatArray, GraphEnclosure] | None = None,
+) -> GraphEnclosure:
+    """``graph(lower, upper)``, reusing the rows of ``known = (lower, upper, enclosure)``
+    for the boxes that occur there unchanged: the enclosure of a box does not depend on
+    the other boxes of its batch, so only the new boxes are enclosed."""
+    if known is None:
+        return graph(lower, upper)
+    index = {_box_key(lo, hi): i for i, (lo, hi) in enumerate(zip(*known[:2], strict=True))}
+    found = np.array([index.get(_box_key(lo, hi), -1) for lo, hi in zip(lower, upper, strict=True)])
+    fresh = np.flatnonzero(found < 0)
+    if fresh.size == len(found):
+        return graph(lower, upper)
+    old = known[2]
+    parts = [old.centre, old.value_lo, old.value_hi, old.jacobian_lo, old.jacobian_hi]
+    merged = [part[np.maximum(found, 0)] for part in parts]
+    if fresh.size:
+        new = graph(lower[fresh], upper[fresh])
+        fields = [new.centre, new.value_lo, new.value_hi, new.jacobian_lo, new.jacobian_hi]
+        for array, part in zip(merged, fields, strict=True):
+            array[fresh] = part
+    return GraphEnclosure(*merged)
+
+
+def _lifted_boxes(
+    graph: GraphMap,
+    goal: ConstrainedZonotope,
+    lower: FloatArray,
+    upper: FloatArray,
+    keep: int,
+    settings: LiftedSettings,
+) -> Linearisation | None:
+    """The contraction and bisection loop of :func:`lifted_pre`: the linearisation over the
+    final boxes, ``None`` when every box is proven to have an empty pre-image.
+
+    Per round: each box's pre-image in ``(x, u)`` contracts the box (dropped when proven
+    empty); then the boxes with the largest weighted remainder are bisected along the
+    coordinate of ``z`` that contributes most to it, until ``settings.boxes``. A round that
+    changes no box is a fixed point: the remaining rounds are skipped."""
+    lo, hi = lower[None, :].copy(), upper[None, :].copy()
+    weights = np.maximum(np.sum(np.abs(goal.generators), axis=1), 1e-9)
+    enclosure = graph(lo, hi)
+    for _ in range(settings.rounds):
+        line = linearise(enclosure, lo, hi)
+        new_lo, new_hi, alive = _contract(line, goal, lo, hi, keep)
+        if not np.any(alive):
+            return None
+        known = (lo, hi, enclosure)
+        new_lo, new_hi = new_lo[alive], new_hi[alive]
+        room = settings.boxes - len(new_lo)
+        unchanged = new_lo.shape == lo.shape and np.array_equal(new_lo, lo)
+        if room <= 0 and unchanged and np.array_equal(new_hi, hi):
+            return line
+        enclosure = _enclosed(graph, new_lo, new_hi, known)
+        lo, hi = new_lo, new_hi
+        if room <= 0:
+            continue
+        score, axes = _scores(linearise(enclosure, lo, hi), weights)
+        chosen = np.zeros(len(lo), dtype=bool)
+        chosen[np.argsort(-score)[:room]] = True
+        known = (lo, hi, enclosure)
+        lo, hi = _bisect(lo, hi, chosen, axes)
+        enclosure = _enclosed(graph, lo, hi, known)
+    return linearise(enclosure, lo, hi)
+
+
 def lifted_pre(
     graph: GraphMap,
     goal: ConstrainedZonotope,
@@ -186,34 +312,36 @@ def lifted_pre(
     """Pieces whose union contains ``{x ∈ S : ∃u ∈ U, ∃d ∈ D, f(x, u, d) ∈ goal}`` for the
     box ``S × U × D = [lower, upper]`` (vectors of length N), see the module docstring.
 
-    Algorithm: per round, one enclosure call for every box; each box's pre-image in
-    ``(x, u)`` contracts the box (dropped when proven empty); then the boxes with the
-    largest weighted remainder are bisected along their widest coordinate of ``z`` until
-    ``settings.boxes``. The last round's pre-images, projected on ``x``, are the pieces.
-    Cost: ``settings.rounds`` enclosure calls and one propagation sweep per box and round.
+    Algorithm: per round, one enclosure call for the boxes that changed; each box's
+    pre-image in ``(x, u)`` contracts the box (dropped when proven empty); then the boxes
+    with the largest weighted remainder are bisected along their widest coordinate of ``z``
+    until ``settings.boxes``. The last round's pre-images, projected on ``x``, are the
+    pieces (those not proven empty). Cost: at most ``2 settings.rounds + 1`` enclosure
+    calls and one batched propagation per round (:func:`batched_factor_bounds`).
     """
-    keep = n_states + n_inputs
-    lo, hi = lower[None, :].copy(), upper[None, :].copy()
-    weights = np.maximum(np.sum(np.abs(goal.generators), axis=1), 1e-9)
-    for _ in range(settings.rounds):
-        line = linearise(graph(lo, hi), lo, hi)
-        pieces = [graph_preimage(line, i, goal, keep) for i in range(len(lo))]
-        lo, hi, alive = _contract(pieces, lo, hi, keep)
-        if not np.any(alive):
-            return ()
-        lo, hi = lo[alive], hi[alive]
-        room = settings.boxes - len(lo)
-        if room <= 0:
-            continue
-        line = linearise(graph(lo, hi), lo, hi)
-        score, axes = _scores(line, weights)
-        chosen = np.zeros(len(lo), dtype=bool)
-        chosen[np.argsort(-score)[:room]] = True
-        lo, hi = _bisect(lo, hi, chosen, axes)
-    line = linearise(graph(lo, hi), lo, hi)
-    out = []
-    for i in range(len(lo)):
-        piece = graph_preimage(line, i, goal, n_states)
-        if propagated_hull(piece) is not None:
-            out.append(piece)
-    return tuple(out)
+    line = _lifted_boxes(graph, goal, lower, upper, n_states + n_inputs, settings)
+    if line is None:
+        return ()
+    alive = _hulls(line, goal, n_states)[2]
+    return tuple(graph_preimage(line, int(i), goal, n_states) for i in np.flatnonzero(alive))
+
+
+def lifted_hull(
+    graph: GraphMap,
+    goal: ConstrainedZonotope,
+    lower: FloatArray,
+    upper: FloatArray,
+    n_states: int,
+    n_inputs: int,
+    settings: LiftedSettings,
+) -> tuple[FloatArray, FloatArray] | None:
+    """A box around the union of the :func:`lifted_pre` pieces (the propagated hull of each
+    piece, design §7), without building the pieces; ``None`` when every piece is proven
+    empty. Sound: contains ``{x ∈ S : ∃u ∈ U, ∃d ∈ D, f(x, u, d) ∈ goal}``."""
+    line = _lifted_boxes(graph, goal, lower, upper, n_states + n_inputs, settings)
+    if line is None:
+        return None
+    hull_lo, hull_hi, alive = _hulls(line, goal, n_states)
+    if not np.any(alive):
+        return None
+    return np.min(hull_lo[alive], axis=0), np.max(hull_hi[alive], axis=0)

@@ -456,7 +456,7 @@ def lti_witness(
 class _Rollout:
     """Trajectory (k+1, n) of the model from ``x0`` under a flat input sequence, with the
     sensitivities ``dx_j/du`` (k+1, n, k*m) by the forward recursion
-    ``S_{j+1} = J_j S_j + B_j E_j`` (:meth:`ftceval.model.SteppedModel.linearised_at`), for the
+    ``S_{j+1} = J_j S_j + B_j E_j`` (:meth:`ftceval.model.SteppedModel.linearised_point`), for the
     SLSQP gradients. Remembers the last sequence: SLSQP asks for values and gradients of
     the same iterate."""
 
@@ -475,12 +475,10 @@ class _Rollout:
         sensitivity = np.zeros((self.steps + 1, n, self.steps * m))
         with np.errstate(all="ignore"):
             for j, u in enumerate(inputs):
-                x, jacobian_x, jacobian_u = model.linearised_at(
-                    params, states[-1][None, :], u[None, :], self.d[None, :]
-                )
-                sensitivity[j + 1] = jacobian_x[0] @ sensitivity[j]
-                sensitivity[j + 1][:, j * m : (j + 1) * m] += jacobian_u[0]
-                states.append(x[0])
+                x, jacobian_x, jacobian_u = model.linearised_point(params, states[-1], u, self.d)
+                sensitivity[j + 1] = jacobian_x @ sensitivity[j]
+                sensitivity[j + 1][:, j * m : (j + 1) * m] += jacobian_u
+                states.append(x)
         path = np.array(states)
         self.last = (key, path, sensitivity)
         return path, sensitivity
