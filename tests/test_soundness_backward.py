@@ -239,3 +239,41 @@ def test_contracted_quasi_lpv_operator_contains_every_pre_image_sample(
 ) -> None:
     system, operator, case, rng = _quasi_lpv_case(name, seed, disturbed, size)
     _assert_contains_every_pre_image_sample(operator.apply, system, case, rng)
+
+
+@at_most(40)
+@given(st.integers(1, 4), st.integers(1, 6), st.integers(0, 5), st.integers(0, 10**6))
+def test_image_hulls_contain_every_image_of_a_member_matrix_and_point(
+    n: int, count: int, extra: int, seed: int
+) -> None:
+    """``_image_hulls`` (the batched box hulls of ``[J_i]^-1 (K ⊕ -N_i) + x̄``) contain
+    ``M (k - v) + x̄`` for sampled ``M`` in ``[J_i]^-1``, ``k`` in ``K``, ``v`` in ``N_i``,
+    and equal the interval hulls of the zonotope operations they replace (Eq. (5) form).
+    Fails with the radius term ``rad (|c| + |G| 1)`` dropped."""
+    from ftceval.sets import IntervalMatrix
+    from ftceval.viability.backward import _image_hulls, _Nominals
+
+    rng = np.random.default_rng(seed)
+    mid = rng.standard_normal((count, n, n))
+    rad = 0.1 * rng.random((count, n, n))
+    k = Zonotope(rng.standard_normal(n), rng.standard_normal((n, n + extra)))
+    g = n + 2
+    nominal = _Nominals(
+        rng.standard_normal((count + 1, n)),
+        rng.standard_normal((count + 1, n, g)),
+        np.ones((count + 1, g), dtype=bool),
+    )
+    centre = rng.standard_normal(n)
+    lo, hi = _image_hulls((mid - rad, mid + rad), k, nominal, centre)
+    for i in range(count):
+        image = IntervalMatrix(mid[i] - rad[i], mid[i] + rad[i]) @ (k + (-nominal.zonotope(i)))
+        h_lo, h_hi = (image + centre).interval_hull()
+        np.testing.assert_allclose(lo[i], h_lo, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(hi[i], h_hi, rtol=1e-12, atol=1e-12)
+        for _ in range(10):
+            member = mid[i] + rad[i] * rng.uniform(-1, 1, (n, n))
+            point_k = k.center + k.generators @ rng.uniform(-1, 1, k.n_generators)
+            point_v = nominal.centres[i] + nominal.generators[i] @ rng.uniform(-1, 1, g)
+            y = member @ (point_k - point_v) + centre
+            slack = 1e-9 * (1 + np.abs(y))
+            assert np.all(lo[i] - slack <= y) and np.all(y <= hi[i] + slack)

@@ -20,6 +20,7 @@ from ftceval.model import Interval, LPVModel, ModelError, compile_expression
 from ftceval.model.enclosures import (
     interval_backward_enclosure,
     interval_inverse,
+    interval_inverse_bounds,
     interval_inverses,
     interval_matmul,
     sampled_backward_enclosure,
@@ -113,6 +114,10 @@ def test_interval_inverses_of_a_stack_contain_the_inverse_of_every_member_matrix
         one = interval_inverse(IntervalMatrix(mids[k] - rads[k], mids[k] + rads[k]))
         np.testing.assert_allclose(inverse.lower, one.lower, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(inverse.upper, one.upper, rtol=1e-12, atol=1e-15)
+    # the stacked bounds are the same enclosures, as arrays
+    lower, upper = interval_inverse_bounds(mids - rads, mids + rads)
+    np.testing.assert_array_equal(lower, np.array([i.lower for i in inverses]))
+    np.testing.assert_array_equal(upper, np.array([i.upper for i in inverses]))
 
 
 def test_interval_inverse_of_a_diagonal_interval_is_tight_and_sound() -> None:

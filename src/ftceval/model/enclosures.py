@@ -81,8 +81,19 @@ def interval_inverses(lower: np.ndarray, upper: np.ndarray) -> list[IntervalMatr
     Raises:
         ModelError: when some interval may contain a singular matrix.
     """
+    lo, hi = interval_inverse_bounds(lower, upper)
+    return [IntervalMatrix(a, b) for a, b in zip(lo, hi, strict=True)]
+
+
+def interval_inverse_bounds(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`interval_inverses` as two stacked arrays (count, n, n) of lower and upper
+    bounds, for callers that work on the whole stack at once.
+
+    Raises:
+        ModelError: when some interval may contain a singular matrix.
+    """
     inverse = _interval_inverse(Interval(lower, upper))
-    return [IntervalMatrix(lo, hi) for lo, hi in zip(inverse.lo, inverse.hi, strict=True)]
+    return inverse.lo, inverse.hi
 
 
 def _interval_inverse(a: Interval) -> Interval:
@@ -175,6 +186,7 @@ __all__ = [
     "hull",
     "interval_backward_enclosure",
     "interval_inverse",
+    "interval_inverse_bounds",
     "interval_inverses",
     "interval_matmul",
     "sampled_backward_enclosure",

@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model import BackwardEnclosure, DynamicsModel, EnclosureError, LPVModel, ModelError
-from ..model.enclosures import interval_inverses
+from ..model.enclosures import interval_inverse_bounds
 from ..sets import ConstrainedZonotope, ConstraintReduction, IntervalMatrix, Zonotope
 from .combine import smallest
 from .lifted import GraphMap, LiftedSettings, lifted_hull
@@ -258,46 +258,48 @@ class BackwardOperator:
         So ``f(x, u, d) ∈ K`` gives ``x ∈ x̄ + [J]^-1 (K (+) -f(x̄, U_i, D))``. Splitting the
         inputs whose ``B`` column depends on the state keeps ``[J]`` narrow (the bilinear
         ``Ts ω e_y`` of the robot). The union over pieces is enclosed by its box hull and by
-        the same formula with the hull of the inverses. ``None`` if some ``[J]`` may be
-        singular or the model has no interval form (zero-order hold): the caller falls
-        back to interval matrices (or samples).
+        the same formula with the hull of the inverses; the pieces' images are needed only
+        for that box hull, which :func:`_image_hulls` computes for all of them at once.
+        ``None`` if some ``[J]`` may be singular or the model has no interval form
+        (zero-order hold): the caller falls back to interval matrices (or samples).
         """
         model = self.system.model
         centre = (box[0] + box[1]) / 2
         d_lo, d_hi = self.system.disturbances
         pieces = _input_pieces(model, self.system.inputs, self.settings.input_pieces)
-        images, inverses, points = [], [], []
         n = model.n_states
         lower = np.array([np.concatenate([box[0], u_lo, d_lo]) for u_lo, _ in pieces])
         upper = np.array([np.concatenate([box[1], u_hi, d_hi]) for _, u_hi in pieces])
         whole_u = (self.system.inputs[0], self.system.inputs[1])
-        for cell in list(self.system.cells) or [{}]:
+        hulls, inverses, points = [], [], []
+        cells = list(self.system.cells) or [{}]
+        for cell in cells:
             try:  # df/dx over the state box and each input piece, all pieces in one call
                 jacobian_lo, jacobian_hi = model.step_map.jacobian_enclosure(lower, upper, cell)
-                nominals = _nominals(model, centre, [*pieces, whole_u], (d_lo, d_hi), cell)
+                nominal = _nominals(model, centre, [*pieces, whole_u], (d_lo, d_hi), cell)
+                # one vectorised inverse for every piece
+                inverse = interval_inverse_bounds(jacobian_lo[:, :, :n], jacobian_hi[:, :, :n])
             except (ModelError, EnclosureError):  # e.g. zero-order hold: no interval form
                 return None
-            points.append(nominals[-1])
-            try:  # one vectorised inverse for every piece
-                j_invs = interval_inverses(jacobian_lo[:, :, :n], jacobian_hi[:, :, :n])
-            except ModelError:
-                return None
-            for i, j_inv in enumerate(j_invs):
-                offset = k + (-nominals[i])
-                images.append((j_inv @ offset) + centre)
-                inverses.append((j_inv, offset))
-        lower = np.min([z.interval_hull()[0] for z in images], axis=0)
-        upper = np.max([z.interval_hull()[1] for z in images], axis=0)
-        if len(images) == 1:
-            return images[0]
-        hull_inverse = inverses[0][0]
-        for j_inv, _ in inverses[1:]:
-            hull_inverse = hull_inverse.hull(j_inv)
+            points.append(nominal.zonotope(len(pieces)))
+            if len(pieces) == 1 and len(cells) == 1:
+                j_inv = IntervalMatrix(inverse[0][0], inverse[1][0])
+                return (j_inv @ (k + (-points[0]))) + centre
+            hulls.append(_image_hulls(inverse, k, nominal, centre))
+            inverses.append(inverse)
+        lower = np.min([h[0] for h in hulls], axis=(0, 1))
+        upper = np.max([h[1] for h in hulls], axis=(0, 1))
+        hull_inverse = IntervalMatrix(
+            np.min([i[0] for i in inverses], axis=(0, 1)),
+            np.max([i[1] for i in inverses], axis=(0, 1)),
+        )
         # the nominal step at the centre must cover every cell too: hull of the cells' boxes
         nominal_lo = np.min([z.interval_hull()[0] for z in points], axis=0)
         nominal_hi = np.max([z.interval_hull()[1] for z in points], axis=0)
-        nominal = points[0] if len(points) == 1 else Zonotope.from_bounds(nominal_lo, nominal_hi)
-        whole = (hull_inverse @ (k + (-nominal))) + centre
+        whole_nominal = (
+            points[0] if len(points) == 1 else Zonotope.from_bounds(nominal_lo, nominal_hi)
+        )
+        whole = (hull_inverse @ (k + (-whole_nominal))) + centre
         candidates = [
             whole,
             whole.intersect_bounds(lower, upper),
@@ -341,31 +343,79 @@ class BackwardOperator:
         return result
 
 
+@dataclass(frozen=True)
+class _Nominals:
+    """Zonotopes ``<centres[i], generators[i][:, keep[i]]>`` (stacked: (count, n),
+    (count, n, g), (count, g)); the columns not kept are zero (a side of zero width)."""
+
+    centres: np.ndarray
+    generators: np.ndarray
+    keep: np.ndarray
+
+    def zonotope(self, index: int) -> Zonotope:
+        return Zonotope(self.centres[index], self.generators[index][:, self.keep[index]])
+
+
 def _nominals(
     model: LPVModel | DynamicsModel,
     x: np.ndarray,
     inputs: Sequence[Box],
     disturbances: Box,
     cell: Mapping[str, tuple[float, float]],
-) -> list[Zonotope]:
+) -> _Nominals:
     """Zonotopes containing ``{f(x, u, d) : u in U_i, d in D}`` for the fixed state ``x``, one
     per input box: the graph enclosure over ``{x} × U_i × D`` (design §7), whose state
-    columns multiply 0, so ``value ⊕ [J_u](U_i − û) ⊕ [J_d](D − d̂)``."""
+    columns multiply 0, so ``value ⊕ [J_u](U_i − û) ⊕ [J_d](D − d̂)``; the interval matrix
+    acts on the box ``U_i − û`` as in Eq. (5) (mid part exact, radius part a box)."""
     n = model.n_states
     d_lo, d_hi = disturbances
     lower = np.array([np.concatenate([x, u_lo, d_lo]) for u_lo, _ in inputs])
     upper = np.array([np.concatenate([x, u_hi, d_hi]) for _, u_hi in inputs])
     graph = model.graph_enclosure(lower, upper, cell)
-    out = []
-    for i in range(len(inputs)):
-        rest = Zonotope.from_bounds(  # z - ẑ rounded outward
-            np.nextafter(lower[i, n:] - graph.centre[i, n:], -np.inf),
-            np.nextafter(upper[i, n:] - graph.centre[i, n:], np.inf),
-        )
-        jacobian = IntervalMatrix(graph.jacobian_lo[i, :, n:], graph.jacobian_hi[i, :, n:])
-        value = Zonotope.from_bounds(graph.value_lo[i], graph.value_hi[i])
-        out.append(value + (jacobian @ rest) if rest.dim else value)
+    value_centre = (graph.value_lo + graph.value_hi) / 2.0
+    value_radius = (graph.value_hi - graph.value_lo) / 2.0
+    value = _diagonal(value_radius)
+    if lower.shape[1] == n:
+        return _Nominals(value_centre, value, value_radius > 0)
+    # z - ẑ rounded outward: the box <rest_centre, diag(rest_radius)>
+    rest_lo = np.nextafter(lower[:, n:] - graph.centre[:, n:], -np.inf)
+    rest_hi = np.nextafter(upper[:, n:] - graph.centre[:, n:], np.inf)
+    rest_centre, rest_radius = (rest_lo + rest_hi) / 2.0, (rest_hi - rest_lo) / 2.0
+    j_lo, j_hi = graph.jacobian_lo[:, :, n:], graph.jacobian_hi[:, :, n:]
+    mid, rad = (j_lo + j_hi) / 2.0, (j_hi - j_lo) / 2.0
+    wrap = np.einsum("kij,kj->ki", rad, np.abs(rest_centre) + rest_radius)
+    centres = value_centre + np.einsum("kij,kj->ki", mid, rest_centre)
+    generators = np.concatenate([value, mid * rest_radius[:, None, :], _diagonal(wrap)], axis=2)
+    keep = np.concatenate([value_radius > 0, rest_radius > 0, wrap > 0], axis=1)
+    return _Nominals(centres, generators, keep)
+
+
+def _diagonal(vectors: np.ndarray) -> np.ndarray:
+    """``diag(v)`` of every row ``v`` of ``vectors`` (count, n) -> (count, n, n)."""
+    count, n = vectors.shape
+    out = np.zeros((count, n, n))
+    out[:, np.arange(n), np.arange(n)] = vectors
     return out
+
+
+def _image_hulls(
+    inverse: tuple[np.ndarray, np.ndarray], k: Zonotope, nominal: _Nominals, centre: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Interval hulls (count, n) of ``[J_i]^-1 (K ⊕ -N_i) + x̄`` for every piece ``i`` (the
+    interval matrix acting as in Eq. (5): ``mid c ± (|mid G| 1 + rad (|c| + |G| 1))``,
+    with ``c``, ``G`` the centre and generators of ``K ⊕ -N_i``); the inverses and
+    nominals of the pieces are stacked, the last nominal (all of U) is not used."""
+    lo, hi = inverse
+    mid, rad = (lo + hi) / 2.0, (hi - lo) / 2.0
+    count = mid.shape[0]
+    offset = k.center - nominal.centres[:count]
+    spread_k = np.sum(np.abs(mid @ k.generators), axis=2)
+    spread_n = np.sum(np.abs(mid @ nominal.generators[:count]), axis=2)
+    size = np.sum(np.abs(k.generators), axis=1) + np.sum(np.abs(nominal.generators[:count]), axis=2)
+    wrap = np.einsum("kij,kj->ki", rad, np.abs(offset) + size)
+    image = np.einsum("kij,kj->ki", mid, offset) + centre
+    radius = spread_k + spread_n + wrap
+    return image - radius, image + radius
 
 
 def _input_pieces(model: LPVModel | DynamicsModel, inputs: Box, pieces: int) -> list[Box]:
