@@ -286,3 +286,25 @@ def test_a_zero_order_hold_model_has_no_graph_enclosure() -> None:
         zoh.graph_enclosure(np.zeros((1, 2)), np.ones((1, 2)), {})
     jx, ju = zoh.jacobians_at({}, np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 0)))
     assert jx[0, 0, 0] == pytest.approx(math.e) and ju[0, 0, 0] == pytest.approx(math.e - 1)
+
+
+def test_graph_enclosure_cache_stays_within_its_memory_cap(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The cache drops its oldest entries past ``CACHE_BYTES`` (a long run over many boxes
+    keeps a fixed memory), and a dropped box is enclosed again to the same result."""
+    import ftceval.model.plant as plant
+
+    monkeypatch.setattr(plant, "CACHE_BYTES", 20_000)
+    model = replace(PLANTS["state_dependent_a"].model)
+    step_map = model.step_map
+    first = None
+    for seed in range(40):
+        lower, upper = draw_boxes(PLANTS["state_dependent_a"], seed, 5, critical=False)
+        out = model.graph_enclosure(lower, upper, {})
+        first = first or (lower, upper, out)
+        assert 0 < step_map._cache.bytes <= 20_000
+        assert step_map._cache.bytes == sum(
+            plant._size(k, v) for k, v in step_map._cache.entries.items()
+        )
+    again = model.graph_enclosure(first[0], first[1], {})
+    assert again is not first[2]  # dropped, enclosed anew
+    np.testing.assert_array_equal(again.jacobian_hi, first[2].jacobian_hi)

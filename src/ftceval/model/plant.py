@@ -45,6 +45,7 @@ Params = Mapping[str, np.ndarray | float]
 
 PARAMETER_PIECES = 256  # a parameter cell is cut into at most this many pieces (design §2)
 CACHE_SIZE = 4096  # graph enclosures remembered per model (boxes repeat across steps and cases)
+CACHE_BYTES = 64 * 2**20  # and at most this much memory (keys and arrays) per model
 
 
 class MapError(ValueError):
@@ -102,8 +103,8 @@ class StepMap:
     constants: Mapping[str, float]
     definitions: tuple[tuple[str, Expression], ...]
     rows: tuple[ast.expr, ...]
-    _cache: dict[bytes, GraphEnclosure | tuple[np.ndarray, np.ndarray]] = field(
-        default_factory=dict, init=False, repr=False, compare=False
+    _cache: _BoundedCache = field(
+        default_factory=lambda: _BoundedCache(), init=False, repr=False, compare=False
     )
 
     @property
@@ -283,7 +284,8 @@ class StepMap:
         (count, n+m+p)) and every ``rho`` in ``cell`` (module docstring, design §7). A cell
         wider than a point is cut into at most ``PARAMETER_PIECES`` pieces and the results
         hulled (interval evaluation overestimates in proportion to the width). Results are
-        remembered per model (``CACHE_SIZE``): a box that repeats costs a dictionary lookup.
+        remembered per model (``CACHE_SIZE`` entries, ``CACHE_BYTES`` of memory): a box that
+        repeats costs a dictionary lookup.
         Cost: one numpy call per expression node on arrays of ``count x pieces``.
 
         Raises:
@@ -337,9 +339,7 @@ class StepMap:
         return lower, upper
 
     def _remember(self, key: bytes, value: GraphEnclosure | tuple[np.ndarray, np.ndarray]) -> None:
-        if len(self._cache) >= CACHE_SIZE:
-            self._cache.pop(next(iter(self._cache)))
-        self._cache[key] = value
+        self._cache.put(key, value)
 
     def _enclose(
         self,
@@ -395,6 +395,39 @@ class StepMap:
 
 
 # ---------------------------------------------------------------------- building blocks
+Cached = GraphEnclosure | tuple[np.ndarray, np.ndarray]
+
+
+def _size(key: bytes, value: Cached) -> int:
+    arrays = (
+        (value.centre, value.value_lo, value.value_hi, value.jacobian_lo, value.jacobian_hi)
+        if isinstance(value, GraphEnclosure)
+        else value
+    )
+    return len(key) + sum(a.nbytes for a in arrays)
+
+
+class _BoundedCache:
+    """Enclosures by key, the oldest dropped first past ``CACHE_SIZE`` entries or
+    ``CACHE_BYTES`` bytes (a long run over many boxes stays within a fixed memory)."""
+
+    def __init__(self) -> None:
+        self.entries: dict[bytes, Cached] = {}
+        self.bytes = 0
+
+    def get(self, key: bytes) -> Cached | None:
+        return self.entries.get(key)
+
+    def put(self, key: bytes, value: Cached) -> None:
+        size = _size(key, value)
+        while self.entries and (len(self.entries) >= CACHE_SIZE or self.bytes + size > CACHE_BYTES):
+            oldest = next(iter(self.entries))
+            self.bytes -= _size(oldest, self.entries.pop(oldest))
+        if size <= CACHE_BYTES:
+            self.entries[key] = value
+            self.bytes += size
+
+
 @dataclass(frozen=True)
 class _Compiled:
     """A :class:`~ftceval.model.program.Program` of the trees that are not ``None`` (zero),
@@ -628,6 +661,7 @@ def _sum(terms: Sequence[ast.expr]) -> ast.expr:
 
 
 __all__ = [
+    "CACHE_BYTES",
     "CACHE_SIZE",
     "PARAMETER_PIECES",
     "GraphEnclosure",
