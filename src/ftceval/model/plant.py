@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import ast
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -257,19 +257,17 @@ class StepMap:
         floats (:attr:`ftceval.model.program.Program.scalar`): the step of a witness rollout
         with its sensitivities, a search aid (never an enclosure). NaN where the point is
         outside the domain of some operation (where numpy would give inf or NaN)."""
-        compiled = self._programs[2]
         env = dict(self._scalar_constants)
         if self.parameters:
             env.update((name, float(value)) for name, value in self._checked(params).items())
-        point = np.concatenate([x, u, d]).tolist()
+        point = [*np.asarray(x).tolist(), *np.asarray(u).tolist(), *np.asarray(d).tolist()]
         if len(point) != len(self.variables):
             raise MapError(f"a point has {len(self.variables)} coordinates, not {len(point)}")
         env.update(zip(self.variables, point, strict=True))
-        both = np.zeros(compiled.width)
         try:
-            both[compiled.columns] = compiled.program.scalar(env)
+            both = np.array(self._programs[2].scalar(env))
         except (ArithmeticError, ValueError):
-            both[:] = np.nan
+            both = np.full(self._programs[2].width, np.nan)
         n = len(self.rows)
         return both[:n], both[n:].reshape(n, len(self.variables))
 
@@ -436,6 +434,12 @@ class _Compiled:
     program: Program
     columns: np.ndarray
     width: int
+
+    @cached_property
+    def scalar(self) -> Callable[[Mapping[str, float]], tuple[float, ...]]:
+        """All ``width`` values at one point in Python floats (zero trees give 0.0):
+        :meth:`~ftceval.model.program.Program.scalar_function`."""
+        return self.program.scalar_function(self.columns.tolist(), self.width)
 
     def floats(self, env: Mapping[str, Any], count: int) -> np.ndarray:
         """Float values (count, width); zero trees give 0."""

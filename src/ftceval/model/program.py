@@ -183,9 +183,16 @@ class Program:
     def scalar(self) -> Callable[[Mapping[str, float]], tuple[float, ...]]:
         """The roots' values at one point in Python floats: ``scalar(env)`` with ``env``
         binding every leaf name (except ``pi`` and ``e``) to a float (module docstring: a
-        search aid, not an enclosure). Generated once as Python source: each slot a local
-        variable, each instruction its :attr:`Instruction.scalar` expression; names enter
-        the source only as ``repr`` string literals."""
+        search aid, not an enclosure). :meth:`scalar_function` with one output per root."""
+        return self.scalar_function(range(len(self.outputs)), len(self.outputs))
+
+    def scalar_function(
+        self, columns: Sequence[int], width: int
+    ) -> Callable[[Mapping[str, float]], tuple[float, ...]]:
+        """As :attr:`scalar`, the value of root ``i`` at position ``columns[i]`` of a tuple of
+        ``width`` values, 0.0 elsewhere (the zero trees of a Jacobian). Generated as Python
+        source: each slot a local variable, each instruction its :attr:`Instruction.scalar`
+        expression; names enter the source only as ``repr`` string literals."""
         lines = ["def scalar(env):"]
         for k, (name, number) in enumerate(zip(self.leaves, self.numbers, strict=True)):
             if name is None:
@@ -199,7 +206,10 @@ class Program:
         for k, step in enumerate(self.code):
             operands = {"a": f"s{step.a}", "b": f"s{step.b}"}
             lines.append(f"    s{first + k} = {step.scalar.format(**operands)}")
-        lines.append(f"    return ({''.join(f's{k}, ' for k in self.outputs)})")
+        values = ["0.0"] * width
+        for column, slot in zip(columns, self.outputs, strict=True):
+            values[column] = f"s{slot}"
+        lines.append(f"    return ({''.join(f'{v}, ' for v in values)})")
         namespace: dict[str, Any] = {f"_{name}": f for name, f in _SCALAR_FUNCTIONS.items()}
         exec(compile("\n".join(lines), "<scalar program>", "exec"), namespace)
         return namespace["scalar"]  # type: ignore[no-any-return]
