@@ -59,7 +59,7 @@ def lti_figures(n: int, steps: int = 10, seed: int = 0) -> dict[str, float]:
     began = time.perf_counter()
     m = system.model.n_inputs
     for _ in range(steps):
-        (lifted,) = lifted_pre(graph, lifted, lower, upper, n, m, LiftedSettings(boxes=1))
+        (lifted,) = lifted_pre(graph, lifted, lower, upper, n, m, LiftedSettings(boxes=1)).pieces
     lifted_s = time.perf_counter() - began
     rng = np.random.default_rng(seed)
     gap = max(

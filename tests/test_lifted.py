@@ -17,7 +17,7 @@ from ftceval.sets import ConstrainedZonotope
 from ftceval.viability import System, ViabilitySettings, backward_operator
 from ftceval.viability.backward import Box
 from ftceval.viability.evaluation import case_system
-from ftceval.viability.lifted import LiftedSettings, lifted_hull, lifted_pre
+from ftceval.viability.lifted import LiftedSettings, lifted_pre
 from tests.test_viability_constrained import ROOT, _horizon_support, _random_system
 
 Array = np.ndarray
@@ -72,7 +72,9 @@ def test_lifted_lti_basins_have_the_support_of_the_horizon_lp(
     basin = ConstrainedZonotope.from_bounds(*goal)
     rng = np.random.default_rng(seed)
     for k in range(1, steps + 1):
-        pieces = lifted_pre(graph, basin, lower, upper, n, b.shape[1], LiftedSettings(boxes=1))
+        pieces = lifted_pre(
+            graph, basin, lower, upper, n, b.shape[1], LiftedSettings(boxes=1)
+        ).pieces
         assert len(pieces) == 1
         basin = pieces[0]
         if k in (1, steps):
@@ -104,21 +106,25 @@ def test_lifted_pre_contains_every_sampled_state_that_maps_into_the_goal(
 ) -> None:
     """Soundness (design §7): sample ``x ∈ S``, ``u ∈ U``, ``d ∈ D`` of the robot (the
     model's own graph enclosure); whenever ``f(x, u, d) ∈ K`` the certified membership LP
-    must not put ``x`` outside every piece."""
+    must not put ``x`` outside every piece, and ``x`` is in the pieces' box
+    (``LiftedPre.hull``, from one batched propagation), which contains every piece."""
     goal = (np.array(centre) - radius, np.array(centre) + radius)
     lower = np.array([-2.0, -2.0, -1.5, 0.0, -omega, 0.8, -0.2])
     upper = np.array([2.0, 2.0, 1.5, 3.0, omega, 1.2, 0.2])
-    pieces = lifted_pre(
-        _robot_graph,
-        ConstrainedZonotope.from_bounds(*goal),
-        lower,
-        upper,
-        3,
-        2,
-        LiftedSettings(boxes=boxes, rounds=4),
+    budget = LiftedSettings(boxes=boxes, rounds=4)
+    step = lifted_pre(
+        _robot_graph, ConstrainedZonotope.from_bounds(*goal), lower, upper, 3, 2, budget
     )
-    for x in _hits(lower, upper, goal, seed):
+    pieces, hull = step.pieces, step.hull
+    hits = _hits(lower, upper, goal, seed)
+    assert (hull is None) == (not pieces)
+    for x in hits:
         assert any(p.membership(x).status != "outside" for p in pieces), x
+        assert hull is not None and np.all(hull[0] <= x) and np.all(x <= hull[1]), x
+    for piece in pieces:
+        assert hull is not None
+        p_lo, p_hi = piece.interval_hull()
+        assert np.all(hull[0] <= p_lo + 1e-9) and np.all(p_hi <= hull[1] + 1e-9)
 
 
 @settings(max_examples=10, deadline=None)
@@ -197,41 +203,6 @@ def test_batched_factor_bounds_contain_every_feasible_factor_of_each_system(
         cz = ConstrainedZonotope(np.zeros(g), np.eye(g), a[k], b[k])
         h_lo, h_hi = cz.interval_hull()
         assert np.all(lo[k] <= h_lo + 1e-9) and np.all(hi[k] >= h_hi - 1e-9)
-
-
-@settings(max_examples=25, deadline=None)
-@given(
-    centre=CENTRE,
-    radius=st.tuples(BOX, BOX, BOX),
-    omega=st.floats(0.1, 6.3),
-    boxes=st.sampled_from([1, 4, 16]),
-    seed=st.integers(0, 2**16),
-)
-def test_lifted_hull_contains_every_sampled_state_that_maps_into_the_goal(
-    centre: tuple[float, float, float],
-    radius: tuple[float, float, float],
-    omega: float,
-    boxes: int,
-    seed: int,
-) -> None:
-    """Soundness of the box the backward step is cut to (design §7): every sampled robot
-    transition ``(x, u, d)`` with ``f(x, u, d) ∈ K`` has ``x`` in :func:`lifted_hull`; the
-    box is also the hull of the :func:`lifted_pre` pieces' propagated boxes (same loop)."""
-    goal = (np.array(centre) - radius, np.array(centre) + radius)
-    lower = np.array([-2.0, -2.0, -1.5, 0.0, -omega, 0.8, -0.2])
-    upper = np.array([2.0, 2.0, 1.5, 3.0, omega, 1.2, 0.2])
-    budget = LiftedSettings(boxes=boxes, rounds=4)
-    cz = ConstrainedZonotope.from_bounds(*goal)
-    hull = lifted_hull(_robot_graph, cz, lower, upper, 3, 2, budget)
-    hits = _hits(lower, upper, goal, seed)
-    if hull is None:
-        assert len(hits) == 0 and not lifted_pre(_robot_graph, cz, lower, upper, 3, 2, budget)
-        return
-    for x in hits:
-        assert np.all(hull[0] <= x) and np.all(x <= hull[1]), x
-    for piece in lifted_pre(_robot_graph, cz, lower, upper, 3, 2, budget):
-        p_lo, p_hi = piece.interval_hull()
-        assert np.all(hull[0] <= p_lo + 1e-9) and np.all(p_hi <= hull[1] + 1e-9)
 
 
 @settings(max_examples=10)

@@ -52,7 +52,7 @@ from ..model import BackwardEnclosure, DynamicsModel, EnclosureError, LPVModel, 
 from ..model.enclosures import interval_inverse_bounds
 from ..sets import ConstrainedZonotope, ConstraintReduction, IntervalMatrix, Zonotope
 from .combine import smallest
-from .lifted import GraphMap, LiftedSettings, lifted_hull
+from .lifted import GraphMap, LiftedSettings, lifted_pre
 from .settings import ViabilitySettings
 
 Box = tuple[np.ndarray, np.ndarray]
@@ -175,7 +175,7 @@ class BackwardOperator:
 
     def lifted_hull(self, k: ConstrainedZonotope) -> Box | None:
         """A box around ``Pre(K) ∩ X`` from the lifted graph (design §7): the hull of the
-        pieces of :func:`.lifted.lifted_pre` over ``X × U × D`` (:func:`.lifted.lifted_hull`,
+        pieces of :func:`.lifted.lifted_pre` over ``X × U × D`` (:attr:`.lifted.LiftedPre.hull`,
         its default budget), every parameter cell; ``None`` when every piece is proven
         empty (``Pre(K) ∩ X = ∅``). ``X`` itself (no cut) without graph maps or where the
         model has no guaranteed enclosure (zero-order hold, a box without a finite
@@ -190,7 +190,7 @@ class BackwardOperator:
         model = system.model
         try:
             hulls = [
-                lifted_hull(graph, k, lower, upper, model.n_states, model.n_inputs, budget)
+                lifted_pre(graph, k, lower, upper, model.n_states, model.n_inputs, budget).hull
                 for graph in self.graphs
             ]
         except (ModelError, EnclosureError):

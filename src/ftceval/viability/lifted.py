@@ -300,6 +300,43 @@ def _lifted_boxes(
     return linearise(enclosure, lo, hi)
 
 
+@dataclass(frozen=True)
+class LiftedPre:
+    """The lifted pre-image over the final boxes of :func:`lifted_pre`: their
+    linearisation ``line`` (``None``: every box proven to have an empty pre-image), the goal,
+    and the number of state coordinates."""
+
+    line: Linearisation | None
+    goal: ConstrainedZonotope
+    n_states: int
+
+    def _boxes(self) -> tuple[FloatArray, FloatArray, np.ndarray]:
+        if self.line is None:
+            return np.zeros((0, self.n_states)), np.zeros((0, self.n_states)), np.zeros(0, bool)
+        return _hulls(self.line, self.goal, self.n_states)
+
+    @property
+    def pieces(self) -> tuple[ConstrainedZonotope, ...]:
+        """Pieces whose union contains the pre-image: each box's graph pre-image projected
+        on ``x`` (:func:`graph_preimage`), those not proven empty."""
+        alive = self._boxes()[2]
+        line = self.line
+        if line is None:
+            return ()
+        return tuple(
+            graph_preimage(line, int(i), self.goal, self.n_states) for i in np.flatnonzero(alive)
+        )
+
+    @property
+    def hull(self) -> tuple[FloatArray, FloatArray] | None:
+        """A box around the union of :attr:`pieces` (each piece's propagated box, design §7),
+        without building the pieces; ``None`` when every piece is proven empty."""
+        hull_lo, hull_hi, alive = self._boxes()
+        if not np.any(alive):
+            return None
+        return np.min(hull_lo[alive], axis=0), np.max(hull_hi[alive], axis=0)
+
+
 def lifted_pre(
     graph: GraphMap,
     goal: ConstrainedZonotope,
@@ -308,9 +345,10 @@ def lifted_pre(
     n_states: int,
     n_inputs: int,
     settings: LiftedSettings,
-) -> tuple[ConstrainedZonotope, ...]:
-    """Pieces whose union contains ``{x ∈ S : ∃u ∈ U, ∃d ∈ D, f(x, u, d) ∈ goal}`` for the
-    box ``S × U × D = [lower, upper]`` (vectors of length N), see the module docstring.
+) -> LiftedPre:
+    """The pre-image ``{x ∈ S : ∃u ∈ U, ∃d ∈ D, f(x, u, d) ∈ goal}`` for the box ``S × U × D
+    = [lower, upper]`` (vectors of length N) as pieces (:attr:`LiftedPre.pieces`) or their
+    box (:attr:`LiftedPre.hull`), both containing it; see the module docstring.
 
     Algorithm: per round, one enclosure call for the boxes that changed; each box's
     pre-image in ``(x, u)`` contracts the box (dropped when proven empty); then the boxes
@@ -320,28 +358,4 @@ def lifted_pre(
     calls and one batched propagation per round (:func:`batched_factor_bounds`).
     """
     line = _lifted_boxes(graph, goal, lower, upper, n_states + n_inputs, settings)
-    if line is None:
-        return ()
-    alive = _hulls(line, goal, n_states)[2]
-    return tuple(graph_preimage(line, int(i), goal, n_states) for i in np.flatnonzero(alive))
-
-
-def lifted_hull(
-    graph: GraphMap,
-    goal: ConstrainedZonotope,
-    lower: FloatArray,
-    upper: FloatArray,
-    n_states: int,
-    n_inputs: int,
-    settings: LiftedSettings,
-) -> tuple[FloatArray, FloatArray] | None:
-    """A box around the union of the :func:`lifted_pre` pieces (the propagated hull of each
-    piece, design §7), without building the pieces; ``None`` when every piece is proven
-    empty. Sound: contains ``{x ∈ S : ∃u ∈ U, ∃d ∈ D, f(x, u, d) ∈ goal}``."""
-    line = _lifted_boxes(graph, goal, lower, upper, n_states + n_inputs, settings)
-    if line is None:
-        return None
-    hull_lo, hull_hi, alive = _hulls(line, goal, n_states)
-    if not np.any(alive):
-        return None
-    return np.min(hull_lo[alive], axis=0), np.max(hull_hi[alive], axis=0)
+    return LiftedPre(line, goal, n_states)
