@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import ast
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -45,6 +45,7 @@ Params = Mapping[str, np.ndarray | float]
 
 PARAMETER_PIECES = 256  # a parameter cell is cut into at most this many pieces (design §2)
 CACHE_SIZE = 4096  # graph enclosures remembered per model (boxes repeat across steps and cases)
+CACHE_BYTES = 64 * 2**20  # and at most this much memory (keys and arrays) per model
 
 
 class MapError(ValueError):
@@ -102,8 +103,8 @@ class StepMap:
     constants: Mapping[str, float]
     definitions: tuple[tuple[str, Expression], ...]
     rows: tuple[ast.expr, ...]
-    _cache: dict[bytes, GraphEnclosure | tuple[np.ndarray, np.ndarray]] = field(
-        default_factory=dict, init=False, repr=False, compare=False
+    _cache: _BoundedCache = field(
+        default_factory=lambda: _BoundedCache(), init=False, repr=False, compare=False
     )
 
     @property
@@ -249,15 +250,31 @@ class StepMap:
         flat = self._programs[1].floats(env, count)
         return flat.reshape(count, len(self.rows), len(self.variables))
 
-    def linearised(
-        self, params: Params, x: np.ndarray, u: np.ndarray, d: np.ndarray
+    def linearised_point(
+        self, params: Mapping[str, float], x: np.ndarray, u: np.ndarray, d: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`values` and :meth:`jacobians` from one evaluation (shared subtrees, one
-        environment): the step of a witness rollout with its sensitivities."""
-        env, count = self._float_env(params, x, u, d)
-        both = self._programs[2].floats(env, count)
+        """``f`` (n,) and ``df/dz`` (n, n+m+p) at one point, from one evaluation in Python
+        floats (:attr:`ftceval.model.program.Program.scalar`): the step of a witness rollout
+        with its sensitivities, a search aid (never an enclosure). NaN where the point is
+        outside the domain of some operation (where numpy would give inf or NaN)."""
+        env = dict(self._scalar_constants)
+        if self.parameters:
+            env.update((name, float(value)) for name, value in self._checked(params).items())
+        point = [*np.asarray(x).tolist(), *np.asarray(u).tolist(), *np.asarray(d).tolist()]
+        if len(point) != len(self.variables):
+            raise MapError(f"a point has {len(self.variables)} coordinates, not {len(point)}")
+        env.update(zip(self.variables, point, strict=True))
+        try:
+            both = np.array(self._programs[2].scalar(env))
+        except (ArithmeticError, ValueError):
+            both = np.full(self._programs[2].width, np.nan)
         n = len(self.rows)
-        return both[:, :n], both[:, n:].reshape(count, n, len(self.variables))
+        return both[:n], both[n:].reshape(n, len(self.variables))
+
+    @cached_property
+    def _scalar_constants(self) -> dict[str, float]:
+        """:attr:`_float_constants` as Python floats (the scalar programs' environment)."""
+        return {name: float(value) for name, value in self._float_constants.items()}
 
     # ------------------------------------------------------------------ enclosures
     def graph_enclosure(self, lower: np.ndarray, upper: np.ndarray, cell: Cell) -> GraphEnclosure:
@@ -265,7 +282,8 @@ class StepMap:
         (count, n+m+p)) and every ``rho`` in ``cell`` (module docstring, design §7). A cell
         wider than a point is cut into at most ``PARAMETER_PIECES`` pieces and the results
         hulled (interval evaluation overestimates in proportion to the width). Results are
-        remembered per model (``CACHE_SIZE``): a box that repeats costs a dictionary lookup.
+        remembered per model (``CACHE_SIZE`` entries, ``CACHE_BYTES`` of memory): a box that
+        repeats costs a dictionary lookup.
         Cost: one numpy call per expression node on arrays of ``count x pieces``.
 
         Raises:
@@ -319,9 +337,7 @@ class StepMap:
         return lower, upper
 
     def _remember(self, key: bytes, value: GraphEnclosure | tuple[np.ndarray, np.ndarray]) -> None:
-        if len(self._cache) >= CACHE_SIZE:
-            self._cache.pop(next(iter(self._cache)))
-        self._cache[key] = value
+        self._cache.put(key, value)
 
     def _enclose(
         self,
@@ -377,6 +393,39 @@ class StepMap:
 
 
 # ---------------------------------------------------------------------- building blocks
+Cached = GraphEnclosure | tuple[np.ndarray, np.ndarray]
+
+
+def _size(key: bytes, value: Cached) -> int:
+    arrays = (
+        (value.centre, value.value_lo, value.value_hi, value.jacobian_lo, value.jacobian_hi)
+        if isinstance(value, GraphEnclosure)
+        else value
+    )
+    return len(key) + sum(a.nbytes for a in arrays)
+
+
+class _BoundedCache:
+    """Enclosures by key, the oldest dropped first past ``CACHE_SIZE`` entries or
+    ``CACHE_BYTES`` bytes (a long run over many boxes stays within a fixed memory)."""
+
+    def __init__(self) -> None:
+        self.entries: dict[bytes, Cached] = {}
+        self.bytes = 0
+
+    def get(self, key: bytes) -> Cached | None:
+        return self.entries.get(key)
+
+    def put(self, key: bytes, value: Cached) -> None:
+        size = _size(key, value)
+        while self.entries and (len(self.entries) >= CACHE_SIZE or self.bytes + size > CACHE_BYTES):
+            oldest = next(iter(self.entries))
+            self.bytes -= _size(oldest, self.entries.pop(oldest))
+        if size <= CACHE_BYTES:
+            self.entries[key] = value
+            self.bytes += size
+
+
 @dataclass(frozen=True)
 class _Compiled:
     """A :class:`~ftceval.model.program.Program` of the trees that are not ``None`` (zero),
@@ -385,6 +434,12 @@ class _Compiled:
     program: Program
     columns: np.ndarray
     width: int
+
+    @cached_property
+    def scalar(self) -> Callable[[Mapping[str, float]], tuple[float, ...]]:
+        """All ``width`` values at one point in Python floats (zero trees give 0.0):
+        :meth:`~ftceval.model.program.Program.scalar_function`."""
+        return self.program.scalar_function(self.columns.tolist(), self.width)
 
     def floats(self, env: Mapping[str, Any], count: int) -> np.ndarray:
         """Float values (count, width); zero trees give 0."""
@@ -610,6 +665,7 @@ def _sum(terms: Sequence[ast.expr]) -> ast.expr:
 
 
 __all__ = [
+    "CACHE_BYTES",
     "CACHE_SIZE",
     "PARAMETER_PIECES",
     "GraphEnclosure",
