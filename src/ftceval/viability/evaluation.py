@@ -290,19 +290,27 @@ def _verdict(
         starts=settings.witness_starts,
         certify=_certify_viable(target) if scenario.stay_viable else None,
     )
-    witness = None if lower.value is None else search(lower.value, last)
+    prover = not system.is_lti and scenario.analysis.prover.enabled
+    # With the forward prover, the witness search first tries the backward bound alone (the
+    # common case where it is the truth), then starts from the bound the prover raised: the
+    # horizons in between are proven impossible, searching them is wasted work.
+    witness = None
+    if lower.value is not None and lower.value <= last:
+        witness = search(lower.value, lower.value if prover else last)
     warm: dict[int, list[np.ndarray]] = {}
-    if not system.is_lti and lower.value is not None and scenario.analysis.prover.enabled:
+    if prover and witness is None and lower.value is not None:
         lower, warm = _forward(
             system,
             initial,
             target,
             lower,
-            settings.max_capture_steps if witness is None else witness.steps,
+            settings.max_capture_steps,
             scenario,
             warnings,
             hulls if operator.guaranteed else None,
         )
+        if lower.value is not None and lower.value <= last:
+            witness = search(lower.value, last, warm_starts=warm)
     if witness is None and lower.value is not None and _search_past_spec(scenario, witness_systems):
         # an upper bound past the specification still narrows the bracket (design §1)
         first = max(lower.value, case.max_steps + 1)
