@@ -11,11 +11,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ftceval.boxes import Box
 from ftceval.model import GraphEnclosure, LPVModel, MatrixFunction, compile_expression
 from ftceval.scenario import load_scenario
 from ftceval.sets import ConstrainedZonotope
 from ftceval.viability import System, ViabilitySettings, backward_operator
-from ftceval.viability.backward import Box
 from ftceval.viability.evaluation import case_system
 from ftceval.viability.lifted import LiftedSettings, lifted_pre
 from tests.test_viability_constrained import ROOT, _horizon_support, _random_system

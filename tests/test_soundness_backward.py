@@ -18,10 +18,11 @@ import numpy as np
 from hypothesis import example, given
 from hypothesis import strategies as st
 
+from ftceval.boxes import Box
 from ftceval.model import LPVModel
 from ftceval.sets import Zonotope, point_membership
 from ftceval.viability import System, ViabilitySettings, backward_operator
-from ftceval.viability.backward import BackwardOperator, Box
+from ftceval.viability.backward import BackwardOperator
 
 from .strategies import Plant, at_most, soundness_plants
 

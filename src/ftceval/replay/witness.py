@@ -28,7 +28,7 @@ def replay_witness(scenario: Scenario, case: Case) -> Witness | None:
         scenario, case, ({k: (v, v) for k, v in params.items()},) if params else ()
     )
     inputs = run.inputs[:steps]
-    target = (scenario.target.lower, scenario.target.upper)
+    target = scenario.target
     check = verify(system, case.initial.zonotope(), inputs, target)
     if check is None:
         return None

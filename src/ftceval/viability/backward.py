@@ -48,14 +48,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..boxes import Box
 from ..model import BackwardEnclosure, DynamicsModel, EnclosureError, LPVModel, ModelError
 from ..model.enclosures import interval_inverse_bounds
 from ..sets import ConstrainedZonotope, ConstraintReduction, IntervalMatrix, Zonotope
 from .combine import smallest
 from .lifted import GraphMap, LiftedSettings, lifted_pre
 from .settings import ViabilitySettings
-
-Box = tuple[np.ndarray, np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -200,7 +199,7 @@ class BackwardOperator:
             return None
         lo = np.maximum(np.min([b[0] for b in boxes], axis=0), system.states[0])
         hi = np.minimum(np.max([b[1] for b in boxes], axis=0), system.states[1])
-        return None if np.any(lo > hi) else (lo, hi)
+        return None if np.any(lo > hi) else Box(lo, hi)
 
     def apply(self, k: Zonotope) -> Zonotope:
         """``Pre(K)`` (over-approximated, reduced), see the module docstring.
@@ -264,19 +263,19 @@ class BackwardOperator:
         (zero-order hold): the caller falls back to interval matrices (or samples).
         """
         model = self.system.model
-        centre = (box[0] + box[1]) / 2
+        centre: np.ndarray = (box[0] + box[1]) / 2
         d_lo, d_hi = self.system.disturbances
         pieces = _input_pieces(model, self.system.inputs, self.settings.input_pieces)
         n = model.n_states
         lower = np.array([np.concatenate([box[0], u_lo, d_lo]) for u_lo, _ in pieces])
         upper = np.array([np.concatenate([box[1], u_hi, d_hi]) for _, u_hi in pieces])
-        whole_u = (self.system.inputs[0], self.system.inputs[1])
+        whole_u = Box(self.system.inputs[0], self.system.inputs[1])
         hulls, inverses, points = [], [], []
         cells = list(self.system.cells) or [{}]
         for cell in cells:
             try:  # df/dx over the state box and each input piece, all pieces in one call
                 jacobian_lo, jacobian_hi = model.step_map.jacobian_enclosure(lower, upper, cell)
-                nominal = _nominals(model, centre, [*pieces, whole_u], (d_lo, d_hi), cell)
+                nominal = _nominals(model, centre, [*pieces, whole_u], Box(d_lo, d_hi), cell)
                 # one vectorised inverse for every piece
                 inverse = interval_inverse_bounds(jacobian_lo[:, :, :n], jacobian_hi[:, :, :n])
             except (ModelError, EnclosureError):  # e.g. zero-order hold: no interval form
@@ -331,7 +330,7 @@ class BackwardOperator:
                 break  # Pre(K) misses X: the caller's intersection proves emptiness
             width = np.maximum(box[1] - box[0], 1e-300)
             shrink = float(np.max(1 - (new_hi - new_lo) / width))
-            box = (new_lo, new_hi)
+            box = Box(new_lo, new_hi)
             if shrink < 0.01:
                 break
         assert result is not None
@@ -428,7 +427,7 @@ def _input_pieces(model: LPVModel | DynamicsModel, inputs: Box, pieces: int) -> 
         i for i in range(model.n_inputs) if hi[i] > lo[i] and not bool(np.all(constant[:, n + i]))
     ]
     if not split:
-        return [(lo, hi)]
+        return [Box(lo, hi)]
     per_input = max(1, round(pieces ** (1 / len(split))))
     edges = {i: np.linspace(lo[i], hi[i], per_input + 1) for i in split}
     out = []
@@ -436,7 +435,7 @@ def _input_pieces(model: LPVModel | DynamicsModel, inputs: Box, pieces: int) -> 
         p_lo, p_hi = lo.copy(), hi.copy()
         for i, k in zip(split, combo, strict=True):
             p_lo[i], p_hi[i] = edges[i][k], edges[i][k + 1]
-        out.append((p_lo, p_hi))
+        out.append(Box(p_lo, p_hi))
     return out
 
 

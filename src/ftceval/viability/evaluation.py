@@ -451,9 +451,9 @@ def case_system(
     scheduled over ``cells`` (a frozen grid point is one degenerate cell)."""
     return System(
         scenario.model,
-        (scenario.states.lower, scenario.states.upper),
-        (case.inputs.lower, case.inputs.upper),
-        (scenario.disturbances.lower, scenario.disturbances.upper),
+        scenario.states,
+        case.inputs,
+        scenario.disturbances,
         cells,
     )
 

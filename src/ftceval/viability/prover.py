@@ -85,9 +85,10 @@ from typing import Literal
 import numpy as np
 
 from .. import deadline
+from ..boxes import Box
 from ..model import EnclosureError, ModelError
 from ..sets import ConstrainedZonotope, Zonotope
-from .backward import Box, System
+from .backward import System
 from .prover_enclosure import (
     Bounds,
     Enclosures,
@@ -208,7 +209,7 @@ class BasinHulls:
     @cached_property
     def boxes(self) -> tuple[Box, ...]:
         """The hulls of the basins consumed so far (fixed at the first call)."""
-        empty = (np.full(self._n, np.inf), np.full(self._n, -np.inf))
+        empty = Box(np.full(self._n, np.inf), np.full(self._n, -np.inf))
         return tuple(empty if b is None else _outward_hull(b) for b in self._seen)
 
 
@@ -220,7 +221,7 @@ def _outward_hull(basin: Zonotope | ConstrainedZonotope) -> Box:
     if isinstance(basin, Zonotope):
         pad = 2.0 * (basin.n_generators + 2) * np.finfo(np.float64).eps * (np.abs(lo) + np.abs(hi))
         lo, hi = np.nextafter(lo - pad, -np.inf), np.nextafter(hi + pad, np.inf)
-    return lo, hi
+    return Box(lo, hi)
 
 
 def _limits(

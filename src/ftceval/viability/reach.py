@@ -41,9 +41,9 @@ from typing import Literal
 import numpy as np
 
 from .. import deadline
+from ..boxes import Box
 from ..sets import NORM_TOL, Zonotope
 from ..sets.constrained_lp import elastic_membership
-from .backward import Box
 
 ReachExclusion = Literal["target", "states"] | None
 

@@ -21,8 +21,9 @@ from typing import cast
 import numpy as np
 
 from .. import deadline
+from ..boxes import Box
 from ..sets import ConstrainedZonotope, Zonotope
-from .backward import Box, System
+from .backward import System
 from .basin import BasinScan, CaptureBasins
 from .reach import ReachExclusion, reach_exclusions
 from .witness import Witness, find_witness
@@ -46,12 +47,6 @@ class CaptureSteps:
     scanned: int
     evidence: tuple[str, ...]
     witness: Witness | None
-
-    @property
-    def gap(self) -> int | None:
-        if self.lower is None or self.upper is None:
-            return None
-        return self.upper - self.lower
 
 
 _END = object()

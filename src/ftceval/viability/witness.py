@@ -29,10 +29,11 @@ from fractions import Fraction
 import numpy as np
 from scipy.optimize import minimize
 
+from ..boxes import Box
 from ..model import EnclosureError, ModelError
 from ..sets import Zonotope
 from ..sets.lp import equilibrate_rows, solve_lp
-from .backward import Box, System
+from .backward import System
 
 
 @dataclass(frozen=True)
@@ -55,7 +56,7 @@ class Witness:
 def _shrink(box: Box, margin: float) -> Box:
     lo, hi = box
     pad = margin * (hi - lo)
-    return lo + pad, hi - pad
+    return Box(lo + pad, hi - pad)
 
 
 def _inside(hull: Box, box: Box) -> bool:
@@ -69,6 +70,12 @@ def simulate(system: System, x0: np.ndarray, inputs: np.ndarray, d: np.ndarray) 
     for u in inputs:
         states.append(system.model.step(states[-1], u, d, params))
     return np.array(states)
+
+
+# Order (generators per state) of the reachable sets a witness check propagates: any order is
+# sound, since Girard's reduction encloses (design §3); a higher one accepts more witnesses of
+# a set at more cost per step. Not the scenario's analysis.order, which sizes the basins.
+CHECK_ORDER = 20
 
 
 def verify(system: System, start: Zonotope, inputs: np.ndarray, target: Box) -> str | None:
@@ -87,9 +94,9 @@ def verify(system: System, start: Zonotope, inputs: np.ndarray, target: Box) -> 
         path = simulate(system, start.center, inputs, d_lo)
         if not np.all(np.isfinite(path)):
             return None
-        if not all(_inside((x, x), system.states) for x in path):
+        if not all(_inside(Box(x, x), system.states) for x in path):
             return None
-        if not _inside((path[-1], path[-1]), target):
+        if not _inside(Box(path[-1], path[-1]), target):
             return None
         return "re-simulated on the model"
     d = Zonotope.from_bounds(d_lo, d_hi)
@@ -100,19 +107,20 @@ def verify(system: System, start: Zonotope, inputs: np.ndarray, target: Box) -> 
     if exact:
         a, b, bd = (m[0] for m in model.discrete_matrices(system.parameter_point))
     for u in inputs:
-        if not _inside(current.interval_hull(), system.states):
+        if not _inside(Box(*current.interval_hull()), system.states):
             return None
         if exact:
             nxt = current.linear_map(a) + (b @ u)
             current = nxt + d.linear_map(bd) if model.n_disturbances else nxt
             continue
         try:
-            current = model.step_enclosure(current, u, system.disturbances, cell).reduce(20)
+            step = model.step_enclosure(current, u, system.disturbances, cell)
+            current = step.reduce(CHECK_ORDER)
         except (EnclosureError, ModelError):
             return None
-    if not _inside(current.interval_hull(), system.states):
+    if not _inside(Box(*current.interval_hull()), system.states):
         return None
-    if not _inside(current.interval_hull(), target):
+    if not _inside(Box(*current.interval_hull()), target):
         return None
     if exact:
         return "reachable sets propagated exactly on the LTI model"
@@ -290,7 +298,7 @@ def viable_end(system: System, witness: Witness, target: Box) -> str | None:
     bounds = [(float(lo), float(hi)) for lo, hi in zip(*system.inputs, strict=True)]
     for start, sequence in zip(witness.starts, witness.sequences, strict=True):
         x = simulate(system, start.center, sequence, d_lo)[-1]
-        if not _inside((x, x), system.states) or not _inside((x, x), target):
+        if not _inside(Box(x, x), system.states) or not _inside(Box(x, x), target):
             return None
         rest = (a - np.eye(n)) @ x + drift
         result = solve_lp(
