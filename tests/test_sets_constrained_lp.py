@@ -5,6 +5,7 @@ force."""
 from __future__ import annotations
 
 import itertools
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from hypothesis.extra.numpy import arrays
 from scipy.spatial import ConvexHull
 
 from ftceval.sets import ConstrainedZonotope, Zonotope, affine_certificate, polygon, polytope
+from ftceval.sets.constrained_lp import dual_norm_bound, elastic_membership, emptiness
 
 from .test_sets_constrained import FAST, assert_member, constrained_zonotopes, members
 
@@ -255,3 +257,63 @@ def test_polytope_of_a_cube_cut_by_a_plane_is_the_half_cube() -> None:
 def test_polytope_refuses_other_dimensions() -> None:
     with pytest.raises(ValueError, match="dimension"):
         polytope(ConstrainedZonotope.from_bounds(-np.ones(2), np.ones(2)))
+
+
+# a point exactly in <0, M> (r = M xi0 in floating point and in rationals, |xi0|_inf = 1) on
+# which HiGHS's feasibility LP answers "infeasible" with a ray that passes a plain floating-
+# point ratio test: found by an adversarial review (the old check made it "outside")
+NEAR_RANK_ONE = np.array(
+    [
+        [37748735.0, -12582915.0, 25165823.0],
+        [-37748738.0, 12582915.0, -25165822.0],
+        [25165826.0, -8388611.0, 16777213.0],
+        [-12582911.0, 4194304.0, -8388607.0],
+    ]
+)
+
+
+def _exact_ratio(m: np.ndarray, r: np.ndarray, w: np.ndarray) -> Fraction:
+    wq = [Fraction(v) for v in w.tolist()]
+    numerator = abs(sum(a * Fraction(b) for a, b in zip(wq, r.tolist(), strict=True)))
+    columns = [
+        abs(sum(wq[i] * Fraction(m[i, j]) for i in range(m.shape[0]))) for j in range(m.shape[1])
+    ]
+    denominator = sum(columns)
+    return Fraction(10**9) if denominator == 0 else numerator / denominator
+
+
+def test_a_ray_that_rounding_makes_look_valid_proves_nothing() -> None:
+    xi0 = np.array([0.5, -1.0, 0.5])
+    r = NEAR_RANK_ONE @ xi0
+    exact = [
+        sum(Fraction(a) * Fraction(b) for a, b in zip(row, xi0, strict=True))
+        for row in NEAR_RANK_ONE
+    ]
+    assert exact == [Fraction(v) for v in r.tolist()]  # the point is exactly inside
+    assert elastic_membership(NEAR_RANK_ONE, r).status != "outside"
+    # a set whose feasible factors are the one point (1, -1), a vertex of the factor box
+    a = np.array(
+        [
+            [float.fromhex("-0x1.0000004000000p-6"), float.fromhex("-0x1.8000000000000p-32")],
+            [float.fromhex("-0x1.7fffff8000000p-7"), 0.0],
+        ]
+    )
+    cz = ConstrainedZonotope(np.zeros(2), np.eye(2), a, a @ np.array([1.0, -1.0]))
+    assert emptiness(cz).status != "empty"
+    assert cz.membership(np.array([1.0, -1.0])).status != "outside"
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 5), st.integers(1, 6))
+def test_dual_norm_bound_never_exceeds_the_exact_ratio(seed: int, rows: int, columns: int) -> None:
+    """Near-rank-one ``M`` (rows nearly cancelling), ``r`` exactly ``M xi0``, random ``w``: the
+    guaranteed bound is at most the exact rational ``|w'r| / ||M'w||_1``."""
+    rng = np.random.default_rng(seed)
+    base = rng.standard_normal(columns)
+    m = np.outer(rng.integers(-4, 5, rows), base) + rng.standard_normal((rows, columns)) * 2.0 ** (
+        -rng.integers(10, 52)
+    )
+    m = m * 2.0 ** rng.integers(-30, 30)
+    r = m @ rng.uniform(-1, 1, columns)
+    w = rng.standard_normal(rows)
+    assert Fraction(dual_norm_bound(m, r, w)) <= _exact_ratio(m, r, w)

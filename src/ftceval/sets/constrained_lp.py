@@ -83,6 +83,37 @@ def _elastic_rows(generators: FloatArray) -> csc_array:
     return csc_array((value, index, start), shape=(rows, g + 2 * rows))
 
 
+_UNIT_ROUNDOFF = 2.0**-53
+_UNDERFLOW = 1e-300  # > the rounding error of a product that underflows
+
+
+def _gamma(length: int) -> float:
+    """Higham's ``gamma`` for a dot product of ``length`` terms, doubled: it also covers the
+    rounding of the computed magnitude ``|x|'|y|`` it multiplies (Higham 2002, Eq. (3.5))."""
+    return 2.0 * (length + 2) * _UNIT_ROUNDOFF
+
+
+def dual_norm_bound(generators: FloatArray, offset: FloatArray, w: FloatArray) -> float:
+    """A guaranteed lower bound of ``|w'r| / ||M'w||_1`` (``M = generators``, ``r = offset``)
+    computed in floating point: the numerator rounded down and the denominator up by the
+    dot-product error bound ``|fl(x'y) - x'y| <= gamma |x|'|y|`` plus an underflow term,
+    so that a value above 1 proves that no ``||xi||_inf <= 1`` solves ``M xi = r`` whatever
+    the rounding (Eq. (28)); 0 where the rounding may cancel the numerator. Cost: two
+    products with ``M``."""
+    rows, columns = generators.shape
+    magnitude = np.abs(w)
+    gamma = _gamma(rows)
+    error = gamma * float(magnitude @ np.abs(offset)) + rows * _UNDERFLOW
+    numerator = abs(float(w @ offset)) - np.nextafter(error, np.inf)
+    numerator = float(np.nextafter(np.nextafter(numerator, -np.inf), -np.inf))
+    if not numerator > 0.0:
+        return 0.0
+    column_error = gamma * (np.abs(generators).T @ magnitude) + rows * _UNDERFLOW
+    total = float(np.sum(np.abs(generators.T @ w) + column_error))
+    denominator = float(np.nextafter(total * (1.0 + _gamma(columns)), np.inf))
+    return float(np.nextafter(numerator / denominator, -np.inf))
+
+
 def _certified(
     generators: FloatArray, offset: FloatArray, xi: FloatArray | None, w: FloatArray | None
 ) -> PointMembership:
@@ -98,13 +129,9 @@ def _certified(
             norm = float(np.max(np.abs(factors), initial=0.0))
             return PointMembership("inside", norm, norm_lower, factors, None)
     direction: FloatArray | None = None
-    if w is not None:
-        numerator = abs(float(w @ offset))
-        denominator = float(np.sum(np.abs(generators.T @ w)))
-        if numerator > 0.0:
-            norm_lower = (
-                float("inf") if denominator <= numerator * 1e-14 else numerator / denominator
-            )
+    if w is not None and np.all(np.isfinite(w)):
+        norm_lower = dual_norm_bound(generators, offset, w)
+        if norm_lower > 0.0:
             direction = np.sign(float(w @ offset)) * w / float(np.linalg.norm(w))
     status = "outside" if norm_lower > 1.0 + NORM_TOL else "unknown"
     return PointMembership(status, float("inf"), norm_lower, None, direction)  # type: ignore[arg-type]
