@@ -9,7 +9,6 @@ on 0, are wider than 2 pi, or have tiny and huge magnitudes (:func:`interval_box
 
 from __future__ import annotations
 
-import contextlib
 import math
 from collections.abc import Callable
 from fractions import Fraction
@@ -18,7 +17,6 @@ import numpy as np
 import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
-from hypothesis.errors import UnsatisfiedAssumption
 
 from ftceval.model import EnclosureError, Interval
 
@@ -63,15 +61,7 @@ ARITHMETIC: dict[str, tuple[Callable[[Interval, Interval], Interval], Callable[.
 }
 
 
-@given(
-    st.sampled_from(sorted(ARITHMETIC)),
-    interval_boxes(),
-    interval_boxes(),
-    st.integers(0, 10**6),
-)
-def test_arithmetic_contains_the_exact_result_of_every_sampled_pair(
-    name: str, first: Box, second: Box, seed: int
-) -> None:
+def _check_arithmetic(name: str, first: Box, second: Box, seed: int) -> None:
     interval_op, exact_op = ARITHMETIC[name]
     a, b = Interval(*first), Interval(*second)
     if name == "div" and _contains_zero(second):
@@ -85,10 +75,19 @@ def test_arithmetic_contains_the_exact_result_of_every_sampled_pair(
                 assert _encloses(result, exact), (name, first, second, x, y)
 
 
-@given(st.sampled_from(["neg", "abs", "reciprocal"]), interval_boxes(), st.integers(0, 10**6))
-def test_unary_arithmetic_contains_the_exact_result_of_every_sample(
-    name: str, box: Box, seed: int
+@given(
+    st.sampled_from(sorted(ARITHMETIC)),
+    interval_boxes(),
+    interval_boxes(),
+    st.integers(0, 10**6),
+)
+def test_arithmetic_contains_the_exact_result_of_every_sampled_pair(
+    name: str, first: Box, second: Box, seed: int
 ) -> None:
+    _check_arithmetic(name, first, second, seed)
+
+
+def _check_unary(name: str, box: Box, seed: int) -> None:
     a = Interval(*box)
     if name == "reciprocal" and _contains_zero(box):
         with pytest.raises(EnclosureError):
@@ -100,27 +99,40 @@ def test_unary_arithmetic_contains_the_exact_result_of_every_sample(
             assert _encloses(result, exact if exact is not None else 1 / Fraction(x))
 
 
-@given(st.integers(-5, 6), interval_boxes(), st.integers(0, 10**6))
-def test_integer_power_contains_the_exact_power_of_every_sample(
-    p: int, box: Box, seed: int
+@given(st.sampled_from(["neg", "abs", "reciprocal"]), interval_boxes(), st.integers(0, 10**6))
+def test_unary_arithmetic_contains_the_exact_result_of_every_sample(
+    name: str, box: Box, seed: int
 ) -> None:
+    _check_unary(name, box, seed)
+
+
+def _power_underflows(p: int, box: Box) -> bool:
+    """A negative power of a box off 0 whose smallest ``|x|^|p|`` lies below the least
+    subnormal: it rounds to 0, and ``1 / [0, tiny]`` is refused (sound, not a case to check)."""
+    smallest = min(abs(Fraction(box[0])), abs(Fraction(box[1])))
+    return p < 0 and not _contains_zero(box) and smallest ** (-p) <= Fraction(2) ** -1074
+
+
+def _check_integer_power(p: int, box: Box, seed: int) -> None:
     a = Interval(*box)
     if p < 0 and _contains_zero(box):
         with pytest.raises(EnclosureError):
             a.power(p)
     else:
-        # |x|^|p| below the least subnormal rounds to 0, and 1/[0, tiny] is refused (sound)
-        smallest = min(abs(Fraction(box[0])), abs(Fraction(box[1])))
-        assume(p >= 0 or smallest ** (-p) > Fraction(2) ** -1074)
         result = a.power(p)
         for x in box_samples(*box, 12, seed):
             assert _encloses(result, Fraction(x) ** p), (p, box, x)
 
 
-@given(st.sampled_from([0.5, 1.5, 2.5, -0.5, -1.5]), interval_boxes(), st.integers(0, 10**6))
-def test_fractional_power_contains_the_arb_power_of_every_sample(
-    p: float, box: Box, seed: int
+@given(st.integers(-5, 6), interval_boxes(), st.integers(0, 10**6))
+def test_integer_power_contains_the_exact_power_of_every_sample(
+    p: int, box: Box, seed: int
 ) -> None:
+    assume(not _power_underflows(p, box))
+    _check_integer_power(p, box, seed)
+
+
+def _check_fractional_power(p: float, box: Box, seed: int) -> None:
     a = Interval(*box)
     if box[0] < 0 or (p < 0 and box[0] <= 0):
         with pytest.raises(EnclosureError):
@@ -130,6 +142,13 @@ def test_fractional_power_contains_the_arb_power_of_every_sample(
         for x in box_samples(*box, 12, seed):
             ball = arb(0) if x == 0 else arb(x) ** arb(p)
             assert _encloses_ball(result, ball), (p, box, x)
+
+
+@given(st.sampled_from([0.5, 1.5, 2.5, -0.5, -1.5]), interval_boxes(), st.integers(0, 10**6))
+def test_fractional_power_contains_the_arb_power_of_every_sample(
+    p: float, box: Box, seed: int
+) -> None:
+    _check_fractional_power(p, box, seed)
 
 
 def _critical_points(box: Box, phase: object) -> list[float]:
@@ -158,12 +177,7 @@ LIBRARY = {
 }
 
 
-@given(
-    st.sampled_from(["exp", "log", "sqrt", "sin", "cos"]), interval_boxes(), st.integers(0, 10**6)
-)
-def test_library_functions_contain_the_arb_value_of_every_sample(
-    name: str, box: Box, seed: int
-) -> None:
+def _check_library_function(name: str, box: Box, seed: int) -> None:
     interval_fn, ball_fn = LIBRARY[name]
     a = Interval(*box)
     if (name == "log" and box[0] <= 0) or (name == "sqrt" and box[0] < 0):
@@ -181,24 +195,46 @@ def test_library_functions_contain_the_arb_value_of_every_sample(
             assert _encloses_ball(result, ball, range_), (name, box, x)
 
 
-@given(interval_boxes(kinds=("generic", "critical", "zero", "tiny")), st.integers(0, 10**6))
-def test_tan_contains_the_arb_value_or_refuses_a_pole(box: Box, seed: int) -> None:
+@given(
+    st.sampled_from(["exp", "log", "sqrt", "sin", "cos"]), interval_boxes(), st.integers(0, 10**6)
+)
+def test_library_functions_contain_the_arb_value_of_every_sample(
+    name: str, box: Box, seed: int
+) -> None:
+    _check_library_function(name, box, seed)
+
+
+def _poles_of_tan(box: Box, margin: float = 0.0) -> bool:
+    """A true pole ``pi/2 + k pi`` lies in the box widened by ``margin`` on each side."""
     lo, hi = box
     poles = [
         arb.pi() / 2 + k * arb.pi()
         for k in range(math.floor(lo / math.pi) - 1, math.floor(hi / math.pi) + 2)
     ]
-    inside = any(bool(arb(lo) <= p) and bool(p <= arb(hi)) for p in poles)
-    margin = 1e-12 * (abs(lo) + abs(hi) + 1.0)
-    near = any(bool(arb(lo - margin) <= p) and bool(p <= arb(hi + margin)) for p in poles)
-    if inside:
+    return any(bool(arb(lo - margin) <= p) and bool(p <= arb(hi + margin)) for p in poles)
+
+
+def _near_a_pole_of_tan(box: Box) -> bool:
+    """No pole inside, but one within float error of the box: refusing is allowed there
+    (conservative), so it is not a case to check."""
+    margin = 1e-12 * (abs(box[0]) + abs(box[1]) + 1.0)
+    return not _poles_of_tan(box) and _poles_of_tan(box, margin)
+
+
+def _check_tan(box: Box, seed: int) -> None:
+    if _poles_of_tan(box):
         with pytest.raises(EnclosureError):
             Interval(*box).tan()
     else:
-        assume(not near)  # within float error of a pole refusing is allowed (conservative)
         result = Interval(*box).tan()
         for x in box_samples(*box, 12, seed):
             assert _encloses_ball(result, arb(x).tan()), (box, x)
+
+
+@given(interval_boxes(kinds=("generic", "critical", "zero", "tiny")), st.integers(0, 10**6))
+def test_tan_contains_the_arb_value_or_refuses_a_pole(box: Box, seed: int) -> None:
+    assume(not _near_a_pole_of_tan(box))
+    _check_tan(box, seed)
 
 
 def test_sin_and_cos_hit_the_extrema_of_the_true_pi() -> None:
@@ -252,53 +288,42 @@ CRITICAL_BOXES: list[Box] = [
 ]
 
 
-def _inner(test: Callable[..., None]) -> Callable[..., None]:
-    """The undecorated body of a hypothesis test; an unsatisfiable case (``assume``) is
-    skipped, which only the underflowing powers and boxes at a pole of tan are."""
-
-    def run(*args: object) -> None:
-        with contextlib.suppress(UnsatisfiedAssumption):
-            test.hypothesis.inner_test(*args)  # type: ignore[attr-defined]
-
-    return run
-
-
 @pytest.mark.parametrize("name", sorted(ARITHMETIC))
 def test_arithmetic_on_every_pair_of_critical_boxes(name: str) -> None:
-    check = _inner(test_arithmetic_contains_the_exact_result_of_every_sampled_pair)
     for first in CRITICAL_BOXES:
         for second in CRITICAL_BOXES:
-            check(name, first, second, 1)
+            _check_arithmetic(name, first, second, 1)
 
 
 @pytest.mark.parametrize("name", ["neg", "abs", "reciprocal"])
 def test_unary_arithmetic_on_every_critical_box(name: str) -> None:
     for box in CRITICAL_BOXES:
-        _inner(test_unary_arithmetic_contains_the_exact_result_of_every_sample)(name, box, 1)
+        _check_unary(name, box, 1)
 
 
 @pytest.mark.parametrize("p", [-3, -2, -1, 0, 1, 2, 3, 4, 5])
 def test_integer_power_on_every_critical_box(p: int) -> None:
     for box in CRITICAL_BOXES:
-        _inner(test_integer_power_contains_the_exact_power_of_every_sample)(p, box, 1)
+        if not _power_underflows(p, box):
+            _check_integer_power(p, box, 1)
 
 
 @pytest.mark.parametrize("p", [0.5, 1.5, -0.5])
 def test_fractional_power_on_every_critical_box(p: float) -> None:
     for box in CRITICAL_BOXES:
-        _inner(test_fractional_power_contains_the_arb_power_of_every_sample)(p, box, 1)
+        _check_fractional_power(p, box, 1)
 
 
 @pytest.mark.parametrize("name", ["exp", "log", "sqrt", "sin", "cos"])
 def test_library_functions_on_every_critical_box(name: str) -> None:
     for box in CRITICAL_BOXES:
-        _inner(test_library_functions_contain_the_arb_value_of_every_sample)(name, box, 1)
+        _check_library_function(name, box, 1)
 
 
 def test_tan_on_every_critical_box_of_moderate_magnitude() -> None:
     for box in CRITICAL_BOXES:
-        if max(abs(box[0]), abs(box[1])) < 1e3:
-            _inner(test_tan_contains_the_arb_value_or_refuses_a_pole)(box, 1)
+        if max(abs(box[0]), abs(box[1])) < 1e3 and not _near_a_pole_of_tan(box):
+            _check_tan(box, 1)
 
 
 def test_beyond_the_periodic_limit_sin_cos_are_whole_and_tan_refuses() -> None:
