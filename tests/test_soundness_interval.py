@@ -21,6 +21,7 @@ from hypothesis import strategies as st
 from ftceval.model import EnclosureError, Interval
 
 from .strategies import box_samples, interval_boxes
+from .test_dynamics_functions import FUNCTIONS, _outside
 
 flint = pytest.importorskip("flint")
 flint.ctx.prec = 128
@@ -326,6 +327,20 @@ def test_tan_on_every_critical_box_of_moderate_magnitude() -> None:
             _check_tan(box, 1)
 
 
+# beyond sinc's split at 3, around its minimum at 4.4934 (where sinc' changes sign), and
+# negative there (sinc' is odd)
+SMOOTH_BOXES: list[Box] = [(4.4, 4.6), (4.0, 9.0), (-6.0, -5.0), (-9.0, -4.0), (-4.6, 2.0)]
+
+
+@pytest.mark.parametrize("name", sorted(FUNCTIONS))
+def test_sinc_tanh_and_sinc_slope_on_every_critical_box(name: str) -> None:
+    interval_fn, ball_fn = FUNCTIONS[name]
+    for box in CRITICAL_BOXES + SMOOTH_BOXES:
+        result = interval_fn(Interval(*box))
+        for x in box_samples(*box, 12, 1):  # arb's ball may straddle a bound: certainly out
+            assert not _outside(ball_fn(x), float(result.lo), float(result.hi)), (name, box, x)
+
+
 def test_beyond_the_periodic_limit_sin_cos_are_whole_and_tan_refuses() -> None:
     # 7e13 > 2**45: the float k of k pi is still right there, but the rule is [-1, 1]
     for fn in (Interval.sin, Interval.cos):
@@ -396,3 +411,28 @@ def test_tanh_of_a_wide_box_and_sinc_around_zero_are_clipped_to_their_true_range
     enclosure = Interval(-50.0, 50.0).tanh()
     assert float(enclosure.lo) == -1.0 and float(enclosure.hi) == 1.0
     assert float(Interval(-1.0, 1.0).sinc().hi) == 1.0
+
+
+# sinc' over boxes inside [-1, 1], where the enclosure is the alternating-series bounds of the
+# docstring, -M/3 <= sinc'(x) <= -m/3 + m^3/30 over |x| in [m, M] (odd: negated for x < 0),
+# with no closed-form part: pins the pieces of the hull, which a wider enclosure (a piece
+# started at 0, or an empty piece of the other sign hulled in) passes the sampled tests with
+# positive; negative; straddling 0 with the larger magnitude on either side; ending on 0
+SERIES_BOXES: list[tuple[Box, Box]] = [
+    ((0.5, 0.8), (-0.8 / 3, -0.5 / 3 + 0.5**3 / 30)),
+    ((-0.8, -0.5), (0.5 / 3 - 0.5**3 / 30, 0.8 / 3)),
+    ((-0.5, 0.8), (-0.8 / 3, 0.5 / 3)),
+    ((-0.8, 0.5), (-0.5 / 3, 0.8 / 3)),
+    ((0.0, 0.5), (-0.5 / 3, 0.0)),
+    ((-0.5, 0.0), (0.0, 0.5 / 3)),
+]
+
+
+@pytest.mark.parametrize(("box", "expected"), SERIES_BOXES)
+def test_sinc_slope_inside_one_is_the_hull_of_the_series_bounds_of_each_sign(
+    box: Box, expected: Box
+) -> None:
+    enclosure = Interval(*box).sinc_slope()
+    np.testing.assert_allclose(
+        [float(enclosure.lo), float(enclosure.hi)], expected, rtol=1e-12, atol=1e-300
+    )
