@@ -328,8 +328,16 @@ def test_tan_on_every_critical_box_of_moderate_magnitude() -> None:
 
 
 # beyond sinc's split at 3, around its minimum at 4.4934 (where sinc' changes sign), and
-# negative there (sinc' is odd)
-SMOOTH_BOXES: list[Box] = [(4.4, 4.6), (4.0, 9.0), (-6.0, -5.0), (-9.0, -4.0), (-4.6, 2.0)]
+# negative there (sinc' is odd); sinc' at +-1
+SMOOTH_BOXES: list[Box] = [
+    (4.4, 4.6),
+    (4.0, 9.0),
+    (-6.0, -5.0),
+    (-9.0, -4.0),
+    (-4.6, 2.0),
+    (1.0, 1.0),  # the points where sinc' changes from its series to its closed form
+    (-1.0, -1.0),
+]
 
 
 @pytest.mark.parametrize("name", sorted(FUNCTIONS))
@@ -436,3 +444,20 @@ def test_sinc_slope_inside_one_is_the_hull_of_the_series_bounds_of_each_sign(
     np.testing.assert_allclose(
         [float(enclosure.lo), float(enclosure.hi)], expected, rtol=1e-12, atol=1e-300
     )
+
+
+def test_sinc_slope_beyond_one_is_the_closed_form_over_the_box_only_clipped_to_one_half() -> None:
+    # at the point 1.5 the closed form (x cos x - sin x) / x^2 is tight: no series piece and
+    # no part of [1, 1.5] hulled in
+    x = 1.5
+    point = Interval(x).sinc_slope()
+    exact = (x * np.cos(x) - np.sin(x)) / x**2
+    assert float(point.lo) <= exact <= float(point.hi)
+    assert float(point.hi) - float(point.lo) < 1e-12
+    # across 1 the series bound -M/3 of [0.5, 1] is the lower bound (not -1.0001/3)
+    assert float(Interval(0.5, 1.0001).sinc_slope().lo) == pytest.approx(-1 / 3, rel=1e-12)
+    # the interval evaluation over [1.2, 1.4] reaches -0.54, over [1, 10] beyond +-1/2: the
+    # clip to |sinc'| <= 1/2
+    assert float(Interval(1.2, 1.4).sinc_slope().lo) == -0.5
+    wide = Interval(1.0, 10.0).sinc_slope()
+    assert (float(wide.lo), float(wide.hi)) == (-0.5, 0.5)
