@@ -9,7 +9,7 @@ its next run), from this checkout against the mutated code of ``mutants/``, with
 switched on by ``MUTANT_UNDER_TEST`` and the profile chosen by
 ``FTCEVAL_HYPOTHESIS_PROFILE``, stopping at the first failing test, in a fork of one
 process that has collected the tests (as mutmut's forkserver runs them). It prints one
-``name: killed|survived|error (seconds)`` line per mutant and the totals, and exits 1 if
+``name: killed|survived|timeout|error (seconds)`` line per mutant and the totals, and exits 1 if
 some mutant is killed (the cheaper profile lost it).
 
 Usage: ``python benchmarks/mutation_recheck.py [--profile ci] [--output FILE] [--also TEST ...]
@@ -23,6 +23,7 @@ import argparse
 import contextlib
 import json
 import os
+import signal
 import sys
 import time
 from collections import Counter
@@ -31,7 +32,10 @@ from pathlib import Path
 import pytest
 from mutation_report import MUTANTS, ROOT, _mutmut, parse_results, toml_loads
 
-STATUS = {0: "survived", 1: "killed"}  # pytest's exit codes; anything else is an error
+# pytest's exit codes, and the end of a mutant stopped by SIGALRM after TIMEOUT seconds (a
+# mutant that loops): anything else is an error
+STATUS = {0: "survived", 1: "killed", -signal.SIGALRM: "timeout"}
+TIMEOUT = 600
 
 
 def covering_tests(stats: dict[str, list[str]], name: str) -> list[str]:
@@ -56,6 +60,7 @@ def rerun(name: str, tests: list[str], pytest_args: list[str]) -> tuple[str, flo
     child = os.fork()
     if child == 0:
         os.environ["MUTANT_UNDER_TEST"] = name
+        signal.alarm(TIMEOUT)
         sys.stdout = sys.stderr = open(os.devnull, "w")  # noqa: SIM115 (the child exits)
         os._exit(int(pytest.main([*pytest_args, *tests])))
     _, status = os.waitpid(child, 0)
