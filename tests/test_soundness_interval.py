@@ -337,6 +337,10 @@ SMOOTH_BOXES: list[Box] = [
     (-4.6, 2.0),
     (1.0, 1.0),  # the points where sinc' changes from its series to its closed form
     (-1.0, -1.0),
+    (1e-5, 1e-5),  # numpy's sin(x) / x is more than 1 ulp below sinc here
+    (-1e-5, -1e-5),
+    (0.5, 0.5),
+    (2.5, 2.5),
 ]
 
 
