@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ftceval.model import Interval, LPVModel, ModelError, Parameter
-from ftceval.model.enclosures import sampled_backward_enclosure
+from ftceval.model.enclosures import interval_inverse, sampled_backward_enclosure
 from ftceval.model.lpv import _condition_bounds
 from ftceval.sets import IntervalMatrix, Zonotope
 
@@ -48,6 +48,19 @@ def test_interval_inverse_second_order_term_uses_the_infinity_norm_of_m() -> Non
     second = 0.01 / 0.9
     np.testing.assert_allclose(inverse.upper, np.eye(2) * 1.1 + second, atol=TOL)
     np.testing.assert_allclose(inverse.lower, np.eye(2) * 0.9 - second, atol=TOL)
+
+
+def test_interval_inverse_second_order_term_uses_the_row_sums_of_m() -> None:
+    # M = mid^-1 = [[1, 1, 1], [0, 1, 0], [0, 0, 1]]: ||M||_inf = 3 (its row sums), while
+    # its column sums are at most 2; with rad = 0.01 everywhere Fb = |M| rad, q = 0.09
+    m = np.array([[1.0, 1.0, 1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    mid, rad = np.linalg.inv(m), np.full((3, 3), 0.01)
+    f_bound = np.abs(m) @ rad
+    q = float(np.max(f_bound.sum(axis=1)))
+    spread = f_bound @ np.abs(m) + q * q / (1.0 - q) * 3.0
+    inverse = interval_inverse(IntervalMatrix(mid - rad, mid + rad))
+    np.testing.assert_allclose(inverse.upper, m + spread, atol=TOL)
+    np.testing.assert_allclose(inverse.lower, m - spread, atol=TOL)
 
 
 def test_interval_inverse_of_a_point_matrix_is_the_inverse() -> None:
