@@ -231,3 +231,9 @@ def test_sampled_enclosure_refuses_a_singular_sample_anywhere_in_the_cell() -> N
     singular = lpv_model(("x",), [["rho - 1"]], [[1.0]], parameters=(RHO,))
     with pytest.raises(ModelError, match="singular or ill-conditioned"):
         sampled_backward_enclosure(singular, {"rho": (0.0, 2.0)}, None)
+
+
+def test_backward_enclosures_are_those_of_the_cells_asked_for() -> None:
+    # the model's own cell is rho in [0, 2]; asked for [0, 1], the enclosure is that cell's
+    (enclosure,) = BY_PARAMETER.backward_enclosures(cells=[{"rho": (0.0, 1.0)}])
+    assert enclosure.cell == {"rho": (0.0, 1.0)} and enclosure.guaranteed
