@@ -1,14 +1,17 @@
 """Tests that kill surviving mutants (make mutate) of the enclosures of
-``ftceval.model.lpv``: the interval inverse, the interval Jacobian and the one-step
-enclosure, pinned on one-state models whose enclosures are computed by hand (soundness
-tests cannot see an enclosure that is sound but wider than its formula)."""
+``ftceval.model.lpv`` and ``ftceval.model.enclosures``: the interval inverse, the interval
+Jacobian, the one-step enclosure and the sampled backward enclosure, pinned on one-state
+models whose enclosures are computed by hand (soundness tests cannot see an enclosure that
+is sound but wider than its formula, nor a sampled enclosure built from the wrong samples:
+it bounds the samples it took, whichever they are)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from ftceval.model import Interval, LPVModel, ModelError
+from ftceval.model import Interval, LPVModel, ModelError, Parameter
+from ftceval.model.enclosures import interval_inverse, sampled_backward_enclosure
 from ftceval.model.lpv import _condition_bounds
 from ftceval.sets import IntervalMatrix, Zonotope
 
@@ -45,6 +48,19 @@ def test_interval_inverse_second_order_term_uses_the_infinity_norm_of_m() -> Non
     second = 0.01 / 0.9
     np.testing.assert_allclose(inverse.upper, np.eye(2) * 1.1 + second, atol=TOL)
     np.testing.assert_allclose(inverse.lower, np.eye(2) * 0.9 - second, atol=TOL)
+
+
+def test_interval_inverse_second_order_term_uses_the_row_sums_of_m() -> None:
+    # M = mid^-1 = [[1, 1, 1], [0, 1, 0], [0, 0, 1]]: ||M||_inf = 3 (its row sums), while
+    # its column sums are at most 2; with rad = 0.01 everywhere Fb = |M| rad, q = 0.09
+    m = np.array([[1.0, 1.0, 1.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    mid, rad = np.linalg.inv(m), np.full((3, 3), 0.01)
+    f_bound = np.abs(m) @ rad
+    q = float(np.max(f_bound.sum(axis=1)))
+    spread = f_bound @ np.abs(m) + q * q / (1.0 - q) * 3.0
+    inverse = interval_inverse(IntervalMatrix(mid - rad, mid + rad))
+    np.testing.assert_allclose(inverse.upper, m + spread, atol=TOL)
+    np.testing.assert_allclose(inverse.lower, m - spread, atol=TOL)
 
 
 def test_interval_inverse_of_a_point_matrix_is_the_inverse() -> None:
@@ -172,3 +188,52 @@ def test_condition_bounds_of_a_stack_are_per_matrix() -> None:
     assert float(bounds[0]) == pytest.approx(1.0, abs=TOL)
     # ||A||_inf <= 1.5, ||M||_inf = 1, q = 0.5: 1.5 / 0.5
     assert float(bounds[1]) == pytest.approx(3.0, abs=TOL)
+
+
+# the sampled backward enclosure: A smallest at the centre of the cell or of the state box
+# and different at its two corners, so that every sample (each corner and the centre,
+# design §3) shows in the enclosure
+RHO = Parameter("rho", 0.0, 2.0, points=2)
+# A = 1 + (rho - 1)^2 over rho in [0, 2]: 2 at both corners, 1 at the centre
+BY_PARAMETER = lpv_model(("x",), [["1 + (rho - 1)**2"]], [[1.0]], parameters=(RHO,))
+# A = 1 + x^2 + (x - 1)^2: 6 at x = -1, 2 at x = 0 and x = 1, 1.5 at x = 0.5, 6 at x = 2
+BY_STATE = lpv_model(("x",), [["1 + x**2 + (x - 1)**2"]], [[1.0]])
+
+
+def _bounds(cell: dict[str, tuple[float, float]], model: object, box: object) -> list[float]:
+    enclosure = sampled_backward_enclosure(model, cell, box)  # type: ignore[arg-type]
+    assert enclosure.guaranteed is False and enclosure.cell == cell
+    a_inv, neg_b = enclosure.a_inv, enclosure.neg_a_inv_b
+    np.testing.assert_allclose(neg_b.lower, -a_inv.upper, rtol=1e-15)  # B = 1: -A^-1 B = -A^-1
+    np.testing.assert_allclose(neg_b.upper, -a_inv.lower, rtol=1e-15)
+    return [float(a_inv.lower[0, 0]), float(a_inv.upper[0, 0])]
+
+
+def test_sampled_enclosure_hulls_the_cell_corners_and_its_centre() -> None:
+    # A^-1 = 1/2 at rho = 0 and 2, 1 at the centre rho = 1 (a wrong centre, 1/3 of the sum
+    # or a corner, gives less than 1)
+    assert _bounds({"rho": (0.0, 2.0)}, BY_PARAMETER, None) == pytest.approx([0.5, 1.0])
+
+
+def test_sampled_enclosure_hulls_the_state_box_corners_and_its_centre() -> None:
+    # state box [0, 1]: A = 2, 2 at the corners, 1.5 at the centre: A^-1 in [1/2, 2/3]
+    box = (np.array([0.0]), np.array([1.0]))
+    assert _bounds({}, BY_STATE, box) == pytest.approx([0.5, 2 / 3])
+    # corners A = 2 and 6, centre 2: each corner counts, the lower and the upper one
+    for lo, hi in [(0.0, 2.0), (-1.0, 1.0)]:
+        wide = (np.array([lo]), np.array([hi]))
+        assert _bounds({}, BY_STATE, wide) == pytest.approx([1 / 6, 0.5]), (lo, hi)
+
+
+def test_sampled_enclosure_refuses_a_singular_sample_anywhere_in_the_cell() -> None:
+    # A = rho - 1 over [0, 2]: regular at both corners (the first sample), singular at the
+    # centre: a ModelError, never numpy's LinAlgError
+    singular = lpv_model(("x",), [["rho - 1"]], [[1.0]], parameters=(RHO,))
+    with pytest.raises(ModelError, match="singular or ill-conditioned"):
+        sampled_backward_enclosure(singular, {"rho": (0.0, 2.0)}, None)
+
+
+def test_backward_enclosures_are_those_of_the_cells_asked_for() -> None:
+    # the model's own cell is rho in [0, 2]; asked for [0, 1], the enclosure is that cell's
+    (enclosure,) = BY_PARAMETER.backward_enclosures(cells=[{"rho": (0.0, 1.0)}])
+    assert enclosure.cell == {"rho": (0.0, 1.0)} and enclosure.guaranteed

@@ -9,7 +9,6 @@ on 0, are wider than 2 pi, or have tiny and huge magnitudes (:func:`interval_box
 
 from __future__ import annotations
 
-import contextlib
 import math
 from collections.abc import Callable
 from fractions import Fraction
@@ -18,11 +17,11 @@ import numpy as np
 import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
-from hypothesis.errors import UnsatisfiedAssumption
 
 from ftceval.model import EnclosureError, Interval
 
 from .strategies import box_samples, interval_boxes
+from .test_dynamics_functions import FUNCTIONS, _outside
 
 flint = pytest.importorskip("flint")
 flint.ctx.prec = 128
@@ -63,15 +62,7 @@ ARITHMETIC: dict[str, tuple[Callable[[Interval, Interval], Interval], Callable[.
 }
 
 
-@given(
-    st.sampled_from(sorted(ARITHMETIC)),
-    interval_boxes(),
-    interval_boxes(),
-    st.integers(0, 10**6),
-)
-def test_arithmetic_contains_the_exact_result_of_every_sampled_pair(
-    name: str, first: Box, second: Box, seed: int
-) -> None:
+def _check_arithmetic(name: str, first: Box, second: Box, seed: int) -> None:
     interval_op, exact_op = ARITHMETIC[name]
     a, b = Interval(*first), Interval(*second)
     if name == "div" and _contains_zero(second):
@@ -85,10 +76,19 @@ def test_arithmetic_contains_the_exact_result_of_every_sampled_pair(
                 assert _encloses(result, exact), (name, first, second, x, y)
 
 
-@given(st.sampled_from(["neg", "abs", "reciprocal"]), interval_boxes(), st.integers(0, 10**6))
-def test_unary_arithmetic_contains_the_exact_result_of_every_sample(
-    name: str, box: Box, seed: int
+@given(
+    st.sampled_from(sorted(ARITHMETIC)),
+    interval_boxes(),
+    interval_boxes(),
+    st.integers(0, 10**6),
+)
+def test_arithmetic_contains_the_exact_result_of_every_sampled_pair(
+    name: str, first: Box, second: Box, seed: int
 ) -> None:
+    _check_arithmetic(name, first, second, seed)
+
+
+def _check_unary(name: str, box: Box, seed: int) -> None:
     a = Interval(*box)
     if name == "reciprocal" and _contains_zero(box):
         with pytest.raises(EnclosureError):
@@ -100,27 +100,40 @@ def test_unary_arithmetic_contains_the_exact_result_of_every_sample(
             assert _encloses(result, exact if exact is not None else 1 / Fraction(x))
 
 
-@given(st.integers(-5, 6), interval_boxes(), st.integers(0, 10**6))
-def test_integer_power_contains_the_exact_power_of_every_sample(
-    p: int, box: Box, seed: int
+@given(st.sampled_from(["neg", "abs", "reciprocal"]), interval_boxes(), st.integers(0, 10**6))
+def test_unary_arithmetic_contains_the_exact_result_of_every_sample(
+    name: str, box: Box, seed: int
 ) -> None:
+    _check_unary(name, box, seed)
+
+
+def _power_underflows(p: int, box: Box) -> bool:
+    """A negative power of a box off 0 whose smallest ``|x|^|p|`` lies below the least
+    subnormal: it rounds to 0, and ``1 / [0, tiny]`` is refused (sound, not a case to check)."""
+    smallest = min(abs(Fraction(box[0])), abs(Fraction(box[1])))
+    return p < 0 and not _contains_zero(box) and smallest ** (-p) <= Fraction(2) ** -1074
+
+
+def _check_integer_power(p: int, box: Box, seed: int) -> None:
     a = Interval(*box)
     if p < 0 and _contains_zero(box):
         with pytest.raises(EnclosureError):
             a.power(p)
     else:
-        # |x|^|p| below the least subnormal rounds to 0, and 1/[0, tiny] is refused (sound)
-        smallest = min(abs(Fraction(box[0])), abs(Fraction(box[1])))
-        assume(p >= 0 or smallest ** (-p) > Fraction(2) ** -1074)
         result = a.power(p)
         for x in box_samples(*box, 12, seed):
             assert _encloses(result, Fraction(x) ** p), (p, box, x)
 
 
-@given(st.sampled_from([0.5, 1.5, 2.5, -0.5, -1.5]), interval_boxes(), st.integers(0, 10**6))
-def test_fractional_power_contains_the_arb_power_of_every_sample(
-    p: float, box: Box, seed: int
+@given(st.integers(-5, 6), interval_boxes(), st.integers(0, 10**6))
+def test_integer_power_contains_the_exact_power_of_every_sample(
+    p: int, box: Box, seed: int
 ) -> None:
+    assume(not _power_underflows(p, box))
+    _check_integer_power(p, box, seed)
+
+
+def _check_fractional_power(p: float, box: Box, seed: int) -> None:
     a = Interval(*box)
     if box[0] < 0 or (p < 0 and box[0] <= 0):
         with pytest.raises(EnclosureError):
@@ -130,6 +143,13 @@ def test_fractional_power_contains_the_arb_power_of_every_sample(
         for x in box_samples(*box, 12, seed):
             ball = arb(0) if x == 0 else arb(x) ** arb(p)
             assert _encloses_ball(result, ball), (p, box, x)
+
+
+@given(st.sampled_from([0.5, 1.5, 2.5, -0.5, -1.5]), interval_boxes(), st.integers(0, 10**6))
+def test_fractional_power_contains_the_arb_power_of_every_sample(
+    p: float, box: Box, seed: int
+) -> None:
+    _check_fractional_power(p, box, seed)
 
 
 def _critical_points(box: Box, phase: object) -> list[float]:
@@ -158,12 +178,7 @@ LIBRARY = {
 }
 
 
-@given(
-    st.sampled_from(["exp", "log", "sqrt", "sin", "cos"]), interval_boxes(), st.integers(0, 10**6)
-)
-def test_library_functions_contain_the_arb_value_of_every_sample(
-    name: str, box: Box, seed: int
-) -> None:
+def _check_library_function(name: str, box: Box, seed: int) -> None:
     interval_fn, ball_fn = LIBRARY[name]
     a = Interval(*box)
     if (name == "log" and box[0] <= 0) or (name == "sqrt" and box[0] < 0):
@@ -181,24 +196,46 @@ def test_library_functions_contain_the_arb_value_of_every_sample(
             assert _encloses_ball(result, ball, range_), (name, box, x)
 
 
-@given(interval_boxes(kinds=("generic", "critical", "zero", "tiny")), st.integers(0, 10**6))
-def test_tan_contains_the_arb_value_or_refuses_a_pole(box: Box, seed: int) -> None:
+@given(
+    st.sampled_from(["exp", "log", "sqrt", "sin", "cos"]), interval_boxes(), st.integers(0, 10**6)
+)
+def test_library_functions_contain_the_arb_value_of_every_sample(
+    name: str, box: Box, seed: int
+) -> None:
+    _check_library_function(name, box, seed)
+
+
+def _poles_of_tan(box: Box, margin: float = 0.0) -> bool:
+    """A true pole ``pi/2 + k pi`` lies in the box widened by ``margin`` on each side."""
     lo, hi = box
     poles = [
         arb.pi() / 2 + k * arb.pi()
         for k in range(math.floor(lo / math.pi) - 1, math.floor(hi / math.pi) + 2)
     ]
-    inside = any(bool(arb(lo) <= p) and bool(p <= arb(hi)) for p in poles)
-    margin = 1e-12 * (abs(lo) + abs(hi) + 1.0)
-    near = any(bool(arb(lo - margin) <= p) and bool(p <= arb(hi + margin)) for p in poles)
-    if inside:
+    return any(bool(arb(lo - margin) <= p) and bool(p <= arb(hi + margin)) for p in poles)
+
+
+def _near_a_pole_of_tan(box: Box) -> bool:
+    """No pole inside, but one within float error of the box: refusing is allowed there
+    (conservative), so it is not a case to check."""
+    margin = 1e-12 * (abs(box[0]) + abs(box[1]) + 1.0)
+    return not _poles_of_tan(box) and _poles_of_tan(box, margin)
+
+
+def _check_tan(box: Box, seed: int) -> None:
+    if _poles_of_tan(box):
         with pytest.raises(EnclosureError):
             Interval(*box).tan()
     else:
-        assume(not near)  # within float error of a pole refusing is allowed (conservative)
         result = Interval(*box).tan()
         for x in box_samples(*box, 12, seed):
             assert _encloses_ball(result, arb(x).tan()), (box, x)
+
+
+@given(interval_boxes(kinds=("generic", "critical", "zero", "tiny")), st.integers(0, 10**6))
+def test_tan_contains_the_arb_value_or_refuses_a_pole(box: Box, seed: int) -> None:
+    assume(not _near_a_pole_of_tan(box))
+    _check_tan(box, seed)
 
 
 def test_sin_and_cos_hit_the_extrema_of_the_true_pi() -> None:
@@ -252,53 +289,68 @@ CRITICAL_BOXES: list[Box] = [
 ]
 
 
-def _inner(test: Callable[..., None]) -> Callable[..., None]:
-    """The undecorated body of a hypothesis test; an unsatisfiable case (``assume``) is
-    skipped, which only the underflowing powers and boxes at a pole of tan are."""
-
-    def run(*args: object) -> None:
-        with contextlib.suppress(UnsatisfiedAssumption):
-            test.hypothesis.inner_test(*args)  # type: ignore[attr-defined]
-
-    return run
-
-
 @pytest.mark.parametrize("name", sorted(ARITHMETIC))
 def test_arithmetic_on_every_pair_of_critical_boxes(name: str) -> None:
-    check = _inner(test_arithmetic_contains_the_exact_result_of_every_sampled_pair)
     for first in CRITICAL_BOXES:
         for second in CRITICAL_BOXES:
-            check(name, first, second, 1)
+            _check_arithmetic(name, first, second, 1)
 
 
 @pytest.mark.parametrize("name", ["neg", "abs", "reciprocal"])
 def test_unary_arithmetic_on_every_critical_box(name: str) -> None:
     for box in CRITICAL_BOXES:
-        _inner(test_unary_arithmetic_contains_the_exact_result_of_every_sample)(name, box, 1)
+        _check_unary(name, box, 1)
 
 
 @pytest.mark.parametrize("p", [-3, -2, -1, 0, 1, 2, 3, 4, 5])
 def test_integer_power_on_every_critical_box(p: int) -> None:
     for box in CRITICAL_BOXES:
-        _inner(test_integer_power_contains_the_exact_power_of_every_sample)(p, box, 1)
+        if not _power_underflows(p, box):
+            _check_integer_power(p, box, 1)
 
 
 @pytest.mark.parametrize("p", [0.5, 1.5, -0.5])
 def test_fractional_power_on_every_critical_box(p: float) -> None:
     for box in CRITICAL_BOXES:
-        _inner(test_fractional_power_contains_the_arb_power_of_every_sample)(p, box, 1)
+        _check_fractional_power(p, box, 1)
 
 
 @pytest.mark.parametrize("name", ["exp", "log", "sqrt", "sin", "cos"])
 def test_library_functions_on_every_critical_box(name: str) -> None:
     for box in CRITICAL_BOXES:
-        _inner(test_library_functions_contain_the_arb_value_of_every_sample)(name, box, 1)
+        _check_library_function(name, box, 1)
 
 
 def test_tan_on_every_critical_box_of_moderate_magnitude() -> None:
     for box in CRITICAL_BOXES:
-        if max(abs(box[0]), abs(box[1])) < 1e3:
-            _inner(test_tan_contains_the_arb_value_or_refuses_a_pole)(box, 1)
+        if max(abs(box[0]), abs(box[1])) < 1e3 and not _near_a_pole_of_tan(box):
+            _check_tan(box, 1)
+
+
+# beyond sinc's split at 3, around its minimum at 4.4934 (where sinc' changes sign), and
+# negative there (sinc' is odd); sinc' at +-1
+SMOOTH_BOXES: list[Box] = [
+    (4.4, 4.6),
+    (4.0, 9.0),
+    (-6.0, -5.0),
+    (-9.0, -4.0),
+    (-4.6, 2.0),
+    (1.0, 1.0),  # the points where sinc' changes from its series to its closed form
+    (-1.0, -1.0),
+    (1e-5, 1e-5),  # numpy's sin(x) / x is more than 1 ulp below sinc here
+    (-1e-5, -1e-5),
+    (0.5, 0.5),
+    (2.5, 2.5),
+]
+
+
+@pytest.mark.parametrize("name", sorted(FUNCTIONS))
+def test_sinc_tanh_and_sinc_slope_on_every_critical_box(name: str) -> None:
+    interval_fn, ball_fn = FUNCTIONS[name]
+    for box in CRITICAL_BOXES + SMOOTH_BOXES:
+        result = interval_fn(Interval(*box))
+        for x in box_samples(*box, 12, 1):  # arb's ball may straddle a bound: certainly out
+            assert not _outside(ball_fn(x), float(result.lo), float(result.hi)), (name, box, x)
 
 
 def test_beyond_the_periodic_limit_sin_cos_are_whole_and_tan_refuses() -> None:
@@ -371,3 +423,45 @@ def test_tanh_of_a_wide_box_and_sinc_around_zero_are_clipped_to_their_true_range
     enclosure = Interval(-50.0, 50.0).tanh()
     assert float(enclosure.lo) == -1.0 and float(enclosure.hi) == 1.0
     assert float(Interval(-1.0, 1.0).sinc().hi) == 1.0
+
+
+# sinc' over boxes inside [-1, 1], where the enclosure is the alternating-series bounds of the
+# docstring, -M/3 <= sinc'(x) <= -m/3 + m^3/30 over |x| in [m, M] (odd: negated for x < 0),
+# with no closed-form part: pins the pieces of the hull, which a wider enclosure (a piece
+# started at 0, or an empty piece of the other sign hulled in) passes the sampled tests with
+# positive; negative; straddling 0 with the larger magnitude on either side; ending on 0
+SERIES_BOXES: list[tuple[Box, Box]] = [
+    ((0.5, 0.8), (-0.8 / 3, -0.5 / 3 + 0.5**3 / 30)),
+    ((-0.8, -0.5), (0.5 / 3 - 0.5**3 / 30, 0.8 / 3)),
+    ((-0.5, 0.8), (-0.8 / 3, 0.5 / 3)),
+    ((-0.8, 0.5), (-0.5 / 3, 0.8 / 3)),
+    ((0.0, 0.5), (-0.5 / 3, 0.0)),
+    ((-0.5, 0.0), (0.0, 0.5 / 3)),
+]
+
+
+@pytest.mark.parametrize(("box", "expected"), SERIES_BOXES)
+def test_sinc_slope_inside_one_is_the_hull_of_the_series_bounds_of_each_sign(
+    box: Box, expected: Box
+) -> None:
+    enclosure = Interval(*box).sinc_slope()
+    np.testing.assert_allclose(
+        [float(enclosure.lo), float(enclosure.hi)], expected, rtol=1e-12, atol=1e-300
+    )
+
+
+def test_sinc_slope_beyond_one_is_the_closed_form_over_the_box_only_clipped_to_one_half() -> None:
+    # at the point 1.5 the closed form (x cos x - sin x) / x^2 is tight: no series piece and
+    # no part of [1, 1.5] hulled in
+    x = 1.5
+    point = Interval(x).sinc_slope()
+    exact = (x * np.cos(x) - np.sin(x)) / x**2
+    assert float(point.lo) <= exact <= float(point.hi)
+    assert float(point.hi) - float(point.lo) < 1e-12
+    # across 1 the series bound -M/3 of [0.5, 1] is the lower bound (not -1.0001/3)
+    assert float(Interval(0.5, 1.0001).sinc_slope().lo) == pytest.approx(-1 / 3, rel=1e-12)
+    # the interval evaluation over [1.2, 1.4] reaches -0.54, over [1, 10] beyond +-1/2: the
+    # clip to |sinc'| <= 1/2
+    assert float(Interval(1.2, 1.4).sinc_slope().lo) == -0.5
+    wide = Interval(1.0, 10.0).sinc_slope()
+    assert (float(wide.lo), float(wide.hi)) == (-0.5, 0.5)
