@@ -341,7 +341,7 @@ class LPVModel(SteppedModel):
         u: np.ndarray,
         d: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """As :meth:`SteppedModel.linearised_point`; zero-order hold: :meth:`step_batch` and
+        """As :meth:`SteppedModel.linearised_point`; zero-order hold: :meth:`step` and
         the discrete ``A`` and ``B``."""
         if self.time == "continuous" and self.discretization == "zoh":
             a, b = self.jacobians_at(params, x[None, :], u[None, :], d[None, :])
