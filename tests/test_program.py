@@ -149,7 +149,18 @@ def test_scalar_program_equals_the_numpy_program_to_a_few_ulps(texts: list[str],
 def test_every_function_has_a_scalar_form() -> None:
     """Each function an expression (or a derivative tree) may call has a ``math`` form, so
     that ``Program.scalar`` compiles every program the step map builds."""
-    from ftceval.model.expressions import _INTERNAL, _UNARY
+    from ftceval.model.expressions import _BINARY_FUNCTIONS, _INTERNAL, _UNARY
     from ftceval.model.program import _SCALAR_FUNCTIONS
 
-    assert set(_UNARY) | set(_INTERNAL) | {"min", "max", "pow"} <= set(_SCALAR_FUNCTIONS)
+    assert set(_UNARY) | set(_INTERNAL) | set(_BINARY_FUNCTIONS) <= set(_SCALAR_FUNCTIONS)
+
+
+def test_the_scalar_form_runs_no_generated_code() -> None:
+    """Scenario expressions are data: the scalar programs interpret the instruction list
+    (no ``exec``/``eval`` of source built from them)."""
+    import inspect
+
+    from ftceval.model import program
+
+    source = inspect.getsource(program)
+    assert "exec(" not in source and "eval(" not in source and "compile(" not in source

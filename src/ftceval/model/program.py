@@ -90,7 +90,6 @@ _MIN_MAX: dict[str, tuple[Function, str]] = {
     "min": (np.minimum, "minimum"),
     "max": (np.maximum, "maximum"),
 }
-_SCALAR_OPERATORS: dict[type, str] = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/"}
 
 
 def _scalar_sinc(x: float) -> float:
@@ -124,21 +123,26 @@ _SCALAR_FUNCTIONS: dict[str, Function] = {
     "max": max,
     "_slope_sign": _scalar_sign,
     "_sinc_slope": _scalar_sinc_slope,
-    "pow": math.pow,
 }
+
+
+def _scalar_power(exponent: float) -> Function:
+    def apply(a: float) -> float:
+        return math.pow(a, exponent)
+
+    return apply
 
 
 class Instruction(NamedTuple):
     """``slots.append(function(slots[a]))`` (``b < 0``) or ``function(slots[a], slots[b])``,
     with ``function`` given for float (``point``) and interval arithmetic; ``scalar`` is the
-    same operation as a Python expression over Python floats, ``{a}`` and ``{b}`` standing
-    for the operands (:attr:`Program.scalar`)."""
+    same operation on Python floats (:attr:`Program.scalar`)."""
 
     point: Function
     interval: Function
     a: int
     b: int = -1
-    scalar: str = "{a}"
+    scalar: Function = _identity
 
 
 @dataclass(frozen=True, eq=False)
@@ -190,29 +194,29 @@ class Program:
         self, columns: Sequence[int], width: int
     ) -> Callable[[Mapping[str, float]], tuple[float, ...]]:
         """As :attr:`scalar`, the value of root ``i`` at position ``columns[i]`` of a tuple of
-        ``width`` values, 0.0 elsewhere (the zero trees of a Jacobian). Generated as Python
-        source: each slot a local variable, each instruction its :attr:`Instruction.scalar`
-        expression; names enter the source only as ``repr`` string literals."""
-        lines = ["def scalar(env):"]
-        for k, (name, number) in enumerate(zip(self.leaves, self.numbers, strict=True)):
-            if name is None:
-                value = repr(float(number))
-            elif name in CONSTANTS:
-                value = f"env.get({name!r}, {CONSTANTS[name]!r})"
-            else:
-                value = f"env[{name!r}]"
-            lines.append(f"    s{k} = {value}")
-        first = len(self.leaves)
-        for k, step in enumerate(self.code):
-            operands = {"a": f"s{step.a}", "b": f"s{step.b}"}
-            lines.append(f"    s{first + k} = {step.scalar.format(**operands)}")
-        values = ["0.0"] * width
-        for column, slot in zip(columns, self.outputs, strict=True):
-            values[column] = f"s{slot}"
-        lines.append(f"    return ({''.join(f'{v}, ' for v in values)})")
-        namespace: dict[str, Any] = {f"_{name}": f for name, f in _SCALAR_FUNCTIONS.items()}
-        exec(compile("\n".join(lines), "<scalar program>", "exec"), namespace)
-        return namespace["scalar"]  # type: ignore[no-any-return]
+        ``width`` values, 0.0 elsewhere (the zero trees of a Jacobian): one loop over the
+        instructions with their :attr:`Instruction.scalar` functions (no generated code)."""
+        leaves = tuple(
+            (name, float(number) if name is None else CONSTANTS.get(name))
+            for name, number in zip(self.leaves, self.numbers, strict=True)
+        )
+        code = tuple((step.scalar, step.a, step.b) for step in self.code)
+        placed = tuple(zip(columns, self.outputs, strict=True))
+
+        def scalar(env: Mapping[str, float]) -> tuple[float, ...]:
+            slots: list[Any] = [
+                value if name is None else env[name] if value is None else env.get(name, value)
+                for name, value in leaves
+            ]
+            append = slots.append
+            for function, x, y in code:
+                append(function(slots[x]) if y < 0 else function(slots[x], slots[y]))
+            values = [0.0] * width
+            for column, slot in placed:
+                values[column] = slots[slot]
+            return tuple(values)
+
+        return scalar
 
 
 def compile_program(
@@ -299,27 +303,28 @@ class _Compiler:
             if isinstance(node.op, ast.UAdd):
                 step = Instruction(_identity, _identity, slots[0])
             else:
-                step = Instruction(operator.neg, operator.neg, slots[0], scalar="-{a}")
+                step = Instruction(operator.neg, operator.neg, slots[0], scalar=operator.neg)
         elif isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
             exponent = _literal_number(node.right)
             assert exponent is not None  # checked at compile time
-            scalar = f"_pow({{a}}, {float(exponent)!r})"
             step = Instruction(
-                _float_power(exponent), _interval_power(exponent), slots[0], scalar=scalar
+                _float_power(exponent),
+                _interval_power(exponent),
+                slots[0],
+                scalar=_scalar_power(float(exponent)),
             )
         elif isinstance(node, ast.BinOp):
             point, method = _OPERATORS[type(node.op)]
-            scalar = f"{{a}} {_SCALAR_OPERATORS[type(node.op)]} {{b}}"
-            step = Instruction(point, _interval_binary(method), slots[0], slots[1], scalar)
+            step = Instruction(point, _interval_binary(method), slots[0], slots[1], point)
         elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
             name = node.func.id
             if name in _BINARY_FUNCTIONS:
                 point, method = _MIN_MAX[name]
-                scalar = f"_{name}({{a}}, {{b}})"
+                scalar = _SCALAR_FUNCTIONS[name]
                 step = Instruction(point, _interval_binary(method), slots[0], slots[1], scalar)
             else:
                 point, enclose = _UNARY.get(name) or _INTERNAL[name]
-                scalar = f"_{name}({{a}})"
+                scalar = _SCALAR_FUNCTIONS[name]
                 step = Instruction(point, _interval_unary(enclose), slots[0], scalar=scalar)
         else:
             raise TypeError(f"{type(node).__name__} cannot be compiled")  # unreachable
