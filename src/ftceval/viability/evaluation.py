@@ -299,6 +299,7 @@ def _verdict(
         witness = search(lower.value, lower.value if prover else last)
     warm: dict[int, list[np.ndarray]] = {}
     if prover and witness is None and lower.value is not None:
+        backward = lower.value
         lower, warm = _forward(
             system,
             initial,
@@ -311,6 +312,8 @@ def _verdict(
         )
         if lower.value is not None and lower.value <= last:
             witness = search(lower.value, last, warm_starts=warm)
+        elif backward + 1 <= last:  # a not_tolerant the prover alone decides: cross-check it
+            _guard_forward_exclusions(search(backward + 1, last, warm_starts=warm))
     if witness is None and lower.value is not None and _search_past_spec(scenario, witness_systems):
         # an upper bound past the specification still narrows the bracket (design §1)
         first = max(lower.value, case.max_steps + 1)
@@ -320,6 +323,17 @@ def _verdict(
         scenario, case, capture, context, not system_is_lti(witness_systems)
     )
     return Analysis(kernel, achievable, capture, verdict, reason, tuple(warnings))
+
+
+def _guard_forward_exclusions(witness: Witness | None) -> None:
+    """A checked witness at a horizon the forward prover excluded is a bug in the prover
+    (design §8: two provers that disagree): fail loudly rather than report a wrong
+    ``not_tolerant`` (the witness search is the cross-check the prover skips by starting
+    the search from its bound)."""
+    if witness is not None:
+        raise AssertionError(
+            f"a checked witness of {witness.steps} steps where the forward prover excluded it"
+        )
 
 
 def _search_past_spec(scenario: Scenario, systems: Sequence[System]) -> bool:
