@@ -281,3 +281,25 @@ def test_a_witness_where_the_prover_excluded_one_fails_loudly_not_as_not_toleran
     scenario = load_text(path.read_text(), str(path))
     with pytest.raises(AssertionError, match="forward prover excluded"):
         assess_case(scenario, scenario.case("healthy"))
+
+
+def test_a_point_input_reachable_for_some_disturbance_is_undecided_in_one_box() -> None:
+    """``x+ = x + u + d``, U = {1}, D = [-0.1, 0.1], from 0 into [1.05, 1.1]: reached at
+    N = 1 with d >= 0.05 (exists d), so N = 1 is never proved impossible; the point box has
+    no halves, so the search stops at once instead of splitting copies of it (it spent the
+    whole budget before), while N = 2, 3 are excluded by the one enclosure."""
+    from ftceval.model import LPVModel
+    from ftceval.viability import System
+    from ftceval.viability.prover import forward_lower_bound
+
+    model = LPVModel.from_matrices(np.eye(1), np.eye(1), np.eye(1))
+    one, box = np.array([1.0]), (np.array([-10.0]), np.array([10.0]))
+    system = System(model, box, (one, one), (np.array([-0.1]), np.array([0.1])))
+    target = (np.array([1.05]), np.array([1.1]))
+    assert sorted(fixed_input_exclusions(system, np.zeros(1), target, 3)) == [2, 3]
+    bound = forward_lower_bound(
+        system, Zonotope.point(np.zeros(1)), target, 1, 3, ProverBudget(max_boxes=5000, batch=64)
+    )
+    assert bound.lower == 1
+    (first,) = bound.horizons
+    assert first.status == "budget_exhausted" and first.boxes == 1

@@ -360,6 +360,16 @@ class _Search:
     boxes: int = 0
     best: np.ndarray | None = None
     best_distance: float = np.inf
+    stuck: bool = False  # a box left undecided has no width to split: no proof can follow
+
+    def split(self, boxes: _Boxes, coordinate: np.ndarray) -> None:
+        """Push both halves of ``boxes`` at ``coordinate``; a box of zero width (a point
+        sequence: a stuck actuator, or a fully split box) has no halves, and the search is
+        ``stuck`` instead of pushing copies of it until the budget runs out."""
+        if len(boxes) and np.any(np.all(boxes.hi <= boxes.lo, axis=1)):
+            self.stuck = True
+            return
+        self.push(boxes.bisect(coordinate))
 
     def pop(self, batch: int) -> _Boxes:
         """Up to ``batch`` boxes from the top of the stack (depth first)."""
@@ -519,7 +529,8 @@ def prove_unreachable(
     scale_t = np.maximum((target[1] - target[0]) / 2, 1e-12)
     while search.stack:
         deadline.check()
-        if search.boxes >= chosen.max_boxes or time.perf_counter() - began > chosen.max_seconds:
+        out_of_budget = search.boxes >= chosen.max_boxes
+        if search.stuck or out_of_budget or time.perf_counter() - began > chosen.max_seconds:
             return result("budget_exhausted", search.boxes, best=search.best)
         boxes = search.pop(chosen.batch)
         search.boxes += len(boxes)
@@ -540,7 +551,7 @@ def prove_unreachable(
                 search.push(boxes.take(slice(half, None)))
                 search.push(boxes.take(slice(0, half)))
             else:
-                search.push(boxes.bisect(np.argmax(hi - lo, axis=1)))
+                search.split(boxes, np.argmax(hi - lo, axis=1))
             continue
         for inputs in _candidates(system, point, enclosures, lo, hi, target)[:4]:
             path = _check(system, point, inputs, target)
@@ -556,6 +567,8 @@ def prove_unreachable(
             search.best_distance = float(distance[nearest])
             search.best = ((lo[nearest] + hi[nearest]) / 2).reshape(steps, m)
         _branch(search, enclosures, boxes, chosen, joint)
+    if search.stuck:  # an undecided box was dropped unsplit: nothing is proven
+        return result("budget_exhausted", search.boxes, best=search.best)
     return result("proved_impossible", search.boxes)
 
 
@@ -614,7 +627,7 @@ def _branch(
     if budget.lp and np.any(split):
         rows = np.flatnonzero(split)
         split[rows[_lp_discards(enclosures, boxes, contracted, rows, joint)]] = False
-    search.push(contracted.take(split).bisect(coordinate[split]))
+    search.split(contracted.take(split), coordinate[split])
     search.push(contracted.take(again))
 
 
