@@ -221,3 +221,36 @@ def test_graph_preimage_of_one_robot_box_contains_every_sampled_pre_image(seed: 
     piece = graph_preimage(line, 0, ConstrainedZonotope.from_bounds(*goal), 3)
     for x in _hits(lower, upper, goal, seed):
         assert piece.membership(x).status != "outside", x
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**16), kept=st.integers(0, 6), fresh=st.integers(0, 6))
+def test_enclosed_reuses_known_rows_exactly_as_a_fresh_enclosure(
+    seed: int, kept: int, fresh: int
+) -> None:
+    """``_enclosed`` with known rows (boxes repeated from an earlier batch, shuffled among
+    new ones) gives bit for bit the robot's fresh graph enclosure of the whole batch: a
+    reused row is the enclosure of the same box (so it stays guaranteed)."""
+    from ftceval.viability.lifted import _enclosed
+
+    rng = np.random.default_rng(seed)
+    centre = np.array([0.0, 0.0, 0.0, 1.5, 0.0, 1.0, 0.0])
+    half = np.array([2.0, 2.0, 1.5, 1.5, 3.0, 0.2, 0.2])
+
+    def boxes(count: int) -> tuple[Array, Array]:
+        lo = centre - half * rng.uniform(0.01, 1.0, (count, 7))
+        return lo, lo + 2 * half * rng.uniform(0.01, 1.0, (count, 7))
+
+    known_lo, known_hi = boxes(6)
+    known = (known_lo, known_hi, _robot_graph(known_lo, known_hi))
+    new_lo, new_hi = boxes(fresh)
+    pick = rng.integers(0, 6, kept)
+    lower = np.concatenate([known_lo[pick], new_lo])
+    upper = np.concatenate([known_hi[pick], new_hi])
+    order = rng.permutation(len(lower))
+    lower, upper = lower[order], upper[order]
+    if len(lower) == 0:
+        return
+    reused, plain = _enclosed(_robot_graph, lower, upper, known), _robot_graph(lower, upper)
+    for field in ("centre", "value_lo", "value_hi", "jacobian_lo", "jacobian_hi"):
+        assert np.array_equal(getattr(reused, field), getattr(plain, field)), field
