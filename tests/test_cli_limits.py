@@ -12,12 +12,10 @@ from ftceval.cli import app
 from ftceval.scenario import ScenarioError, load_text
 from ftceval.scenario.limits import parse_limits
 
+from .shipped import DOUBLE_INTEGRATOR
+
 ROOT = Path(__file__).resolve().parent.parent
-DOUBLE = (
-    (ROOT / "scenarios" / "examples" / "double-integrator.yaml")
-    .read_text()
-    .replace("analysis: {sets: constrained}\n", "")
-)
+DOUBLE = DOUBLE_INTEGRATOR
 LONG = DOUBLE.replace("specification: {max_steps: 8}", "specification: {max_steps: 600}")
 runner = CliRunner()
 

@@ -23,7 +23,8 @@ from ftceval.sets.lp import solve_lp
 from ftceval.viability import evaluation
 from ftceval.viability.evaluation import CaseResult, assess_scenario
 
-ROOT = Path(__file__).resolve().parent.parent
+from .shipped import DOUBLE_INTEGRATOR
+
 runner = CliRunner()
 
 # a 6-state chain that never converges (tolerance 0, constrained sets): minutes without a limit
@@ -100,13 +101,7 @@ def test_case_time_limit_option_gives_parseable_json_with_the_reason(tmp_path: P
     assert all(c["capture_steps"]["lower_bound_kind"] != "never" for c in cases)
 
 
-# the double integrator in its zonotope form (the shipped file asks for constrained sets)
-FAST = load_text(
-    (ROOT / "scenarios" / "examples" / "double-integrator.yaml")
-    .read_text()
-    .replace("analysis: {sets: constrained}\n", ""),
-    "double-integrator.yaml",
-)
+FAST = load_text(DOUBLE_INTEGRATOR, "double-integrator.yaml")
 
 
 @functools.cache

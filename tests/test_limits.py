@@ -14,14 +14,12 @@ from ftceval.cli import app
 from ftceval.scenario import ScenarioError, ScenarioSpec, load_scenario, load_text
 from ftceval.scenario.limits import LIMITS, LimitsSpec, work
 
+from .shipped import DOUBLE_INTEGRATOR
+
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = sorted((ROOT / "scenarios").rglob("*.yaml"))
 MALFORMED = ROOT / "tests" / "malformed"
-DOUBLE = (
-    (ROOT / "scenarios" / "examples" / "double-integrator.yaml")
-    .read_text()
-    .replace("analysis: {sets: constrained}\n", "")
-)
+DOUBLE = DOUBLE_INTEGRATOR
 runner = CliRunner()
 
 

@@ -4,8 +4,6 @@ block's ``max_steps`` follows the limit in force."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -14,12 +12,8 @@ from ftceval.scenario.checks import Collector, check_bounds
 from ftceval.scenario.yaml_nodes import parse_yaml
 from ftceval.viability import assess_scenario
 
-ROOT = Path(__file__).resolve().parent.parent
-DOUBLE_INTEGRATOR = (
-    (ROOT / "scenarios" / "examples" / "double-integrator.yaml")
-    .read_text()
-    .replace("analysis: {sets: constrained}\n", "")
-)
+from .shipped import DOUBLE_INTEGRATOR
+
 SINGULAR = DOUBLE_INTEGRATOR.replace("A: [[1, 1], [0, 1]]", "A: [[1, 1], [0, 0]]")
 CONSTRAINED = "specification: {max_steps: 8}\nanalysis: {sets: constrained}"
 

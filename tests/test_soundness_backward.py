@@ -186,14 +186,18 @@ def _box_around(system: System, x0: np.ndarray, fraction: float) -> Box:
     return np.maximum(x0 - half, lo), np.minimum(x0 + half, hi)
 
 
-@at_most(15)
-@given(
+# a quasi-LPV plant, a seed, with or without disturbances, the goal's size, the box's fraction
+QUASI_LPV_CASES = (
     st.sampled_from(QUASI_LPV),
     st.integers(0, 10**6),
     st.booleans(),
     st.sampled_from([0.02, 0.1, 0.3]),
     st.sampled_from([0.05, 0.3, 1.0]),
 )
+
+
+@at_most(15)
+@given(*QUASI_LPV_CASES)
 def test_quasi_lpv_interval_form_contains_every_pre_image_sample(
     name: str, seed: int, disturbed: bool, size: float, fraction: float
 ) -> None:
@@ -210,13 +214,7 @@ def test_quasi_lpv_interval_form_contains_every_pre_image_sample(
 # a cell-dependent nominal step (the mean-value nominal must be hulled over the cells)
 @example("state_and_parameter", 0, True, 0.02, 0.3)
 @example("state_and_parameter", 6, False, 0.02, 0.3)
-@given(
-    st.sampled_from(QUASI_LPV),
-    st.integers(0, 10**6),
-    st.booleans(),
-    st.sampled_from([0.02, 0.1, 0.3]),
-    st.sampled_from([0.05, 0.3, 1.0]),
-)
+@given(*QUASI_LPV_CASES)
 def test_quasi_lpv_mean_value_form_contains_every_pre_image_sample(
     name: str, seed: int, disturbed: bool, size: float, fraction: float
 ) -> None:
