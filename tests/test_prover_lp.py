@@ -267,7 +267,8 @@ def test_a_witness_where_the_prover_excluded_one_fails_loudly_not_as_not_toleran
     """The witness search starts from the prover's bound, so the horizons the prover alone
     excludes get a cross-check when that decides a ``not_tolerant``: a (planted) prover that
     excludes every N up to 50 on the pendulum's healthy case, whose truth is 11, makes the
-    assessment fail with an AssertionError (an internal error), never ``not_tolerant``."""
+    assessment fail with an AssertionError (an internal error) from
+    ``evaluation._guard_forward_exclusions``, never ``not_tolerant``."""
     from ftceval.viability import evaluation
     from ftceval.viability.steps import LowerBound
 
