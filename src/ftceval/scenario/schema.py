@@ -199,8 +199,8 @@ class ProverSpec(Strict):
         False,
         description=(
             "also prune by a certified joint LP over the whole trajectory with the backward "
-            "basins as sets (design §8); measured on the shipped plants: up to 15 % fewer "
-            "boxes for 1.3-8x the time, hence off"
+            "basins as sets (design §8); off: on the robot it saves 22 of 1,711 boxes at "
+            "N = 8 for 3-8x the time (benchmarks/bench_prover.py, variant basins_lp)"
         ),
     )
 
