@@ -125,3 +125,25 @@ def test_the_arb_step_agrees_with_the_float_step() -> None:
     z = np.array([0.1, -0.3, 0.004])
     exact = [float(v.mid()) for v in arb_step(scenario.model.step_map, z, {})]
     np.testing.assert_allclose(scenario.model.step(z[:2], z[2:], np.zeros(0)), exact, rtol=1e-14)
+
+
+def test_a_witness_where_the_prover_excluded_one_fails_loudly_not_as_not_tolerant(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The witness search starts from the prover's bound, so the horizons the prover alone
+    excludes get a cross-check when that decides a ``not_tolerant``: a (planted) prover that
+    excludes every N up to 50 on the pendulum's healthy case, whose truth is 11, makes the
+    assessment fail with an AssertionError (an internal error) from
+    ``evaluation._guard_forward_exclusions``, never ``not_tolerant``."""
+    from ftceval.viability import assess_case, evaluation
+    from ftceval.viability.steps import LowerBound
+
+    def overreaching(*args: object, **_: object) -> tuple[LowerBound, dict[int, object]]:
+        lower = args[3]
+        assert isinstance(lower, LowerBound)
+        return LowerBound(51, lower.evidence, lower.scanned), {}
+
+    monkeypatch.setattr(evaluation, "_forward", overreaching)
+    scenario = load_scenario(ROOT / "scenarios" / "pendulum" / "motor-faults.yaml")
+    with pytest.raises(AssertionError, match="forward prover excluded"):
+        assess_case(scenario, scenario.case("healthy"))

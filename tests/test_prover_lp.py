@@ -261,29 +261,6 @@ def test_analysis_prover_lp_switches_the_joint_lp_on_in_an_assessment() -> None:
     assert result.capture.upper is not None and result.capture.upper <= 17
 
 
-def test_a_witness_where_the_prover_excluded_one_fails_loudly_not_as_not_tolerant(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    """The witness search starts from the prover's bound, so the horizons the prover alone
-    excludes get a cross-check when that decides a ``not_tolerant``: a (planted) prover that
-    excludes every N up to 50 on the pendulum's healthy case, whose truth is 11, makes the
-    assessment fail with an AssertionError (an internal error) from
-    ``evaluation._guard_forward_exclusions``, never ``not_tolerant``."""
-    from ftceval.viability import evaluation
-    from ftceval.viability.steps import LowerBound
-
-    def overreaching(*args: object, **_: object) -> tuple[LowerBound, dict[int, object]]:
-        lower = args[3]
-        assert isinstance(lower, LowerBound)
-        return LowerBound(51, lower.evidence, lower.scanned), {}
-
-    monkeypatch.setattr(evaluation, "_forward", overreaching)
-    path = Path(__file__).resolve().parent.parent / "scenarios" / "pendulum" / "motor-faults.yaml"
-    scenario = load_text(path.read_text(), str(path))
-    with pytest.raises(AssertionError, match="forward prover excluded"):
-        assess_case(scenario, scenario.case("healthy"))
-
-
 def test_a_point_input_reachable_for_some_disturbance_is_undecided_in_one_box() -> None:
     """``x+ = x + u + d``, U = {1}, D = [-0.1, 0.1], from 0 into [1.05, 1.1]: reached at
     N = 1 with d >= 0.05 (exists d), so N = 1 is never proved impossible; the point box has
