@@ -4,14 +4,19 @@ and the enclosures built on the step map (design §7)."""
 
 from __future__ import annotations
 
+import ast
 import itertools
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass, field
+from functools import cached_property
+from typing import Protocol
 
 import numpy as np
 
 from ..sets import IntervalMatrix, Zonotope
-from .plant import GraphEnclosure, ModelStructure, StepMap, split_range
+from .discretisation import Discretization, TimeDomain
+from .expressions import Expression
+from .plant import GraphEnclosure, ModelStructure, Params, StepMap, split_range
 
 
 class ModelError(ValueError):
@@ -64,35 +69,105 @@ def map_sentence(model: SteppedModel, form: str, timing: bool = True) -> str:
     """The analysed map in one sentence (for reports): its form, the discretisation (unless
     ``timing`` is False: the form says it) and the operating point."""
     parts = [form]
-    time = getattr(model, "time", "discrete")
     if not timing:
         pass
-    elif time == "continuous":
+    elif model.time == "continuous":
         parts.append(
-            f"discretised by forward Euler, x+ = x + T f(x, u, d) with T = "
-            f"{getattr(model, 'sample_time', 1.0):g}"
+            f"discretised by forward Euler, x+ = x + T f(x, u, d) with T = {model.sample_time:g}"
         )
     else:
         parts.append("discrete time")
-    point = getattr(model, "operating_point", None)
-    if point is not None:
-        parts.append(point.sentence(model.states, model.inputs))
+    if model.operating_point is not None:
+        parts.append(model.operating_point.sentence(model.states, model.inputs))
     return "; ".join(parts) + "."
 
 
+class FloatStep(Protocol):
+    """The step evaluated in floats, vectorised over ``count`` points (search aids, never
+    enclosures; design §7): what :class:`~ftceval.model.plant.StepMap` provides, and what a
+    model form that evaluates its step otherwise provides instead
+    (:class:`~ftceval.model.lpv.MatrixStep`)."""
+
+    def values(self, params: Params, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """``f`` (count, n)."""
+
+    def jacobians(self, params: Params, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """``df/dz`` (count, n, n+m+p)."""
+
+    def linearised_point(
+        self, params: Mapping[str, float], x: np.ndarray, u: np.ndarray, d: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``f`` (n,) and ``df/dz`` (n, n+m+p) at one point."""
+
+    @property
+    def structure(self) -> ModelStructure:
+        """Which variables each row of the step reads, and how."""
+
+
+@dataclass(frozen=True)
 class SteppedModel:
-    """Shared by every model form (a mixin of the frozen model dataclasses): sizes, the
-    parameter grid and cells, and the step map's float evaluations and enclosures. A model
-    provides ``states``, ``inputs``, ``disturbances``, ``parameters`` and ``step_map``."""
+    """What every model form shares (the base of the frozen model dataclasses): the named
+    variables, the parameters with their grid and cells, the constants and definitions the
+    entries read, the time domain (design §2, §9), and the step map's float evaluations and
+    enclosures. A model form adds what it is written with and ``step_map``. The fields after
+    ``disturbances`` are keyword-only, so that a form's own fields follow the names."""
 
     states: tuple[str, ...]
     inputs: tuple[str, ...]
     disturbances: tuple[str, ...]
-    parameters: tuple[Parameter, ...]
+    _: KW_ONLY
+    parameters: tuple[Parameter, ...] = ()
+    constants: Mapping[str, float] = field(default_factory=dict)
+    definitions: tuple[tuple[str, Expression], ...] = ()
+    time: TimeDomain = "discrete"
+    discretization: Discretization = "euler"
+    sample_time: float = 1.0
+    units: Mapping[str, str] = field(default_factory=dict)
+    operating_point: OperatingPoint | None = None
 
     @property
     def step_map(self) -> StepMap:
         raise NotImplementedError
+
+    @property
+    def _entry_names(self) -> frozenset[str]:
+        """The names the model form's own entries read (its matrices, or its rows)."""
+        raise NotImplementedError
+
+    @cached_property
+    def _names_read(self) -> frozenset[str]:
+        """Names the entries read, directly or through a definition."""
+        used = set(self._entry_names)
+        for name, expression in reversed(self.definitions):
+            if name in used:
+                used |= expression.names
+        return frozenset(used)
+
+    @property
+    def scheduling_parameters(self) -> tuple[str, ...]:
+        """Exogenous parameters the entries read (an LPV model's after pruning identically
+        zero terms): none means every grid point has the same step."""
+        return tuple(p.name for p in self.parameters if p.name in self._names_read)
+
+    def _map_of(self, rows: tuple[ast.expr, ...]) -> StepMap:
+        """The step map with these ``rows`` (one expression tree per state) over this
+        model's variables, scheduling parameters, constants and definitions."""
+        return StepMap(
+            self.states,
+            self.inputs,
+            self.disturbances,
+            self.scheduling_parameters,
+            dict(self.constants),
+            self.definitions,
+            rows,
+        )
+
+    @property
+    def float_step(self) -> FloatStep:
+        """The step in floats behind :meth:`step_batch`, :meth:`jacobians_at`,
+        :meth:`linearised_point` and :attr:`structure`: the step map, unless the model form
+        evaluates its step otherwise."""
+        return self.step_map
 
     @property
     def n_states(self) -> int:
@@ -236,7 +311,7 @@ class SteppedModel:
     ) -> np.ndarray:
         """One step at ``count`` points in floats, vectorised: x (count, n), u (count, m),
         d (count, p), or one row each (broadcast); result (count, n)."""
-        return self.step_map.values(params, x, u, d)
+        return self.float_step.values(params, x, u, d)
 
     def step(
         self,
@@ -258,7 +333,7 @@ class SteppedModel:
     ) -> tuple[np.ndarray, np.ndarray]:
         """``df/dx`` (count, n, n) and ``df/du`` (count, n, m) at ``count`` points (float
         arithmetic, vectorised; a search aid: :meth:`graph_enclosure` is the guarantee)."""
-        jacobian = self.step_map.jacobians(params, x, u, d)
+        jacobian = self.float_step.jacobians(params, x, u, d)
         n = len(self.states)
         return jacobian[:, :, :n], jacobian[:, :, n : n + len(self.inputs)]
 
@@ -272,11 +347,11 @@ class SteppedModel:
         """The step (n,) with ``df/dx`` (n, n) and ``df/du`` (n, m) at one point, from one
         evaluation of the step map in Python floats (:meth:`StepMap.linearised_point`; a
         search aid: a witness rollout and its sensitivities)."""
-        values, jacobian = self.step_map.linearised_point(params, x, u, d)
+        values, jacobian = self.float_step.linearised_point(params, x, u, d)
         n = len(self.states)
         return values, jacobian[:, :n], jacobian[:, n : n + len(self.inputs)]
 
     @property
     def structure(self) -> ModelStructure:
         """Which variables each row of the step reads, and how."""
-        return self.step_map.structure
+        return self.float_step.structure

@@ -12,20 +12,35 @@ it gets the exact LTI backward steps.
 from __future__ import annotations
 
 import ast
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass
 from functools import cached_property
+from typing import NoReturn
 
 import numpy as np
 
-from ..sets import IntervalMatrix
-from .base import ModelError, OperatingPoint, Parameter, SteppedModel, map_sentence
-from .discretisation import Discretization, TimeDomain
-from .enclosures import BackwardEnclosure
+from .base import ModelError, SteppedModel, map_sentence
 from .expressions import Expression
 from .interval import EnclosureError
 from .lpv import LPVModel, MatrixFunction
 from .plant import StepMap
+
+
+def _lpv_only(what: str) -> ModelError:
+    return ModelError(
+        f"{what} exists for the A/B/Bd form only; this analysis step has not been ported to "
+        "models written as model.dynamics (it needs the step-map API of design §7)"
+    )
+
+
+def _unavailable(what: str) -> Callable[..., NoReturn]:
+    """A method of the A/B/Bd form that a model written as ``dynamics`` lacks: it raises
+    :func:`_lpv_only`'s error, whatever the arguments."""
+
+    def method(self: object, *args: object, **kwargs: object) -> NoReturn:
+        raise _lpv_only(what)
+
+    return method
 
 
 @dataclass(frozen=True)
@@ -34,18 +49,7 @@ class DynamicsModel(SteppedModel):
     (continuous time, forward Euler with ``sample_time``). The names and attributes that
     downstream code reads are those of :class:`~ftceval.model.lpv.LPVModel`."""
 
-    states: tuple[str, ...]
-    inputs: tuple[str, ...]
-    disturbances: tuple[str, ...]
     rows: tuple[Expression, ...]
-    parameters: tuple[Parameter, ...] = ()
-    constants: Mapping[str, float] = field(default_factory=dict)
-    definitions: tuple[tuple[str, Expression], ...] = ()
-    time: TimeDomain = "discrete"
-    discretization: Discretization = "euler"
-    sample_time: float = 1.0
-    units: Mapping[str, str] = field(default_factory=dict)
-    operating_point: OperatingPoint | None = None
 
     def __post_init__(self) -> None:
         if len(self.rows) != len(self.states):
@@ -66,31 +70,12 @@ class DynamicsModel(SteppedModel):
                 scaled = ast.BinOp(ast.Constant(float(self.sample_time)), ast.Mult(), tree)
                 tree = ast.BinOp(ast.Name(state, ast.Load()), ast.Add(), scaled)
             trees.append(tree)
-        return StepMap(
-            self.states,
-            self.inputs,
-            self.disturbances,
-            self.scheduling_parameters,
-            dict(self.constants),
-            self.definitions,
-            tuple(trees),
-        )
-
-    @cached_property
-    def _names_read(self) -> frozenset[str]:
-        """Names the rows read, directly or through a definition."""
-        used: set[str] = set()
-        for row in self.rows:
-            used |= row.names
-        for name, expression in reversed(self.definitions):
-            if name in used:
-                used |= expression.names
-        return frozenset(used)
+        return self._map_of(tuple(trees))
 
     @property
-    def scheduling_parameters(self) -> tuple[str, ...]:
-        """Exogenous parameters the rows read."""
-        return tuple(p.name for p in self.parameters if p.name in self._names_read)
+    def _entry_names(self) -> frozenset[str]:
+        """Names the rows read."""
+        return frozenset().union(*(row.names for row in self.rows))
 
     @property
     def scheduling_states(self) -> tuple[str, ...]:
@@ -119,25 +104,9 @@ class DynamicsModel(SteppedModel):
     def bd(self) -> MatrixFunction:
         raise _lpv_only("Bd")
 
-    def discrete_matrices(
-        self,
-        params: Mapping[str, np.ndarray | float],
-        states: np.ndarray | None = None,
-        count: int = 1,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        raise _lpv_only("discrete_matrices")
-
-    def backward_enclosures(
-        self,
-        state_box: tuple[np.ndarray, np.ndarray] | None = None,
-        cells: Sequence[Mapping[str, tuple[float, float]]] | None = None,
-    ) -> list[BackwardEnclosure]:
-        raise _lpv_only("backward_enclosures (the Eq. (5) step needs A^-1)")
-
-    def point_intervals(
-        self, x: np.ndarray, cell: Mapping[str, tuple[float, float]]
-    ) -> tuple[IntervalMatrix, IntervalMatrix, IntervalMatrix]:
-        raise _lpv_only("point_intervals")
+    discrete_matrices = _unavailable("discrete_matrices")
+    backward_enclosures = _unavailable("backward_enclosures (the Eq. (5) step needs A^-1)")
+    point_intervals = _unavailable("point_intervals")
 
     @property
     def _state_derivatives(self) -> tuple[tuple[MatrixFunction, ...], ...]:
@@ -147,13 +116,6 @@ class DynamicsModel(SteppedModel):
     def description_of_map(self) -> str:
         derivative = "x' = f(x, u, d)" if self.time == "continuous" else "x+ = f(x, u, d)"
         return map_sentence(self, f"{derivative} as written in model.dynamics")
-
-
-def _lpv_only(what: str) -> ModelError:
-    return ModelError(
-        f"{what} exists for the A/B/Bd form only; this analysis step has not been ported to "
-        "models written as model.dynamics (it needs the step-map API of design §7)"
-    )
 
 
 ZERO = 1e-300  # |f(0)| below this counts as 0 (the outward rounding of an exact 0)

@@ -19,13 +19,13 @@ from __future__ import annotations
 import ast
 import itertools
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
 from ..sets import IntervalMatrix
-from .base import ModelError, OperatingPoint, Parameter, SteppedModel, map_sentence
+from .base import ModelError, Parameter, SteppedModel, map_sentence
 from .checks import (
     BALANCED_CONDITION_LIMIT,
     CONDITION_LIMIT,
@@ -45,7 +45,14 @@ from .enclosures import (
 )
 from .expressions import EnclosureError, Expression, derivative, derivative_tree
 from .interval import Interval
-from .plant import ModelStructure, StepMap, interval_environment, linear_rows, split_range
+from .plant import (
+    ModelStructure,
+    Params,
+    StepMap,
+    interval_environment,
+    linear_rows,
+    split_range,
+)
 from .simplify import is_total, prune_expression
 
 Entry = float | Expression
@@ -122,20 +129,9 @@ class LPVModel(SteppedModel):
     """A (quasi-)LPV model with named states, inputs and disturbances: the step map is
     ``A x + B u + Bd d`` (Eq. (1)), one way of writing ``f`` (design §7)."""
 
-    states: tuple[str, ...]
-    inputs: tuple[str, ...]
-    disturbances: tuple[str, ...]
     a: MatrixFunction
     b: MatrixFunction
     bd: MatrixFunction
-    parameters: tuple[Parameter, ...] = ()
-    constants: Mapping[str, float] = field(default_factory=dict)
-    definitions: tuple[tuple[str, Expression], ...] = ()
-    time: TimeDomain = "discrete"
-    discretization: Discretization = "euler"
-    sample_time: float = 1.0
-    units: Mapping[str, str] = field(default_factory=dict)
-    operating_point: OperatingPoint | None = None
     origin: str | None = None
     """How the matrices were obtained when not written as A/B/Bd (e.g. a linear
     ``model.dynamics``), for :attr:`description_of_map`."""
@@ -182,30 +178,26 @@ class LPVModel(SteppedModel):
         )
 
     # ------------------------------------------------------------------ structure
-    @cached_property
-    def _matrix_names(self) -> frozenset[str]:
-        """Names the (pruned) matrices read, directly or through a definition."""
-        used = set(self.a.names | self.b.names | self.bd.names)
-        for name, expression in reversed(self.definitions):
-            if name in used:
-                used |= expression.names
-        return frozenset(used)
+    @property
+    def _entry_names(self) -> frozenset[str]:
+        """Names the (pruned) matrices read."""
+        return self.a.names | self.b.names | self.bd.names
 
     @property
     def scheduling_states(self) -> tuple[str, ...]:
         """States that appear in the matrices (quasi-LPV scheduling), directly or through
         a definition."""
-        return tuple(s for s in self.states if s in self._matrix_names)
-
-    @property
-    def scheduling_parameters(self) -> tuple[str, ...]:
-        """Exogenous parameters the matrices really depend on (after pruning identically
-        zero terms): none means every grid point has the same, LTI, matrices."""
-        return tuple(p.name for p in self.parameters if p.name in self._matrix_names)
+        return tuple(s for s in self.states if s in self._names_read)
 
     @property
     def state_dependent(self) -> bool:
         return bool(self.scheduling_states)
+
+    @property
+    def zero_order_hold(self) -> bool:
+        """Continuous time discretised by exact zero-order hold (``expm`` per point: no
+        expression form, no interval form; design §2)."""
+        return self.time == "continuous" and self.discretization == "zoh"
 
     # ------------------------------------------------------------------ point evaluation
     def _env(
@@ -259,13 +251,9 @@ class LPVModel(SteppedModel):
         """The analysed map in one sentence, for reports."""
         if self.origin is not None:
             return map_sentence(self, self.origin, timing=False)
-        if self.time == "continuous" and self.discretization == "zoh":
-            form = "x' = A x + B u + Bd d as given, discretised by exact zero-order hold"
-        else:
-            form = "x+ = A x + B u + Bd d as given in model.A/B/Bd (Eq. (1))"
-        if self.time == "continuous" and self.discretization == "zoh":
-            return form + "."
-        return map_sentence(self, form)
+        if self.zero_order_hold:
+            return "x' = A x + B u + Bd d as given, discretised by exact zero-order hold."
+        return map_sentence(self, "x+ = A x + B u + Bd d as given in model.A/B/Bd (Eq. (1))")
 
     # ------------------------------------------------------------------ the step as a map
     @cached_property
@@ -276,7 +264,7 @@ class LPVModel(SteppedModel):
         Raises:
             ModelError: for zero-order hold (``expm`` has no expression form).
         """
-        if self.time == "continuous" and self.discretization == "zoh":
+        if self.zero_order_hold:
             raise ModelError("zero-order hold has no interval form")
         rows = linear_rows(
             self.states,
@@ -287,77 +275,12 @@ class LPVModel(SteppedModel):
             ],
             self.sample_time if self.time == "continuous" else None,
         )
-        return StepMap(
-            self.states,
-            self.inputs,
-            self.disturbances,
-            self.scheduling_parameters,
-            dict(self.constants),
-            self.definitions,
-            rows,
-        )
+        return self._map_of(rows)
 
-    def step_batch(
-        self,
-        params: Mapping[str, np.ndarray | float],
-        x: np.ndarray,
-        u: np.ndarray,
-        d: np.ndarray,
-    ) -> np.ndarray:
-        """One step of Eq. (1) at ``count`` points in floats, vectorised: x (count, n), u
-        (count, m), d (count, p) or (p,); result (count, n), from the discrete matrices
-        (so zero-order hold too)."""
-        x = np.atleast_2d(np.asarray(x, dtype=np.float64))
-        count = x.shape[0]
-        u = np.broadcast_to(np.asarray(u, dtype=np.float64), (count, self.n_inputs))
-        d = np.broadcast_to(np.asarray(d, dtype=np.float64), (count, self.n_disturbances))
-        a, b, bd = self.discrete_matrices(params, x, count)
-        return np.asarray(
-            np.einsum("kij,kj->ki", a, x)
-            + np.einsum("kij,kj->ki", b, u)
-            + np.einsum("kij,kj->ki", bd, d),
-            dtype=np.float64,
-        )
-
-    def jacobians_at(
-        self,
-        params: Mapping[str, np.ndarray | float],
-        x: np.ndarray,
-        u: np.ndarray,
-        d: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """As :meth:`SteppedModel.jacobians_at`; zero-order hold (never state-dependent):
-        the discrete ``A`` and ``B``."""
-        if self.time == "continuous" and self.discretization == "zoh":
-            count = np.atleast_2d(np.asarray(x)).shape[0]
-            a, b, _ = self.discrete_matrices(params, None, count)
-            return a, b
-        return super().jacobians_at(params, x, u, d)
-
-    def linearised_point(
-        self,
-        params: Mapping[str, float],
-        x: np.ndarray,
-        u: np.ndarray,
-        d: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """As :meth:`SteppedModel.linearised_point`; zero-order hold: :meth:`step` and
-        the discrete ``A`` and ``B``."""
-        if self.time == "continuous" and self.discretization == "zoh":
-            a, b = self.jacobians_at(params, x[None, :], u[None, :], d[None, :])
-            return self.step(x, u, d, params), a[0], b[0]
-        return super().linearised_point(params, x, u, d)
-
-    @property
-    def structure(self) -> ModelStructure:
-        """As :meth:`SteppedModel.structure`. Zero-order hold (LTI per parameter value, since
-        a state-dependent model cannot use it): affine in everything, dense, constant when no
-        parameter schedules the matrices."""
-        if self.time == "continuous" and self.discretization == "zoh":
-            shape = (self.n_states, self.n_states + self.n_inputs + self.n_disturbances)
-            constant = np.full(shape, not self.scheduling_parameters)
-            return ModelStructure(np.ones(shape, dtype=bool), np.ones(shape, dtype=bool), constant)
-        return self.step_map.structure
+    @cached_property
+    def float_step(self) -> MatrixStep:
+        """:class:`MatrixStep`: the step in floats from the discrete matrices."""
+        return MatrixStep(self)
 
     def check_invertible(self, state_box: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         """:func:`ftceval.model.checks.check_invertible` of this model.
@@ -464,7 +387,7 @@ class LPVModel(SteppedModel):
         """Interval evaluation of the discrete ``A``, ``B``, ``Bd`` over ``MAX_PIECES`` pieces
         of the cell (shared among the parameters), vectorised: the pieces (one
         ``(lo, hi)`` per parameter) and intervals with a leading piece axis."""
-        if self.time == "continuous" and self.discretization == "zoh":
+        if self.zero_order_hold:
             raise ModelError("zero-order hold has no interval form: use grid samples")
         per_parameter = max(1, int(MAX_PIECES ** (1 / max(len(cell), 1))))
         combos = list(
@@ -498,6 +421,61 @@ class LPVModel(SteppedModel):
         return hull(a), hull(b), hull(bd)
 
 
+@dataclass(frozen=True, eq=False)
+class MatrixStep:
+    """The step of an LPV model in floats (search aids, design §7): the values are
+    ``A x + B u + Bd d`` from the discrete matrices (:meth:`LPVModel.discrete_matrices`), for
+    every discretisation; the derivatives are the step map's. Zero-order hold has no step map
+    (``expm`` has no expression form), but a model using it is LTI per parameter value (a
+    state-dependent one cannot use it): ``df/dz`` is then the discrete ``[A, B, Bd]``, dense,
+    constant when no parameter schedules the matrices."""
+
+    model: LPVModel
+
+    def values(self, params: Params, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """One step of Eq. (1) at ``count`` points: x (count, n), u (count, m), d (count, p)
+        or one row each (broadcast); result (count, n)."""
+        model = self.model
+        x = np.atleast_2d(np.asarray(x, dtype=np.float64))
+        count = x.shape[0]
+        u = np.broadcast_to(np.asarray(u, dtype=np.float64), (count, model.n_inputs))
+        d = np.broadcast_to(np.asarray(d, dtype=np.float64), (count, model.n_disturbances))
+        a, b, bd = model.discrete_matrices(params, x, count)
+        return np.asarray(
+            np.einsum("kij,kj->ki", a, x)
+            + np.einsum("kij,kj->ki", b, u)
+            + np.einsum("kij,kj->ki", bd, d),
+            dtype=np.float64,
+        )
+
+    def jacobians(self, params: Params, x: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """``df/dz`` (count, n, n+m+p)."""
+        if not self.model.zero_order_hold:
+            return self.model.step_map.jacobians(params, x, u, d)
+        count = np.atleast_2d(np.asarray(x)).shape[0]
+        return np.concatenate(self.model.discrete_matrices(params, None, count), axis=2)
+
+    def linearised_point(
+        self, params: Mapping[str, float], x: np.ndarray, u: np.ndarray, d: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``f`` (n,) and ``df/dz`` (n, n+m+p) at one point (zero-order hold: the matrix
+        product :meth:`LPVModel.step`)."""
+        if not self.model.zero_order_hold:
+            return self.model.step_map.linearised_point(params, x, u, d)
+        jacobian = self.jacobians(params, x[None, :], u[None, :], d[None, :])[0]
+        return self.model.step(x, u, d, params), jacobian
+
+    @cached_property
+    def structure(self) -> ModelStructure:
+        """Which variables each row of the step reads, and how."""
+        model = self.model
+        if not model.zero_order_hold:
+            return model.step_map.structure
+        shape = (model.n_states, model.n_states + model.n_inputs + model.n_disturbances)
+        constant = np.full(shape, not model.scheduling_parameters)
+        return ModelStructure(np.ones(shape, dtype=bool), np.ones(shape, dtype=bool), constant)
+
+
 # moved to .checks; the old private names stay for tests that import them from here
 _condition_bounds = condition_bounds
 _norm_condition_bounds = norm_condition_bounds
@@ -510,6 +488,7 @@ __all__ = [
     "Discretization",
     "LPVModel",
     "MatrixFunction",
+    "MatrixStep",
     "ModelError",
     "Parameter",
     "TimeDomain",
