@@ -4,13 +4,14 @@ interval boxes, and the small test plants of the soundness tests."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from hypothesis import settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from ftceval.model import LPVModel, MatrixFunction, Parameter, compile_expression
+from ftceval.model import DynamicsModel, LPVModel, MatrixFunction, Parameter, compile_expression
 from ftceval.sets import IntervalMatrix, Zonotope
 
 finite = st.floats(min_value=-5.0, max_value=5.0, allow_nan=False, allow_infinity=False)
@@ -90,18 +91,46 @@ def box_samples(lo: float, hi: float, count: int, seed: int) -> list[float]:
     return [min(max(v, lo), hi) for v in points]
 
 
+@st.composite
+def plane_boxes(
+    draw: st.DrawFn, x_starts: tuple[float, float] = (-2.0, 2.0), x_width: float = 1.0
+) -> dict[str, tuple[float, float]]:
+    """A box ``{"x": (x0, x0 + w), "y": (y0, y0 + v)}`` of the plane of the two-variable
+    expression tests: ``x0`` in ``x_starts``, ``w`` up to ``x_width``, ``y0`` in [-2, 2],
+    ``v`` up to 1."""
+    x0, xw = draw(st.floats(*x_starts)), draw(st.floats(0, x_width))
+    y0, yw = draw(st.floats(-2, 2)), draw(st.floats(0, 1))
+    return {"x": (x0, x0 + xw), "y": (y0, y0 + yw)}
+
+
+def plane_samples(
+    box: dict[str, tuple[float, float]], count: int, seed: int
+) -> dict[str, np.ndarray]:
+    """Per variable of ``box``: its two ends and ``count`` uniform points (one generator,
+    seeded, drawn in the box's order)."""
+    rng = np.random.default_rng(seed)
+    return {
+        name: np.concatenate([[lo, hi], rng.uniform(lo, hi, count)])
+        for name, (lo, hi) in box.items()
+    }
+
+
 # ---------------------------------------------------------------- small models
 def lpv_model(
     states: tuple[str, ...],
     a: list[list[str | float]],
     b: list[list[str | float]],
     bd: list[list[str | float]] | None = None,
-    parameters: tuple[Parameter, ...] = (),
-    time: str = "discrete",
-    sample_time: float = 1.0,
+    **options: Any,
 ) -> LPVModel:
-    """An :class:`LPVModel` from entry texts over the states and the parameters."""
-    names = frozenset(states) | {p.name for p in parameters}
+    """An :class:`LPVModel` from entry texts over the states, the ``parameters`` and the
+    ``definitions`` of ``options`` (the model's keyword fields: also ``time``,
+    ``discretization``, ``sample_time``, ...); inputs ``u0..``, disturbances ``d0..``."""
+    names = (
+        frozenset(states)
+        | {p.name for p in options.get("parameters", ())}
+        | {name for name, _ in options.get("definitions", ())}
+    )
 
     def matrix(rows: list[list[str | float]]) -> MatrixFunction:
         return MatrixFunction(
@@ -119,9 +148,23 @@ def lpv_model(
         a=matrix(a),
         b=matrix(b),
         bd=matrix(bd_rows),
-        parameters=parameters,
-        time="continuous" if time == "continuous" else "discrete",
-        sample_time=sample_time,
+        **options,
+    )
+
+
+def dynamics_model(
+    rows: dict[str, str], states: tuple[str, ...] = ("x", "y"), **options: Any
+) -> DynamicsModel:
+    """A :class:`DynamicsModel` from one text per state over the states, the input ``u``, the
+    disturbance ``d`` (present when some row reads it) and the ``constants`` of ``options``
+    (the model's keyword fields)."""
+    names = frozenset(states) | {"u", "d"} | set(options.get("constants", {}))
+    return DynamicsModel(
+        states=states,
+        inputs=("u",),
+        disturbances=("d",) if "d" in " ".join(rows.values()) else (),
+        rows=tuple(compile_expression(rows[s], names) for s in states),
+        **options,
     )
 
 
@@ -133,7 +176,7 @@ class Plant:
     """A test plant of the soundness tests: the model with its boxes X, U, D and its
     parameter cells (varying semantics)."""
 
-    model: LPVModel
+    model: LPVModel | DynamicsModel
     states: Box
     inputs: Box
     disturbances: Box
@@ -201,6 +244,47 @@ def soundness_plants() -> dict[str, Plant]:
             _box([-1, -1], [1, 1]),
             _box([-1], [1]),
             _box([-0.2], [0.2]),
+        ),
+    }
+
+
+def _dynamics_plant(model: DynamicsModel, x: float, u: float) -> Plant:
+    """The plant on X = [-x, x]^n, U = [-u, u], D = [-0.5, 0.5]^p."""
+    n, p = model.n_states, model.n_disturbances
+    box = (np.full(n, -x), np.full(n, x))
+    return Plant(model, box, (np.array([-u]), np.array([u])), (np.full(p, -0.5), np.full(p, 0.5)))
+
+
+def dynamics_plants() -> dict[str, Plant]:
+    """Plants written as ``dynamics`` that use every function a mechanical or chemical model
+    needs (``sinc``, ``tanh``, ``abs``, ``min``/``max``, ``exp``, ``log``, ``sqrt``)."""
+    return {
+        "pendulum_sinc": _dynamics_plant(
+            dynamics_model({"x": "x + 0.1*y", "y": "y + 0.1*(7*x*sinc(x) - 0.2*y + u)"}), 4.0, 1.0
+        ),
+        "tanh_friction": _dynamics_plant(
+            dynamics_model(
+                {"x": "x + 0.05*y", "y": "y - 0.05*(tanh(3*y) + 0.5*y*abs(y)) + 0.05*u + d"}
+            ),
+            2.0,
+            1.0,
+        ),
+        "arrhenius": _dynamics_plant(
+            dynamics_model(
+                {"x": "x + 0.02*(1 - x) - 0.02*exp(-2/(1.5 + 0.1*y))*x", "y": "y + 0.02*(u - y)"}
+            ),
+            1.0,
+            1.0,
+        ),
+        "saturation": _dynamics_plant(
+            dynamics_model(
+                {
+                    "x": "x + 0.1*max(min(u, 0.5), -0.5) + 0.05*sqrt(1 + x**2)",
+                    "y": "y + 0.1*log(2 + x)*u",
+                }
+            ),
+            1.0,
+            2.0,
         ),
     }
 

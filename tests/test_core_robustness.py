@@ -12,13 +12,14 @@ from typer.testing import CliRunner
 
 import ftceval.sets.lp as lp
 from ftceval.cli import app
-from ftceval.model import Expression, LPVModel, MatrixFunction, compile_expression
+from ftceval.model import Expression, LPVModel, compile_expression
 from ftceval.model.lpv import ModelError, Parameter, prune_expression, scale_free_conditions
 from ftceval.scenario import ScenarioError, load_scenario
 from ftceval.sets import Zonotope, intersect, intersect_strip, point_membership
 from ftceval.viability import System, assess_scenario
 from ftceval.viability.evaluation import case_system
 from ftceval.viability.witness import lti_impossible
+from tests.strategies import lpv_model
 from tests.test_viability import oracle_min_steps, reach_lp
 
 DOUBLE_INTEGRATOR = (np.array([[1.0, 1.0], [0.0, 1.0]]), np.array([[0.5], [1.0]]))
@@ -181,13 +182,10 @@ def test_zero_times_a_partial_definition_is_kept() -> None:
     entry = compile_expression("1 + 0*k", {"rho", "k"})
     assert isinstance(prune_expression(entry, frozenset({"k"})), Expression)
     assert prune_expression(entry) == 1.0
-    model = LPVModel(
+    model = lpv_model(
         ("x",),
-        ("u",),
-        (),
-        MatrixFunction(((entry,),)),
-        MatrixFunction(((1.0,),)),
-        MatrixFunction(((),)),
+        [["1 + 0*k"]],
+        [[1.0]],
         parameters=(Parameter("rho", 0.0, 1.0),),
         definitions=(("k", k),),
     )
@@ -291,15 +289,7 @@ def test_regular_cells_pass_and_keep_guaranteed_enclosures(tmp_path: Path) -> No
 def test_sampled_enclosure_names_the_singular_sample_instead_of_crashing() -> None:
     """Quasi-LPV ``A = [[x, 0], [0, 1]]`` over the state box [-1, 1]^2: the interval inverse
     fails, the sampled fallback meets ``x = 0`` (the box centre). Before: LinAlgError."""
-    entry = compile_expression("x", {"x", "y"})
-    model = LPVModel(
-        ("x", "y"),
-        ("u",),
-        (),
-        MatrixFunction(((entry, 0.0), (0.0, 1.0))),
-        MatrixFunction(((0.0,), (1.0,))),
-        MatrixFunction(((), ())),
-    )
+    model = lpv_model(("x", "y"), [["x", 0.0], [0.0, 1.0]], [[0.0], [1.0]])
     box = (np.full(2, -1.0), np.full(2, 1.0))
     with pytest.raises(ModelError, match=r"at x=0, y=0"):
         model.backward_enclosures(box)
@@ -307,14 +297,10 @@ def test_sampled_enclosure_names_the_singular_sample_instead_of_crashing() -> No
 
 def test_sampled_enclosures_say_they_are_not_guaranteed() -> None:
     """Zero-order hold has no interval form: samples only, ``guaranteed=False``."""
-    rho = compile_expression("-1 - rho", {"rho"})
-    model = LPVModel(
+    model = lpv_model(
         ("x",),
-        ("u",),
-        (),
-        MatrixFunction(((rho,),)),
-        MatrixFunction(((1.0,),)),
-        MatrixFunction(((),)),
+        [["-1 - rho"]],
+        [[1.0]],
         parameters=(Parameter("rho", 0.0, 1.0, 3),),
         time="continuous",
         discretization="zoh",

@@ -5,7 +5,8 @@ of ``abs``/``min``/``max``), and the graph enclosure of models written as ``dyna
   boxes drawn where enclosures break (around 0, the extrema of sin, huge and tiny values);
 - ``sinc``'s derivative enclosure contains arb's ``(x cos x - sin x) / x^2``;
 - graph enclosures of dynamics models using every function contain the arb values and
-  mean-value slopes (the check of tests/test_plant.py);
+  mean-value slopes (in tests/test_plant.py, over the plants of
+  :func:`tests.strategies.dynamics_plants`);
 - a linear ``dynamics`` becomes the LTI :class:`LPVModel` of the same map.
 """
 
@@ -16,10 +17,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ftceval.model import DynamicsModel, Interval, LPVModel, compile_expression, linear_form
+from ftceval.model import Interval, LPVModel, compile_expression, linear_form
 
-from .strategies import Plant, at_most, box_samples, interval_boxes
-from .test_plant import arb, check_plant, draw_boxes
+from .strategies import box_samples, dynamics_model, interval_boxes
+from .test_plant import arb
 
 Box = tuple[float, float]
 
@@ -65,74 +66,14 @@ def test_a_planted_sinc_bug_is_caught_by_the_sample_check() -> None:
 def test_sinc_is_one_at_zero_and_its_derivative_zero() -> None:
     sinc = compile_expression("sinc(x)", {"x"})
     assert sinc.evaluate({"x": np.array([0.0, 1e-200])}).tolist() == [1.0, 1.0]
-    model = _dynamics({"x": "sinc(x)"}, states=("x",))
+    model = dynamics_model({"x": "sinc(x)"}, states=("x",))
     jx, _ = model.jacobians_at({}, np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 0)))
     assert jx[0, 0, 0] == 0.0
 
 
-def _dynamics(rows: dict[str, str], states: tuple[str, ...] = ("x", "y")) -> DynamicsModel:
-    names = frozenset(states) | {"u", "d"}
-    return DynamicsModel(
-        states=states,
-        inputs=("u",),
-        disturbances=("d",) if "d" in " ".join(rows.values()) else (),
-        rows=tuple(compile_expression(rows[s], names) for s in states),
-    )
-
-
-def _plant(model: DynamicsModel, x: float, u: float) -> Plant:
-    n, p = model.n_states, model.n_disturbances
-    box = (np.full(n, -x), np.full(n, x))
-    return Plant(model, box, (np.array([-u]), np.array([u])), (np.full(p, -0.5), np.full(p, 0.5)))  # type: ignore[arg-type]
-
-
-DYNAMICS_PLANTS = {
-    "pendulum_sinc": _plant(
-        _dynamics({"x": "x + 0.1*y", "y": "y + 0.1*(7*x*sinc(x) - 0.2*y + u)"}), 4.0, 1.0
-    ),
-    "tanh_friction": _plant(
-        _dynamics({"x": "x + 0.05*y", "y": "y - 0.05*(tanh(3*y) + 0.5*y*abs(y)) + 0.05*u + d"}),
-        2.0,
-        1.0,
-    ),
-    "arrhenius": _plant(
-        _dynamics(
-            {"x": "x + 0.02*(1 - x) - 0.02*exp(-2/(1.5 + 0.1*y))*x", "y": "y + 0.02*(u - y)"}
-        ),
-        1.0,
-        1.0,
-    ),
-    "saturation": _plant(
-        _dynamics(
-            {
-                "x": "x + 0.1*max(min(u, 0.5), -0.5) + 0.05*sqrt(1 + x**2)",
-                "y": "y + 0.1*log(2 + x)*u",
-            }
-        ),
-        1.0,
-        2.0,
-    ),
-}
-
-
-@pytest.mark.parametrize("name", sorted(DYNAMICS_PLANTS))
-@at_most(25)
-@given(seed=st.integers(0, 10**6), critical=st.booleans())
-def test_dynamics_graph_enclosure_contains_every_sampled_point_and_slope(
-    name: str, seed: int, critical: bool
-) -> None:
-    plant = DYNAMICS_PLANTS[name]
-    lower, upper = draw_boxes(plant, 4, seed, critical)
-    graph = plant.model.graph_enclosure(lower, upper, {})
-    check_plant(plant.model.step_map, graph, lower, upper, {}, seed)
-
-
 def test_a_linear_dynamics_becomes_the_lti_model_of_the_same_map() -> None:
-    model = DynamicsModel(
-        states=("x", "y"),
-        inputs=("u",),
-        disturbances=(),
-        rows=tuple(compile_expression(t, {"x", "y", "u", "k"}) for t in ("-k*x + y", "-2*y + 3*u")),
+    model = dynamics_model(
+        {"x": "-k*x + y", "y": "-2*y + 3*u"},
         constants={"k": 0.5},
         time="continuous",
         sample_time=0.1,
@@ -152,10 +93,5 @@ def test_a_linear_dynamics_becomes_the_lti_model_of_the_same_map() -> None:
     "rows", [("x*x", "u"), ("x + 1", "u"), ("sin(x)", "y + u")], ids=["product", "offset", "sin"]
 )
 def test_a_nonlinear_or_affine_dynamics_stays_a_dynamics_model(rows: tuple[str, str]) -> None:
-    model = DynamicsModel(
-        states=("x", "y"),
-        inputs=("u",),
-        disturbances=(),
-        rows=tuple(compile_expression(t, {"x", "y", "u"}) for t in rows),
-    )
+    model = dynamics_model(dict(zip(("x", "y"), rows, strict=True)))
     assert linear_form(model) is None

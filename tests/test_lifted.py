@@ -12,12 +12,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ftceval.boxes import Box
-from ftceval.model import GraphEnclosure, LPVModel, MatrixFunction, compile_expression
+from ftceval.model import GraphEnclosure
 from ftceval.scenario import load_scenario
 from ftceval.sets import ConstrainedZonotope
 from ftceval.viability import System, ViabilitySettings, backward_operator
 from ftceval.viability.evaluation import case_system
 from ftceval.viability.lifted import LiftedSettings, lifted_pre
+from tests.strategies import lpv_model
 from tests.test_viability_constrained import ROOT, _horizon_support, _random_system
 
 Array = np.ndarray
@@ -151,14 +152,10 @@ def test_quasi_lpv_step_with_the_lifted_box_contains_every_sampled_pre_image_sta
 def test_zero_order_hold_quasi_lpv_step_falls_back_without_the_lifted_cut() -> None:
     """Zero-order hold has no graph enclosure (the model raises): the lifted box is X, so
     the step is the quasi-LPV regime's alone (here on samples), never an exception."""
-    x = compile_expression("-1 - 0.1 * x * x", {"x"})
-    model = LPVModel(
+    model = lpv_model(
         ("x",),
-        ("u",),
-        (),
-        MatrixFunction(((x,),)),
-        MatrixFunction(((1.0,),)),
-        MatrixFunction(((),)),
+        [["-1 - 0.1 * x * x"]],
+        [[1.0]],
         time="continuous",
         discretization="zoh",
         sample_time=0.1,

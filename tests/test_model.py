@@ -12,6 +12,8 @@ from hypothesis import strategies as st
 from ftceval.model import ExpressionError, Interval, compile_expression
 from ftceval.scenario import load_scenario, load_text
 
+from .strategies import plane_boxes, plane_samples
+
 ROOT = Path(__file__).resolve().parent.parent
 
 ESCAPES = [
@@ -78,22 +80,15 @@ def test_evaluator_accepts_the_documented_language() -> None:
             "log(x + 5) / (y**2 + 1)",
         ]
     ),
-    st.floats(-2, 2),
-    st.floats(0, 1),
-    st.floats(-2, 2),
-    st.floats(0, 1),
+    plane_boxes(),
     st.integers(0, 10**6),
 )
 def test_interval_enclosure_contains_dense_samples(
-    text: str, x0: float, xw: float, y0: float, yw: float, seed: int
+    text: str, box: dict[str, tuple[float, float]], seed: int
 ) -> None:
     e = compile_expression(text, {"x", "y"})
-    box = {"x": Interval(x0, x0 + xw), "y": Interval(y0, y0 + yw)}
-    enclosure = e.enclose(box)
-    rng = np.random.default_rng(seed)
-    xs = np.concatenate([[x0, x0 + xw], rng.uniform(x0, x0 + xw, 200)])
-    ys = np.concatenate([[y0, y0 + yw], rng.uniform(y0, y0 + yw, 200)])
-    values = e.evaluate({"x": xs, "y": ys})
+    enclosure = e.enclose({name: Interval(*bounds) for name, bounds in box.items()})
+    values = e.evaluate(plane_samples(box, 200, seed))
     assert np.all(values >= enclosure.lo) and np.all(values <= enclosure.hi)
 
 

@@ -25,13 +25,14 @@ from hypothesis import strategies as st
 from ftceval.model import GraphEnclosure, LPVModel, ModelError, StepMap
 from ftceval.model.plant import linear_rows
 
-from .strategies import Plant, at_most, lpv_model, soundness_plants
+from .strategies import Plant, at_most, dynamics_plants, lpv_model, soundness_plants
 
 flint = pytest.importorskip("flint")
 flint.ctx.prec = 128
 arb = flint.arb
 
 PLANTS = soundness_plants()
+GRAPH_PLANTS = {**PLANTS, **dynamics_plants()}
 Env = Mapping[str, Any]
 
 
@@ -190,13 +191,14 @@ def check_plant(
 
 
 # ---------------------------------------------------------------- the properties
-@pytest.mark.parametrize("name", sorted(PLANTS))
+@pytest.mark.parametrize("name", sorted(GRAPH_PLANTS))
 @at_most(25)
 @given(seed=st.integers(0, 10**6), critical=st.booleans())
 def test_graph_enclosure_contains_every_sampled_point_and_mean_value_slope(
     name: str, seed: int, critical: bool
 ) -> None:
-    plant = PLANTS[name]
+    """Over the LPV plants and the plants written as ``dynamics``."""
+    plant = GRAPH_PLANTS[name]
     lower, upper = draw_boxes(plant, 4, seed, critical)
     cell, rho = cell_and_rho(plant, seed)
     graph = plant.model.graph_enclosure(lower, upper, cell)

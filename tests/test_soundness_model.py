@@ -29,7 +29,7 @@ from ftceval.model.expressions import derivative
 from ftceval.sets import IntervalMatrix, Zonotope, point_membership
 from ftceval.viability import System, verify
 
-from .strategies import Plant, at_most, sample_points, soundness_plants
+from .strategies import Plant, at_most, plane_boxes, plane_samples, sample_points, soundness_plants
 
 PLANTS = soundness_plants()
 MATRIX_TOL = 1e-9
@@ -145,24 +145,19 @@ DERIVATIVE_EXPRESSIONS = [
 
 @given(
     st.sampled_from(DERIVATIVE_EXPRESSIONS),
-    st.floats(-2, 1.5),
-    st.floats(0, 0.5),
-    st.floats(-2, 2),
-    st.floats(0, 1),
+    plane_boxes(x_starts=(-2.0, 1.5), x_width=0.5),
     st.integers(0, 10**6),
 )
 def test_derivative_enclosure_contains_the_complex_step_derivative(
-    text: str, x0: float, xw: float, y0: float, yw: float, seed: int
+    text: str, box: dict[str, tuple[float, float]], seed: int
 ) -> None:
     e = compile_expression(text, {"x", "y"})
     dx = derivative(e, "x")
     assert dx is not None
-    enclosure = dx.enclose({"x": Interval(x0, x0 + xw), "y": Interval(y0, y0 + yw)})
-    rng = np.random.default_rng(seed)
-    xs = np.concatenate([[x0, x0 + xw], rng.uniform(x0, x0 + xw, 50)])
-    ys = np.concatenate([[y0, y0 + yw], rng.uniform(y0, y0 + yw, 50)])
+    enclosure = dx.enclose({name: Interval(*bounds) for name, bounds in box.items()})
+    samples = plane_samples(box, 50, seed)
     h = 1e-30  # complex step: Im f(x + ih) / h is f'(x) to rounding, no cancellation
-    exact = np.imag(e.evaluate({"x": xs + 1j * h, "y": ys.astype(complex)})) / h
+    exact = np.imag(e.evaluate({"x": samples["x"] + 1j * h, "y": samples["y"].astype(complex)})) / h
     tol = MATRIX_TOL * (1.0 + np.abs(exact))
     assert np.all(exact >= enclosure.lo - tol) and np.all(exact <= enclosure.hi + tol)
 
