@@ -145,30 +145,12 @@ def test_detection_delay_plans_with_healthy_bounds_until_the_fault_is_known() ->
     assert not np.allclose(prompt.inputs, late.inputs)  # planning with other bounds meanwhile
 
 
-TWO_PARAMETERS = """
-name: two-parameters
-model:
-  states: [p, s]
-  inputs: [f]
-  A: [[1, 1], [0, 1]]
-  B: [["0.5*g"], ["g*k"]]
-parameters:
-  g: {range: [0.9, 1.1], points: 3}
-  k: {range: [0.95, 1.05], points: 3}
-constraints:
-  states: {lower: [-10, -3], upper: [10, 3]}
-  inputs: {lower: [-1], upper: [1]}
-target: {center: [0, 0], radius: 0.25}
-initial: {point: [4, 0]}
-specification: {max_steps: 8}
-mpc: {horizon: 10, Q: [1, 1], R: [0.1], duration: 20}
-"""
+TWO_PARAMETERS = Path(__file__).parent / "replay-scenarios" / "two-parameters.yaml"
 
 
 def test_replay_witness_holds_every_parameter_in_one_cell() -> None:
     from ftceval.replay.witness import replay_witness
-    from ftceval.scenario import load_text
 
-    s = load_text(TWO_PARAMETERS)
+    s = load_scenario(TWO_PARAMETERS)
     witness = replay_witness(s, s.case("healthy"))
     assert witness is not None and set(witness.parameters) == {"g", "k"}

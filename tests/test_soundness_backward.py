@@ -186,6 +186,14 @@ def _box_around(system: System, x0: np.ndarray, fraction: float) -> Box:
     return np.maximum(x0 - half, lo), np.minimum(x0 + half, hi)
 
 
+def _quasi_lpv_case_in_box(
+    name: str, seed: int, disturbed: bool, size: float, fraction: float
+) -> tuple[System, BackwardOperator, Case, np.random.Generator, Box]:
+    """:func:`_quasi_lpv_case` with the state box S of :func:`_box_around` its point."""
+    system, operator, case, rng = _quasi_lpv_case(name, seed, disturbed, size)
+    return system, operator, case, rng, _box_around(system, case[1], fraction)
+
+
 # a quasi-LPV plant, a seed, with or without disturbances, the goal's size, the box's fraction
 QUASI_LPV_CASES = (
     st.sampled_from(QUASI_LPV),
@@ -201,8 +209,7 @@ QUASI_LPV_CASES = (
 def test_quasi_lpv_interval_form_contains_every_pre_image_sample(
     name: str, seed: int, disturbed: bool, size: float, fraction: float
 ) -> None:
-    system, operator, case, rng = _quasi_lpv_case(name, seed, disturbed, size)
-    box = _box_around(system, case[1], fraction)
+    system, operator, case, rng, box = _quasi_lpv_case_in_box(name, seed, disturbed, size, fraction)
     enclosures = system.model.backward_enclosures(box, list(system.cells) or None)
     u, d = system.input_zonotope(), system.disturbance_zonotope()
     _assert_contains_every_pre_image_sample(
@@ -218,8 +225,7 @@ def test_quasi_lpv_interval_form_contains_every_pre_image_sample(
 def test_quasi_lpv_mean_value_form_contains_every_pre_image_sample(
     name: str, seed: int, disturbed: bool, size: float, fraction: float
 ) -> None:
-    system, operator, case, rng = _quasi_lpv_case(name, seed, disturbed, size)
-    box = _box_around(system, case[1], fraction)
+    system, operator, case, rng, box = _quasi_lpv_case_in_box(name, seed, disturbed, size, fraction)
     _assert_contains_every_pre_image_sample(
         lambda target: operator._mean_value(target, box), system, case, rng, box
     )

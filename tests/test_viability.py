@@ -255,30 +255,12 @@ def test_paper_pasteurization_cases_through_the_library(file, case, verdict, low
     assert (result.verdict, result.capture.lower, result.capture.upper) == (verdict, lower, upper)
 
 
-QUASI_LPV_WITH_PARAMETER = """
-name: bilinear
-model:
-  states: [x, y]
-  inputs: [u]
-  constants: {h: 0.1}
-  A: [[1, 0], ["-0.5*h", 1]]
-  B: [["h*p*y"], ["h"]]
-parameters:
-  p: {range: [0.5, 1.5], points: 3}
-constraints:
-  states: {lower: [-3, -3], upper: [3, 3]}
-  inputs: {lower: [-2], upper: [2]}
-target: {center: [0, 0], radius: 0.1}
-initial: {point: [0, 0]}
-specification: {max_steps: 2}
-"""
+QUASI_LPV_WITH_PARAMETER = Path(__file__).parent / "analysis-scenarios" / "bilinear.yaml"
 
 
 @functools.cache
 def _bilinear():  # type: ignore[no-untyped-def]
-    from ftceval.scenario import load_text
-
-    s = load_text(QUASI_LPV_WITH_PARAMETER)
+    s = load_scenario(QUASI_LPV_WITH_PARAMETER)
     model = s.model
     system = System(
         model,

@@ -5,12 +5,16 @@ names an entry reads are the names it really depends on (an LTI model written wi
 from __future__ import annotations
 
 import ast
+from collections.abc import Callable
+from typing import TypeVar
 
 import numpy as np
 
 from .expressions import Expression
 
 # real functions defined (finite) for every finite real argument
+T = TypeVar("T")
+
 _TOTAL_FUNCTIONS = frozenset({"sin", "cos", "exp", "abs", "min", "max", "tanh", "sinc"})
 
 
@@ -30,6 +34,21 @@ def prune_tree(node: ast.expr, partial: frozenset[str]) -> ast.expr:
     return _Pruner(partial).prune(node)
 
 
+def _memo(cache: dict[int, T], node: ast.expr, compute: Callable[[ast.expr], T]) -> T:
+    """``compute(node)``, computed once per node (by identity: valid while the tree is
+    alive)."""
+    key = id(node)
+    if key not in cache:
+        cache[key] = compute(node)
+    return cache[key]
+
+
+def _exponent(power: ast.BinOp) -> int | float | None:
+    """The exponent of ``power`` when it is written as a number, else None."""
+    value = power.right.value if isinstance(power.right, ast.Constant) else None
+    return value if isinstance(value, (int, float)) else None
+
+
 class _Pruner:
     """The three recursions, memoised by node identity (valid while the tree is alive)."""
 
@@ -40,10 +59,7 @@ class _Pruner:
         self._pruned: dict[int, ast.expr] = {}
 
     def total(self, node: ast.expr) -> bool:
-        key = id(node)
-        if key not in self._total:
-            self._total[key] = self._is_total(node)
-        return self._total[key]
+        return _memo(self._total, node, self._is_total)
 
     def _is_total(self, node: ast.expr) -> bool:
         if isinstance(node, ast.Constant):
@@ -54,9 +70,9 @@ class _Pruner:
             return self.total(node.operand)
         if isinstance(node, ast.BinOp):
             if isinstance(node.op, ast.Pow):
-                exponent = node.right.value if isinstance(node.right, ast.Constant) else None
+                exponent = _exponent(node)
                 return (
-                    isinstance(exponent, (int, float))
+                    exponent is not None
                     and float(exponent).is_integer()
                     and exponent >= 0
                     and self.total(node.left)
@@ -72,10 +88,7 @@ class _Pruner:
         """True only when the subtree is 0 for every value of its names: the number 0,
         ``-z``, ``z ± z'``, ``z * x`` or ``x * z`` with ``x`` total (``0 * x = 0`` needs
         ``x`` finite, which a division could break), ``z ** p`` with ``p > 0``."""
-        key = id(node)
-        if key not in self._zero:
-            self._zero[key] = self._is_zero(node)
-        return self._zero[key]
+        return _memo(self._zero, node, self._is_zero)
 
     def _is_zero(self, node: ast.expr) -> bool:
         if isinstance(node, ast.Constant):
@@ -92,15 +105,12 @@ class _Pruner:
                 self.zero(right) and self.total(left)
             )
         if isinstance(node.op, ast.Pow):
-            exponent = right.value if isinstance(right, ast.Constant) else None
-            return isinstance(exponent, (int, float)) and exponent > 0 and self.zero(left)
+            exponent = _exponent(node)
+            return exponent is not None and exponent > 0 and self.zero(left)
         return False
 
     def prune(self, node: ast.expr) -> ast.expr:
-        key = id(node)
-        if key not in self._pruned:
-            self._pruned[key] = self._prune(node)
-        return self._pruned[key]
+        return _memo(self._pruned, node, self._prune)
 
     def _prune(self, node: ast.expr) -> ast.expr:
         if self.zero(node):
