@@ -22,9 +22,9 @@ from ftceval.boxes import Box
 from ftceval.model import LPVModel
 from ftceval.sets import Zonotope, point_membership
 from ftceval.viability import System, ViabilitySettings, backward_operator
-from ftceval.viability.backward import BackwardOperator
+from ftceval.viability.backward import BackwardOperator, _whole_or_box
 
-from .strategies import Plant, at_most, soundness_plants
+from .strategies import Plant, at_most, sample_points, soundness_plants, zonotopes
 
 PLANTS = soundness_plants()
 SETTINGS = ViabilitySettings(input_pieces=4, contraction_rounds=2)
@@ -282,3 +282,21 @@ def test_image_hulls_contain_every_image_of_a_member_matrix_and_point(
             y = member @ (point_k - point_v) + centre
             slack = 1e-9 * (1 + np.abs(y))
             assert np.all(lo[i] - slack <= y) and np.all(y <= hi[i] + slack)
+
+
+@at_most(30)
+@given(zonotopes(max_generators=5), st.integers(0, 10**6), st.sampled_from([0.3, 0.7, 1.0]))
+def test_whole_or_box_contains_every_point_of_the_whole_set_in_the_box(
+    whole: Zonotope, seed: int, fraction: float
+) -> None:
+    """:func:`_whole_or_box` of a set and a box around part of it contains every sampled
+    point of the set that lies in the box (each candidate does)."""
+    rng = np.random.default_rng(seed)
+    lo, hi = whole.interval_hull()
+    start = lo + rng.random(whole.dim) * (1 - fraction) * (hi - lo)
+    lower, upper = start, start + fraction * (hi - lo)
+    result = _whole_or_box(whole, lower, upper, np.ones(whole.dim))
+    points = sample_points(whole, 200, seed)
+    inside = points[np.all((points >= lower) & (points <= upper), axis=1)]
+    for x in inside:
+        assert point_membership(result, x).status != "outside", x

@@ -358,18 +358,6 @@ class LPVModel(SteppedModel):
         """:func:`interval_inverse` (kept as a method for callers holding a model)."""
         return interval_inverse(matrix)
 
-    def _interval_env(
-        self,
-        cell: Mapping[str, tuple[float, float]],
-        state_box: tuple[np.ndarray, np.ndarray] | None,
-    ) -> dict[str, Interval]:
-        """:func:`~ftceval.model.enclosures.interval_environment` over the cell and the
-        state box (one interval per parameter)."""
-        bound = {k: Interval(lo, hi) for k, (lo, hi) in cell.items()}
-        return interval_environment(
-            self.constants, {**bound, **self._state_intervals(state_box)}, self.definitions
-        )
-
     def _state_intervals(
         self, state_box: tuple[np.ndarray, np.ndarray] | None
     ) -> dict[str, Interval]:

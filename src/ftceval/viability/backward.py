@@ -120,6 +120,16 @@ def _hull_matrices(enclosures: Sequence[BackwardEnclosure]) -> BackwardEnclosure
     return BackwardEnclosure(a_inv, neg_b, neg_bd, all(e.guaranteed for e in enclosures))
 
 
+def _whole_or_box(
+    whole: Zonotope, lower: np.ndarray, upper: np.ndarray, scale: np.ndarray
+) -> Zonotope:
+    """The smallest (:func:`smallest`) of ``whole``, ``whole`` cut to the box
+    ``[lower, upper]`` and that box: a pre-image enclosure when ``whole`` and the box each
+    contain the pre-image (the cells' union, design §3). Cost: one strip intersection."""
+    candidates = [whole, whole.intersect_bounds(lower, upper), Zonotope.from_bounds(lower, upper)]
+    return smallest(candidates, scale)
+
+
 @dataclass(frozen=True)
 class BackwardOperator:
     """``Pre`` for one system; build with :func:`backward_operator`."""
@@ -240,12 +250,7 @@ class BackwardOperator:
         w_lo, w_hi = whole.interval_hull()
         lower = np.maximum(np.min([h[0] for h in hulls], axis=0), w_lo)
         upper = np.minimum(np.max([h[1] for h in hulls], axis=0), w_hi)
-        candidates = [
-            whole,
-            whole.intersect_bounds(lower, upper),
-            Zonotope.from_bounds(lower, upper),
-        ]
-        return smallest(candidates, self.system.scale).reduce(
+        return _whole_or_box(whole, lower, upper, self.system.scale).reduce(
             self.settings.order, self.settings.reduction
         )
 
@@ -299,12 +304,7 @@ class BackwardOperator:
             points[0] if len(points) == 1 else Zonotope.from_bounds(nominal_lo, nominal_hi)
         )
         whole = (hull_inverse @ (k + (-whole_nominal))) + centre
-        candidates = [
-            whole,
-            whole.intersect_bounds(lower, upper),
-            Zonotope.from_bounds(lower, upper),
-        ]
-        return smallest(candidates, self.system.scale)
+        return _whole_or_box(whole, lower, upper, self.system.scale)
 
     def _contracted(self, k: Zonotope, box: Box) -> Zonotope:
         """The quasi-LPV regime from the state box ``box ⊇ Pre(K) ∩ X`` (module
