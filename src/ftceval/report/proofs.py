@@ -67,6 +67,12 @@ def _start(context: Context) -> str:
     return "initial set" if context.initial_set else "initial point"
 
 
+def _no_basin_contains(steps: int, context: Context) -> str:
+    return (
+        f"No over-approximated capture basin C_k with k <= {steps} contains the {_start(context)}"
+    )
+
+
 def _every_sequence(context: Context) -> str:
     names = ", ".join(context.scheduling)
     return f", for every admissible {names} sequence" if names else ""
@@ -142,9 +148,8 @@ def _no_capture(r: NoCapture) -> str:
         else ""
     )
     return (
-        f"No over-approximated capture basin C_k with k <= {r.max_steps} contains the "
-        f"{_start(c)}{also} (certified LP tests): {needed} to reach the target through "
-        f"X{_viable(c)}{feedback}{_every_sequence(c)}{samples}."
+        f"{_no_basin_contains(r.max_steps, c)}{also} (certified LP tests): {needed} to reach "
+        f"the target through X{_viable(c)}{feedback}{_every_sequence(c)}{samples}."
     )
 
 
@@ -180,9 +185,8 @@ def _undecided(r: Undecided) -> str:
 @_sentence.register
 def _scan_too_short(r: ScanTooShort) -> str:
     return (
-        f"No over-approximated capture basin C_k with k <= {r.scanned} contains the "
-        f"{_start(r.context)}, but the scan stops below max_steps = {r.max_steps} "
-        "(analysis.max_capture_steps)."
+        f"{_no_basin_contains(r.scanned, r.context)}, but the scan stops below max_steps = "
+        f"{r.max_steps} (analysis.max_capture_steps)."
     )
 
 
