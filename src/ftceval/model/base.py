@@ -1,6 +1,7 @@
 """What every plant form shares (the A/B/Bd matrices of Eq. (1) and ``dynamics``
-expressions): named variables, exogenous parameters with their grid and cells (design §2),
-and the enclosures built on the step map (design §7)."""
+expressions): the fields of a model (named variables, exogenous parameters with their grid
+and cells, constants, definitions, time domain; design §2, §9), and the float evaluations
+(search aids) and guaranteed enclosures built on the step map (design §7)."""
 
 from __future__ import annotations
 

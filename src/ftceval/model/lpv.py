@@ -2,7 +2,8 @@
 
 ``rho`` collects the exogenous scheduling parameters (each with a range and a grid) and, for a
 quasi-LPV model, the states that appear in the entries (design §2). Continuous-time models
-are made discrete by :mod:`ftceval.model.discretisation`.
+are made discrete by :mod:`ftceval.model.discretisation`; the step in floats is evaluated
+from the discrete matrices (:class:`MatrixStep`, zero-order hold included).
 
 The backward step (Eq. (4)/(5)) needs enclosures of ``A^-1``, ``-A^-1 B`` and ``-A^-1 Bd``
 over a parameter box: :meth:`LPVModel.backward_enclosures` gives one per grid *cell*
