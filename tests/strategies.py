@@ -152,6 +152,21 @@ def lpv_model(
     )
 
 
+def zero_order_hold_model() -> LPVModel:
+    """``x' = (-1 - rho) x + u``, ``rho`` in [0, 1] on three grid points, discretised by exact
+    zero-order hold with ``T = 0.1`` (no expression form: float steps from the matrices,
+    backward enclosures from samples)."""
+    return lpv_model(
+        ("x",),
+        [["-1 - rho"]],
+        [[1.0]],
+        parameters=(Parameter("rho", 0.0, 1.0, 3),),
+        time="continuous",
+        discretization="zoh",
+        sample_time=0.1,
+    )
+
+
 def dynamics_model(
     rows: dict[str, str], states: tuple[str, ...] = ("x", "y"), **options: Any
 ) -> DynamicsModel:

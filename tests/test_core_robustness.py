@@ -19,7 +19,7 @@ from ftceval.sets import Zonotope, intersect, intersect_strip, point_membership
 from ftceval.viability import System, assess_scenario
 from ftceval.viability.evaluation import case_system
 from ftceval.viability.witness import lti_impossible
-from tests.strategies import lpv_model
+from tests.strategies import lpv_model, zero_order_hold_model
 from tests.test_viability import oracle_min_steps, reach_lp
 
 DOUBLE_INTEGRATOR = (np.array([[1.0, 1.0], [0.0, 1.0]]), np.array([[0.5], [1.0]]))
@@ -297,15 +297,7 @@ def test_sampled_enclosure_names_the_singular_sample_instead_of_crashing() -> No
 
 def test_sampled_enclosures_say_they_are_not_guaranteed() -> None:
     """Zero-order hold has no interval form: samples only, ``guaranteed=False``."""
-    model = lpv_model(
-        ("x",),
-        [["-1 - rho"]],
-        [[1.0]],
-        parameters=(Parameter("rho", 0.0, 1.0, 3),),
-        time="continuous",
-        discretization="zoh",
-        sample_time=0.1,
-    )
+    model = zero_order_hold_model()
     model.check_invertible()
     assert not any(e.guaranteed for e in model.backward_enclosures())
 

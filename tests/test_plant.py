@@ -22,11 +22,18 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ftceval.model import GraphEnclosure, LPVModel, ModelError, Parameter, StepMap
+from ftceval.model import GraphEnclosure, LPVModel, ModelError, StepMap
 from ftceval.model.lpv import MatrixStep
 from ftceval.model.plant import linear_rows
 
-from .strategies import Plant, at_most, dynamics_plants, lpv_model, soundness_plants
+from .strategies import (
+    Plant,
+    at_most,
+    dynamics_plants,
+    lpv_model,
+    soundness_plants,
+    zero_order_hold_model,
+)
 
 flint = pytest.importorskip("flint")
 flint.ctx.prec = 128
@@ -317,20 +324,11 @@ def test_the_matrix_step_of_a_zero_order_hold_model_is_its_discrete_matrices() -
     """:class:`~ftceval.model.lpv.MatrixStep` under zero-order hold (no step map): the step
     is ``A x + B u + Bd d`` of the discrete matrices, ``df/dz = [A, B, Bd]``, dense, and
     constant only when no parameter schedules the matrices."""
-    model = lpv_model(
-        ("x", "y"),
-        [["-1 - p", 1.0], [0.0, -2.0]],
-        [[0.0], [1.0]],
-        [[0.5], [0.0]],
-        parameters=(Parameter("p", 0.0, 1.0, 3),),
-        time="continuous",
-        discretization="zoh",
-        sample_time=0.1,
-    )
+    model = zero_order_hold_model()
     assert isinstance(model.float_step, MatrixStep)
     rng = np.random.default_rng(0)
-    x, u, d = rng.normal(size=(4, 2)), rng.normal(size=(4, 1)), rng.normal(size=(4, 1))
-    params = {"p": np.linspace(0.0, 1.0, 4)}
+    x, u, d = rng.normal(size=(4, 1)), rng.normal(size=(4, 1)), np.zeros((4, 0))
+    params = {"rho": np.linspace(0.0, 1.0, 4)}
     a, b, bd = model.discrete_matrices(params, None, 4)
     expected = np.einsum("kij,kj->ki", a, x) + np.einsum("kij,kj->ki", b, u)
     expected += np.einsum("kij,kj->ki", bd, d)
@@ -338,9 +336,9 @@ def test_the_matrix_step_of_a_zero_order_hold_model_is_its_discrete_matrices() -
     jx, ju = model.jacobians_at(params, x, u, d)
     np.testing.assert_array_equal(jx, a)
     np.testing.assert_array_equal(ju, b)
-    value, jacobian_x, _ = model.linearised_point({"p": 0.5}, x[0], u[0], d[0])
-    np.testing.assert_array_equal(value, model.step(x[0], u[0], d[0], {"p": 0.5}))
-    np.testing.assert_array_equal(jacobian_x, model.discrete_matrices({"p": 0.5})[0][0])
+    value, jacobian_x, _ = model.linearised_point({"rho": 0.5}, x[0], u[0], d[0])
+    np.testing.assert_array_equal(value, model.step(x[0], u[0], d[0], {"rho": 0.5}))
+    np.testing.assert_array_equal(jacobian_x, model.discrete_matrices({"rho": 0.5})[0][0])
     structure = model.structure
     assert structure.depends.all() and structure.affine.all() and not structure.constant.any()
     lti = replace(LPVModel.from_matrices(np.eye(2), np.ones((2, 1))), time="continuous")
