@@ -5,6 +5,8 @@ checks behind ``tolerant`` (:func:`verify`, :func:`viable_end`) and behind the l
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 import numpy as np
 import pytest
 
@@ -80,11 +82,52 @@ def test_verify_of_a_point_checks_every_state_of_the_path() -> None:
     wide = _box(0.5, 2.0)
     assert verify(system, start, np.array([[0.8], [0.7]]), wide) is None
     assert verify(system, start, np.array([[0.8], [0.1]]), wide) == SIMULATED
-    # at the target's edges
-    assert verify(system, start, np.array([[0.5]]), _box(0.5, 0.6)) == SIMULATED
-    assert verify(system, start, np.array([[0.6]]), _box(0.5, 0.6)) == SIMULATED
+    # at the target's edges: just inside is accepted; exactly on an edge is refused (the
+    # check bounds its rounding, so a state on a bound is not known to be inside)
+    assert verify(system, start, np.array([[0.5]]), _box(0.5 - 1e-12, 0.6)) == SIMULATED
+    assert verify(system, start, np.array([[0.6]]), _box(0.5, 0.6 + 1e-12)) == SIMULATED
+    assert verify(system, start, np.array([[0.5]]), _box(0.5, 0.6)) is None
+    assert verify(system, start, np.array([[0.6]]), _box(0.5, 0.6)) is None
     assert verify(system, start, np.array([[0.45]]), _box(0.5, 0.6)) is None
     assert verify(system, start, np.array([[0.65]]), _box(0.5, 0.6)) is None
+
+
+def _inexact_step() -> tuple[float, float, float, float]:
+    """``a, x0, u`` and ``fl(a x0 + u)`` of a step whose exact value (rational arithmetic on
+    the same floats) lies above its float result."""
+    rng = np.random.default_rng(0)
+    while True:
+        a, x0, u = rng.uniform(0.1, 3.0), rng.uniform(0.1, 3.0), rng.uniform(-0.5, 0.5)
+        rounded = a * x0 + u
+        if Fraction(a) * Fraction(x0) + Fraction(u) > Fraction(rounded):
+            return a, x0, u, rounded
+
+
+@pytest.mark.parametrize("generators", [0, 1])
+def test_verify_refuses_an_end_state_that_only_rounding_puts_inside_the_target(
+    generators: int,
+) -> None:
+    # the float simulation ends exactly on T's upper bound, the exact end state above it: a
+    # check in plain floats accepted it (a wrong "tolerant")
+    a, x0, u, rounded = _inexact_step()
+    system = _scalar(a, 1.0, states=(-10.0, 10.0))
+    start = Zonotope(np.array([x0]), np.zeros((1, generators)))
+    assert verify(system, start, np.array([[u]]), _box(rounded - 1.0, rounded)) is None
+    assert verify(system, start, np.array([[u]]), _box(rounded - 1.0, rounded + 1e-9)) in (
+        SIMULATED,
+        EXACT,
+    )
+
+
+def test_verify_of_a_quasi_lpv_point_bounds_the_rounding_of_its_simulation() -> None:
+    # x+ = x + 0.1 sin(x) u: the guaranteed re-simulation ends in a box of a few ulps around
+    # the float simulation, so a target edge exactly at the float end state is refused
+    model = lpv_model(("x",), [[1.0]], [["0.1*sin(x)"]])
+    system = System(model, _box(-10, 10), _box(-1, 1), _box([], []))
+    start = Zonotope.point([1.3])
+    end = float(simulate(system, np.array([1.3]), np.array([[0.7]]), np.zeros(0))[-1, 0])
+    assert verify(system, start, np.array([[0.7]]), _box(end - 1.0, end + 1e-12)) == SIMULATED
+    assert verify(system, start, np.array([[0.7]]), _box(end - 1.0, end)) is None
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
@@ -115,11 +158,12 @@ def test_verify_of_a_box_checks_every_step_and_the_end_against_x() -> None:
     target = _box(-0.2, 0.2)
     # [-0.1, 0.1] -> [0.7, 0.9] -> [1.5, 1.7] (outside X) -> [0.7, 0.9] -> [-0.1, 0.1]
     assert verify(system, start, np.array([[0.8], [0.8], [-0.8], [-0.8]]), target) is None
-    assert verify(system, start, np.array([[0.8], [0.1], [-0.8], [-0.1]]), target) == EXACT
+    assert verify(system, start, np.array([[0.8], [0.05], [-0.8], [-0.05]]), target) == EXACT
     wide = _box(0.5, 2.0)
     assert verify(system, start, np.array([[0.8], [0.8]]), wide) is None
     assert verify(system, start, np.array([[0.8], [0.0]]), wide) == EXACT
-    assert verify(system, start, np.array([[0.0]]), _box(-0.1, 0.1)) == EXACT
+    assert verify(system, start, np.array([[0.0]]), _box(-0.1 - 1e-12, 0.1 + 1e-12)) == EXACT
+    assert verify(system, start, np.array([[0.0]]), _box(-0.1, 0.1)) is None  # touches T
     assert verify(system, start, np.array([[0.0]]), _box(-0.1, 0.09)) is None
     assert verify(system, start, np.array([[0.0]]), _box(-0.09, 0.1)) is None
     # the start itself must lie in X
@@ -131,7 +175,7 @@ def test_verify_of_a_box_uses_the_matrices_of_the_frozen_grid_point() -> None:
     scheduled = lpv_model(("x",), [["p"]], [[1.0]], parameters=(Parameter("p", 0.0, 1.0, 3),))
     system = System(scheduled, _box(-1, 1), _box(-1, 1), _box([], []), ({"p": (0.5, 0.5)},))
     start = Zonotope.from_bounds([0.4], [0.6])
-    assert verify(system, start, np.array([[0.0]]), _box(0.2, 0.3)) == EXACT
+    assert verify(system, start, np.array([[0.0]]), _box(0.2 - 1e-12, 0.3 + 1e-12)) == EXACT
     assert verify(system, start, np.array([[0.0]]), _box(0.21, 0.3)) is None
 
 

@@ -34,6 +34,7 @@ from ..model import EnclosureError, ModelError
 from ..sets import Zonotope
 from ..sets.lp import equilibrate_rows, solve_lp
 from .backward import System
+from .prover_enclosure import Bounds, down, matvec, up
 
 
 @dataclass(frozen=True)
@@ -81,8 +82,12 @@ CHECK_ORDER = 20
 def verify(system: System, start: Zonotope, inputs: np.ndarray, target: Box) -> str | None:
     """Check a witness; return a sentence saying how it was checked, or ``None`` if it fails.
 
-    Sound: a ``str`` result means every state reachable from ``start`` under ``inputs`` (for
-    every disturbance in D) stays in X at every step and is in the target at the end.
+    Sound, also against floating-point rounding: a ``str`` result means every state reachable
+    from ``start`` under ``inputs`` (for every disturbance in D) stays in X at every step and
+    is in the target at the end. A point under a fixed disturbance is re-simulated in
+    outward-rounded interval arithmetic (one guaranteed enclosure of the step per state,
+    :func:`_point_path`); the LTI sets carry a bound on their rounding (:func:`_lti_path`);
+    the other sets use the guaranteed mean-value enclosure of each step.
     """
     u_lo, u_hi = system.inputs
     if np.any(inputs < u_lo) or np.any(inputs > u_hi):
@@ -90,41 +95,125 @@ def verify(system: System, start: Zonotope, inputs: np.ndarray, target: Box) -> 
     d_lo, d_hi = system.disturbances
     model = system.model
     fixed_d = bool(np.all(d_lo == d_hi))
+    if not model.state_dependent:
+        hulls = _lti_path(system, start, inputs)
+    elif start.n_generators == 0 and fixed_d:
+        hulls = _point_path(system, start.center, inputs, d_lo)
+    else:
+        hulls = _enclosed_path(system, start, inputs)
+    if hulls is None:
+        return None
+    if not all(_inside(hull, system.states) for hull in hulls):
+        return None
+    if not _inside(hulls[-1], target):
+        return None
     if start.n_generators == 0 and fixed_d:
-        path = simulate(system, start.center, inputs, d_lo)
-        if not np.all(np.isfinite(path)):
-            return None
-        if not all(_inside(Box(x, x), system.states) for x in path):
-            return None
-        if not _inside(Box(path[-1], path[-1]), target):
-            return None
         return "re-simulated on the model"
-    d = Zonotope.from_bounds(d_lo, d_hi)
-    cell = {k: (v, v) for k, v in system.parameter_point.items()}
-    a = b = bd = np.zeros((0, 0))
-    current = start
-    exact = not model.state_dependent
-    if exact:
-        a, b, bd = (m[0] for m in model.discrete_matrices(system.parameter_point))
-    for u in inputs:
-        if not _inside(Box(*current.interval_hull()), system.states):
-            return None
-        if exact:
-            nxt = current.linear_map(a) + (b @ u)
-            current = nxt + d.linear_map(bd) if model.n_disturbances else nxt
-            continue
-        try:
-            step = model.step_enclosure(current, u, system.disturbances, cell)
-            current = step.reduce(CHECK_ORDER)
-        except (EnclosureError, ModelError):
-            return None
-    if not _inside(Box(*current.interval_hull()), system.states):
-        return None
-    if not _inside(Box(*current.interval_hull()), target):
-        return None
-    if exact:
+    if not model.state_dependent:
         return "reachable sets propagated exactly on the LTI model"
     return "reachable sets propagated with guaranteed mean-value enclosures of the model"
+
+
+_UNIT_ROUNDOFF = 2.0**-53
+_UNDERFLOW = 1e-300  # > the error of one product that underflows (half the least subnormal)
+
+
+def _gamma(count: int) -> float:
+    """Higham's ``gamma_K = K u / (1 - K u)``: the relative error bound of ``K`` roundings."""
+    return count * _UNIT_ROUNDOFF / (1 - count * _UNIT_ROUNDOFF)
+
+
+def _lti_path(system: System, start: Zonotope, inputs: np.ndarray) -> list[Box] | None:
+    """Guaranteed interval hulls of the reachable sets ``x_0 .. x_k`` of an LTI model
+    (design §3: ``A Z + B u + Bd D`` is exact for zonotopes). The float zonotopes
+    ``<c_k, G_k>`` are exact up to rounding, so a radius ``r_k`` with ``true set ⊆ <c_k,
+    G_k> ⊕ [-r_k, r_k]`` is carried along: the centre's error from the outward-rounded
+    product ``[A B Bd] (c, u, d_c)``, the generators' by Higham's bound ``gamma_{n+2} |A|
+    |G| 1``, and ``r_{k+1} >= |A| r_k``. ``None`` where a value is not finite."""
+    model = system.model
+    a, b, bd = (m[0] for m in model.discrete_matrices(system.parameter_point))
+    n = model.n_states
+    d_lo, d_hi = system.disturbances
+    d_centre = np.clip((d_lo + d_hi) / 2, d_lo, d_hi)
+    d_radius = np.maximum(up(d_centre - d_lo), up(d_hi - d_centre))  # [d_c -+ r] ⊇ D
+    d_generators = bd * d_radius if model.n_disturbances else np.zeros((n, 0))
+    stacked = np.hstack([a, b, bd])
+    magnitude = np.abs(a)
+    centre, generators = start.center, start.generators
+    radius = np.zeros(n)
+    hulls = [Box(*start.interval_hull())]  # the start as given: no arithmetic yet
+    for u in inputs:
+        exact = matvec(Bounds.point(stacked), Bounds.point(np.concatenate([centre, u, d_centre])))
+        centre = np.clip((exact.lo + exact.hi) / 2, exact.lo, exact.hi)
+        centre_error = np.maximum(up(centre - exact.lo), up(exact.hi - centre))
+        spread = magnitude @ np.abs(generators).sum(axis=1)
+        spread = spread + np.abs(bd) @ d_radius if model.n_disturbances else spread
+        generator_error = up(2 * _gamma(n + 2) * spread + (n + 2) * _UNDERFLOW)
+        carried = up((magnitude @ radius) * (1 + 2 * _gamma(n + 2)))
+        radius = up(up(carried + centre_error) + generator_error)
+        generators = np.hstack([a @ generators, d_generators])
+        hulls.append(_padded_hull(centre, generators, radius))
+        if not np.all(np.isfinite(radius)):
+            return None
+    return hulls
+
+
+def _padded_hull(centre: np.ndarray, generators: np.ndarray, radius: np.ndarray) -> Box:
+    """A box that contains ``<centre, generators> ⊕ [-radius, radius]`` (outward rounded)."""
+    count = generators.shape[1] + 2
+    half = up(np.abs(generators).sum(axis=1) * (1 + 2 * _gamma(count)) + radius)
+    return Box(down(centre - half), up(centre + half))
+
+
+def _point_path(
+    system: System, x0: np.ndarray, inputs: np.ndarray, d: np.ndarray
+) -> list[Box] | None:
+    """Guaranteed boxes of the states ``x_0 .. x_k`` from the point ``x0`` under ``inputs``
+    and the fixed disturbance ``d``: each step's mean-value enclosure over the last box
+    (design §7.1: ``f(z) ∈ [f(ẑ)] + [J] (z - ẑ)``, outward rounded). Widths stay at the
+    rounding level, so this is the simulation, with its rounding bounded. ``None`` where a
+    step has no finite enclosure; for zero-order hold (no step map) the float simulation,
+    whose matrix exponentials are not outward rounded either."""
+    cell = {k: (v, v) for k, v in system.parameter_point.items()}
+    box = Box(np.asarray(x0, dtype=np.float64), np.asarray(x0, dtype=np.float64))
+    hulls = [box]
+    try:
+        for u in inputs:
+            lower = np.concatenate([box[0], u, d])
+            upper = np.concatenate([box[1], u, d])
+            graph = system.model.graph_enclosure(lower[None], upper[None], cell)
+            offset = Bounds(down(lower - graph.centre[0]), up(upper - graph.centre[0]))
+            slope = Bounds(graph.jacobian_lo[0], graph.jacobian_hi[0])
+            step = Bounds(graph.value_lo[0], graph.value_hi[0]) + matvec(slope, offset)
+            if not (np.all(np.isfinite(step.lo)) and np.all(np.isfinite(step.hi))):
+                return None
+            box = Box(step.lo, step.hi)
+            hulls.append(box)
+    except EnclosureError:
+        return None
+    except ModelError:
+        path = simulate(system, x0, inputs, d)
+        if not np.all(np.isfinite(path)):
+            return None
+        return [Box(x, x) for x in path]
+    return hulls
+
+
+def _enclosed_path(system: System, start: Zonotope, inputs: np.ndarray) -> list[Box] | None:
+    """Interval hulls of guaranteed enclosures of the reachable sets of a state-dependent
+    model (:meth:`ftceval.model.LPVModel.step_enclosure` per step, reduced to
+    ``CHECK_ORDER``); ``None`` where a step has no enclosure (or for zero-order hold)."""
+    cell = {k: (v, v) for k, v in system.parameter_point.items()}
+    current = start
+    hulls = [Box(*current.interval_hull())]
+    for u in inputs:
+        try:
+            step = system.model.step_enclosure(current, u, system.disturbances, cell)
+        except (EnclosureError, ModelError):
+            return None
+        current = step.reduce(CHECK_ORDER)
+        hulls.append(Box(*current.interval_hull()))
+    return hulls
 
 
 # ------------------------------------------------------------------------------ LTI search
