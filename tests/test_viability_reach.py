@@ -4,6 +4,7 @@ and the capture-step scan that uses them against the plain basin scan."""
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -19,7 +20,10 @@ from ftceval.viability import (
     capture_lower_bound,
     iter_capture_basins,
 )
-from ftceval.viability.reach import _axis, reach_exclusions
+from ftceval.viability.reach import TARGET_SHRINK, Reach, _axis, _inputs, reach_exclusions
+from ftceval.viability.steps import _box
+from ftceval.viability.steps import _reach as scan_reach
+from ftceval.viability.witness import simulate
 
 from .horizon import horizon_feasible
 from .strategies import at_most
@@ -54,14 +58,18 @@ def lti_problems(draw: st.DrawFn) -> tuple[System, np.ndarray, Zonotope]:
     return system, x0, Zonotope.from_bounds(centre - radius, centre + radius)
 
 
-def _exclusions(system: System, x0: np.ndarray, target: Zonotope) -> list[str | None]:
+def _reach(system: System, x0: np.ndarray, target: Zonotope) -> list[Reach]:
     operator = backward_operator(system, ViabilitySettings(sets="constrained"))
     assert operator.forward is not None
     d = system.disturbance_zonotope() if system.model.n_disturbances else None
-    labels = reach_exclusions(
+    steps = reach_exclusions(
         operator.forward, system.input_zonotope(), d, x0, target, system.states
     )
-    return list(itertools.islice(labels, STEPS + 1))
+    return list(itertools.islice(steps, STEPS + 1))
+
+
+def _exclusions(system: System, x0: np.ndarray, target: Zonotope) -> list[str | None]:
+    return [step.exclusion for step in _reach(system, x0, target)]
 
 
 def _grown(target: Zonotope, by: float) -> tuple[np.ndarray, np.ndarray]:
@@ -158,8 +166,8 @@ def test_the_states_exclusion_survives_a_radius_sum_that_loses_its_small_terms()
     x0 = np.array([-5.0, 0.0, 0.0])
     # the witness, exactly: x_1 = -1 from step 1 on (in X), x_3 = k, x_60 in T
     assert -1.0 <= -1.0 + 2e-15 and 59.5 <= 60 <= 61
-    labels = reach_exclusions((a, b, np.zeros((3, 0))), inputs, None, x0, target, states)
-    assert "states" not in list(itertools.islice(labels, 61))
+    steps = reach_exclusions((a, b, np.zeros((3, 0))), inputs, None, x0, target, states)
+    assert "states" not in [step.exclusion for step in itertools.islice(steps, 61)]
 
 
 def test_the_axis_separation_counts_the_rounding_slack() -> None:
@@ -172,3 +180,128 @@ def test_the_axis_separation_counts_the_rounding_slack() -> None:
     assert _axis(generators, -offset, np.zeros(2)).tolist() == [-1.0, 0.0]  # type: ignore[union-attr]
     assert _axis(generators, offset, np.array([1e-8, 0.0])) is None  # within the slack
     assert _axis(generators, np.array([0.5, -1.0]), np.zeros(2)) is None  # hulls overlap
+
+
+@at_most(60)
+@given(lti_problems())
+def test_reach_candidates_are_input_sequences_that_reach_the_target_ignoring_x(
+    problem: tuple[System, np.ndarray, Zonotope],
+) -> None:
+    """Where the elastic LP leaves ``k`` open with factors, :func:`_inputs` turns them into
+    ``k`` inputs in U; without a disturbance their trajectory from ``x0`` on the model,
+    ignoring X, ends in T shrunk by half of :data:`TARGET_SHRINK` (the block order is
+    ``[target, A^0 drive, A^1 drive, ...]``: a reversed sequence ends elsewhere)."""
+    system, x0, target = problem
+    lo, hi = target.interval_hull()
+    pad = 0.5 * TARGET_SHRINK * (hi - lo) / 2
+    for k, step in enumerate(_reach(system, x0, target)):
+        if step.inputs is None:
+            continue
+        assert step.exclusion is None and step.inputs.shape == (k, system.model.n_inputs)
+        assert np.all(step.inputs >= system.inputs[0] - 1e-12)
+        assert np.all(step.inputs <= system.inputs[1] + 1e-12)
+        if not system.model.n_disturbances:
+            end = simulate(system, x0, step.inputs, np.zeros(0))[-1]
+            assert np.all(end >= lo + pad) and np.all(end <= hi - pad), (k, end, lo, hi)
+
+
+@at_most(60)
+@given(lti_problems(), st.sampled_from([1.02, 1.2]))
+def test_a_reach_witness_the_scan_accepts_is_a_feasible_horizon(
+    problem: tuple[System, np.ndarray, Zonotope], tight: float
+) -> None:
+    """With X shrunk to just around the start (so that the unconstrained reach LP often
+    reaches T only by leaving X), every ``k`` at which the scan accepts the reach LP's
+    inputs as a witness has a feasible horizon LP (target grown by 1e-7): the witness check
+    refuses the candidates that leave X."""
+    system, x0, target = problem
+    half = tight * float(np.max(np.abs(x0))) * np.ones(x0.size)
+    system = replace(system, states=(-half, half))
+    operator = backward_operator(system, ViabilitySettings(sets="constrained"))
+    scan = iter_capture_basins(operator, target, system.state_zonotope(), STEPS)
+    steps = scan_reach(scan, Zonotope.point(x0))
+    assert steps is not None
+    for k, (_, witnessed) in enumerate(itertools.islice(steps, STEPS + 1)):
+        if witnessed:
+            assert horizon_feasible(system, x0, k, _grown(target, 1e-7)), k
+
+
+def test_the_inputs_of_the_factors_run_backwards_through_the_blocks() -> None:
+    """Two steps of a 1-D input with generator 2 about 1: block ``A^0 drive`` holds
+    ``u_1``, block ``A^1 drive`` holds ``u_0``."""
+    inputs = Zonotope(np.array([1.0]), np.array([[2.0]]))
+    sequence = _inputs(np.array([0.5, -0.25]), inputs, 2)
+    assert sequence.tolist() == [[0.5], [2.0]]
+    assert _inputs(np.zeros(0), inputs, 0).shape == (0, 1)
+
+
+def _bench_problem(n: int) -> tuple[System, Zonotope, np.ndarray]:
+    """The benchmark's "X binds" problem: A = I + 0.05 randn, B = 0.1 randn (seed 12),
+    X = +-2, from 1 * 1 into +-0.8."""
+    rng = np.random.default_rng(12)
+    a = np.eye(n) + 0.05 * rng.standard_normal((n, n))
+    b = 0.1 * rng.standard_normal((n, n // 2))
+    system = System(
+        LPVModel.from_matrices(a, b),
+        (-2 * np.ones(n), 2 * np.ones(n)),
+        (-np.ones(n // 2), np.ones(n // 2)),
+        (np.zeros(0), np.zeros(0)),
+    )
+    return system, Zonotope.from_bounds(-0.8 * np.ones(n), 0.8 * np.ones(n)), np.ones(n)
+
+
+def test_a_checked_reach_witness_ends_the_scan_without_a_basin(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """n = 16 of the benchmark: k = 0..4 are excluded by reach certificates, and at k = 5
+    the reach LP's inputs pass the witness check, so the scan stops at the true minimum 5
+    (the first feasible horizon LP) without building or testing any basin."""
+    system, target, x0 = _bench_problem(16)
+    built: list[int] = []
+    monkeypatch.setattr(ConstrainedZonotope, "membership", lambda self, x: built.append(1))
+    operator = backward_operator(system, ViabilitySettings(sets="constrained"))
+    monkeypatch.setattr(type(operator), "within", lambda *args: built.append(1))
+    scan = iter_capture_basins(
+        operator, target, ConstrainedZonotope.from_zonotope(system.state_zonotope()), 30
+    )
+    lower = capture_lower_bound(scan, Zonotope.point(x0))
+    assert lower.value == 5 and lower.evidence == ("farkas",) * 5 + ("witness",) and not built
+    box = target.interval_hull()
+    assert horizon_feasible(system, x0, 5, box)
+    assert not any(horizon_feasible(system, x0, k, box) for k in range(5))
+
+
+def test_a_reach_candidate_that_leaves_x_is_refused() -> None:
+    """n = 8 of the benchmark: at k = 24, 25, 26 the reach LP reaches T only by leaving X
+    (its candidates exist, the horizon LPs are infeasible); the witness check refuses them,
+    the basin LPs rule those k out, and the scan stops at the true minimum 27."""
+    system, target, x0 = _bench_problem(8)
+    operator = backward_operator(system, ViabilitySettings(sets="constrained"))
+    assert operator.forward is not None
+    steps = list(
+        itertools.islice(
+            reach_exclusions(
+                operator.forward, system.input_zonotope(), None, x0, target, system.states
+            ),
+            28,
+        )
+    )
+    assert all(steps[k].inputs is not None for k in (24, 25, 26, 27))
+    scan = iter_capture_basins(
+        operator, target, ConstrainedZonotope.from_zonotope(system.state_zonotope()), 30
+    )
+    lower = capture_lower_bound(scan, Zonotope.point(x0))
+    assert lower.value == 27 and lower.evidence[24:27] == ("outside",) * 3
+    box = target.interval_hull()
+    assert horizon_feasible(system, x0, 27, box)
+    assert not any(horizon_feasible(system, x0, k, box) for k in (24, 25, 26))
+
+
+def test_only_a_box_target_is_read_as_its_interval_hull() -> None:
+    """:func:`_box`: a target built from bounds is its hull; a rotated one is not a box,
+    and the scan then takes no reach witness (its hull would accept points outside it)."""
+    box = Zonotope.from_bounds(np.array([-1.0, 0.0]), np.array([1.0, 3.0]))
+    assert _box(box) is not None
+    assert [v.tolist() for v in _box(box)] == [[-1.0, 0.0], [1.0, 3.0]]  # type: ignore[union-attr]
+    rotated = Zonotope(np.zeros(2), np.array([[1.0, 1.0], [1.0, -1.0]]))
+    assert _box(rotated) is None

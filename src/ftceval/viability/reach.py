@@ -18,6 +18,13 @@ Both are relaxations of the horizon LP (its Farkas certificates with zero multip
 the dropped rows), so they never exclude a ``k`` the exact basin admits; they may fail to
 exclude one it rules out (then the caller solves the basin's LP).
 
+Where the elastic LP below finds ``x_k`` in T, its factors are an input sequence that
+brings ``x0`` into T at ``k`` ignoring X: a *candidate* witness (:attr:`Reach.inputs`),
+unchecked here. The LP is solved with T shrunk by :data:`TARGET_SHRINK` so that the
+candidate's end state lies inside T by more than its rounding; a direction it returns is
+re-checked against the full T, so the shrink never makes an exclusion unsound (at worst a
+``k`` whose gap is below the shrink is left to the basin's LP).
+
 Certificates (design §3: no LP status is believed): ``Z_k ∩ T = ∅`` by a direction ``w``
 with ``|w'(t - c_k)| > (1 + NORM_TOL) ||[G_k G_T]'w||_1`` plus the rounding bound below
 (``T = <t, G_T>``), tried first with the previous step's ``w`` and then with the best
@@ -36,6 +43,7 @@ dot product per generator for the closed-form check, and at most one LP with ``n
 from __future__ import annotations
 
 from collections.abc import Iterator
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -48,6 +56,22 @@ from ..sets.constrained_lp import elastic_membership
 ReachExclusion = Literal["target", "states"] | None
 
 UNIT_ROUNDOFF = 2.0**-53
+# Relative shrink of T in the elastic LP: the candidate's x_k is then inside T by 1e-8 of
+# its radius, far above the rounding of a re-simulation (about k n u |x|).
+TARGET_SHRINK = 1e-8
+
+
+@dataclass(frozen=True)
+class Reach:
+    """What the forward reach says about one ``k``: ``exclusion`` (``"target"``,
+    ``"states"`` or ``None``) and, where ``k`` is not excluded and the elastic LP found
+    ``x_k`` in T, ``inputs`` (k, m): the input sequence of its factors, whose trajectory
+    from ``x0`` ignoring X and with the disturbance factors the LP chose ends in T shrunk
+    by :data:`TARGET_SHRINK`. Unchecked: a caller must re-check it as a witness
+    (:func:`ftceval.viability.witness.verify`) before it proves anything."""
+
+    exclusion: ReachExclusion
+    inputs: np.ndarray | None = field(default=None, repr=False)
 
 
 def _separates(
@@ -79,6 +103,15 @@ def _upward_sum(radius: np.ndarray, block: np.ndarray) -> np.ndarray:
     return np.asarray(np.nextafter(radius + terms, np.inf), dtype=np.float64)
 
 
+def _inputs(factors: np.ndarray, inputs: Zonotope, steps: int) -> np.ndarray:
+    """The input sequence (steps, m) of the drive factors (``steps`` blocks of equal
+    width): the block ``A^j drive`` multiplies the factors of ``u_(steps-1-j)`` (its first
+    ``inputs.n_generators`` columns; the rest are the disturbance's)."""
+    width = factors.size // steps if steps else inputs.n_generators
+    per_step = factors.reshape(steps, width)[::-1, : inputs.n_generators]
+    return np.asarray(inputs.center + per_step @ inputs.generators.T, dtype=np.float64)
+
+
 def reach_exclusions(
     forward: tuple[np.ndarray, np.ndarray, np.ndarray],
     inputs: Zonotope,
@@ -86,11 +119,12 @@ def reach_exclusions(
     x0: np.ndarray,
     target: Zonotope,
     states: Box,
-) -> Iterator[ReachExclusion]:
-    """Yield, for ``k = 0, 1, 2, ...``, ``"target"`` (``Z_k ∩ T = ∅`` certified),
-    ``"states"`` (no trajectory stays in X for ``k`` steps: every later ``k`` is
-    ``"states"`` too) or ``None`` (not excluded here). Lazy: a caller that stops early
-    pays only for the steps it read. Soundness and cost: module docstring."""
+) -> Iterator[Reach]:
+    """Yield, for ``k = 0, 1, 2, ...``, a :class:`Reach` whose exclusion is ``"target"``
+    (``Z_k ∩ T = ∅`` certified), ``"states"`` (no trajectory stays in X for ``k`` steps:
+    every later ``k`` is ``"states"`` too) or ``None`` (not excluded here; then perhaps a
+    candidate input sequence). Lazy: a caller that stops early pays only for the steps it
+    read. Soundness and cost: module docstring."""
     a, b, bd = forward
     n = a.shape[0]
     drive = b @ inputs.generators
@@ -123,18 +157,24 @@ def reach_exclusions(
         slack = centre_error + blocks_error + gamma * (np.abs(centre) + radius)
         if np.any(centre + radius + slack < x_lo) or np.any(centre - radius - slack > x_hi):
             while True:
-                yield "states"
+                yield Reach("states")
         generators = np.hstack(blocks)
         offset = target.center - centre
         slack_t = slack + gamma * np.abs(target.center)
         if direction is None or not _separates(direction, generators, offset, slack_t):
             direction = _axis(generators, offset, slack_t)
+        candidate = None
         if direction is None:
-            answer = elastic_membership(generators, offset)
+            shrunk = generators.copy()
+            shrunk[:, : target.n_generators] *= 1.0 - TARGET_SHRINK
+            answer = elastic_membership(shrunk, offset)
             found = answer.direction if answer.outside else None
             if found is not None and _separates(found, generators, offset, slack_t):
                 direction = found
-        yield None if direction is None else "target"
+            elif answer.factors is not None:
+                factors = answer.factors[target.n_generators :]
+                candidate = _inputs(factors, inputs, len(blocks) - 1)
+        yield Reach("target") if direction is not None else Reach(None, candidate)
         # one step: c <- A c + shift, one new block A^k drive, bounds carried with |A|
         centre_error = abs_a @ centre_error + gamma * (abs_a @ np.abs(centre)) + shift_error
         centre = a @ centre + shift

@@ -7,7 +7,12 @@
   ``C_k`` contains the true basin, the true minimum is ``>= lower``. For an LTI system the
   forward reachable zonotope of the initial centre rules most ``k`` out without an LP on
   ``C_k`` (:mod:`.reach`); Definition 2.2 asks for the target *at* ``k``, so only its
-  viability part is monotone in ``k``, and that is the part the scan may stop on.
+  viability part is monotone in ``k``, and that is the part the scan may stop on. Where
+  the reach LP instead finds ``x_k`` in T, its factors are a candidate input sequence; if
+  it passes the witness check (:func:`.witness.verify`), the scan stops at ``k`` without
+  building ``C_k``: a checked witness puts the initial set in the true basin, hence in
+  ``C_k``, so the basin test could not have ruled ``k`` out (the stop is where the basin
+  test would stop; any stop at an unexcluded ``k`` only lowers the bound).
 - **upper**: the shortest *checked* witness (:mod:`.witness`), searched from ``lower`` up.
 """
 
@@ -26,14 +31,15 @@ from ..sets import ConstrainedZonotope, Zonotope
 from .backward import System
 from .basin import BasinScan, CaptureBasins
 from .reach import ReachExclusion, reach_exclusions
-from .witness import Witness, find_witness
+from .witness import Witness, find_witness, verify
 
 
 @dataclass(frozen=True)
 class LowerBound:
     """``value``: first ``k`` not ruled out (``None``: every scanned ``k`` ruled out);
     ``evidence[k]``: ``"empty"``, ``"outside"``, ``"farkas"`` (proven), or at the stop
-    ``"inside"`` / ``"unknown"``."""
+    ``"inside"`` / ``"unknown"`` / ``"witness"`` (a checked witness for ``k``: the basin
+    was not built)."""
 
     value: int | None
     evidence: tuple[str, ...]
@@ -52,22 +58,42 @@ class CaptureSteps:
 _END = object()
 
 
+def _box(target: Zonotope) -> Box | None:
+    """``target`` as a box when it is one (every generator along one axis, as
+    :meth:`Zonotope.from_bounds` builds it): its interval hull is then the set itself."""
+    if np.any(np.count_nonzero(target.generators, axis=0) > 1):
+        return None
+    return Box(*target.interval_hull())
+
+
 def _reach(
     basins: CaptureBasins | Iterable[Zonotope | ConstrainedZonotope | None], initial: Zonotope
-) -> Iterator[ReachExclusion] | None:
+) -> Iterator[tuple[ReachExclusion, bool]] | None:
     """The cheap exclusions of :mod:`.reach` for the basins of an LTI system (from the
-    centre of ``initial``: a set is captured at ``k`` only if its centre is)."""
+    centre of ``initial``: a set is captured at ``k`` only if its centre is), each with
+    whether the reach LP's candidate inputs pass the witness check (:func:`.witness.verify`:
+    every state reachable from ``initial`` in X, the end in the box target) at that ``k``."""
     if not isinstance(basins, BasinScan) or basins.operator.forward is None:
         return None
     system = basins.operator.system
     disturbances = system.disturbance_zonotope() if system.model.n_disturbances else None
-    return reach_exclusions(
+    steps = reach_exclusions(
         basins.operator.forward,
         system.input_zonotope(),
         disturbances,
         initial.center,
         basins.target,
         system.states,
+    )
+    box = _box(basins.target)
+    return (
+        (
+            step.exclusion,
+            step.inputs is not None
+            and box is not None
+            and verify(system, initial, step.inputs, box) is not None,
+        )
+        for step in steps
     )
 
 
@@ -87,10 +113,12 @@ def capture_lower_bound(
     centre (:func:`.reach.reach_exclusions`) is tried first at every ``k``: where it proves
     the target out of reach, ``k`` is recorded as ``"farkas"`` (its certificate is one of the
     horizon LP) without building or testing ``C_k``; where it proves that X cannot be kept
-    for ``k`` steps, so are all later ``k`` and the scan ends. Basins are then built only up
-    to the last ``k`` that needs its own LP test. Both are exclusions of the exact horizon
-    LP, so the answer never exceeds the true minimum; on exact (constrained) basins it is the
-    same as without them, on zonotope basins it can be higher (tighter), never lower."""
+    for ``k`` steps, so are all later ``k`` and the scan ends; where its LP's inputs pass the
+    witness check, the scan stops at ``k`` (``"witness"``) without building ``C_k``. Basins
+    are then built only up to the last ``k`` that needs its own LP test. Both exclusions are
+    of the exact horizon LP, and a witness is a feasible point of it, so the answer never
+    exceeds the true minimum; on exact (constrained) basins it is the same as without them,
+    on zonotope basins it can be higher (tighter), never lower."""
     evidence: list[str] = []
     point = initial.remove_zero_generators().n_generators == 0
     sequence = basins.basins if isinstance(basins, CaptureBasins) else basins
@@ -100,13 +128,16 @@ def capture_lower_bound(
     position, basin = -1, None
     k = -1
     for k in itertools.count() if last is None else range(last + 1):
-        label = None if reach is None else next(reach)
+        label, witnessed = (None, False) if reach is None else next(reach)
         if label == "states" and last is not None:
             evidence += ["farkas"] * (last + 1 - k)
             return LowerBound(None, tuple(evidence), last)
         if label == "target":
             evidence.append("farkas")
             continue
+        if witnessed:
+            evidence.append("witness")
+            return LowerBound(k, tuple(evidence), k)
         while position < k:
             nxt = next(built, _END)
             if nxt is _END:
