@@ -24,7 +24,10 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog
 from scipy.sparse import csc_matrix
-from tests.horizon import predictions  # the horizon LP's predictions, shared with the tests
+from tests.horizon import (  # the horizon LP oracle, shared with the tests
+    horizon_feasible,
+    predictions,
+)
 
 from ftceval.model import LPVModel
 from ftceval.sets import ConstrainedZonotope, Zonotope
@@ -92,28 +95,10 @@ def zonotope_steps(system: System, target: Zonotope, x0: np.ndarray, steps: int)
 
 
 def oracle_steps(system: System, target: Zonotope, x0: np.ndarray, steps: int) -> int | None:
-    """The naive oracle: one horizon LP per k (dense predictions, inputs only)."""
-    a, b, _ = (m[0] for m in system.model.discrete_matrices({}))
-    m = b.shape[1]
-    t_lo, t_hi = target.interval_hull()
-    if np.all(x0 >= t_lo) and np.all(x0 <= t_hi):
-        return 0
-    for k in range(1, steps + 1):
-        rows, rhs = [], []
-        for j, phi, gamma in predictions(a, b, k):
-            lo, hi = (t_lo, t_hi) if j == k else system.states
-            rows += [gamma, -gamma]
-            rhs += [hi - phi @ x0, -(lo - phi @ x0)]
-        result = linprog(
-            np.zeros(k * m),
-            A_ub=np.vstack(rows),
-            b_ub=np.concatenate(rhs),
-            bounds=[(-1.0, 1.0)] * (k * m),
-            method="highs",
-        )
-        if result.status == 0:
-            return k
-    return None
+    """The naive oracle: one horizon LP per k (dense predictions, inputs only), the tests'
+    :func:`tests.horizon.horizon_feasible`."""
+    box = target.interval_hull()
+    return next((k for k in range(steps + 1) if horizon_feasible(system, x0, k, box)), None)
 
 
 def zonoopt_steps(system: System, target: Zonotope, x0: np.ndarray, steps: int) -> int | None:

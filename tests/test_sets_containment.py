@@ -137,3 +137,34 @@ def test_degenerate_outer_set_has_no_interior() -> None:
     assert not segment.contains_point([0.5, 1e-3])
     assert contains(segment, Zonotope.from_bounds([-0.5, 0.0], [0.5, 0.0])).contained
     assert contains(segment, Zonotope.from_bounds([-0.5, -0.1], [0.5, 0.1])).not_contained
+
+
+def test_min_row_norm_finds_the_smallest_row_norm_and_refuses_above_one() -> None:
+    """:func:`containment.min_row_norm` on ``L = I``: ``P = rhs`` is the only solution, so
+    the LP returns it when its rows have 1-norm at most 1 and ``None`` otherwise; a free
+    column lets it trade rows for ``F``."""
+    rhs = np.array([[0.5, 0.25], [-0.25, 0.0]])
+    solved = containment.min_row_norm(np.eye(2), containment.csr_matrix((4, 0)), rhs)
+    assert solved is not None
+    np.testing.assert_allclose(solved[0], rhs, atol=1e-9)
+    assert solved[1].shape == (0,)
+    too_big = containment.min_row_norm(np.eye(2), containment.csr_matrix((4, 0)), 3 * rhs)
+    assert too_big is None
+    # F enters the first row-major entry only: F = 1.5 absorbs it, the largest row 1-norm
+    # drops from 2.25 to 0.75
+    free = containment.csr_matrix(np.array([[1.0], [0.0], [0.0], [0.0]]))
+    shifted = containment.min_row_norm(np.eye(2), free, 3 * rhs)
+    assert shifted is not None
+    np.testing.assert_allclose(shifted[0], [[0.0, 0.75], [-0.75, 0.0]], atol=1e-9)
+    np.testing.assert_allclose(shifted[1], [1.5], atol=1e-9)
+
+
+def test_a_decided_membership_raises_only_when_unknown() -> None:
+    """:meth:`PointMembership.decided`: ``inside`` / ``outside`` as a bool, ``unknown``
+    raises (the message :func:`contains_point` callers see)."""
+    square = Zonotope.from_bounds([-1.0, -1.0], [1.0, 1.0])
+    assert square.membership([0.5, 0.0]).decided() is True
+    assert square.membership([2.0, 0.0]).decided() is False
+    unknown = containment.PointMembership("unknown", float("inf"), 0.5)
+    with pytest.raises(containment.InconclusiveTestError, match="membership undecided"):
+        unknown.decided()

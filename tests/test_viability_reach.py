@@ -124,29 +124,39 @@ def test_capture_steps_with_reach_equal_the_plain_scan_and_the_horizon_lp(
     assert not any(horizon_feasible(system, x0, k, shrunk) for k in range(last))
 
 
-def test_reach_exclusions_spare_the_basin_lps(monkeypatch: pytest.MonkeyPatch) -> None:
-    """On a system whose target is out of reach even without X, no basin is built or tested
-    (the benchmark's case): every ``k`` is ruled out by a reach certificate."""
+def _bench_problem(
+    n: int, x_box: float = 2.0, start: float = 1.0, radius: float = 0.8
+) -> tuple[System, Zonotope, np.ndarray]:
+    """The benchmark's problem (``bench_constrained._problem``): A = I + 0.05 randn,
+    B = 0.1 randn (n, n/2) (seed 12), X = +-x_box, U = +-1, from ``start * 1`` into
+    +-radius; by default the "X binds" case."""
     rng = np.random.default_rng(12)
-    n = 8
     a = np.eye(n) + 0.05 * rng.standard_normal((n, n))
     b = 0.1 * rng.standard_normal((n, n // 2))
     system = System(
         LPVModel.from_matrices(a, b),
-        (-10 * np.ones(n), 10 * np.ones(n)),
+        (-x_box * np.ones(n), x_box * np.ones(n)),
         (-np.ones(n // 2), np.ones(n // 2)),
         (np.zeros(0), np.zeros(0)),
     )
+    target = Zonotope.from_bounds(-radius * np.ones(n), radius * np.ones(n))
+    return system, target, np.full(n, start)
+
+
+def test_reach_exclusions_spare_the_basin_lps(monkeypatch: pytest.MonkeyPatch) -> None:
+    """On a system whose target is out of reach even without X, no basin is built or tested
+    (the benchmark's case): every ``k`` is ruled out by a reach certificate."""
+    n = 8
+    system, target, x0 = _bench_problem(n, 10.0, 3.0, 0.5)
     tested: list[int] = []
     monkeypatch.setattr(
         ConstrainedZonotope, "membership", lambda self, x: tested.append(1)
     )  # any basin LP would fail loudly here
     operator = backward_operator(system, ViabilitySettings(sets="constrained"))
-    target = Zonotope.from_bounds(-0.5 * np.ones(n), 0.5 * np.ones(n))
     scan = iter_capture_basins(
         operator, target, ConstrainedZonotope.from_zonotope(system.state_zonotope()), 30
     )
-    lower = capture_lower_bound(scan, Zonotope.point(np.full(n, 3.0)))
+    lower = capture_lower_bound(scan, Zonotope.point(x0))
     assert lower.value is None and lower.scanned == 30
     assert set(lower.evidence) == {"farkas"} and not tested
 
@@ -233,21 +243,6 @@ def test_the_inputs_of_the_factors_run_backwards_through_the_blocks() -> None:
     sequence = _inputs(np.array([0.5, -0.25]), inputs, 2)
     assert sequence.tolist() == [[0.5], [2.0]]
     assert _inputs(np.zeros(0), inputs, 0).shape == (0, 1)
-
-
-def _bench_problem(n: int) -> tuple[System, Zonotope, np.ndarray]:
-    """The benchmark's "X binds" problem: A = I + 0.05 randn, B = 0.1 randn (seed 12),
-    X = +-2, from 1 * 1 into +-0.8."""
-    rng = np.random.default_rng(12)
-    a = np.eye(n) + 0.05 * rng.standard_normal((n, n))
-    b = 0.1 * rng.standard_normal((n, n // 2))
-    system = System(
-        LPVModel.from_matrices(a, b),
-        (-2 * np.ones(n), 2 * np.ones(n)),
-        (-np.ones(n // 2), np.ones(n // 2)),
-        (np.zeros(0), np.zeros(0)),
-    )
-    return system, Zonotope.from_bounds(-0.8 * np.ones(n), 0.8 * np.ones(n)), np.ones(n)
 
 
 def test_a_checked_reach_witness_ends_the_scan_without_a_basin(

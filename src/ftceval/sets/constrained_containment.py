@@ -18,23 +18,23 @@
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import csr_matrix, hstack, identity, kron, vstack
+from scipy.sparse import csr_matrix, identity, kron
 
 from ._arrays import FloatArray
 from .constrained import ConstrainedZonotope
 from .constrained_lp import membership, support
 from .constrained_polygon import polygon
 from .containment import (
-    HIGHS_OPTIONS,
     NORM_TOL,
     RESIDUAL_TOL,
     VERTEX_LIMIT,
+    ContainmentResult,
     ContainmentStatus,
+    min_row_norm,
 )
-from .lp import solve_lp
 from .zonotope import Zonotope
 
 N_RANDOM_DIRECTIONS = 16
@@ -57,25 +57,8 @@ class AffineCertificate:
     n: FloatArray
 
 
-@dataclass(frozen=True)
-class ConstrainedContainment:
-    """Answer to ``inner ⊆ outer``: ``contained`` (``certificate``, or ``method="vertices"``:
-    every vertex certified inside), ``not_contained`` (``witness_point`` of ``inner`` certified
-    outside, ``witness_direction`` when a support gap found it) or ``unknown``."""
-
-    status: ContainmentStatus
-    method: str
-    certificate: AffineCertificate | None = field(default=None, repr=False)
-    witness_point: FloatArray | None = field(default=None, repr=False)
-    witness_direction: FloatArray | None = field(default=None, repr=False)
-
-    @property
-    def contained(self) -> bool:
-        return self.status == "contained"
-
-    @property
-    def not_contained(self) -> bool:
-        return self.status == "not_contained"
+# the constrained test's answer: its certificate is an affine map
+ConstrainedContainment = ContainmentResult[AffineCertificate]
 
 
 def _as_constrained(value: ConstrainedZonotope | Zonotope) -> ConstrainedZonotope:
@@ -99,7 +82,6 @@ def affine_certificate(
     if g_out == 0:
         return None
     dim, r_out = outer.dim, outer.n_constraints
-    k = g_in + 1
     lifted = np.vstack([outer.generators, outer.A])
     rows = dim + r_out
     rhs = np.vstack(
@@ -109,56 +91,15 @@ def affine_certificate(
         ]
     )
     c_in = np.hstack([inner.A, -inner.b[:, None]])
-    n_p, n_r = g_out * k, rows * r_in
-    # row-major vec: vec(L P) = kron(L, I_k) vec(P), vec(R C) = kron(I_rows, C') vec(R)
-    a_eq = hstack(
-        [
-            kron(csr_matrix(lifted), identity(k), format="csr"),
-            csr_matrix((rows * k, n_p)),
-            -kron(identity(rows), csr_matrix(c_in.T), format="csr"),
-            csr_matrix((rows * k, 1)),
-        ],
-        format="csr",
-    )
-    eye = identity(n_p, format="csr")
-    row_sum = kron(identity(g_out), csr_matrix(np.ones((1, k))), format="csr")
-    no_r, no_s = csr_matrix((n_p, n_r)), csr_matrix((n_p, 1))
-    a_ub = vstack(
-        [
-            hstack([eye, -eye, no_r, no_s]),
-            hstack([-eye, -eye, no_r, no_s]),
-            hstack(
-                [
-                    csr_matrix((g_out, n_p)),
-                    row_sum,
-                    csr_matrix((g_out, n_r)),
-                    csr_matrix(-np.ones((g_out, 1))),
-                ]
-            ),
-        ],
-        format="csr",
-    )
-    cost = np.zeros(2 * n_p + n_r + 1)
-    cost[-1] = 1.0
-    bounds = [(None, None)] * n_p + [(0.0, None)] * n_p + [(None, None)] * n_r + [(0.0, None)]
-    result = solve_lp(
-        cost,
-        A_ub=a_ub,
-        b_ub=np.zeros(2 * n_p + g_out),
-        A_eq=a_eq,
-        b_eq=rhs.reshape(-1),
-        bounds=bounds,
-        options=HIGHS_OPTIONS,
-    )
-    if result.x is None:
+    # row-major vec: vec(R C) = kron(I_rows, C') vec(R)
+    free = -kron(identity(rows), csr_matrix(c_in.T), format="csr")
+    solved = min_row_norm(lifted, free, rhs)
+    if solved is None:
         return None
-    p = np.asarray(result.x[:n_p], dtype=np.float64).reshape(g_out, k)
-    r = np.asarray(result.x[2 * n_p : 2 * n_p + n_r], dtype=np.float64).reshape(rows, r_in)
+    p, r = solved[0], solved[1].reshape(rows, r_in)
     residual = float(np.max(np.abs(lifted @ p - r @ c_in - rhs), initial=0.0))
     scale = 1.0 + float(np.max(np.abs(rhs), initial=0.0)) + float(np.max(np.abs(lifted)))
     if residual > RESIDUAL_TOL * scale:
-        return None
-    if float(np.max(np.sum(np.abs(p), axis=1))) > 1.0 + NORM_TOL:
         return None
     return AffineCertificate(p[:, :g_in], p[:, g_in], r[:dim], r[dim:])
 

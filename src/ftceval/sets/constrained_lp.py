@@ -221,12 +221,7 @@ def contains_point(cz: ConstrainedZonotope, x: ArrayLike) -> bool:
         InconclusiveTestError: when neither answer could be certified (a point within about
             ``NORM_TOL`` of the boundary, or a solver failure).
     """
-    answer = membership(cz, x)
-    if answer.status == "unknown":
-        raise InconclusiveTestError(
-            f"membership undecided: norm in [{answer.norm_lower}, {answer.norm_upper}]"
-        )
-    return answer.inside
+    return membership(cz, x).decided()
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Generic, Literal, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -72,6 +72,19 @@ class PointMembership:
     @property
     def outside(self) -> bool:
         return self.status == "outside"
+
+    def decided(self) -> bool:
+        """Whether the point is inside, for a certified answer.
+
+        Raises:
+            InconclusiveTestError: when neither answer could be certified (a point within
+                about ``NORM_TOL`` of the boundary, or a solver failure).
+        """
+        if self.status == "unknown":
+            raise InconclusiveTestError(
+                f"membership undecided: norm in [{self.norm_lower}, {self.norm_upper}]"
+            )
+        return self.inside
 
 
 def _scale(offset: FloatArray, generators: FloatArray) -> float:
@@ -185,12 +198,7 @@ def contains_point(zonotope: Zonotope, x: ArrayLike) -> bool:
         InconclusiveTestError: when neither answer could be certified (a point within about
             ``NORM_TOL`` of the boundary, or a solver failure).
     """
-    answer = point_membership(zonotope, x)
-    if answer.status == "unknown":
-        raise InconclusiveTestError(
-            f"membership undecided: norm in [{answer.norm_lower}, {answer.norm_upper}]"
-        )
-    return answer.inside
+    return point_membership(zonotope, x).decided()
 
 
 def intersection_membership(first: Zonotope, second: Zonotope) -> PointMembership:
@@ -218,13 +226,19 @@ def is_disjoint(first: Zonotope, second: Zonotope) -> bool:
 ContainmentStatus = Literal["contained", "not_contained", "unknown"]
 
 
+Certificate = TypeVar("Certificate")
+
+
 @dataclass(frozen=True)
-class ContainmentResult:
+class ContainmentResult(Generic[Certificate]):
     """Three-valued answer to ``inner ⊆ outer`` with its evidence.
 
-    - ``contained`` via ``method="sadraddini-tedrake"`` (``certificate = (Gamma, beta)`` with
-      ``G_in = G_out Gamma``, ``c_in - c_out = G_out beta``, ``||[Gamma, beta]||_inf <= 1``),
-      or ``method="vertices"`` (every vertex of ``inner`` certified inside).
+    - ``contained`` with the ``certificate`` of its ``method`` (zonotopes:
+      ``"sadraddini-tedrake"``, ``(Gamma, beta)`` with ``G_in = G_out Gamma``,
+      ``c_in - c_out = G_out beta``, ``||[Gamma, beta]||_inf <= 1``; constrained zonotopes:
+      an :class:`~ftceval.sets.constrained_containment.AffineCertificate`), or without one
+      by ``method="vertices"`` (every vertex of ``inner`` certified inside) or
+      ``"polygon"``.
     - ``not_contained`` with ``witness_point`` (a point of ``inner`` certified outside) and,
       when found, ``witness_direction`` ``d`` with ``h_inner(d) > h_outer(d)``.
     - ``unknown``: neither could be certified.
@@ -232,7 +246,7 @@ class ContainmentResult:
 
     status: ContainmentStatus
     method: str
-    certificate: tuple[FloatArray, FloatArray] | None = field(default=None, repr=False)
+    certificate: Certificate | None = field(default=None, repr=False)
     witness_point: FloatArray | None = field(default=None, repr=False)
     witness_direction: FloatArray | None = field(default=None, repr=False)
 
@@ -243,6 +257,10 @@ class ContainmentResult:
     @property
     def not_contained(self) -> bool:
         return self.status == "not_contained"
+
+
+# the zonotope test's answer: its certificate is Sadraddini-Tedrake's (Gamma, beta)
+ZonotopeContainment = ContainmentResult[tuple[FloatArray, FloatArray]]
 
 
 def _support_gap(outer: Zonotope, inner: Zonotope, d: FloatArray) -> float:
@@ -260,42 +278,57 @@ def _maximiser(inner: Zonotope, d: FloatArray) -> FloatArray:
     )
 
 
-def sadraddini_tedrake(outer: Zonotope, inner: Zonotope) -> tuple[FloatArray, FloatArray] | None:
-    """Sufficient LP for ``inner ⊆ outer`` (Sadraddini & Tedrake 2019, Thm. 3).
+def min_row_norm(
+    lifted: FloatArray, free: csr_matrix, rhs: FloatArray
+) -> tuple[FloatArray, FloatArray] | None:
+    """The LP of Sadraddini & Tedrake (2019, Thms. 1 and 3): ``min s`` over ``P`` (``g x k``,
+    ``g`` the columns of ``lifted``, ``k`` those of ``rhs``), free variables ``F`` and
+    ``s``, such that ``lifted P + free vec(F) = rhs`` (``free`` acts on the row-major
+    ``vec``), with ``s`` the largest row 1-norm of ``P`` (``-T <= P <= T``,
+    ``Σ_j T_ij <= s``).
 
-    Finds ``Gamma, beta`` with ``G_in = G_out Gamma``, ``c_in - c_out = G_out beta`` minimising
-    ``s = max_i sum_j |[Gamma, beta]_ij|``. Returns the certificate when it re-checks
-    (``s <= 1 + NORM_TOL``, residuals within ``RESIDUAL_TOL``), else ``None``. Sound
-    (a returned certificate proves containment), not complete. Cost: one LP with
-    ``2 g_out (g_in + 1) + 1`` variables.
+    Returns ``(P, F)`` when the solver gives a point whose rows of ``P`` have 1-norm
+    ``<= 1 + NORM_TOL``, else ``None``; the caller re-checks the equality residual (at its
+    own scale) before it believes the certificate. Cost: one sparse LP with ``2 g k +
+    |F| + 1`` variables and ``rows(rhs) k`` equality rows.
     """
-    g_out, g_in, n = outer.n_generators, inner.n_generators, outer.dim
-    if g_out == 0:
-        return None
-    rhs = np.hstack([inner.generators, (inner.center - outer.center).reshape(-1, 1)])
-    k = g_in + 1
-    n_m = g_out * k  # M = [Gamma, beta] stored row-major: M[i, j] -> i * k + j
-    # equality: G_out @ M = rhs  ->  kron(G_out, I_k) vec(M) = vec(rhs)
-    a_eq_m = kron(csr_matrix(outer.generators), identity(k), format="csr")
-    a_eq = hstack([a_eq_m, csr_matrix((n * k, n_m + 1))], format="csr")
-    eye = identity(n_m, format="csr")
-    row_sum = kron(identity(g_out), csr_matrix(np.ones((1, k))), format="csr")
-    zeros_col = csr_matrix((n_m, 1))
-    a_ub = vstack(
+    g, k = lifted.shape[1], rhs.shape[1]
+    n_p, n_f = g * k, free.shape[1]
+    # row-major vec: vec(L P) = kron(L, I_k) vec(P)
+    a_eq = hstack(
         [
-            hstack([eye, -eye, zeros_col]),
-            hstack([-eye, -eye, zeros_col]),
-            hstack([csr_matrix((g_out, n_m)), row_sum, csr_matrix(-np.ones((g_out, 1)))]),
+            kron(csr_matrix(lifted), identity(k), format="csr"),
+            csr_matrix((rhs.size, n_p)),
+            free,
+            csr_matrix((rhs.size, 1)),
         ],
         format="csr",
     )
-    cost = np.zeros(2 * n_m + 1)
+    eye = identity(n_p, format="csr")
+    row_sum = kron(identity(g), csr_matrix(np.ones((1, k))), format="csr")
+    no_f, no_s = csr_matrix((n_p, n_f)), csr_matrix((n_p, 1))
+    a_ub = vstack(
+        [
+            hstack([eye, -eye, no_f, no_s]),
+            hstack([-eye, -eye, no_f, no_s]),
+            hstack(
+                [
+                    csr_matrix((g, n_p)),
+                    row_sum,
+                    csr_matrix((g, n_f)),
+                    csr_matrix(-np.ones((g, 1))),
+                ]
+            ),
+        ],
+        format="csr",
+    )
+    cost = np.zeros(2 * n_p + n_f + 1)
     cost[-1] = 1.0
-    bounds = [(None, None)] * n_m + [(0.0, None)] * (n_m + 1)
+    bounds = [(None, None)] * n_p + [(0.0, None)] * n_p + [(None, None)] * n_f + [(0.0, None)]
     result = solve_lp(
         cost,
         A_ub=a_ub,
-        b_ub=np.zeros(2 * n_m + g_out),
+        b_ub=np.zeros(2 * n_p + g),
         A_eq=a_eq,
         b_eq=rhs.reshape(-1),
         bounds=bounds,
@@ -303,11 +336,31 @@ def sadraddini_tedrake(outer: Zonotope, inner: Zonotope) -> tuple[FloatArray, Fl
     )
     if result.x is None:
         return None
-    m = np.asarray(result.x[:n_m], dtype=np.float64).reshape(g_out, k)
+    p = np.asarray(result.x[:n_p], dtype=np.float64).reshape(g, k)
+    if float(np.max(np.sum(np.abs(p), axis=1))) > 1.0 + NORM_TOL:
+        return None
+    return p, np.asarray(result.x[2 * n_p : 2 * n_p + n_f], dtype=np.float64)
+
+
+def sadraddini_tedrake(outer: Zonotope, inner: Zonotope) -> tuple[FloatArray, FloatArray] | None:
+    """Sufficient LP for ``inner ⊆ outer`` (Sadraddini & Tedrake 2019, Thm. 3).
+
+    Finds ``Gamma, beta`` with ``G_in = G_out Gamma``, ``c_in - c_out = G_out beta`` minimising
+    ``s = max_i sum_j |[Gamma, beta]_ij|`` (:func:`min_row_norm`). Returns the certificate
+    when it re-checks (``s <= 1 + NORM_TOL``, residuals within ``RESIDUAL_TOL``), else
+    ``None``. Sound (a returned certificate proves containment), not complete. Cost: one LP
+    with ``2 g_out (g_in + 1) + 1`` variables.
+    """
+    g_out, g_in, n = outer.n_generators, inner.n_generators, outer.dim
+    if g_out == 0:
+        return None
+    rhs = np.hstack([inner.generators, (inner.center - outer.center).reshape(-1, 1)])
+    solved = min_row_norm(outer.generators, csr_matrix((n * (g_in + 1), 0)), rhs)
+    if solved is None:
+        return None
+    m = solved[0]
     residual = float(np.max(np.abs(outer.generators @ m - rhs), initial=0.0))
     if residual > RESIDUAL_TOL * _scale(rhs[:, -1], rhs):
-        return None
-    if float(np.max(np.sum(np.abs(m), axis=1))) > 1.0 + NORM_TOL:
         return None
     return m[:, :g_in], m[:, g_in]
 
@@ -319,7 +372,7 @@ def _candidate_directions(dim: int) -> FloatArray:
     return np.vstack([axes, random])
 
 
-def contains(outer: Zonotope, inner: Zonotope) -> ContainmentResult:
+def contains(outer: Zonotope, inner: Zonotope) -> ZonotopeContainment:
     """Three-valued test of ``inner ⊆ outer`` for zonotopes (LazySets' ``issubset`` style).
 
     Algorithm, cheapest proof first:
@@ -344,31 +397,31 @@ def contains(outer: Zonotope, inner: Zonotope) -> ContainmentResult:
             "unknown": "unknown",
         }[answer.status]  # type: ignore[assignment]
         witness = inner.center.copy() if answer.outside else None
-        return ContainmentResult(status, "point", None, witness, answer.direction)
+        return ZonotopeContainment(status, "point", None, witness, answer.direction)
     directions = _candidate_directions(outer.dim)
     for d in directions:
         if _support_gap(outer, inner, d) > NORM_TOL:
-            return ContainmentResult(
+            return ZonotopeContainment(
                 "not_contained", "support", None, _maximiser(inner, d), d.copy()
             )
     certificate = sadraddini_tedrake(outer, inner)
     if certificate is not None:
-        return ContainmentResult("contained", "sadraddini-tedrake", certificate)
+        return ZonotopeContainment("contained", "sadraddini-tedrake", certificate)
     if inner.n_generators <= VERTEX_LIMIT:
         undecided = False
         for signs in itertools.product((-1.0, 1.0), repeat=inner.n_generators):
             vertex = inner.center + inner.generators @ np.array(signs)
             answer = point_membership(outer, vertex)
             if answer.outside:
-                return ContainmentResult(
+                return ZonotopeContainment(
                     "not_contained", "vertices", None, vertex, answer.direction
                 )
             undecided = undecided or not answer.inside
         if not undecided:
-            return ContainmentResult("contained", "vertices")
+            return ZonotopeContainment("contained", "vertices")
     for d in directions:
         vertex = _maximiser(inner, d)
         answer = point_membership(outer, vertex)
         if answer.outside:
-            return ContainmentResult("not_contained", "maximiser", None, vertex, answer.direction)
-    return ContainmentResult("unknown", "exhausted")
+            return ZonotopeContainment("not_contained", "maximiser", None, vertex, answer.direction)
+    return ZonotopeContainment("unknown", "exhausted")

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 from ._arrays import FloatArray, as_matrix, as_vector
 
 if TYPE_CHECKING:
-    from .containment import ContainmentResult, PointMembership
+    from .containment import PointMembership, ZonotopeContainment
 
 ReductionMethod = Literal["girard", "combastel"]
 
@@ -271,7 +271,7 @@ class Zonotope:
 
         return is_disjoint(self, other)
 
-    def contains(self, inner: Zonotope) -> ContainmentResult:
+    def contains(self, inner: Zonotope) -> ZonotopeContainment:
         """Three-valued containment ``inner ⊆ Z`` with certificate or witness.
         See :func:`ftceval.sets.containment.contains`."""
         from .containment import contains
