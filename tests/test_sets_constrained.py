@@ -153,8 +153,17 @@ def test_negation_is_the_point_reflection(cz: ConstrainedZonotope) -> None:
 
 
 # --------------------------------------------------------------------------- intersections
-def _decided(cz: ConstrainedZonotope, x: np.ndarray) -> str:
-    return cz.membership(x).status
+def _assert_cut_decides_like(
+    cut: ConstrainedZonotope, y: ConstrainedZonotope, points: np.ndarray, images: np.ndarray
+) -> None:
+    """Each point of the first operand is in ``cut`` exactly when its image is in ``y``
+    (checked where ``y``'s membership is certified)."""
+    for x, image in zip(points, images, strict=True):
+        status = y.membership(image).status
+        if status == "inside":
+            assert_member(cut, x)
+        elif status == "outside":
+            assert cut.membership(x).status == "outside"
 
 
 @given(cz_pairs(), st.integers(0, 10**6))
@@ -164,13 +173,8 @@ def test_intersection_is_exact_on_sampled_points(
 ) -> None:
     z, y = pair
     y = y + (members(z, 1, seed)[0] - y.center) * 0.5  # make the operands overlap often
-    both = z.intersect(y)
-    for x in members(z, 10, seed):
-        status = _decided(y, x)
-        if status == "inside":
-            assert_member(both, x)
-        elif status == "outside":
-            assert both.membership(x).status == "outside"
+    points = members(z, 10, seed)
+    _assert_cut_decides_like(z.intersect(y), y, points, points)
 
 
 @given(constrained_zonotopes(), st.data())
@@ -182,13 +186,8 @@ def test_generalized_intersection_is_exact_on_sampled_points(
     r = data.draw(arrays(np.float64, (2, z.dim), elements=scaled))
     seed = data.draw(st.integers(0, 10**6))
     y = y + (r @ members(z, 1, seed)[0] - y.center) * 0.5
-    cut = z.generalized_intersection(y, r)
-    for x in members(z, 10, seed):
-        status = _decided(y, r @ x)
-        if status == "inside":
-            assert_member(cut, x)
-        elif status == "outside":
-            assert cut.membership(x).status == "outside"
+    points = members(z, 10, seed)
+    _assert_cut_decides_like(z.generalized_intersection(y, r), y, points, points @ r.T)
 
 
 @given(constrained_zonotopes(), st.data())

@@ -1,4 +1,5 @@
-"""Validation helpers shared by the set classes: finite, correctly shaped, read-only arrays."""
+"""Validation helpers shared by the set classes: finite, correctly shaped, read-only arrays,
+and the shape that zonotopes and constrained zonotopes share (:class:`GeneratorShape`)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,29 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
+
+
+class GeneratorShape:
+    """The shape of a set ``{c + G xi}`` with centre ``c`` (n,) and generators ``G`` (n, g)
+    (design §3, §6), shared by :class:`~ftceval.sets.Zonotope` and
+    :class:`~ftceval.sets.ConstrainedZonotope`."""
+
+    center: FloatArray
+    generators: FloatArray
+
+    # numpy must defer ``M @ Z`` and ``v + Z`` to the set instead of broadcasting over it.
+    __array_ufunc__ = None
+
+    @property
+    def dim(self) -> int:
+        """Dimension ``n`` of the ambient space."""
+        return int(self.center.shape[0])
+
+    @property
+    def n_generators(self) -> int:
+        """Number of generators ``g`` (columns of ``G``; the order of a zonotope is
+        ``g / n``)."""
+        return int(self.generators.shape[1])
 
 
 def frozen_array(value: ArrayLike, name: str, ndim: int) -> FloatArray:

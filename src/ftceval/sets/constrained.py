@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._arrays import FloatArray, as_vector
+from ._arrays import FloatArray, GeneratorShape, as_vector
 from .zonotope import Zonotope
 
 if TYPE_CHECKING:
@@ -52,7 +52,7 @@ def _matrix(value: ArrayLike | None, rows: int, cols: int | None, name: str) -> 
 
 
 @dataclass(frozen=True, eq=False, init=False)
-class ConstrainedZonotope:
+class ConstrainedZonotope(GeneratorShape):
     """``<c, G, A, b>`` with centre ``c`` (n,), generators ``G`` (n, g), constraint rows
     ``A`` (r, g) and ``b`` (r,).
 
@@ -78,9 +78,6 @@ class ConstrainedZonotope:
     generators: FloatArray
     A: FloatArray
     b: FloatArray
-
-    # numpy must defer ``M @ Z`` and ``v + Z`` to this class instead of broadcasting over it.
-    __array_ufunc__ = None
 
     def __init__(
         self,
@@ -116,16 +113,6 @@ class ConstrainedZonotope:
         return cls(np.zeros(dim), np.zeros((dim, 1)), np.zeros((1, 1)), np.ones(1))
 
     # ----------------------------------------------------------------- properties
-    @property
-    def dim(self) -> int:
-        """Dimension ``n`` of the ambient space."""
-        return int(self.center.shape[0])
-
-    @property
-    def n_generators(self) -> int:
-        """Number of generators ``g`` (columns of ``G`` and ``A``)."""
-        return int(self.generators.shape[1])
-
     @property
     def n_constraints(self) -> int:
         """Number of equality rows ``r``."""

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._arrays import FloatArray, as_matrix, as_vector
+from ._arrays import FloatArray, GeneratorShape, as_matrix, as_vector
 
 if TYPE_CHECKING:
     from .containment import PointMembership, ZonotopeContainment
@@ -25,7 +25,7 @@ ReductionMethod = Literal["girard", "combastel"]
 
 
 @dataclass(frozen=True, eq=False, init=False)
-class Zonotope:
+class Zonotope(GeneratorShape):
     """A zonotope ``<c, G>`` with centre ``c`` (n,) and generator matrix ``G`` (n, g).
 
     ``g = 0`` is allowed: the zonotope is then the single point ``c``.
@@ -46,9 +46,6 @@ class Zonotope:
 
     center: FloatArray
     generators: FloatArray
-
-    # numpy must defer ``M @ Z`` and ``v + Z`` to this class instead of broadcasting over it.
-    __array_ufunc__ = None
 
     def __init__(self, center: ArrayLike, generators: ArrayLike | None = None) -> None:
         c = as_vector(center, "zonotope center")
@@ -93,16 +90,6 @@ class Zonotope:
         return cls(x)
 
     # ----------------------------------------------------------------- properties
-    @property
-    def dim(self) -> int:
-        """Dimension ``n`` of the ambient space."""
-        return int(self.center.shape[0])
-
-    @property
-    def n_generators(self) -> int:
-        """Number of generators ``g`` (the order is ``g / n``)."""
-        return int(self.generators.shape[1])
-
     def __repr__(self) -> str:
         return f"Zonotope(dim={self.dim}, n_generators={self.n_generators})"
 
