@@ -300,3 +300,17 @@ def test_only_a_box_target_is_read_as_its_interval_hull() -> None:
     assert [v.tolist() for v in _box(box)] == [[-1.0, 0.0], [1.0, 3.0]]  # type: ignore[union-attr]
     rotated = Zonotope(np.zeros(2), np.array([[1.0, 1.0], [1.0, -1.0]]))
     assert _box(rotated) is None
+
+
+def test_no_reach_witness_for_basins_viable_in_a_set_smaller_than_x() -> None:
+    """Basins viable in a kernel inside X (``stay_viable``, design §4) admit fewer
+    trajectories than the witness check's X: on the n = 16 benchmark problem with
+    V = +-1.1 instead of X = +-2, k = 5 is ruled out by the basin LP (the reach LP's inputs
+    at k = 5 stay in X, not in V) and the scan stops at 6, as the plain scan does."""
+    system, target, x0 = _bench_problem(16)
+    operator = backward_operator(system, ViabilitySettings(sets="constrained"))
+    viable = ConstrainedZonotope.from_bounds(-1.1 * np.ones(16), 1.1 * np.ones(16))
+    scan = iter_capture_basins(operator, target, viable, 30)
+    fast = capture_lower_bound(scan, Zonotope.point(x0))
+    assert fast.value == capture_lower_bound(iter(scan), Zonotope.point(x0)).value == 6
+    assert "witness" not in fast.evidence and fast.evidence[5] == "outside"

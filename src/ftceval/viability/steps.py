@@ -66,13 +66,26 @@ def _box(target: Zonotope) -> Box | None:
     return Box(*target.interval_hull())
 
 
+def _through_states(basins: BasinScan) -> bool:
+    """Whether the basins are viable in X itself (not in a kernel inside it, design §4):
+    only then does a trajectory that stays in X lie in every basin it passes."""
+    viable, states = basins.viable, basins.operator.system.state_zonotope()
+    if isinstance(viable, ConstrainedZonotope) and viable.n_constraints:
+        return False
+    return bool(
+        np.array_equal(viable.center, states.center)
+        and np.array_equal(viable.generators, states.generators)
+    )
+
+
 def _reach(
     basins: CaptureBasins | Iterable[Zonotope | ConstrainedZonotope | None], initial: Zonotope
 ) -> Iterator[tuple[ReachExclusion, bool]] | None:
     """The cheap exclusions of :mod:`.reach` for the basins of an LTI system (from the
     centre of ``initial``: a set is captured at ``k`` only if its centre is), each with
     whether the reach LP's candidate inputs pass the witness check (:func:`.witness.verify`:
-    every state reachable from ``initial`` in X, the end in the box target) at that ``k``."""
+    every state reachable from ``initial`` in X, the end in the box target) at that ``k``
+    (never for basins viable in a kernel smaller than X, :func:`_through_states`)."""
     if not isinstance(basins, BasinScan) or basins.operator.forward is None:
         return None
     system = basins.operator.system
@@ -85,7 +98,7 @@ def _reach(
         basins.target,
         system.states,
     )
-    box = _box(basins.target)
+    box = _box(basins.target) if _through_states(basins) else None
     return (
         (
             step.exclusion,
