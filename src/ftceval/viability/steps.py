@@ -66,7 +66,7 @@ def _box(target: Zonotope) -> Box | None:
     return Box(*target.interval_hull())
 
 
-def _through_states(basins: BasinScan) -> bool:
+def _through_states(basins: BasinScan[Zonotope] | BasinScan[ConstrainedZonotope]) -> bool:
     """Whether the basins are viable in X itself (not in a kernel inside it, design §4):
     only then does a trajectory that stays in X lie in every basin it passes."""
     viable, states = basins.viable, basins.operator.system.state_zonotope()
