@@ -314,3 +314,32 @@ def test_no_reach_witness_for_basins_viable_in_a_set_smaller_than_x() -> None:
     fast = capture_lower_bound(scan, Zonotope.point(x0))
     assert fast.value == capture_lower_bound(iter(scan), Zonotope.point(x0)).value == 6
     assert "witness" not in fast.evidence and fast.evidence[5] == "outside"
+
+
+def test_a_reach_witness_on_the_bound_of_u_is_clipped_into_u() -> None:
+    """U = [0.7, 0.9] has centre + radius = 0.9000000000000001 in floating point: a target
+    that needs u_0 = 0.9 exactly (T = [0.9 - 5e-10, 1], shrunk by 1e-8 of its radius) gets
+    the reach candidate 0.9000000000000001, outside U; clipped into U it passes the check,
+    so the scan stops at k = 1 by the witness instead of building C_1."""
+    system = System(
+        LPVModel.from_matrices(np.eye(1), np.eye(1)),
+        (np.array([-10.0]), np.array([10.0])),
+        (np.array([0.7]), np.array([0.9])),
+        (np.zeros(0), np.zeros(0)),
+    )
+    target = Zonotope.from_bounds([0.9 - 5e-10], [1.0])
+    operator = backward_operator(system, ViabilitySettings(sets="constrained"))
+    assert operator.forward is not None
+    candidate = list(
+        itertools.islice(
+            reach_exclusions(
+                operator.forward, system.input_zonotope(), None, np.zeros(1), target, system.states
+            ),
+            2,
+        )
+    )[1].inputs
+    assert candidate is not None and candidate[0, 0] > 0.9
+    scan = iter_capture_basins(
+        operator, target, ConstrainedZonotope.from_zonotope(system.state_zonotope()), 3
+    )
+    assert capture_lower_bound(scan, Zonotope.point([0.0])).evidence == ("farkas", "witness")

@@ -85,7 +85,9 @@ def _reach(
     centre of ``initial``: a set is captured at ``k`` only if its centre is), each with
     whether the reach LP's candidate inputs pass the witness check (:func:`.witness.verify`:
     every state reachable from ``initial`` in X, the end in the box target) at that ``k``
-    (never for basins viable in a kernel smaller than X, :func:`_through_states`)."""
+    (never for basins viable in a kernel smaller than X, :func:`_through_states`). The
+    inputs are clipped to U first: ``c_U + G_U xi`` can exceed U by the rounding of the
+    centre and radius, and the check re-simulates whatever it is given."""
     if not isinstance(basins, BasinScan) or basins.operator.forward is None:
         return None
     system = basins.operator.system
@@ -104,7 +106,7 @@ def _reach(
             step.exclusion,
             step.inputs is not None
             and box is not None
-            and verify(system, initial, step.inputs, box) is not None,
+            and verify(system, initial, np.clip(step.inputs, *system.inputs), box) is not None,
         )
         for step in steps
     )
