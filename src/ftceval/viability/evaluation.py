@@ -291,15 +291,22 @@ def _verdict(
         certify=_certify_viable(target) if scenario.stay_viable else None,
     )
     prover = not system.is_lti and scenario.analysis.prover.enabled
-    # With the forward prover, the witness search first tries the backward bound alone (the
-    # common case where it is the truth), then starts from the bound the prover raised: the
-    # horizons in between are proven impossible, searching them is wasted work.
     witness = None
-    if lower.value is not None and lower.value <= last:
-        witness = search(lower.value, lower.value if prover else last)
     warm: dict[int, list[np.ndarray]] = {}
-    if prover and witness is None and lower.value is not None:
+    searched: set[int] = set()  # horizons the witness search already tried, without warm starts
+    if prover and lower.value is not None:
+        # With the forward prover, a horizon within the specification that the prover does
+        # not settle cheaply is first probed by the witness search (one horizon), and the
+        # prover spends its budget only where that finds nothing (design §8).
         backward = lower.value
+        probes: dict[int, Witness | None] = {}
+
+        def probe(k: int) -> bool:
+            if k > last:
+                return False
+            probes[k] = search(k, k)
+            return probes[k] is not None
+
         lower, warm = _forward(
             system,
             initial,
@@ -309,20 +316,38 @@ def _verdict(
             scenario,
             warnings,
             hulls if operator.guaranteed else None,
+            probe,
         )
-        if lower.value is not None and lower.value <= last:
-            witness = search(lower.value, last, warm_starts=warm)
-        elif backward + 1 <= last:  # a not_tolerant the prover alone decides: cross-check it
-            _guard_forward_exclusions(search(backward + 1, last, warm_starts=warm))
+        witness = next((w for w in probes.values() if w is not None), None)
+        searched = set(probes)
+        if witness is None and lower.value is not None and lower.value <= last:
+            first = _unsearched(lower.value, searched, warm)
+            witness = search(first, last, warm_starts=warm) if first <= last else None
+        elif witness is None and backward + 1 <= last:
+            # a not_tolerant the prover alone decides: every horizon it excluded within the
+            # specification gets a witness search, as a cross-check (design §8)
+            unprobed = [k for k in range(backward + 1, last + 1) if k not in searched]
+            for k in unprobed:
+                _guard_forward_exclusions(search(k, k, warm_starts=warm))
+    elif lower.value is not None and lower.value <= last:
+        witness = search(lower.value, last)
     if witness is None and lower.value is not None and _search_past_spec(scenario, witness_systems):
         # an upper bound past the specification still narrows the bracket (design §1)
-        first = max(lower.value, case.max_steps + 1)
+        first = _unsearched(max(lower.value, case.max_steps + 1), searched, warm)
         witness = search(first, settings.max_capture_steps, warm_starts=warm, centre_first=True)
     capture = combine(lower, witness)
     verdict, reason = _capture_verdict(
         scenario, case, capture, context, not system_is_lti(witness_systems)
     )
     return Analysis(kernel, achievable, capture, verdict, reason, tuple(warnings))
+
+
+def _unsearched(first: int, searched: set[int], warm: dict[int, list[np.ndarray]]) -> int:
+    """The first horizon from ``first`` on that the witness search has not tried yet, or
+    has new warm starts for (the prover's best box at the horizon it stopped at)."""
+    while first in searched and first not in warm:
+        first += 1
+    return first
 
 
 def _guard_forward_exclusions(witness: Witness | None) -> None:
@@ -351,14 +376,19 @@ def _forward(
     scenario: Scenario,
     warnings: list[str],
     hulls: BasinHulls | None = None,
+    witness: Callable[[int], bool] | None = None,
 ) -> tuple[LowerBound, dict[int, list[np.ndarray]]]:
     """The backward lower bound raised by the forward prover (design §8), scanning
     ``lower.value .. last - 1`` (``last``: a witness's length, or past the scan cap): the
     steps it proves impossible are recorded as ``"forward"``. The prover's figures (boxes,
     seconds per N) go into the warnings list as a note. Also returned: per N, the sequences
-    the prover found or ended nearest the target with (warm starts of a witness search)."""
+    the prover found or ended nearest the target with (warm starts of a witness search).
+    ``witness(N)``: a witness search at N, asked before the prover tries N
+    (:func:`~.prover.forward_lower_bound`)."""
     assert lower.value is not None
     if last <= lower.value:
+        if witness is not None:
+            witness(lower.value)
         return lower, {}
     spec = scenario.analysis.prover
     left = deadline.remaining()
@@ -367,13 +397,14 @@ def _forward(
     boxes, sets = ((), ()) if hulls is None else (hulls.boxes, hulls.sets if spec.lp else ())
     try:
         bound = forward_lower_bound(
-            system, initial, target, lower.value, last - 1, budget, boxes, sets
+            system, initial, target, lower.value, last - 1, budget, boxes, sets, witness
         )
     except (ModelError, EnclosureError) as error:
         warnings.append(f"forward prover not applicable: {error}")
         return lower, {}
     figures = ", ".join(
-        f"N={h.steps}: {h.status} ({h.boxes} boxes, {h.seconds:.2f} s)" for h in bound.horizons
+        f"N={h.steps}: {h.status} ({h.note or f'{h.boxes} boxes'}, {h.seconds:.2f} s)"
+        for h in bound.horizons
     )
     warnings.append(f"forward prover ({bound.method}): {figures}")
     warm = {

@@ -77,7 +77,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Literal
@@ -105,6 +105,7 @@ from .prover_lp import BasinRows, prune, relaxation
 from .witness import simulate
 
 ProverStatus = Literal["proved_impossible", "found", "budget_exhausted"]
+WITNESSED = "a checked witness of the witness search"
 METHOD = "forward branch and bound over the input sequence (interval and mean-value enclosures)"
 
 
@@ -123,6 +124,12 @@ class ProverBudget:
       fraction of its width is enclosed again instead of split.
     - ``max_corners``: a set is tried at its centre and, if it has at most this many
       generators, at its ``2^g`` corners.
+    - ``quick_boxes``: :func:`forward_lower_bound` first tries each horizon with this many
+      boxes, and asks its ``witness`` probe before it spends the rest.
+    - ``projection_floor``, ``projection_margin``: :func:`forward_lower_bound` does not
+      start a horizon whose work, projected from the growth over the two before (each
+      decided in at least ``projection_floor`` boxes), exceeds ``projection_margin`` times
+      ``max_boxes`` (the robot's 74 -> 1,711 boxes project 39,600 for N = 9).
     - ``lp``: boxes that the interval tests keep and that would be split are first tried
       by the certified joint LP (:mod:`.prover_lp`). Off by default: on the shipped plants
       it saves 1-15 % of the boxes and costs more time than it saves
@@ -137,6 +144,9 @@ class ProverBudget:
     contraction_gain: float = 0.2
     max_corners: int = 4
     lp: bool = False
+    quick_boxes: int = 8
+    projection_floor: int = 16
+    projection_margin: float = 4.0
 
 
 @dataclass(frozen=True)
@@ -146,6 +156,8 @@ class ProverResult:
     ``inputs`` (steps, m) and ``trajectory`` (steps+1, n): the checked sequence when
     ``found``. ``best``: for ``budget_exhausted``, the centre (steps, m) of the box left
     whose reference trajectory ended nearest the target (a warm start for a witness search).
+    ``note``: how the answer came about when not by the search itself (a witness of the
+    witness search, a horizon skipped by projection: :func:`forward_lower_bound`).
     """
 
     status: ProverStatus
@@ -156,6 +168,7 @@ class ProverResult:
     inputs: np.ndarray | None = None
     trajectory: np.ndarray | None = None
     best: np.ndarray | None = None
+    note: str = ""
 
 
 @dataclass(frozen=True)
@@ -481,9 +494,13 @@ def prove_unreachable(
     budget: ProverBudget | None = None,
     basins: Sequence[Box] = (),
     basin_sets: Sequence[Zonotope | ConstrainedZonotope | None] = (),
+    checkpoint: Callable[[], str | None] | None = None,
 ) -> ProverResult:
     """Decide whether ``x0`` can be brought into ``target`` in exactly ``steps`` steps
     through X (module docstring): ``proved_impossible`` / ``found`` / ``budget_exhausted``.
+    ``checkpoint``, where given, is called once the search has used ``quick_boxes`` boxes
+    undecided: a sentence (why the rest is not worth it) ends the search at once,
+    ``budget_exhausted`` with that ``note``.
     ``basins[j]``, where given: a box holding every state from which the target can be
     reached in exactly ``j`` steps through X (the hull of an over-approximated ``C_j``);
     ``basin_sets[j]``, where given, that over-approximation itself (for the joint LP).
@@ -498,8 +515,11 @@ def prove_unreachable(
     m = system.model.n_inputs
     empty = np.zeros((0, m))
 
-    def result(status: ProverStatus, boxes: int, **extra: np.ndarray | None) -> ProverResult:
-        return ProverResult(status, steps, point, boxes, time.perf_counter() - began, **extra)
+    def result(
+        status: ProverStatus, boxes: int, note: str = "", **extra: np.ndarray | None
+    ) -> ProverResult:
+        seconds = time.perf_counter() - began
+        return ProverResult(status, steps, point, boxes, seconds, **extra, note=note)
 
     if steps == 0:
         if _inside(point, target):
@@ -532,6 +552,10 @@ def prove_unreachable(
         out_of_budget = search.boxes >= chosen.max_boxes
         if search.stuck or out_of_budget or time.perf_counter() - began > chosen.max_seconds:
             return result("budget_exhausted", search.boxes, best=search.best)
+        if checkpoint is not None and search.boxes >= chosen.quick_boxes:
+            note, checkpoint = checkpoint(), None
+            if note:
+                return result("budget_exhausted", search.boxes, best=search.best, note=note)
         boxes = search.pop(chosen.batch)
         search.boxes += len(boxes)
         if contractor is not None:
@@ -688,6 +712,66 @@ def _points(initial: Zonotope, max_corners: int) -> list[np.ndarray]:
     return points
 
 
+def _projected(history: Sequence[int], floor: int) -> float | None:
+    """The boxes the next horizon would take by the growth of the last two (``b_N ≈
+    b_{N-1}^2 / b_{N-2}``), or ``None`` when either is below ``floor`` (a horizon decided
+    in a handful of boxes says nothing about the growth)."""
+    if len(history) < 2 or min(history[-2:]) < floor:
+        return None
+    return history[-1] * (history[-1] / history[-2])
+
+
+def _attempt(
+    system: System,
+    points: Sequence[np.ndarray],
+    steps: int,
+    target: Box,
+    budget: ProverBudget,
+    basins: tuple[Sequence[Box], Sequence[Zonotope | ConstrainedZonotope | None]],
+    fixed: dict[int, frozenset[int]],
+    last: int,
+    checkpoint: Callable[[], str | None],
+) -> tuple[ProverResult | None, int, ProverResult]:
+    """One attempt at excluding ``steps`` for the set: the points in turn, sharing
+    ``budget``, until one is proven unable (``fixed``: per point, the horizons that
+    :func:`fixed_input_exclusions` excludes when U is a point, filled on first use);
+    ``checkpoint`` is passed to the first search that reaches ``quick_boxes``
+    (:func:`prove_unreachable`). Returns the deciding result (``None``: none proven), the
+    boxes used and the centre's result."""
+    began = time.perf_counter()
+    used = 0
+    centre_result: ProverResult | None = None
+    pending: list[Callable[[], str | None]] = [checkpoint]
+
+    def once() -> str | None:
+        return pending.pop()() if pending else None
+
+    for i, point in enumerate(points):
+        if _fixed_inputs(system) and i not in fixed:
+            fixed[i] = fixed_input_exclusions(system, point, target, last, basins[0])
+        if steps in fixed.get(i, ()):
+            outcome = ProverResult(
+                "proved_impossible", steps, point, 1, time.perf_counter() - began
+            )
+        else:
+            left = dataclasses.replace(
+                budget,
+                max_boxes=max(budget.max_boxes - used, 1),
+                max_seconds=max(budget.max_seconds - (time.perf_counter() - began), 0.0),
+            )
+            outcome = prove_unreachable(
+                system, point, steps, target, left, *basins, checkpoint=once
+            )
+        used += outcome.boxes
+        centre_result = centre_result or outcome
+        if outcome.status == "proved_impossible":
+            return outcome, used, centre_result
+        if outcome.note or (outcome.status == "budget_exhausted" and used >= budget.max_boxes):
+            break
+    assert centre_result is not None
+    return None, used, centre_result
+
+
 def forward_lower_bound(
     system: System,
     initial: Zonotope,
@@ -697,9 +781,18 @@ def forward_lower_bound(
     budget: ProverBudget | None = None,
     basins: Sequence[Box] = (),
     basin_sets: Sequence[Zonotope | ConstrainedZonotope | None] = (),
+    witness: Callable[[int], bool] | None = None,
 ) -> ForwardBound:
     """Scan ``N = first..last`` upward (basins are not nested: no bisection) and return the
     first N that no tried point of ``initial`` is proven unable to reach ``target`` in.
+
+    Each N is first tried with ``quick_boxes``; where that decides nothing, ``witness(N)``,
+    where given, is asked: ``True`` (a checked witness of N steps exists, so N cannot be
+    excluded) ends the scan at N without the rest of the prover's work (``found``, with
+    the result's ``note`` saying so). Otherwise, a horizon whose projected work
+    (:func:`_projected`, from the two before) exceeds ``projection_margin`` times
+    ``max_boxes`` is not attempted: ``budget_exhausted`` at once, with the projection in
+    the result's ``note``.
 
     Sound lower bound on the minimum capture steps *provided* every N below ``first`` is
     already excluded (the caller's backward bound, or ``first = 0``) and every
@@ -721,36 +814,32 @@ def forward_lower_bound(
     horizons: list[ProverResult] = []
     points = _points(initial, chosen.max_corners)
     fixed: dict[int, frozenset[int]] = {}  # per point, U a point: the horizons excluded
+    history: list[int] = []  # boxes per horizon proven impossible
     for steps in range(max(first, 0), last + 1):
         began = time.perf_counter()
-        used = 0
-        deciding: ProverResult | None = None
-        centre_result: ProverResult | None = None
-        for i, point in enumerate(points):
-            if _fixed_inputs(system) and i not in fixed:
-                fixed[i] = fixed_input_exclusions(system, point, target, last, basins)
-            if steps in fixed.get(i, ()):
-                outcome = ProverResult(
-                    "proved_impossible", steps, point, 1, time.perf_counter() - began
-                )
-            else:
-                left = dataclasses.replace(
-                    chosen,
-                    max_boxes=max(chosen.max_boxes - used, 1),
-                    max_seconds=max(chosen.max_seconds - (time.perf_counter() - began), 0.0),
-                )
-                outcome = prove_unreachable(system, point, steps, target, left, basins, basin_sets)
-            used += outcome.boxes
-            centre_result = centre_result or outcome
-            if outcome.status == "proved_impossible":
-                deciding = outcome
-                break
-            if outcome.status == "budget_exhausted" and used >= chosen.max_boxes:
-                break
+        notes: list[str] = []
+
+        def checkpoint(steps: int = steps, notes: list[str] = notes) -> str | None:
+            if witness is not None and witness(steps):
+                notes.append(WITNESSED)
+                return WITNESSED
+            projected = _projected(history, chosen.projection_floor)
+            if projected is not None and projected > chosen.projection_margin * chosen.max_boxes:
+                return f"skipped: projected {projected:,.0f} boxes > budget {chosen.max_boxes:,}"
+            return None
+
+        deciding, used, centre_result = _attempt(
+            system, points, steps, target, chosen, (basins, basin_sets), fixed, last, checkpoint
+        )
+        if notes:  # the witness search settled N
+            seconds = time.perf_counter() - began
+            found = ProverResult("found", steps, points[0], used, seconds, note=WITNESSED)
+            return ForwardBound(steps, first, last, (*horizons, found), method)
         elapsed = time.perf_counter() - began
         if deciding is None:
             assert centre_result is not None
             horizons.append(dataclasses.replace(centre_result, boxes=used, seconds=elapsed))
             return ForwardBound(steps, first, last, tuple(horizons), method)
         horizons.append(dataclasses.replace(deciding, boxes=used, seconds=elapsed))
+        history.append(used)
     return ForwardBound(None, first, last, tuple(horizons), method)
