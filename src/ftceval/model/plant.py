@@ -185,17 +185,25 @@ class StepMap:
         return frozenset(found)
 
     @cached_property
+    def jacobian_entry_reads(self) -> tuple[tuple[frozenset[str] | None, ...], ...]:
+        """Per entry ``d f_i / d z_j``, the variables and parameters it reads (through the
+        definitions); ``None`` where the entry is identically 0."""
+        free = set(self.variables) | set(self.parameters)
+        return tuple(
+            tuple(None if tree is None else _expand(tree, self._reads) & free for tree in row)
+            for row in self.jacobian
+        )
+
+    @cached_property
     def structure(self) -> ModelStructure:
         n, width = len(self.rows), len(self.variables)
         depends = np.zeros((n, width), dtype=bool)
         affine = np.ones((n, width), dtype=bool)
         constant = np.ones((n, width), dtype=bool)
-        free = set(self.variables) | set(self.parameters)
-        for i, row in enumerate(self.jacobian):
-            for j, tree in enumerate(row):
-                if tree is None:
+        for i, row in enumerate(self.jacobian_entry_reads):
+            for j, reads in enumerate(row):
+                if reads is None:
                     continue
-                reads = _expand(tree, self._reads) & free
                 depends[i, j] = True
                 affine[i, j] = self.variables[j] not in reads
                 constant[i, j] = not reads
@@ -277,13 +285,16 @@ class StepMap:
         return {name: float(value) for name, value in self._float_constants.items()}
 
     # ------------------------------------------------------------------ enclosures
-    def graph_enclosure(self, lower: np.ndarray, upper: np.ndarray, cell: Cell) -> GraphEnclosure:
+    def graph_enclosure(
+        self, lower: np.ndarray, upper: np.ndarray, cell: Cell, remember: bool = True
+    ) -> GraphEnclosure:
         """The mean-value enclosure of ``f`` over each box ``[lower[k], upper[k]]`` (shape
         (count, n+m+p)) and every ``rho`` in ``cell`` (module docstring, design §7). A cell
         wider than a point is cut into at most ``PARAMETER_PIECES`` pieces and the results
         hulled (interval evaluation overestimates in proportion to the width). Results are
-        remembered per model (``CACHE_SIZE`` entries, ``CACHE_BYTES`` of memory): a box that
-        repeats costs a dictionary lookup.
+        remembered per model (``CACHE_SIZE`` entries, ``CACHE_BYTES`` of memory; not with
+        ``remember=False``, for boxes that never repeat): a box that repeats costs a
+        dictionary lookup.
         Cost: one numpy call per expression node on arrays of ``count x pieces``.
 
         Raises:
@@ -296,18 +307,19 @@ class StepMap:
         cached = self._cache.get(key)
         if isinstance(cached, GraphEnclosure):
             return cached
-        jacobian_lo, jacobian_hi = self.jacobian_enclosure(lower, upper, cell)
+        jacobian_lo, jacobian_hi = self.jacobian_enclosure(lower, upper, cell, remember)
         centre = np.asarray((lower + upper) / 2, dtype=np.float64)
         centre = np.clip(centre, lower, upper)  # (lo + hi) / 2 can overflow to inf
         value = self._enclose(self._programs[0], self._parameter_pieces(cell), centre, centre)
         out = GraphEnclosure(
             _frozen(centre), _frozen(value.lo), _frozen(value.hi), jacobian_lo, jacobian_hi
         )
-        self._remember(key, out)
+        if remember:
+            self._cache.put(key, out)
         return out
 
     def jacobian_enclosure(
-        self, lower: np.ndarray, upper: np.ndarray, cell: Cell
+        self, lower: np.ndarray, upper: np.ndarray, cell: Cell, remember: bool = True
     ) -> tuple[np.ndarray, np.ndarray]:
         """The interval Jacobian ``df/dz`` over each box and the cell alone (the part of
         :meth:`graph_enclosure` that does not need ``f`` at the centre): read-only arrays
@@ -324,8 +336,23 @@ class StepMap:
         jacobian = self._enclose(self._programs[1], self._parameter_pieces(cell), lower, upper)
         shape = (lower.shape[0], len(self.rows), len(self.variables))
         out = (_frozen(jacobian.lo.reshape(shape)), _frozen(jacobian.hi.reshape(shape)))
-        self._remember(key, out)
+        if remember:
+            self._cache.put(key, out)
         return out
+
+    def range_enclosure(
+        self, lower: np.ndarray, upper: np.ndarray, cell: Cell
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """A guaranteed enclosure of ``f`` over each box and the cell by plain interval
+        evaluation of the rows (no mean-value form: tighter than :meth:`graph_enclosure`
+        on wide boxes of a bounded function such as ``cos``): (count, n) each, not cached.
+
+        Raises:
+            EnclosureError, MapError: as :meth:`graph_enclosure`.
+        """
+        lower, upper = self._boxes(lower, upper)
+        value = self._enclose(self._programs[0], self._parameter_pieces(cell), lower, upper)
+        return np.asarray(value.lo), np.asarray(value.hi)
 
     def _boxes(self, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         lower = np.atleast_2d(np.asarray(lower, dtype=np.float64))
@@ -335,9 +362,6 @@ class StepMap:
         if np.any(~(lower <= upper)):
             raise EnclosureError("box with lower > upper or NaN")
         return lower, upper
-
-    def _remember(self, key: bytes, value: GraphEnclosure | tuple[np.ndarray, np.ndarray]) -> None:
-        self._cache.put(key, value)
 
     def _enclose(
         self,

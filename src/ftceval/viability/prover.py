@@ -102,6 +102,7 @@ from .prover_enclosure import (
     up,
 )
 from .prover_lp import BasinRows, prune, relaxation
+from .prover_norm import NormGroup, norm_alive
 from .witness import simulate
 
 ProverStatus = Literal["proved_impossible", "found", "budget_exhausted"]
@@ -124,6 +125,8 @@ class ProverBudget:
       fraction of its width is enclosed again instead of split.
     - ``max_corners``: a set is tried at its centre and, if it has at most this many
       generators, at its ``2^g`` corners.
+    - ``norms``: boxes are also pruned by the norm bounds of a group of states whose rows
+      are affine in them (:mod:`.prover_norm`), where the model has one.
     - ``quick_boxes``: :func:`forward_lower_bound` first tries each horizon with this many
       boxes, and asks its ``witness`` probe before it spends the rest.
     - ``projection_floor``, ``projection_margin``: :func:`forward_lower_bound` does not
@@ -145,6 +148,7 @@ class ProverBudget:
     max_corners: int = 4
     lp: bool = False
     quick_boxes: int = 8
+    norms: bool = True
     projection_floor: int = 16
     projection_margin: float = 4.0
 
@@ -532,6 +536,7 @@ def prove_unreachable(
         contractor: TrajectoryContractor | None = TrajectoryContractor.of(system)
     except ModelError:
         contractor = None  # the mean-value enclosure alone still decides
+    norm = NormGroup.of(system.model.step_map) if chosen.norms else None
     limits = _limits(system, target, steps, basins)
     if np.any(limits[0] > limits[1]):  # some basin hull misses X or the target
         return result("proved_impossible", 0)
@@ -563,6 +568,15 @@ def prove_unreachable(
                 point, boxes.lo, boxes.hi, boxes.limits, chosen.propagation
             )
             boxes = _Boxes(lo, hi, *states).take(consistent)
+            if len(boxes) == 0:
+                continue
+        if norm is not None:
+            per_step = Bounds(*(b.reshape(len(boxes), steps, m) for b in (boxes.lo, boxes.hi)))
+            boxes = boxes.take(
+                norm_alive(
+                    norm, forward.cell, forward.disturbance, point, per_step, Bounds(*boxes.limits)
+                )
+            )
             if len(boxes) == 0:
                 continue
         lo, hi = boxes.lo, boxes.hi
