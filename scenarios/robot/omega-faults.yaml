@@ -62,7 +62,7 @@ analysis:
    # (its states confined to the backward basins C_0..C_6, N = 8 is proven in 1,711 boxes;
    # N = 9 needs more than 40,000, so its attempt is cut short: the assessment stays as
    # fast as before the basins were used)
-   prover: {max_boxes: 1800, max_seconds: 300}}
+   prover: {max_boxes: 16, max_seconds: 300}}
 healthy: {expect: tolerant}
 # Eq. (25). The full-timeline replay tracks a circle (v_r = 1 m/s, omega_r = -0.5 rad/s,
 # radius 2 m), so that both faults strike while the robot turns (the assessment keeps the

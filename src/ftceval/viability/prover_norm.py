@@ -159,6 +159,42 @@ def singular_value_bounds(
     return np.nan_to_num(s, nan=0.0), np.where(np.isnan(top), np.inf, top)
 
 
+def offset_norm_bounds(
+    group: NormGroup,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    cell: dict[str, tuple[float, float]],
+    pieces: int = 4,
+) -> Bounds:
+    """Per box of ``z`` (count, n+m+p) whose ``x_S`` part is 0: ``[min |g|, max |g|]`` over
+    the box and the cell, ``g = f_S(x_S = 0, w)``, from the interval enclosure of ``g`` on
+    ``pieces`` equal slices of the box along its widest state coordinate outside ``S`` (the
+    components of ``g`` share it, e.g. ``cos`` and ``sin`` of one heading: their squares
+    are largest at different points, which slices tell apart).
+
+    Raises:
+        EnclosureError: where ``g`` has no finite enclosure over some slice.
+    """
+    count = lower.shape[0]
+    others = [j for j in range(len(group.step.states)) if j not in group.states]
+    lo, hi = np.repeat(lower, pieces, axis=0), np.repeat(upper, pieces, axis=0)
+    if others and pieces > 1:
+        spread = (upper - lower)[:, others]
+        column = np.asarray(others)[np.argmax(spread, axis=1)]
+        rows = np.arange(count * pieces)
+        a, b = lower[np.arange(count), column], upper[np.arange(count), column]
+        cuts = a[:, None] + (b - a)[:, None] * np.linspace(0.0, 1.0, pieces + 1)[None, :]
+        cuts[:, -1] = b  # the last slice ends exactly at the box's bound
+        chosen = np.repeat(column, pieces)
+        lo[rows, chosen] = cuts[:, :-1].ravel()
+        hi[rows, chosen] = cuts[:, 1:].ravel()
+    g_lo, g_hi = group.step.range_enclosure(lo, hi, cell)
+    norms = _norm_range(g_lo[:, list(group.states)], g_hi[:, list(group.states)])
+    return Bounds(
+        norms.lo.reshape(count, pieces).min(axis=1), norms.hi.reshape(count, pieces).max(axis=1)
+    )
+
+
 def _norm_range(lo: np.ndarray, hi: np.ndarray) -> Bounds:
     """``[min |x|, max |x|]`` over the boxes ``[lo, hi]`` (..., k), rounded outward."""
     gap = np.where(lo > 0, lo, np.where(hi < 0, -hi, 0.0))
@@ -175,6 +211,7 @@ def norm_alive(
     x0: np.ndarray,
     inputs: Bounds,
     states: Bounds,
+    pieces: int = 4,
 ) -> np.ndarray:
     """Per box (B,): whether some trajectory from ``x0`` may keep the norm of ``x_S``
     consistent with the state domains (``False``: proven that no trajectory of the box
@@ -198,10 +235,9 @@ def norm_alive(
     try:
         with np.errstate(all="ignore"):
             s, top = singular_value_bounds(group, z_lo, z_hi, cell)
-            g_lo, g_hi = group.step.range_enclosure(z_lo, z_hi, cell)
+            g = offset_norm_bounds(group, z_lo, z_hi, cell, pieces)
     except EnclosureError:
         return np.ones(count, dtype=bool)
-    g = _norm_range(g_lo[:, group_cols], g_hi[:, group_cols])
     s, top = s.reshape(count, steps), top.reshape(count, steps)
     g_least, g_most = g.lo.reshape(count, steps), g.hi.reshape(count, steps)
     domain = _norm_range(states.lo[:, :, group_cols], states.hi[:, :, group_cols])
