@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import ast
 import itertools
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -124,7 +125,7 @@ def _product(left: ast.expr, right: ast.expr) -> ast.expr:
 
 
 def singular_value_bounds(
-    group: NormGroup, lower: np.ndarray, upper: np.ndarray, cell: dict[str, tuple[float, float]]
+    group: NormGroup, lower: np.ndarray, upper: np.ndarray, cell: Mapping[str, tuple[float, float]]
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per box of ``z = (x, u, d)`` (count, n+m+p): ``s <= sigma_min(M(z))`` and
     ``||M(z)||_2 <= top`` for every ``z`` of the box and ``rho`` of the cell, by Gershgorin
@@ -163,7 +164,7 @@ def offset_norm_bounds(
     group: NormGroup,
     lower: np.ndarray,
     upper: np.ndarray,
-    cell: dict[str, tuple[float, float]],
+    cell: Mapping[str, tuple[float, float]],
     pieces: int = 4,
 ) -> Bounds:
     """Per box of ``z`` (count, n+m+p) whose ``x_S`` part is 0: ``[min |g|, max |g|]`` over
@@ -206,7 +207,7 @@ def _norm_range(lo: np.ndarray, hi: np.ndarray) -> Bounds:
 
 def norm_alive(
     group: NormGroup,
-    cell: dict[str, tuple[float, float]],
+    cell: Mapping[str, tuple[float, float]],
     disturbance: Bounds,
     x0: np.ndarray,
     inputs: Bounds,
