@@ -1,8 +1,9 @@
 """Forward prover and witness-search benchmarks (design §8): per robot case, the boxes and
 seconds per horizon N of the forward branch-and-bound prover from the E0 centre, its states
-confined to the backward basins the assessment computes (*meet in the middle*), without and
-with the certified joint LP, and the shortest checked witnesses past the specification
-(centre point and whole E0 box).
+confined to the backward basins the assessment computes (*meet in the middle*): as the
+assessment runs it (with the norm bounds of :mod:`ftceval.viability.prover_norm`), without
+the norm bounds, and with the certified joint LP; and the shortest checked witnesses past
+the specification (centre point and whole E0 box).
 
 ``python benchmarks/bench_prover.py [--no-witness]`` prints the rows; ``benchmarks/run.py``
 stores them.
@@ -27,11 +28,16 @@ from ftceval.viability.prover import BasinHulls, ProverBudget, forward_lower_bou
 from ftceval.viability.steps import capture_lower_bound, shortest_witness
 
 ROOT = Path(__file__).resolve().parent.parent
-# with the basins C_0..C_6, N = 8 of the second E0 takes 1,496 boxes and N = 9 more than
-# 40,000: 3,000 boxes show the growth without running for minutes; the joint LP costs tens
-# of ms per box at N = 9 (about 90 s for 3,000 boxes), so its scan stops at N = 8
-BUDGET = ProverBudget(max_boxes=3_000, max_seconds=600.0)
-VARIANTS = {"basins": (BUDGET, 12), "basins_lp": (dataclasses.replace(BUDGET, lp=True), 8)}
+# second E0, with the basins C_0..C_6: with the norm bounds N = 6..9 take one box each and
+# N = 10 about 4,900 (N = 11 is not proven within 6,000); without them N = 8 takes 1,711
+# boxes and N = 9 more than 40,000 (3,000 show the growth without running for minutes); the
+# joint LP costs tens of ms per box, so its scan stops at N = 9
+BUDGET = ProverBudget(max_boxes=6_000, max_seconds=600.0)
+VARIANTS = {
+    "basins": (BUDGET, 12),
+    "basins_no_norms": (dataclasses.replace(BUDGET, max_boxes=3_000, norms=False), 9),
+    "basins_lp": (dataclasses.replace(BUDGET, max_boxes=3_000, lp=True), 9),
+}
 WITNESS_FIRST, WITNESS_LAST = 11, 13  # second E0: 12 from the centre, 13 for the box
 
 
@@ -55,8 +61,8 @@ def _basins(fault: str) -> tuple[int, BasinHulls]:
 
 def prover_figures(witnesses: bool = True) -> dict[str, Any]:
     """Per robot case and variant (``basins``: the assessment's prover, its states confined
-    to the backward basins; ``basins_lp``: the same with the certified joint LP meeting the
-    basin sets), the forward lower bound from the E0 centre scanned up from the backward
+    to the backward basins; ``basins_no_norms``: the same without the norm bounds;
+    ``basins_lp``: with the certified joint LP meeting the basin sets), the forward lower bound from the E0 centre scanned up from the backward
     bound and, per horizon, the status, boxes and seconds; with ``witnesses``, for the second
     E0, the shortest witnesses found from ``WITNESS_FIRST`` for the centre and for the box,
     with their seconds."""
@@ -83,6 +89,7 @@ def prover_figures(witnesses: bool = True) -> dict[str, Any]:
                         "status": h.status,
                         "boxes": h.boxes,
                         "seconds": round(h.seconds, 3),
+                        "note": h.note,
                     }
                     for h in bound.horizons
                 ],
@@ -115,4 +122,5 @@ if __name__ == "__main__":
         for h in row["horizons"]:
             print(
                 f"    N={h['N']:2d} {h['status']:18s} {h['boxes']:8d} boxes {h['seconds']:8.2f} s"
+                f" {h['note']}"
             )

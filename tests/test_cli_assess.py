@@ -38,7 +38,7 @@ GOLDEN = {
     ("pasteurization-heater-10-steps-frozen", "P-max-1000"): ("not_tolerant", None, None),
     ("robot-omega-faults", "healthy"): ("tolerant", 3, 3),
     ("robot-omega-faults", "omega-0.2"): ("tolerant", 3, 3),
-    ("robot-omega-faults", "omega-0.01"): ("not_tolerant", 9, 13),
+    ("robot-omega-faults", "omega-0.01"): ("not_tolerant", 10, 13),
     # the forward prover raises the backward lower bounds (6, 9, 38 and 10, 15, 36) and
     # proves every N up to the scan cap impossible for stuck-coolant and motor-lost
     ("cstr-coolant-faults", "healthy"): ("tolerant", 12, 13),

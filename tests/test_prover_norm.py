@@ -6,7 +6,6 @@ must never be pruned, and the robot of the paper."""
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 from hypothesis import given, settings
@@ -15,26 +14,17 @@ from hypothesis import strategies as st
 from ftceval.model import DynamicsModel, Parameter, compile_expression
 from ftceval.scenario import load_scenario
 from ftceval.viability import System
+from ftceval.viability import prover_norm as norms
 from ftceval.viability.evaluation import case_system
 from ftceval.viability.prover import ProverBudget, prove_unreachable
 from ftceval.viability.prover_enclosure import Bounds, ForwardModel
-from ftceval.viability.prover_norm import (
-    NormGroup,
-    norm_alive,
-    offset_norm_bounds,
-    singular_value_bounds,
-)
 
-ROOT = Path(__file__).resolve().parent.parent
+from .shipped import ROOT
+from .test_prover import Problem as Plant  # a system and its parameter range
+
+SMALL = ProverBudget(max_boxes=400, max_seconds=2.0, batch=128)
 ROBOT = ROOT / "scenarios" / "robot" / "omega-faults.yaml"
 PENDULUM = ROOT / "scenarios" / "pendulum" / "motor-faults.yaml"
-SMALL = ProverBudget(max_boxes=400, max_seconds=2.0, batch=128)
-
-
-@dataclasses.dataclass(frozen=True)
-class Plant:
-    system: System
-    rho: tuple[float, float] | None
 
 
 @st.composite
@@ -88,10 +78,10 @@ def test_the_norm_group_is_derived_from_the_expressions() -> None:
     """The robot's position error ``(e_x, e_y)`` is a group (its rows are affine in it,
     with a rotation-like matrix); the pendulum's rows are not affine in any pair."""
     robot = load_scenario(ROBOT).model.step_map
-    group = NormGroup.of(robot)
+    group = norms.NormGroup.of(robot)
     assert group is not None and group.states == (0, 1)
     assert group.pairs == ((0, 0), (0, 1), (1, 1))
-    assert NormGroup.of(load_scenario(PENDULUM).model.step_map) is None
+    assert norms.NormGroup.of(load_scenario(PENDULUM).model.step_map) is None
 
 
 @settings(max_examples=40, deadline=None)
@@ -104,15 +94,15 @@ def test_singular_value_and_offset_bounds_hold_at_every_sampled_point(
     parameter value of the range; ``M`` and ``g`` from the float step and Jacobian."""
     rng = np.random.default_rng(seed)
     step = plant.system.model.step_map
-    group = NormGroup.of(step)
+    group = norms.NormGroup.of(step)
     assert group is not None and group.states == (0, 1)
     centre = np.concatenate([[0.0, 0.0], rng.uniform(-3, 3, 1), rng.uniform(0, 3, 1)])
     centre = np.concatenate([centre, rng.uniform(-2, 2, 1), rng.uniform(-0.2, 0.2, 1)])
     radius = rng.uniform(0, 1.5, centre.size) * (np.arange(centre.size) > 1)
     lower, upper = (centre - radius)[None], (centre + radius)[None]
     cell = ForwardModel.of(plant.system).cell
-    s, top = singular_value_bounds(group, lower, upper, dict(cell))
-    g = offset_norm_bounds(group, lower, upper, dict(cell), pieces=3)
+    s, top = norms.singular_value_bounds(group, lower, upper, dict(cell))
+    g = norms.offset_norm_bounds(group, lower, upper, dict(cell), pieces=3)
     for _ in range(30):
         z = rng.uniform(lower[0], upper[0])
         params = _params(plant, rng)
@@ -141,10 +131,10 @@ def test_norm_pruning_never_discards_a_box_holding_a_sampled_trajectory(
     u_hi = np.minimum(inputs + width * rng.uniform(size=inputs.shape), plant.system.inputs[1])
     margin = rng.uniform(0, 0.02, path[1:].shape)
     states = Bounds((path[1:] - margin)[None], (path[1:] + margin)[None])
-    group = NormGroup.of(plant.system.model.step_map)
+    group = norms.NormGroup.of(plant.system.model.step_map)
     assert group is not None
     forward = ForwardModel.of(plant.system)
-    alive = norm_alive(
+    alive = norms.norm_alive(
         group,
         dict(forward.cell),
         forward.disturbance,

@@ -59,9 +59,10 @@ analysis:
   {semantics: varying, reduction: girard, order: 20, max_iterations: 50, max_capture_steps: 15,
    input_pieces: 64,
    # a box budget, not a clock, bounds the forward prover: the same bound on any machine
-   # (its states confined to the backward basins C_0..C_6, N = 8 is proven in 1,711 boxes;
-   # N = 9 needs more than 40,000, so its attempt is cut short: the assessment stays as
-   # fast as before the basins were used)
+   # (its states confined to the backward basins C_0..C_6 and the norm of (ex, ey) bounded
+   # along the trajectory, N = 6..9 of the second E0 are each excluded on the first box;
+   # N = 10 needs about 4,900 boxes, 8-9 s: 16 boxes keep the assessment fast at the
+   # paper's bound 10)
    prover: {max_boxes: 16, max_seconds: 300}}
 healthy: {expect: tolerant}
 # Eq. (25). The full-timeline replay tracks a circle (v_r = 1 m/s, omega_r = -0.5 rad/s,
