@@ -85,18 +85,32 @@ def nonlinear_systems(draw: st.DrawFn) -> Problem:
         b_rows[0].append(e(f"{c[5]}*{rho}"))
         b_rows[1].append(e(f"1 + {c[6]}*x0*x1"))
     bd = ((0.1,), (e(f"{c[7]}*cos(x1)"),))
-    model = LPVModel(
+    model = lpv_plant(
+        a,
+        b_rows,
+        bd,
+        with_rho,
+        time="continuous" if continuous else "discrete",
+        sample_time=0.5 if continuous else 1.0,
+    )
+    return _problem(model, m, with_rho)
+
+
+def lpv_plant(
+    a: object, b_rows: list[list[object]], bd: object, with_rho: bool, **options: object
+) -> LPVModel:
+    """The random quasi-LPV plants' model: states ``x0, x1``, inputs ``u0..``, disturbance
+    ``d0``, the parameter ``rho`` in [0, 1] when asked, ``options`` passed on."""
+    return LPVModel(
         states=("x0", "x1"),
-        inputs=tuple(f"u{i}" for i in range(m)),
+        inputs=tuple(f"u{i}" for i in range(len(b_rows[0]))),
         disturbances=("d0",),
         a=MatrixFunction(a),  # type: ignore[arg-type]
         b=MatrixFunction(tuple(tuple(r) for r in b_rows)),  # type: ignore[arg-type]
         bd=MatrixFunction(bd),  # type: ignore[arg-type]
         parameters=(Parameter("rho", 0.0, 1.0, 3),) if with_rho else (),
-        time="continuous" if continuous else "discrete",
-        sample_time=0.5 if continuous else 1.0,
+        **options,  # type: ignore[arg-type]
     )
-    return _problem(model, m, with_rho)
 
 
 @st.composite

@@ -8,11 +8,11 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ftceval.model import LPVModel, MatrixFunction, Parameter, compile_expression
+from ftceval.model import LPVModel, compile_expression
 from ftceval.viability import System
 from ftceval.viability.prover_enclosure import TrajectoryContractor
 
-from .test_prover import _problem
+from .test_prover import _problem, lpv_plant
 
 
 @st.composite
@@ -37,16 +37,9 @@ def rational_systems(draw: st.DrawFn) -> tuple[System, bool]:
     if m == 2:
         b_rows[0].append(e(f"{c[6]}*{rho} - 0.2"))
         b_rows[1].append(e("1 - 0.1*x0*x1"))
-    model = LPVModel(
-        states=("x0", "x1"),
-        inputs=tuple(f"u{i}" for i in range(m)),
-        disturbances=("d0",),
-        a=MatrixFunction(a),  # type: ignore[arg-type]
-        b=MatrixFunction(tuple(tuple(r) for r in b_rows)),  # type: ignore[arg-type]
-        bd=MatrixFunction(((0.1,), (e("0.2 - 0.1*x1/(3 + x0**2)"),))),  # type: ignore[arg-type]
-        parameters=(Parameter("rho", 0.0, 1.0, 3),) if with_rho else (),
-        definitions=(("q", compile_expression("x0 / (1 + x1**2)", {"x0", "x1"})),),
-    )
+    bd = ((0.1,), (e("0.2 - 0.1*x1/(3 + x0**2)"),))
+    definitions = (("q", compile_expression("x0 / (1 + x1**2)", {"x0", "x1"})),)
+    model = lpv_plant(a, b_rows, bd, with_rho, definitions=definitions)
     return _problem(model, m, with_rho).system, with_rho
 
 

@@ -37,7 +37,7 @@ import numpy as np
 
 from .expressions import CONSTANTS, Expression, derivative_tree, evaluate_trees
 from .interval import EnclosureError, Interval
-from .program import Program, compile_program
+from .program import Program, compile_program, unique_nodes
 from .simplify import is_total, prune_tree
 
 Cell = Mapping[str, tuple[float, float]]
@@ -582,16 +582,9 @@ def _expand(tree: ast.expr, reads: Mapping[str, frozenset[str]]) -> frozenset[st
     """Names a tree reads, definitions replaced by what they read; each shared subtree is
     visited once (derivative trees are DAGs with exponentially many paths)."""
     found: set[str] = set()
-    seen: set[int] = set()
-    stack = [tree]
-    while stack:
-        node = stack.pop()
-        if id(node) in seen:
-            continue
-        seen.add(id(node))
+    for node in unique_nodes(tree, ast.iter_child_nodes):  # type: ignore[arg-type]
         if isinstance(node, ast.Name):
             found |= reads.get(node.id, {node.id})
-        stack.extend(ast.iter_child_nodes(node))  # type: ignore[arg-type]
     return frozenset(found)
 
 

@@ -31,7 +31,7 @@ from __future__ import annotations
 import ast
 import math
 import operator
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, NamedTuple
@@ -228,6 +228,23 @@ def compile_program(
     return _Compiler(dict(definitions)).program(roots)
 
 
+def unique_nodes(
+    root: ast.expr, children: Callable[[ast.expr], Iterable[ast.expr]], seen: set[int] | None = None
+) -> Iterator[ast.expr]:
+    """Every node reachable from ``root`` through ``children``, each once (by identity,
+    also across calls sharing ``seen``): derivative trees are DAGs with exponentially many
+    paths, and deeper than Python's recursion."""
+    visited = set() if seen is None else seen
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        if id(node) in visited:
+            continue
+        visited.add(id(node))
+        yield node
+        stack.extend(children(node))
+
+
 class _Compiler:
     def __init__(self, definitions: dict[str, ast.expr]) -> None:
         self.definitions = definitions
@@ -247,19 +264,13 @@ class _Compiler:
         return Program(tuple(self.leaves), tuple(self.numbers), tuple(self.code), outputs)
 
     def _collect(self, node: ast.expr, seen: set[int]) -> None:
-        stack = [node]
-        while stack:
-            current = stack.pop()
-            if id(current) in seen:
-                continue
-            seen.add(id(current))
+        for current in unique_nodes(node, self._operands, seen):  # leaves have no operands
             if isinstance(current, ast.Constant):
                 self.nodes[id(current)] = self._leaf(None, float(current.value))  # type: ignore[arg-type]
-            elif isinstance(current, ast.Name) and current.id not in self.definitions:
-                if current.id not in self.names:
-                    self.names[current.id] = self._leaf(current.id, 0.0)
-            else:
-                stack.extend(self._operands(current))
+            elif isinstance(current, ast.Name) and not (
+                current.id in self.definitions or current.id in self.names
+            ):
+                self.names[current.id] = self._leaf(current.id, 0.0)
 
     def _leaf(self, name: str | None, number: float) -> int:
         self.leaves.append(name)

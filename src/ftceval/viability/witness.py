@@ -498,6 +498,7 @@ def nonlinear_witness(
     steps: int,
     target: Box,
     margin: float,
+    *,
     starts: int = 4,
     seed: int = 0,
     warm_starts: Sequence[np.ndarray] = (),
@@ -617,5 +618,5 @@ def find_witness(
     if system.is_lti:
         return lti_witness(system, initial, steps, target, margin)
     return nonlinear_witness(
-        system, initial, steps, target, margin, starts, warm_starts=warm_starts
+        system, initial, steps, target, margin, starts=starts, warm_starts=warm_starts
     )
