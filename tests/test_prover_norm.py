@@ -8,15 +8,23 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ftceval.model import DynamicsModel, Parameter, compile_expression
 from ftceval.scenario import load_scenario
+from ftceval.sets import Zonotope
 from ftceval.viability import System
 from ftceval.viability import prover_norm as norms
 from ftceval.viability.evaluation import case_system
-from ftceval.viability.prover import ProverBudget, prove_unreachable
+from ftceval.viability.prover import (
+    WITNESSED,
+    ProverBudget,
+    _projected,
+    forward_lower_bound,
+    prove_unreachable,
+)
 from ftceval.viability.prover_enclosure import Bounds, ForwardModel
 
 from .shipped import ROOT
@@ -175,3 +183,57 @@ def test_the_robot_second_e0_is_excluded_up_to_nine_steps_on_the_first_box() -> 
     assert prove_unreachable(system, centre, 9, target, one).status == "proved_impossible"
     without = dataclasses.replace(one, norms=False)
     assert prove_unreachable(system, centre, 9, target, without).status == "budget_exhausted"
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 4), st.integers(0, 10**6))
+def test_norm_range_holds_the_norm_of_every_sampled_member_of_a_box(size: int, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    centre, radius = rng.uniform(-2, 2, size), rng.uniform(0, 2, size) * rng.integers(0, 2, size)
+    lo, hi = centre - radius, centre + radius
+    bounds = norms._norm_range(lo[None], hi[None])
+    for x in rng.uniform(lo, hi, (50, size)):
+        assert bounds.lo[0] <= np.linalg.norm(x) <= bounds.hi[0]
+
+
+@settings(max_examples=30, deadline=None)
+@given(rotation_plants(), st.integers(0, 10**6))
+def test_range_enclosure_holds_the_step_of_every_sampled_point(plant: Plant, seed: int) -> None:
+    """The plain interval enclosure of the step map over a box (``StepMap.range_enclosure``)
+    holds ``f`` at sampled points, every parameter value of the range."""
+    rng = np.random.default_rng(seed)
+    step = plant.system.model.step_map
+    centre = np.concatenate([rng.uniform(-3, 3, 3), rng.uniform(0, 3, 1), rng.uniform(-2, 2, 2)])
+    lower, upper = centre - rng.uniform(0, 1, 6), centre + rng.uniform(0, 1, 6)
+    lo, hi = step.range_enclosure(lower[None], upper[None], ForwardModel.of(plant.system).cell)
+    for _ in range(30):
+        z = rng.uniform(lower, upper)
+        f = step.values(_params(plant, rng), z[:3], z[3:5], z[5:])[0]
+        assert np.all(lo[0] <= f) and np.all(f <= hi[0])
+
+
+def test_a_witness_at_the_checkpoint_ends_the_scan() -> None:
+    """``forward_lower_bound``: the witness probe settles a horizon the quick attempt left
+    open (the robot's first E0 at N = 3, where a witness exists), and is asked nowhere
+    else (N = 2 is proven on the first box)."""
+    robot = load_scenario(ROBOT)
+    target = (robot.target.lower, robot.target.upper)
+    first_e0 = robot.case("omega-0.2")
+    system = case_system(robot, first_e0)
+    centre = Zonotope.point(first_e0.initial.zonotope().center)
+    asked: list[int] = []
+
+    def witness(steps: int, best: np.ndarray | None) -> bool:
+        asked.append(steps)
+        return steps == 3
+
+    bound = forward_lower_bound(system, centre, target, 2, 5, ProverBudget(), witness=witness)
+    assert bound.lower == 3 and asked == [3]
+    assert bound.horizons[-1].note == WITNESSED and bound.horizons[-1].status == "found"
+
+
+def test_the_projected_growth_needs_two_horizons_of_real_work() -> None:
+    """74 -> 1,711 boxes (the robot's N = 7, 8 without the norm bounds) project 39,561 for
+    N = 9; a horizon decided on a handful of boxes projects nothing."""
+    assert _projected([74, 1_711], 16) == pytest.approx(1_711**2 / 74)
+    assert _projected([1, 1_711], 16) is None and _projected([1_711], 16) is None

@@ -293,7 +293,7 @@ def _verdict(
     prover = not system.is_lti and scenario.analysis.prover.enabled
     witness = None
     warm: dict[int, list[np.ndarray]] = {}
-    searched: set[int] = set()  # horizons the witness search already tried, without warm starts
+    searched: set[int] = set()  # horizons the witness search already probed
     if prover and lower.value is not None:
         # With the forward prover, a horizon within the specification that the prover does
         # not settle cheaply is first probed by the witness search (one horizon), and the
@@ -301,10 +301,10 @@ def _verdict(
         backward = lower.value
         probes: dict[int, Witness | None] = {}
 
-        def probe(k: int) -> bool:
+        def probe(k: int, best: np.ndarray | None) -> bool:
             if k > last:
                 return False
-            probes[k] = search(k, k)
+            probes[k] = search(k, k, warm_starts={} if best is None else {k: [best]})
             return probes[k] is not None
 
         lower, warm = _forward(
@@ -321,7 +321,7 @@ def _verdict(
         witness = next((w for w in probes.values() if w is not None), None)
         searched = set(probes)
         if witness is None and lower.value is not None and lower.value <= last:
-            first = _unsearched(lower.value, searched, warm)
+            first = _unsearched(lower.value, searched)
             witness = search(first, last, warm_starts=warm) if first <= last else None
         elif witness is None and backward + 1 <= last:
             # a not_tolerant the prover alone decides: every horizon it excluded within the
@@ -333,7 +333,7 @@ def _verdict(
         witness = search(lower.value, last)
     if witness is None and lower.value is not None and _search_past_spec(scenario, witness_systems):
         # an upper bound past the specification still narrows the bracket (design §1)
-        first = _unsearched(max(lower.value, case.max_steps + 1), searched, warm)
+        first = _unsearched(max(lower.value, case.max_steps + 1), searched)
         witness = search(first, settings.max_capture_steps, warm_starts=warm, centre_first=True)
     capture = combine(lower, witness)
     verdict, reason = _capture_verdict(
@@ -342,10 +342,10 @@ def _verdict(
     return Analysis(kernel, achievable, capture, verdict, reason, tuple(warnings))
 
 
-def _unsearched(first: int, searched: set[int], warm: dict[int, list[np.ndarray]]) -> int:
-    """The first horizon from ``first`` on that the witness search has not tried yet, or
-    has new warm starts for (the prover's best box at the horizon it stopped at)."""
-    while first in searched and first not in warm:
+def _unsearched(first: int, searched: set[int]) -> int:
+    """The first horizon from ``first`` on that the witness search has not probed yet (a
+    probe starts from the prover's best box as it was then)."""
+    while first in searched:
         first += 1
     return first
 
@@ -376,19 +376,19 @@ def _forward(
     scenario: Scenario,
     warnings: list[str],
     hulls: BasinHulls | None = None,
-    witness: Callable[[int], bool] | None = None,
+    witness: Callable[[int, np.ndarray | None], bool] | None = None,
 ) -> tuple[LowerBound, dict[int, list[np.ndarray]]]:
     """The backward lower bound raised by the forward prover (design §8), scanning
     ``lower.value .. last - 1`` (``last``: a witness's length, or past the scan cap): the
     steps it proves impossible are recorded as ``"forward"``. The prover's figures (boxes,
     seconds per N) go into the warnings list as a note. Also returned: per N, the sequences
     the prover found or ended nearest the target with (warm starts of a witness search).
-    ``witness(N)``: a witness search at N, asked before the prover tries N
-    (:func:`~.prover.forward_lower_bound`)."""
+    ``witness(N, best)``: a witness search at N from the prover's ``best`` sequence, asked
+    before the prover spends its budget on N (:func:`~.prover.forward_lower_bound`)."""
     assert lower.value is not None
     if last <= lower.value:
         if witness is not None:
-            witness(lower.value)
+            witness(lower.value, None)
         return lower, {}
     spec = scenario.analysis.prover
     left = deadline.remaining()

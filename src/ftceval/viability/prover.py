@@ -498,13 +498,14 @@ def prove_unreachable(
     budget: ProverBudget | None = None,
     basins: Sequence[Box] = (),
     basin_sets: Sequence[Zonotope | ConstrainedZonotope | None] = (),
-    checkpoint: Callable[[], str | None] | None = None,
+    checkpoint: Callable[[np.ndarray | None], str | None] | None = None,
 ) -> ProverResult:
     """Decide whether ``x0`` can be brought into ``target`` in exactly ``steps`` steps
     through X (module docstring): ``proved_impossible`` / ``found`` / ``budget_exhausted``.
     ``checkpoint``, where given, is called once the search has used ``quick_boxes`` boxes
-    undecided: a sentence (why the rest is not worth it) ends the search at once,
-    ``budget_exhausted`` with that ``note``.
+    undecided, with the centre (steps, m) of the box nearest the target so far: a sentence
+    (why the rest is not worth it) ends the search at once, ``budget_exhausted`` with that
+    ``note``.
     ``basins[j]``, where given: a box holding every state from which the target can be
     reached in exactly ``j`` steps through X (the hull of an over-approximated ``C_j``);
     ``basin_sets[j]``, where given, that over-approximation itself (for the joint LP).
@@ -558,7 +559,7 @@ def prove_unreachable(
         if search.stuck or out_of_budget or time.perf_counter() - began > chosen.max_seconds:
             return result("budget_exhausted", search.boxes, best=search.best)
         if checkpoint is not None and search.boxes >= chosen.quick_boxes:
-            note, checkpoint = checkpoint(), None
+            note, checkpoint = checkpoint(search.best), None
             if note:
                 return result("budget_exhausted", search.boxes, best=search.best, note=note)
         boxes = search.pop(chosen.batch)
@@ -744,7 +745,7 @@ def _attempt(
     basins: tuple[Sequence[Box], Sequence[Zonotope | ConstrainedZonotope | None]],
     fixed: dict[int, frozenset[int]],
     last: int,
-    checkpoint: Callable[[], str | None],
+    checkpoint: Callable[[np.ndarray | None], str | None],
 ) -> tuple[ProverResult | None, int, ProverResult]:
     """One attempt at excluding ``steps`` for the set: the points in turn, sharing
     ``budget``, until one is proven unable (``fixed``: per point, the horizons that
@@ -755,10 +756,10 @@ def _attempt(
     began = time.perf_counter()
     used = 0
     centre_result: ProverResult | None = None
-    pending: list[Callable[[], str | None]] = [checkpoint]
+    pending = [checkpoint]
 
-    def once() -> str | None:
-        return pending.pop()() if pending else None
+    def once(best: np.ndarray | None) -> str | None:
+        return pending.pop()(best) if pending else None
 
     for i, point in enumerate(points):
         if _fixed_inputs(system) and i not in fixed:
@@ -795,13 +796,14 @@ def forward_lower_bound(
     budget: ProverBudget | None = None,
     basins: Sequence[Box] = (),
     basin_sets: Sequence[Zonotope | ConstrainedZonotope | None] = (),
-    witness: Callable[[int], bool] | None = None,
+    witness: Callable[[int, np.ndarray | None], bool] | None = None,
 ) -> ForwardBound:
     """Scan ``N = first..last`` upward (basins are not nested: no bisection) and return the
     first N that no tried point of ``initial`` is proven unable to reach ``target`` in.
 
-    Each N is first tried with ``quick_boxes``; where that decides nothing, ``witness(N)``,
-    where given, is asked: ``True`` (a checked witness of N steps exists, so N cannot be
+    Each N is first tried with ``quick_boxes``; where that decides nothing, ``witness(N,
+    best)``, where given, is asked (``best``: the prover's sequence nearest the target so
+    far, a warm start): ``True`` (a checked witness of N steps exists, so N cannot be
     excluded) ends the scan at N without the rest of the prover's work (``found``, with
     the result's ``note`` saying so). Otherwise, a horizon whose projected work
     (:func:`_projected`, from the two before) exceeds ``projection_margin`` times
@@ -833,8 +835,10 @@ def forward_lower_bound(
         began = time.perf_counter()
         notes: list[str] = []
 
-        def checkpoint(steps: int = steps, notes: list[str] = notes) -> str | None:
-            if witness is not None and witness(steps):
+        def checkpoint(
+            best: np.ndarray | None, steps: int = steps, notes: list[str] = notes
+        ) -> str | None:
+            if witness is not None and witness(steps, best):
                 notes.append(WITNESSED)
                 return WITNESSED
             projected = _projected(history, chosen.projection_floor)
