@@ -27,7 +27,9 @@ sub-boxes):
    state domains): the target then bounds the early inputs and the start the late ones,
    and a row that is affine in an input (the robot's heading, ``e_theta + Ts (omega_r -
    omega)``; its ``v`` in ``e_x``) is inverted exactly; boxes whose domains empty are
-   discarded, the others keep their contracted state domains;
+   discarded, the others keep their contracted state domains; where the model has a group
+   of states whose rows are affine in them, boxes whose norm bounds contradict the
+   domains (:func:`.prover_norm.norm_alive`) are discarded too;
 2. enclose the trajectories of every box (:func:`.prover_enclosure.enclose`: a one-step
    mean-value enclosure ∩ a mean-value form over the whole sequence, both guaranteed, for
    either model form through its step map); discard boxes whose enclosure leaves a state
@@ -51,11 +53,14 @@ sub-boxes):
    (:func:`.witness.simulate`, disturbance at the centre of D, parameters at the system's
    point) and checked against every bound: ``found``.
 
-Measured (``benchmarks/bench_prover.py``, robot second E0 centre, boxes per N): with the
-basins ``C_0..C_6`` of the assessment and two propagation sweeps per batch, N = 7 in 74
-boxes and N = 8 in 1,711 (eight sweeps: 1,496, at 1.6 times the CPU time), N = 9 not
-within 40,000; the joint LP (``lp``) saves 4 and 22 boxes of these. The true minimum is 12,
-so N = 9..11 remain out of reach of this prover.
+A group of states whose rows are affine in them (the robot's position error) also gets
+norm bounds along the trajectory (:mod:`.prover_norm`, step 1): a rotation-like step
+keeps the norm, which no interval box follows.
+
+Measured (``benchmarks/bench_prover.py``, robot second E0 centre, boxes per N, the basins
+``C_0..C_6`` of the assessment): with the norm bounds N = 6..9 are each excluded on the
+first box and N = 10 in about 4,900 boxes (8-9 s), N = 11 not within 20,000; without them
+N = 7 takes 74 boxes, N = 8 1,711 and N = 9 more than 40,000. The true minimum is 12.
 
 When U is a single point (a stuck or removed actuator) there is one sequence, and
 :func:`fixed_input_exclusions` decides every horizon from one enclosure of its trajectory.
