@@ -62,10 +62,11 @@ def _basins(fault: str) -> tuple[int, BasinHulls]:
 def prover_figures(witnesses: bool = True) -> dict[str, Any]:
     """Per robot case and variant (``basins``: the assessment's prover, its states confined
     to the backward basins; ``basins_no_norms``: the same without the norm bounds;
-    ``basins_lp``: with the certified joint LP meeting the basin sets), the forward lower bound from the E0 centre scanned up from the backward
-    bound and, per horizon, the status, boxes and seconds; with ``witnesses``, for the second
-    E0, the shortest witnesses found from ``WITNESS_FIRST`` for the centre and for the box,
-    with their seconds."""
+    ``basins_lp``: with the certified joint LP meeting the basin sets), the forward lower
+    bound from the E0 centre scanned up from the backward bound and, per horizon, the
+    status, boxes, seconds and note; with ``witnesses``, for the second E0, the shortest
+    witnesses found from ``WITNESS_FIRST`` for the centre and for the box, with their
+    seconds."""
     robot = load_scenario(ROOT / "scenarios" / "robot" / "omega-faults.yaml")
     target = (robot.target.lower, robot.target.upper)
     rows: dict[str, Any] = {}
