@@ -302,22 +302,24 @@ def _verdict(
         probes: dict[int, Witness | None] = {}
 
         def probe(k: int, best: np.ndarray | None) -> bool:
-            if k > last:
+            if k > last or k in probes:
                 return False
             probes[k] = search(k, k, warm_starts={} if best is None else {k: [best]})
             return probes[k] is not None
 
-        lower, warm = _forward(
-            system,
-            initial,
-            target,
-            lower,
-            settings.max_capture_steps,
-            scenario,
-            warnings,
-            hulls if operator.guaranteed else None,
-            probe,
-        )
+        # the backward bound first, alone (the common case where it is the truth)
+        if not probe(backward, None):
+            lower, warm = _forward(
+                system,
+                initial,
+                target,
+                lower,
+                settings.max_capture_steps,
+                scenario,
+                warnings,
+                hulls if operator.guaranteed else None,
+                probe,
+            )
         witness = next((w for w in probes.values() if w is not None), None)
         searched = set(probes)
         if witness is None and lower.value is not None and lower.value <= last:
