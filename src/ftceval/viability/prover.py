@@ -27,7 +27,9 @@ sub-boxes):
    state domains): the target then bounds the early inputs and the start the late ones,
    and a row that is affine in an input (the robot's heading, ``e_theta + Ts (omega_r -
    omega)``; its ``v`` in ``e_x``) is inverted exactly; boxes whose domains empty are
-   discarded, the others keep their contracted state domains;
+   discarded, the others keep their contracted state domains; where the model has a group
+   of states whose rows are affine in them, boxes whose norm bounds contradict the
+   domains (:func:`.prover_norm.norm_alive`) are discarded too;
 2. enclose the trajectories of every box (:func:`.prover_enclosure.enclose`: a one-step
    mean-value enclosure ∩ a mean-value form over the whole sequence, both guaranteed, for
    either model form through its step map); discard boxes whose enclosure leaves a state
@@ -51,11 +53,14 @@ sub-boxes):
    (:func:`.witness.simulate`, disturbance at the centre of D, parameters at the system's
    point) and checked against every bound: ``found``.
 
-Measured (``benchmarks/bench_prover.py``, robot second E0 centre, boxes per N): with the
-basins ``C_0..C_6`` of the assessment and two propagation sweeps per batch, N = 7 in 74
-boxes and N = 8 in 1,711 (eight sweeps: 1,496, at 1.6 times the CPU time), N = 9 not
-within 40,000; the joint LP (``lp``) saves 4 and 22 boxes of these. The true minimum is 12,
-so N = 9..11 remain out of reach of this prover.
+A group of states whose rows are affine in them (the robot's position error) also gets
+norm bounds along the trajectory (:mod:`.prover_norm`, step 1): a rotation-like step
+keeps the norm, which no interval box follows.
+
+Measured (``benchmarks/bench_prover.py``, robot second E0 centre, boxes per N, the basins
+``C_0..C_6`` of the assessment): with the norm bounds N = 6..9 are each excluded on the
+first box and N = 10 in about 4,900 boxes (8-9 s), N = 11 not within 20,000; without them
+N = 7 takes 74 boxes, N = 8 1,711 and N = 9 more than 40,000. The true minimum is 12.
 
 When U is a single point (a stuck or removed actuator) there is one sequence, and
 :func:`fixed_input_exclusions` decides every horizon from one enclosure of its trajectory.
@@ -77,7 +82,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Literal
@@ -102,9 +107,11 @@ from .prover_enclosure import (
     up,
 )
 from .prover_lp import BasinRows, prune, relaxation
+from .prover_norm import NormGroup, norm_alive
 from .witness import simulate
 
 ProverStatus = Literal["proved_impossible", "found", "budget_exhausted"]
+WITNESSED = "a checked witness of the witness search"
 METHOD = "forward branch and bound over the input sequence (interval and mean-value enclosures)"
 
 
@@ -123,6 +130,14 @@ class ProverBudget:
       fraction of its width is enclosed again instead of split.
     - ``max_corners``: a set is tried at its centre and, if it has at most this many
       generators, at its ``2^g`` corners.
+    - ``norms``: boxes are also pruned by the norm bounds of a group of states whose rows
+      are affine in them (:mod:`.prover_norm`), where the model has one.
+    - ``quick_boxes``: :func:`forward_lower_bound` first tries each horizon with this many
+      boxes, and asks its ``witness`` probe before it spends the rest.
+    - ``projection_floor``, ``projection_margin``: :func:`forward_lower_bound` does not
+      start a horizon whose work, projected from the growth over the two before (each
+      decided in at least ``projection_floor`` boxes), exceeds ``projection_margin`` times
+      ``max_boxes`` (the robot's 74 -> 1,711 boxes project 39,600 for N = 9).
     - ``lp``: boxes that the interval tests keep and that would be split are first tried
       by the certified joint LP (:mod:`.prover_lp`). Off by default: on the shipped plants
       it saves 1-15 % of the boxes and costs more time than it saves
@@ -137,6 +152,10 @@ class ProverBudget:
     contraction_gain: float = 0.2
     max_corners: int = 4
     lp: bool = False
+    quick_boxes: int = 8
+    norms: bool = True
+    projection_floor: int = 16
+    projection_margin: float = 4.0
 
 
 @dataclass(frozen=True)
@@ -146,6 +165,8 @@ class ProverResult:
     ``inputs`` (steps, m) and ``trajectory`` (steps+1, n): the checked sequence when
     ``found``. ``best``: for ``budget_exhausted``, the centre (steps, m) of the box left
     whose reference trajectory ended nearest the target (a warm start for a witness search).
+    ``note``: how the answer came about when not by the search itself (a witness of the
+    witness search, a horizon skipped by projection: :func:`forward_lower_bound`).
     """
 
     status: ProverStatus
@@ -156,6 +177,7 @@ class ProverResult:
     inputs: np.ndarray | None = None
     trajectory: np.ndarray | None = None
     best: np.ndarray | None = None
+    note: str = ""
 
 
 @dataclass(frozen=True)
@@ -481,9 +503,14 @@ def prove_unreachable(
     budget: ProverBudget | None = None,
     basins: Sequence[Box] = (),
     basin_sets: Sequence[Zonotope | ConstrainedZonotope | None] = (),
+    checkpoint: Callable[[np.ndarray | None], str | None] | None = None,
 ) -> ProverResult:
     """Decide whether ``x0`` can be brought into ``target`` in exactly ``steps`` steps
     through X (module docstring): ``proved_impossible`` / ``found`` / ``budget_exhausted``.
+    ``checkpoint``, where given, is called once the search has used ``quick_boxes`` boxes
+    undecided, with the centre (steps, m) of the box nearest the target so far: a sentence
+    (why the rest is not worth it) ends the search at once, ``budget_exhausted`` with that
+    ``note``.
     ``basins[j]``, where given: a box holding every state from which the target can be
     reached in exactly ``j`` steps through X (the hull of an over-approximated ``C_j``);
     ``basin_sets[j]``, where given, that over-approximation itself (for the joint LP).
@@ -498,8 +525,11 @@ def prove_unreachable(
     m = system.model.n_inputs
     empty = np.zeros((0, m))
 
-    def result(status: ProverStatus, boxes: int, **extra: np.ndarray | None) -> ProverResult:
-        return ProverResult(status, steps, point, boxes, time.perf_counter() - began, **extra)
+    def result(
+        status: ProverStatus, boxes: int, note: str = "", **extra: np.ndarray | None
+    ) -> ProverResult:
+        seconds = time.perf_counter() - began
+        return ProverResult(status, steps, point, boxes, seconds, **extra, note=note)
 
     if steps == 0:
         if _inside(point, target):
@@ -512,6 +542,7 @@ def prove_unreachable(
         contractor: TrajectoryContractor | None = TrajectoryContractor.of(system)
     except ModelError:
         contractor = None  # the mean-value enclosure alone still decides
+    norm = NormGroup.of(system.model.step_map) if chosen.norms else None
     limits = _limits(system, target, steps, basins)
     if np.any(limits[0] > limits[1]):  # some basin hull misses X or the target
         return result("proved_impossible", 0)
@@ -532,6 +563,10 @@ def prove_unreachable(
         out_of_budget = search.boxes >= chosen.max_boxes
         if search.stuck or out_of_budget or time.perf_counter() - began > chosen.max_seconds:
             return result("budget_exhausted", search.boxes, best=search.best)
+        if checkpoint is not None and search.boxes >= chosen.quick_boxes:
+            note, checkpoint = checkpoint(search.best), None
+            if note:
+                return result("budget_exhausted", search.boxes, best=search.best, note=note)
         boxes = search.pop(chosen.batch)
         search.boxes += len(boxes)
         if contractor is not None:
@@ -539,6 +574,15 @@ def prove_unreachable(
                 point, boxes.lo, boxes.hi, boxes.limits, chosen.propagation
             )
             boxes = _Boxes(lo, hi, *states).take(consistent)
+            if len(boxes) == 0:
+                continue
+        if norm is not None:
+            per_step = Bounds(*(b.reshape(len(boxes), steps, m) for b in (boxes.lo, boxes.hi)))
+            boxes = boxes.take(
+                norm_alive(
+                    norm, forward.cell, forward.disturbance, point, per_step, Bounds(*boxes.limits)
+                )
+            )
             if len(boxes) == 0:
                 continue
         lo, hi = boxes.lo, boxes.hi
@@ -688,6 +732,66 @@ def _points(initial: Zonotope, max_corners: int) -> list[np.ndarray]:
     return points
 
 
+def _projected(history: Sequence[int], floor: int) -> float | None:
+    """The boxes the next horizon would take by the growth of the last two (``b_N ≈
+    b_{N-1}^2 / b_{N-2}``), or ``None`` when either is below ``floor`` (a horizon decided
+    in a handful of boxes says nothing about the growth)."""
+    if len(history) < 2 or min(history[-2:]) < floor:
+        return None
+    return history[-1] * (history[-1] / history[-2])
+
+
+def _attempt(
+    system: System,
+    points: Sequence[np.ndarray],
+    steps: int,
+    target: Box,
+    budget: ProverBudget,
+    basins: tuple[Sequence[Box], Sequence[Zonotope | ConstrainedZonotope | None]],
+    fixed: dict[int, frozenset[int]],
+    last: int,
+    checkpoint: Callable[[np.ndarray | None], str | None],
+) -> tuple[ProverResult | None, int, ProverResult]:
+    """One attempt at excluding ``steps`` for the set: the points in turn, sharing
+    ``budget``, until one is proven unable (``fixed``: per point, the horizons that
+    :func:`fixed_input_exclusions` excludes when U is a point, filled on first use);
+    ``checkpoint`` is passed to the first search that reaches ``quick_boxes``
+    (:func:`prove_unreachable`). Returns the deciding result (``None``: none proven), the
+    boxes used and the centre's result."""
+    began = time.perf_counter()
+    used = 0
+    centre_result: ProverResult | None = None
+    pending = [checkpoint]
+
+    def once(best: np.ndarray | None) -> str | None:
+        return pending.pop()(best) if pending else None
+
+    for i, point in enumerate(points):
+        if _fixed_inputs(system) and i not in fixed:
+            fixed[i] = fixed_input_exclusions(system, point, target, last, basins[0])
+        if steps in fixed.get(i, ()):
+            outcome = ProverResult(
+                "proved_impossible", steps, point, 1, time.perf_counter() - began
+            )
+        else:
+            left = dataclasses.replace(
+                budget,
+                max_boxes=max(budget.max_boxes - used, 1),
+                max_seconds=max(budget.max_seconds - (time.perf_counter() - began), 0.0),
+            )
+            outcome = prove_unreachable(
+                system, point, steps, target, left, *basins, checkpoint=once
+            )
+        used += outcome.boxes
+        centre_result = centre_result or outcome
+        if outcome.status == "proved_impossible":
+            return outcome, used, centre_result
+        if outcome.note or (outcome.status == "budget_exhausted" and used >= budget.max_boxes):
+            break
+    assert centre_result is not None
+    return None, used, centre_result
+
+
 def forward_lower_bound(
     system: System,
     initial: Zonotope,
@@ -697,9 +801,19 @@ def forward_lower_bound(
     budget: ProverBudget | None = None,
     basins: Sequence[Box] = (),
     basin_sets: Sequence[Zonotope | ConstrainedZonotope | None] = (),
+    witness: Callable[[int, np.ndarray | None], bool] | None = None,
 ) -> ForwardBound:
     """Scan ``N = first..last`` upward (basins are not nested: no bisection) and return the
     first N that no tried point of ``initial`` is proven unable to reach ``target`` in.
+
+    Each N is first tried with ``quick_boxes``; where that decides nothing, ``witness(N,
+    best)``, where given, is asked (``best``: the prover's sequence nearest the target so
+    far, a warm start): ``True`` (a checked witness of N steps exists, so N cannot be
+    excluded) ends the scan at N without the rest of the prover's work (``found``, with
+    the result's ``note`` saying so). Otherwise, a horizon whose projected work
+    (:func:`_projected`, from the two before) exceeds ``projection_margin`` times
+    ``max_boxes`` is not attempted: ``budget_exhausted`` at once, with the projection in
+    the result's ``note``.
 
     Sound lower bound on the minimum capture steps *provided* every N below ``first`` is
     already excluded (the caller's backward bound, or ``first = 0``) and every
@@ -721,36 +835,34 @@ def forward_lower_bound(
     horizons: list[ProverResult] = []
     points = _points(initial, chosen.max_corners)
     fixed: dict[int, frozenset[int]] = {}  # per point, U a point: the horizons excluded
+    history: list[int] = []  # boxes per horizon proven impossible
     for steps in range(max(first, 0), last + 1):
         began = time.perf_counter()
-        used = 0
-        deciding: ProverResult | None = None
-        centre_result: ProverResult | None = None
-        for i, point in enumerate(points):
-            if _fixed_inputs(system) and i not in fixed:
-                fixed[i] = fixed_input_exclusions(system, point, target, last, basins)
-            if steps in fixed.get(i, ()):
-                outcome = ProverResult(
-                    "proved_impossible", steps, point, 1, time.perf_counter() - began
-                )
-            else:
-                left = dataclasses.replace(
-                    chosen,
-                    max_boxes=max(chosen.max_boxes - used, 1),
-                    max_seconds=max(chosen.max_seconds - (time.perf_counter() - began), 0.0),
-                )
-                outcome = prove_unreachable(system, point, steps, target, left, basins, basin_sets)
-            used += outcome.boxes
-            centre_result = centre_result or outcome
-            if outcome.status == "proved_impossible":
-                deciding = outcome
-                break
-            if outcome.status == "budget_exhausted" and used >= chosen.max_boxes:
-                break
+        notes: list[str] = []
+
+        def checkpoint(
+            best: np.ndarray | None, steps: int = steps, notes: list[str] = notes
+        ) -> str | None:
+            if witness is not None and witness(steps, best):
+                notes.append(WITNESSED)
+                return WITNESSED
+            projected = _projected(history, chosen.projection_floor)
+            if projected is not None and projected > chosen.projection_margin * chosen.max_boxes:
+                return f"skipped: projected {projected:,.0f} boxes > budget {chosen.max_boxes:,}"
+            return None
+
+        deciding, used, centre_result = _attempt(
+            system, points, steps, target, chosen, (basins, basin_sets), fixed, last, checkpoint
+        )
+        if notes:  # the witness search settled N
+            seconds = time.perf_counter() - began
+            found = ProverResult("found", steps, points[0], used, seconds, note=WITNESSED)
+            return ForwardBound(steps, first, last, (*horizons, found), method)
         elapsed = time.perf_counter() - began
         if deciding is None:
             assert centre_result is not None
             horizons.append(dataclasses.replace(centre_result, boxes=used, seconds=elapsed))
             return ForwardBound(steps, first, last, tuple(horizons), method)
         horizons.append(dataclasses.replace(deciding, boxes=used, seconds=elapsed))
+        history.append(used)
     return ForwardBound(None, first, last, tuple(horizons), method)
