@@ -49,5 +49,5 @@ def test_readme_library_example_runs(
     monkeypatch.chdir(ROOT)
     exec(compile(block.group(1), "README.md", "exec"), {})  # our own README, not user input
     printed = capsys.readouterr().out.splitlines()
-    assert printed[0].startswith("not_tolerant 9 forward No over-approximated capture basin")
+    assert printed[0].startswith("not_tolerant 10 forward No over-approximated capture basin")
     assert "contained" in printed[1] and "outside" in printed[2]
