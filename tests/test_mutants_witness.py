@@ -309,3 +309,38 @@ def test_impossibility_by_a_gap_just_above_the_absolute_tolerance_is_proven() ->
     assert lti_impossible(system, x0, 1, _box(1e-12 + 1.5e-9, 1.0)) is True
     assert lti_impossible(system, x0, 1, _box(-1.0, -1e-12 - 1.5e-9)) is True
     assert lti_impossible(system, x0, 1, _box(1e-12 + 0.5e-9, 1.0)) is False
+
+
+def test_impossibility_from_a_start_off_the_origin_shifts_both_bounds_by_it() -> None:
+    # x+ = x + u, u in [0, 1]: from x0 one step reaches [x0, x0 + 1]; the nominal A x0 is
+    # taken off both the upper and the lower bound of the target (from x0 = 0, as in the
+    # tests above, a wrong sign of it cannot show)
+    system = _scalar(1.0, 1.0, states=(-10.0, 10.0), inputs=(0.0, 1.0))
+    assert lti_impossible(system, np.array([-1.0]), 1, _box(-1.0, -0.5)) is False
+    assert lti_impossible(system, np.array([1.0]), 1, _box(1.0, 1.5)) is False
+    assert lti_impossible(system, np.array([-1.0]), 1, _box(0.1, 0.5)) is True
+    assert lti_impossible(system, np.array([1.0]), 1, _box(0.5, 0.9)) is True
+
+
+def test_free_disturbances_are_not_also_applied_at_the_centre_of_d() -> None:
+    # x+ = x + u + d, u in [0, 1], d in [1, 1.5] (centre 1.25): one step from 0 reaches
+    # [1, 2.5]; a target at its lower end is reachable (u = 0, d = 1)
+    system = _scalar(
+        1.0, 1.0, states=(-10.0, 10.0), inputs=(0.0, 1.0), bd=1.0, disturbances=(1.0, 1.5)
+    )
+    x0 = np.array([0.0])
+    assert lti_impossible(system, x0, 1, _box(1.0, 1.2)) is False
+    assert lti_impossible(system, x0, 1, _box(2.6, 3.0)) is True
+    assert lti_impossible(system, x0, 1, _box(0.0, 0.9)) is True
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_impossibility_over_unbounded_states_solves_no_lp(monkeypatch: pytest.MonkeyPatch) -> None:
+    # X = R: the rows of x_1 in X have an infinite right-hand side. The check says "not
+    # proven" without building an LP from them (HiGHS given an infinite cost does not return)
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError("an LP built from non-finite data")
+
+    system = _scalar(1.0, 1.0, states=(-np.inf, np.inf))
+    monkeypatch.setattr("ftceval.viability.witness.solve_lp", refuse)
+    assert lti_impossible(system, np.array([0.0]), 2, _box(5.0, 6.0)) is False

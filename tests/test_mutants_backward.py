@@ -1,0 +1,142 @@
+"""Tests that kill surviving mutants (make mutate) of ``ftceval.viability.backward``: the
+pieces :func:`_input_pieces` cuts the input box into (design §3: the backward step of a
+model whose input slope varies is hulled over input pieces; any cover of U is sound, so
+only the pieces themselves can show which inputs are cut and into how many parts)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ftceval.boxes import Box
+from ftceval.model import BackwardEnclosure, DynamicsModel
+from ftceval.model.expressions import compile_expression
+from ftceval.sets import ConstrainedZonotope, IntervalMatrix, Zonotope
+from ftceval.viability import System, ViabilitySettings, backward_operator
+from ftceval.viability.backward import _hull_matrices, _input_pieces, _nominals
+
+from .strategies import lpv_model
+
+# x+ = x + x u0 + u1 + x u2: the slopes in u0 and u2 vary with x, the one in u1 does not
+MODEL = lpv_model(("x",), [[1.0]], [["x", 1.0, "x"]])
+
+
+def _pieces(lo: list[float], hi: list[float], pieces: int) -> list[tuple[list[float], ...]]:
+    out = _input_pieces(MODEL, Box(np.array(lo), np.array(hi)), pieces)
+    return [(list(p[0]), list(p[1])) for p in out]
+
+
+def test_only_inputs_of_varying_slope_and_positive_width_are_cut() -> None:
+    # u2 has a varying slope but no width, u1 a width but a constant slope: u0 alone is cut
+    assert _pieces([0.0, 0.0, 0.5], [1.0, 2.0, 0.5], 4) == [
+        ([0.0, 0.0, 0.5], [0.25, 2.0, 0.5]),
+        ([0.25, 0.0, 0.5], [0.5, 2.0, 0.5]),
+        ([0.5, 0.0, 0.5], [0.75, 2.0, 0.5]),
+        ([0.75, 0.0, 0.5], [1.0, 2.0, 0.5]),
+    ]
+    assert _pieces([0.0, 0.0, 0.5], [1.0, 2.0, 0.5], 1) == [([0.0, 0.0, 0.5], [1.0, 2.0, 0.5])]
+
+
+def test_two_cut_inputs_share_the_pieces_as_a_grid() -> None:
+    # 9 pieces over u0 and u2: 3 parts of each, every combination once
+    out = _pieces([0.0, 0.0, 0.0], [3.0, 2.0, 6.0], 9)
+    expected = [
+        ([float(i), 0.0, 2.0 * k], [i + 1.0, 2.0, 2.0 * k + 2.0])
+        for i in range(3)
+        for k in range(3)
+    ]
+    assert out == expected
+
+
+def test_a_box_without_cut_inputs_is_one_piece() -> None:
+    assert _pieces([0.0, 0.0, 0.5], [0.0, 2.0, 0.5], 4) == [([0.0, 0.0, 0.5], [0.0, 2.0, 0.5])]
+
+
+def test_nominals_are_the_graph_value_plus_the_exact_slopes_over_outward_rounded_pieces() -> None:
+    # x+ = x + x u + d at x = 2, U = [0, 1], D = [-0.25, 0.25]: {f} = 3 + 2 (u - 1/2) + d.
+    # The zonotope: the graph's value interval at the centre as one generator, then each
+    # slope times the half-width of its piece rounded outward (just above 1/2 and 1/4)
+    model = lpv_model(("x",), [[1.0]], [["x"]], [[1.0]])
+    x = np.array([2.0])
+    u, d = Box(np.array([0.0]), np.array([1.0])), Box(np.array([-0.25]), np.array([0.25]))
+    graph = model.graph_enclosure(np.array([[2.0, 0.0, -0.25]]), np.array([[2.0, 1.0, 0.25]]), {})
+    nominal = _nominals(model, x, [u], d, {})
+    np.testing.assert_array_equal(nominal.centres, [[3.0]])
+    value, slope_u, slope_d, wrap = nominal.generators[0, 0]
+    assert value == (graph.value_hi[0, 0] - graph.value_lo[0, 0]) / 2 > 0
+    assert 1.0 < slope_u < 1.0 + 1e-15
+    assert 0.25 < slope_d < 0.25 + 1e-15
+    assert wrap == 0.0
+    assert nominal.keep.tolist() == [[True, True, True, False]]
+
+
+def test_nominals_wrap_a_slope_that_varies_over_the_piece() -> None:
+    # x+ = x + u^2 at x = 2, U = [0, 1]: the slope 2u is [0, 2] = 1 +- 1 over the piece, so
+    # the zonotope is 2.25 + 1 (u - 1/2) plus the wrap 1 * |u - 1/2| <= 1/2 (rounded outward)
+    model = DynamicsModel(("x",), ("u",), (), (compile_expression("x + u * u", {"x", "u"}),))
+    nominal = _nominals(
+        model,
+        np.array([2.0]),
+        [Box(np.array([0.0]), np.array([1.0]))],
+        Box(np.zeros(0), np.zeros(0)),
+        {},
+    )
+    np.testing.assert_array_equal(nominal.centres, [[2.25]])
+    _, slope, wrap = nominal.generators[0, 0]
+    assert 0.5 < slope < 0.5 + 1e-15
+    assert 0.5 < wrap < 0.5 + 1e-15
+
+
+def test_the_lifted_hull_without_graph_maps_is_the_state_box() -> None:
+    # an LTI system has no graph maps: no lifted cut, X itself (never "proven empty")
+    model = lpv_model(("x",), [[0.5]], [[1.0]])
+    system = System(
+        model,
+        Box(-np.ones(1), np.ones(1)),
+        Box(-np.ones(1), np.ones(1)),
+        Box(np.zeros(0), np.zeros(0)),
+    )
+    operator = backward_operator(system, ViabilitySettings(sets="constrained"))
+    assert operator.graphs == ()
+    goal = ConstrainedZonotope.from_bounds([5.0], [6.0])
+    assert operator.lifted_hull(goal) == system.states
+
+
+@pytest.mark.parametrize("slope", ["1", "1 + 0.1 * x"])
+def test_mean_value_pre_image_contains_every_grid_state_that_maps_into_the_goal(
+    slope: str,
+) -> None:
+    # x+ = 2 x + x^2 / 4 + s(x) u on the state box S = [1.2, 1.8], where df/dx = 2 + x/2
+    # varies by 0.3: the mean-value form is sound only about the centre of S, with the
+    # Jacobian over S (and over each input piece where s depends on x, which splits U)
+    text = f"2 * x + 0.25 * x * x + ({slope}) * u"
+    model = DynamicsModel(("x",), ("u",), (), (compile_expression(text, {"x", "u"}),))
+    inputs = Box(np.array([-0.1]), np.array([0.1]))
+    system = System(
+        model, Box(np.array([-4.0]), np.array([4.0])), inputs, Box(np.zeros(0), np.zeros(0))
+    )
+    operator = backward_operator(system, ViabilitySettings())
+    goal = Zonotope.from_bounds([3.3], [3.8])
+    box = Box(np.array([1.2]), np.array([1.8]))
+    pre = operator._mean_value(goal, box)
+    assert pre is not None
+    lo, hi = pre.interval_hull()
+    x, u = np.meshgrid(np.linspace(1.2, 1.8, 241), np.linspace(-0.1, 0.1, 21))
+    image = 2 * x + 0.25 * x * x + (1 + (0.1 * x if slope != "1" else 0.0)) * u
+    inside = x[(image >= 3.3) & (image <= 3.8)]
+    assert inside.size > 0
+    assert lo[0] <= inside.min() and inside.max() <= hi[0]
+
+
+def test_the_hull_of_cell_enclosures_contains_each_cell_and_stays_guaranteed() -> None:
+    def cell(a: float, b: float, guaranteed: bool = True) -> BackwardEnclosure:
+        scalar = IntervalMatrix(np.array([[a]]), np.array([[a + 0.5]]))
+        return BackwardEnclosure(scalar, IntervalMatrix([[b]], [[b]]), scalar, guaranteed)
+
+    hull = _hull_matrices(
+        [cell(-1.0, 1.0), cell(2.0, -3.0), cell(0.0, 0.0)]
+    )  # the first is extreme
+    assert (hull.a_inv.lower.tolist(), hull.a_inv.upper.tolist()) == ([[-1.0]], [[2.5]])
+    assert (hull.neg_a_inv_b.lower.tolist(), hull.neg_a_inv_b.upper.tolist()) == ([[-3.0]], [[1.0]])
+    assert hull.guaranteed is True
+    assert _hull_matrices([cell(1.0, -1.0), cell(2.0, -3.0, False)]).guaranteed is False
