@@ -59,9 +59,13 @@ schema: $(STAMP)  # the package data, and the copy editors point at
 # shared), at nice 19. Results and wall-clock time: build/mutation.md. mutmut caches mutants
 # and results in mutants/; remove it after a run interrupted while generating mutants, or
 # after a change of benchmarks/mutation_scope.toml (mutants are regenerated only for changed
-# sources). Every run first runs the selected tests once under coverage (about 5-7 min on the
-# shared machine), then the mutants, cheapest first. The tests run under the hypothesis
-# profile "mutation" (tests/conftest.py: 4 examples, no shrinking, derandomized);
+# sources). Every run first runs the selected tests once under coverage, then once more
+# clean (from a fresh clone, idle machine: venv 50 s, mutant generation with the coverage run
+# 57 s, test mapping 35 s), then the mutants, cheapest first; a killed mutant stops at its
+# first failing test, but the forkserver does not order a mutant's tests fastest first.
+# Counts and runtimes of the last run: benchmarks/mutation_results.md. The tests run under
+# the hypothesis profile "mutation" (tests/conftest.py: 4 examples, no shrinking,
+# derandomized);
 # benchmarks/mutation_recheck.py reruns the survivors under "ci" (what the cheap profile
 # lets through).
 MUTANTS ?=

@@ -102,16 +102,16 @@ def test_the_lifted_hull_without_graph_maps_is_the_state_box() -> None:
     assert operator.lifted_hull(goal) == system.states
 
 
-@pytest.mark.parametrize("slope", ["1", "1 + 0.1 * x"])
+@pytest.mark.parametrize(("slope", "reach"), [("1", 0.1), ("1 + x", 1.0)])
 def test_mean_value_pre_image_contains_every_grid_state_that_maps_into_the_goal(
-    slope: str,
+    slope: str, reach: float
 ) -> None:
     # x+ = 2 x + x^2 / 4 + s(x) u on the state box S = [1.2, 1.8], where df/dx = 2 + x/2
     # varies by 0.3: the mean-value form is sound only about the centre of S, with the
     # Jacobian over S (and over each input piece where s depends on x, which splits U)
     text = f"2 * x + 0.25 * x * x + ({slope}) * u"
     model = DynamicsModel(("x",), ("u",), (), (compile_expression(text, {"x", "u"}),))
-    inputs = Box(np.array([-0.1]), np.array([0.1]))
+    inputs = Box(np.array([-reach]), np.array([reach]))
     system = System(
         model, Box(np.array([-4.0]), np.array([4.0])), inputs, Box(np.zeros(0), np.zeros(0))
     )
@@ -121,8 +121,8 @@ def test_mean_value_pre_image_contains_every_grid_state_that_maps_into_the_goal(
     pre = operator._mean_value(goal, box)
     assert pre is not None
     lo, hi = pre.interval_hull()
-    x, u = np.meshgrid(np.linspace(1.2, 1.8, 241), np.linspace(-0.1, 0.1, 21))
-    image = 2 * x + 0.25 * x * x + (1 + (0.1 * x if slope != "1" else 0.0)) * u
+    x, u = np.meshgrid(np.linspace(1.2, 1.8, 241), np.linspace(-reach, reach, 41))
+    image = 2 * x + 0.25 * x * x + (1 + (x if slope != "1" else 0.0)) * u
     inside = x[(image >= 3.3) & (image <= 3.8)]
     assert inside.size > 0
     assert lo[0] <= inside.min() and inside.max() <= hi[0]

@@ -69,18 +69,29 @@ def test_verify_accepts_inputs_on_the_bounds_and_refuses_them_beyond() -> None:
     assert verify(system, start, np.array([[-0.5 - 1e-12]]), down) is None
 
 
-def test_verify_of_a_point_checks_every_state_of_the_path() -> None:
+@pytest.mark.parametrize(
+    ("start", "target", "check"),
+    [
+        (Zonotope.point([0.0]), _box(-0.1, 0.1), SIMULATED),
+        (Zonotope.from_bounds([-0.1], [0.1]), _box(-0.2, 0.2), EXACT),
+    ],
+)
+def test_verify_checks_every_state_of_the_path_and_the_end_against_x(
+    start: Zonotope, target: tuple[np.ndarray, np.ndarray], check: str
+) -> None:
     system = _scalar(1.0, 1.0)
-    start = Zonotope.point([0.0])
-    target = _box(-0.1, 0.1)
-    # 0 -> 0.8 -> 1.6 (outside X) -> 0.8 -> 0
+    # 0 -> 0.8 -> 1.6 (outside X) -> 0.8 -> 0 (a box start: each state +- 0.1)
     assert verify(system, start, np.array([[0.8], [0.8], [-0.8], [-0.8]]), target) is None
-    assert verify(system, start, np.array([[0.8], [0.1], [-0.8], [-0.1]]), target) == SIMULATED
+    assert verify(system, start, np.array([[0.8], [0.1], [-0.8], [-0.1]]), target) == check
     # the end is in the target but the target reaches beyond X: the last state is outside X
     wide = _box(0.5, 2.0)
     assert verify(system, start, np.array([[0.8], [0.7]]), wide) is None
-    assert verify(system, start, np.array([[0.8], [0.1]]), wide) == SIMULATED
-    # at the target's edges
+    assert verify(system, start, np.array([[0.8], [0.0]]), wide) == check
+
+
+def test_verify_of_a_point_accepts_the_edges_of_the_target() -> None:
+    system = _scalar(1.0, 1.0)
+    start = Zonotope.point([0.0])
     assert verify(system, start, np.array([[0.5]]), _box(0.5, 0.6)) == SIMULATED
     assert verify(system, start, np.array([[0.6]]), _box(0.5, 0.6)) == SIMULATED
     assert verify(system, start, np.array([[0.45]]), _box(0.5, 0.6)) is None
@@ -109,16 +120,10 @@ def test_verify_of_a_set_propagates_the_disturbance_exactly() -> None:
     assert verify(fixed, start, np.array([[0.5]]), _box(0.49, 0.51)) is None
 
 
-def test_verify_of_a_box_checks_every_step_and_the_end_against_x() -> None:
+def test_verify_of_a_box_needs_the_whole_end_set_in_the_target_and_its_start_in_x() -> None:
     system = _scalar(1.0, 1.0)
     start = Zonotope.from_bounds([-0.1], [0.1])
     target = _box(-0.2, 0.2)
-    # [-0.1, 0.1] -> [0.7, 0.9] -> [1.5, 1.7] (outside X) -> [0.7, 0.9] -> [-0.1, 0.1]
-    assert verify(system, start, np.array([[0.8], [0.8], [-0.8], [-0.8]]), target) is None
-    assert verify(system, start, np.array([[0.8], [0.1], [-0.8], [-0.1]]), target) == EXACT
-    wide = _box(0.5, 2.0)
-    assert verify(system, start, np.array([[0.8], [0.8]]), wide) is None
-    assert verify(system, start, np.array([[0.8], [0.0]]), wide) == EXACT
     assert verify(system, start, np.array([[0.0]]), _box(-0.1, 0.1)) == EXACT
     assert verify(system, start, np.array([[0.0]]), _box(-0.1, 0.09)) is None
     assert verify(system, start, np.array([[0.0]]), _box(-0.09, 0.1)) is None
