@@ -71,19 +71,30 @@ def test_verify_accepts_inputs_on_the_bounds_and_refuses_them_beyond() -> None:
     assert verify(system, start, np.array([[-0.5 - 1e-12]]), down) is None
 
 
-def test_verify_of_a_point_checks_every_state_of_the_path() -> None:
+@pytest.mark.parametrize(
+    ("start", "target", "check"),
+    [
+        (Zonotope.point([0.0]), _box(-0.1, 0.1), SIMULATED),
+        (Zonotope.from_bounds([-0.1], [0.1]), _box(-0.2, 0.2), EXACT),
+    ],
+)
+def test_verify_checks_every_state_of_the_path_and_the_end_against_x(
+    start: Zonotope, target: tuple[np.ndarray, np.ndarray], check: str
+) -> None:
     system = _scalar(1.0, 1.0)
-    start = Zonotope.point([0.0])
-    target = _box(-0.1, 0.1)
-    # 0 -> 0.8 -> 1.6 (outside X) -> 0.8 -> 0
+    # 0 -> 0.8 -> 1.6 (outside X) -> 0.8 -> 0 (a box start: each state +- 0.1)
     assert verify(system, start, np.array([[0.8], [0.8], [-0.8], [-0.8]]), target) is None
-    assert verify(system, start, np.array([[0.8], [0.1], [-0.8], [-0.1]]), target) == SIMULATED
+    assert verify(system, start, np.array([[0.8], [0.05], [-0.8], [-0.05]]), target) == check
     # the end is in the target but the target reaches beyond X: the last state is outside X
     wide = _box(0.5, 2.0)
     assert verify(system, start, np.array([[0.8], [0.7]]), wide) is None
-    assert verify(system, start, np.array([[0.8], [0.1]]), wide) == SIMULATED
-    # at the target's edges: just inside is accepted; exactly on an edge is refused (the
-    # check bounds its rounding, so a state on a bound is not known to be inside)
+    assert verify(system, start, np.array([[0.8], [0.0]]), wide) == check
+
+
+def test_verify_of_a_point_refuses_the_edges_of_the_target_and_accepts_just_inside() -> None:
+    # the check bounds its rounding, so a state exactly on a bound is not known to be inside
+    system = _scalar(1.0, 1.0)
+    start = Zonotope.point([0.0])
     assert verify(system, start, np.array([[0.5]]), _box(0.5 - 1e-12, 0.6)) == SIMULATED
     assert verify(system, start, np.array([[0.6]]), _box(0.5, 0.6 + 1e-12)) == SIMULATED
     assert verify(system, start, np.array([[0.5]]), _box(0.5, 0.6)) is None
@@ -152,16 +163,10 @@ def test_verify_of_a_set_propagates_the_disturbance_exactly() -> None:
     assert verify(fixed, start, np.array([[0.5]]), _box(0.49, 0.51)) is None
 
 
-def test_verify_of_a_box_checks_every_step_and_the_end_against_x() -> None:
+def test_verify_of_a_box_needs_the_whole_end_set_in_the_target_and_its_start_in_x() -> None:
     system = _scalar(1.0, 1.0)
     start = Zonotope.from_bounds([-0.1], [0.1])
     target = _box(-0.2, 0.2)
-    # [-0.1, 0.1] -> [0.7, 0.9] -> [1.5, 1.7] (outside X) -> [0.7, 0.9] -> [-0.1, 0.1]
-    assert verify(system, start, np.array([[0.8], [0.8], [-0.8], [-0.8]]), target) is None
-    assert verify(system, start, np.array([[0.8], [0.05], [-0.8], [-0.05]]), target) == EXACT
-    wide = _box(0.5, 2.0)
-    assert verify(system, start, np.array([[0.8], [0.8]]), wide) is None
-    assert verify(system, start, np.array([[0.8], [0.0]]), wide) == EXACT
     assert verify(system, start, np.array([[0.0]]), _box(-0.1 - 1e-12, 0.1 + 1e-12)) == EXACT
     assert verify(system, start, np.array([[0.0]]), _box(-0.1, 0.1)) is None  # touches T
     assert verify(system, start, np.array([[0.0]]), _box(-0.1, 0.09)) is None
@@ -353,3 +358,38 @@ def test_impossibility_by_a_gap_just_above_the_absolute_tolerance_is_proven() ->
     assert lti_impossible(system, x0, 1, _box(1e-12 + 1.5e-9, 1.0)) is True
     assert lti_impossible(system, x0, 1, _box(-1.0, -1e-12 - 1.5e-9)) is True
     assert lti_impossible(system, x0, 1, _box(1e-12 + 0.5e-9, 1.0)) is False
+
+
+def test_impossibility_from_a_start_off_the_origin_shifts_both_bounds_by_it() -> None:
+    # x+ = x + u, u in [0, 1]: from x0 one step reaches [x0, x0 + 1]; the nominal A x0 is
+    # taken off both the upper and the lower bound of the target (from x0 = 0, as in the
+    # tests above, a wrong sign of it cannot show)
+    system = _scalar(1.0, 1.0, states=(-10.0, 10.0), inputs=(0.0, 1.0))
+    assert lti_impossible(system, np.array([-1.0]), 1, _box(-1.0, -0.5)) is False
+    assert lti_impossible(system, np.array([1.0]), 1, _box(1.0, 1.5)) is False
+    assert lti_impossible(system, np.array([-1.0]), 1, _box(0.1, 0.5)) is True
+    assert lti_impossible(system, np.array([1.0]), 1, _box(0.5, 0.9)) is True
+
+
+def test_free_disturbances_are_not_also_applied_at_the_centre_of_d() -> None:
+    # x+ = x + u + d, u in [0, 1], d in [1, 1.5] (centre 1.25): one step from 0 reaches
+    # [1, 2.5]; a target at its lower end is reachable (u = 0, d = 1)
+    system = _scalar(
+        1.0, 1.0, states=(-10.0, 10.0), inputs=(0.0, 1.0), bd=1.0, disturbances=(1.0, 1.5)
+    )
+    x0 = np.array([0.0])
+    assert lti_impossible(system, x0, 1, _box(1.0, 1.2)) is False
+    assert lti_impossible(system, x0, 1, _box(2.6, 3.0)) is True
+    assert lti_impossible(system, x0, 1, _box(0.0, 0.9)) is True
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_impossibility_over_unbounded_states_solves_no_lp(monkeypatch: pytest.MonkeyPatch) -> None:
+    # X = R: the rows of x_1 in X have an infinite right-hand side. The check says "not
+    # proven" without building an LP from them (HiGHS given an infinite cost does not return)
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError("an LP built from non-finite data")
+
+    system = _scalar(1.0, 1.0, states=(-np.inf, np.inf))
+    monkeypatch.setattr("ftceval.viability.witness.solve_lp", refuse)
+    assert lti_impossible(system, np.array([0.0]), 2, _box(5.0, 6.0)) is False
