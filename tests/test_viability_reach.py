@@ -58,12 +58,14 @@ def lti_problems(draw: st.DrawFn) -> tuple[System, np.ndarray, Zonotope]:
     return system, x0, Zonotope.from_bounds(centre - radius, centre + radius)
 
 
-def _reach(system: System, x0: np.ndarray, target: Zonotope) -> list[Reach]:
+def _reach(
+    system: System, x0: np.ndarray, target: Zonotope, lp_until_hit: bool = False
+) -> list[Reach]:
     operator = backward_operator(system, ViabilitySettings(sets="constrained"))
     assert operator.forward is not None
     d = system.disturbance_zonotope() if system.model.n_disturbances else None
     steps = reach_exclusions(
-        operator.forward, system.input_zonotope(), d, x0, target, system.states
+        operator.forward, system.input_zonotope(), d, x0, target, system.states, lp_until_hit
     )
     return list(itertools.islice(steps, STEPS + 1))
 
@@ -92,6 +94,43 @@ def test_reach_exclusions_never_rule_out_a_feasible_horizon(
             assert not horizon_feasible(system, x0, k, _grown(target, 1e-7)), (k, label)
     first = labels.index("states") if "states" in labels else len(labels)
     assert all(label == "states" for label in labels[first:])
+
+
+@at_most(60)
+@given(lti_problems())
+def test_reach_exclusions_with_lp_until_hit_exclude_a_subset_and_stop_the_lp(
+    problem: tuple[System, np.ndarray, Zonotope],
+) -> None:
+    """``reach_exclusions(..., lp_until_hit=True)``: up to the first candidate the same steps
+    as without it; after it no candidate (no LP), and only exclusions the LP-backed scan
+    makes too (the closed-form certificates are a subset of its tests)."""
+    system, x0, target = problem
+    full, until = _reach(system, x0, target), _reach(system, x0, target, lp_until_hit=True)
+    hit = next((k for k, step in enumerate(until) if step.inputs is not None), len(until))
+    assert [s.exclusion for s in until[: hit + 1]] == [s.exclusion for s in full[: hit + 1]]
+    assert all(step.inputs is None for step in until[hit + 1 :])
+    for fast, slow in zip(until, full, strict=True):
+        assert fast.exclusion is None or fast.exclusion == slow.exclusion
+
+
+def test_the_reach_lp_stops_at_its_first_hit_on_the_bench_problem() -> None:
+    """n = 8 of the benchmark: the reach LP first finds a candidate at k = 24; with
+    ``lp_until_hit`` it is not solved at k = 25, 26, 27 (no candidates), and the constrained
+    scan (which sets it) still stops at the true minimum 27, by its basin LPs."""
+    system, target, x0 = _bench_problem(8)
+    operator = backward_operator(system, ViabilitySettings(sets="constrained"))
+    assert operator.forward is not None
+    steps = reach_exclusions(
+        operator.forward, system.input_zonotope(), None, x0, target, system.states, True
+    )
+    first = list(itertools.islice(steps, 28))
+    assert [k for k, step in enumerate(first) if step.inputs is not None] == [24]
+    assert all(step.exclusion is None for step in first[24:])
+    scan = iter_capture_basins(
+        operator, target, ConstrainedZonotope.from_zonotope(system.state_zonotope()), 30
+    )
+    lower = capture_lower_bound(scan, Zonotope.point(x0))
+    assert lower.value == 27 and lower.evidence[24:] == ("outside",) * 3 + ("inside",)
 
 
 @at_most(40)

@@ -38,6 +38,14 @@ dimension, ``u`` the unit roundoff) carried through the steps with ``|A|``; the 
 radius is summed upward (:func:`_upward_sum`), since a plain running sum loses terms.
 Cost per step: one ``n x n`` times ``n x (m + q)`` product, ``O(n^2)`` for the bounds, a
 dot product per generator for the closed-form check, and at most one LP with ``n`` rows.
+
+With ``lp_until_hit`` (for exact basins, whose own LP decides every ``k`` the reach leaves
+open), the elastic LP stops at the first ``k`` where it finds ``x_k`` in T: later steps try
+only the closed-form certificates. Once ``Z_k`` meets T the LP rarely excludes again, and
+its columns ``A^j [B Bd]`` grow like ``rho(A)^j``: at n = 32 (``rho = 1.34``) the dual
+simplex took 0.3-9.7 s per step on 32 rows from k = 33 on (column spread 1e4 to 1e12),
+excluded nothing, and at k = 100 no solver certified it. Skipping an exclusion is always
+sound: the ``k`` goes to the basin's LP.
 """
 
 from __future__ import annotations
@@ -119,12 +127,14 @@ def reach_exclusions(
     x0: np.ndarray,
     target: Zonotope,
     states: Box,
+    lp_until_hit: bool = False,
 ) -> Iterator[Reach]:
     """Yield, for ``k = 0, 1, 2, ...``, a :class:`Reach` whose exclusion is ``"target"``
     (``Z_k ∩ T = ∅`` certified), ``"states"`` (no trajectory stays in X for ``k`` steps:
     every later ``k`` is ``"states"`` too) or ``None`` (not excluded here; then perhaps a
     candidate input sequence). Lazy: a caller that stops early pays only for the steps it
-    read. Soundness and cost: module docstring."""
+    read. ``lp_until_hit``: no elastic LP after the first ``k`` it finds ``x_k`` in T.
+    Soundness and cost: module docstring."""
     a, b, bd = forward
     n = a.shape[0]
     drive = b @ inputs.generators
@@ -152,6 +162,7 @@ def reach_exclusions(
     radius = np.zeros(n)
     blocks_error = np.zeros(n)
     direction: np.ndarray | None = None
+    use_lp = True
     while True:
         deadline.check()
         slack = centre_error + blocks_error + gamma * (np.abs(centre) + radius)
@@ -164,7 +175,7 @@ def reach_exclusions(
         if direction is None or not _separates(direction, generators, offset, slack_t):
             direction = _axis(generators, offset, slack_t)
         candidate = None
-        if direction is None:
+        if direction is None and use_lp:
             shrunk = generators.copy()
             shrunk[:, : target.n_generators] *= 1.0 - TARGET_SHRINK
             answer = elastic_membership(shrunk, offset)
@@ -174,6 +185,7 @@ def reach_exclusions(
             elif answer.factors is not None:
                 factors = answer.factors[target.n_generators :]
                 candidate = _inputs(factors, inputs, len(blocks) - 1)
+                use_lp = not lp_until_hit
         yield Reach("target") if direction is not None else Reach(None, candidate)
         # one step: c <- A c + shift, one new block A^k drive, bounds carried with |A|
         centre_error = abs_a @ centre_error + gamma * (abs_a @ np.abs(centre)) + shift_error

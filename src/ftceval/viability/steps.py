@@ -87,7 +87,9 @@ def _reach(
     every state reachable from ``initial`` in X, the end in the box target) at that ``k``
     (never for basins viable in a kernel smaller than X, :func:`_through_states`). The
     inputs are clipped to U first: ``c_U + G_U xi`` can exceed U by the rounding of the
-    centre and radius, and the check re-simulates whatever it is given."""
+    centre and radius, and the check re-simulates whatever it is given. On constrained
+    basins (exact: their LP decides every ``k`` left open) the reach LP stops at its first
+    candidate (``lp_until_hit``), where it stalled on growing ``A^j B`` blocks."""
     if not isinstance(basins, BasinScan) or basins.operator.forward is None:
         return None
     system = basins.operator.system
@@ -99,6 +101,7 @@ def _reach(
         initial.center,
         basins.target,
         system.states,
+        lp_until_hit=isinstance(basins.viable, ConstrainedZonotope),
     )
     box = _box(basins.target) if _through_states(basins) else None
     return (
