@@ -299,8 +299,8 @@ if __name__ == "__main__":
         "--problems",
         default="2,1,0.8;10,3,0.5",
         help="X half-width, start, radius; several separated by ';' (default: X binds, "
-        "capture at k = 27 / 5 / 83 for n = 8 / 16 / 32, beyond N = 30 at n = 32; then the "
-        "target out of reach)",
+        "capture at k = 27 / 5 for n = 8 / 16, none within N = 30 at n = 32 (at N = 100 the "
+        "scan stops at k = 83 on an undecided basin LP); then the target out of reach)",
     )
     args = parser.parse_args()
     for problem in args.problems.split(";"):
