@@ -193,8 +193,9 @@ def test_verify_of_a_quasi_lpv_system_uses_the_mean_value_enclosures() -> None:
     for u in inputs:
         current = plant.model.step_enclosure(current, u, plant.disturbances, {}).reduce(20)
     lo, hi = current.interval_hull()
-    assert verify(system, start, inputs, (lo, hi)) == MEAN_VALUE
     width = hi - lo
+    # the check pads each step by a bound on its rounding: a hair more than the float hull
+    assert verify(system, start, inputs, (lo - 1e-9 * width, hi + 1e-9 * width)) == MEAN_VALUE
     assert verify(system, start, inputs, (lo + 0.01 * width, hi)) is None
     assert verify(system, start, inputs, (lo, hi - 0.01 * width)) is None
 

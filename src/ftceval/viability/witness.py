@@ -202,18 +202,49 @@ def _point_path(
 def _enclosed_path(system: System, start: Zonotope, inputs: np.ndarray) -> list[Box] | None:
     """Interval hulls of guaranteed enclosures of the reachable sets of a state-dependent
     model (:meth:`ftceval.model.LPVModel.step_enclosure` per step, reduced to
-    ``CHECK_ORDER``); ``None`` where a step has no enclosure (or for zero-order hold)."""
+    ``CHECK_ORDER``); ``None`` where a step has no enclosure (or for zero-order hold).
+
+    The step's zonotope operations (shift, interval-matrix product, sums, reduction) run in
+    floating point; each result is padded by a bound on their rounding
+    (:func:`_rounding_pad`), so the sets contain the exact ones, not only up to ulps."""
     cell = {k: (v, v) for k, v in system.parameter_point.items()}
+    d_lo, d_hi = system.disturbances
     current = start
     hulls = [Box(*current.interval_hull())]
     for u in inputs:
+        lo, hi = current.interval_hull()
         try:
             step = system.model.step_enclosure(current, u, system.disturbances, cell)
+            graph = system.model.graph_enclosure(
+                np.concatenate([lo, u, d_lo])[None], np.concatenate([hi, u, d_hi])[None], cell
+            )
         except (EnclosureError, ModelError):
             return None
-        current = step.reduce(CHECK_ORDER)
-        hulls.append(Box(*current.interval_hull()))
+        reduced = step.reduce(CHECK_ORDER)
+        slope = np.maximum(np.abs(graph.jacobian_lo[0]), np.abs(graph.jacobian_hi[0]))
+        operands = np.concatenate([np.abs(lo) + np.abs(hi), np.abs(u), np.abs(d_lo) + np.abs(d_hi)])
+        value = np.maximum(np.abs(graph.value_lo[0]), np.abs(graph.value_hi[0]))
+        magnitude = slope @ (operands + np.abs(graph.centre[0])) + value
+        for zonotope in (current, step, reduced):
+            magnitude = magnitude + _extent(zonotope)
+        count = slope.shape[1] + step.n_generators + current.n_generators + 8
+        current = reduced + Zonotope(np.zeros(len(lo)), np.diag(_rounding_pad(magnitude, count)))
+        if not np.all(np.isfinite(current.generators)):
+            return None
+        hulls.append(_padded_hull(current.center, current.generators, np.zeros(len(lo))))
     return hulls
+
+
+def _extent(zonotope: Zonotope) -> np.ndarray:
+    """``|c| + |G| 1``, the magnitude of every point of ``zonotope`` (elementwise)."""
+    return np.asarray(np.abs(zonotope.center) + np.abs(zonotope.generators).sum(axis=1))
+
+
+def _rounding_pad(magnitude: np.ndarray, count: int) -> np.ndarray:
+    """A bound on the rounding of ``count`` chained float operations whose operands are at
+    most ``magnitude`` (Higham's ``gamma_K`` with a factor 16 for the operations' number and
+    for computing the bound itself), plus the underflow of as many products."""
+    return up(16 * _gamma(count) * magnitude + count * _UNDERFLOW)
 
 
 # ------------------------------------------------------------------------------ LTI search
