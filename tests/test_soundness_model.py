@@ -264,7 +264,9 @@ def test_a_verified_witness_keeps_every_sampled_trajectory_in_the_target() -> No
     current = start
     for u in inputs:
         current = plant.model.step_enclosure(current, u, plant.disturbances, {}).reduce(20)
-    target = current.interval_hull()
+    lo, hi = current.interval_hull()
+    # verify pads each step by a bound on its rounding: a hair more than the float hull
+    target = (lo - 1e-9 * (hi - lo), hi + 1e-9 * (hi - lo))
     assert verify(system, start, inputs, target) is not None
     rng = np.random.default_rng(7)
     for x in sample_points(start, 200, 3):
