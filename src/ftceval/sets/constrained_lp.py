@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.sparse import csc_array
 
+from ..rounding import UNDERFLOW, UNIT_ROUNDOFF
 from ._arrays import FloatArray, as_vector
 from .constrained import ConstrainedZonotope
 from .containment import (
@@ -83,14 +84,10 @@ def _elastic_rows(generators: FloatArray) -> csc_array:
     return csc_array((value, index, start), shape=(rows, g + 2 * rows))
 
 
-_UNIT_ROUNDOFF = 2.0**-53
-_UNDERFLOW = 1e-300  # > the rounding error of a product that underflows
-
-
 def _gamma(length: int) -> float:
     """Higham's ``gamma`` for a dot product of ``length`` terms, doubled: it also covers the
     rounding of the computed magnitude ``|x|'|y|`` it multiplies (Higham 2002, Eq. (3.5))."""
-    return 2.0 * (length + 2) * _UNIT_ROUNDOFF
+    return 2.0 * (length + 2) * UNIT_ROUNDOFF
 
 
 def dual_norm_bound(generators: FloatArray, offset: FloatArray, w: FloatArray) -> float:
@@ -103,12 +100,12 @@ def dual_norm_bound(generators: FloatArray, offset: FloatArray, w: FloatArray) -
     rows, columns = generators.shape
     magnitude = np.abs(w)
     gamma = _gamma(rows)
-    error = gamma * float(magnitude @ np.abs(offset)) + rows * _UNDERFLOW
+    error = gamma * float(magnitude @ np.abs(offset)) + rows * UNDERFLOW
     numerator = abs(float(w @ offset)) - np.nextafter(error, np.inf)
     numerator = float(np.nextafter(np.nextafter(numerator, -np.inf), -np.inf))
     if not numerator > 0.0:
         return 0.0
-    column_error = gamma * (np.abs(generators).T @ magnitude) + rows * _UNDERFLOW
+    column_error = gamma * (np.abs(generators).T @ magnitude) + rows * UNDERFLOW
     total = float(np.sum(np.abs(generators.T @ w) + column_error))
     denominator = float(np.nextafter(total * (1.0 + _gamma(columns)), np.inf))
     return float(np.nextafter(numerator / denominator, -np.inf))

@@ -55,10 +55,8 @@ import numpy as np
 from ..model import EnclosureError, ModelError, StepMap
 from ..model.expressions import CONSTANTS, FUNCTIONS, ExpressionError
 from ..model.interval import Interval
+from ..rounding import UNDERFLOW, gamma
 from .backward import System
-
-_UNIT_ROUNDOFF = 2.0**-53
-_UNDERFLOW = 1e-300  # > the error of one product that underflows (half the least subnormal)
 
 Cell = Mapping[str, tuple[float, float]]
 
@@ -126,10 +124,10 @@ def dot(a: Bounds, b: Bounds, axis: int = -1) -> Bounds:
     bound itself) plus ``K`` underflow errors, then one ulp."""
     lo, hi = product_bounds(a, b)
     count = lo.shape[axis]
-    gamma = (count + 2) * _UNIT_ROUNDOFF / (1 - (count + 2) * _UNIT_ROUNDOFF)
-    slack = count * _UNDERFLOW
-    low = np.sum(lo, axis=axis) - (gamma * np.sum(np.abs(lo), axis=axis) + slack)
-    high = np.sum(hi, axis=axis) + (gamma * np.sum(np.abs(hi), axis=axis) + slack)
+    bound = gamma(count + 2)
+    slack = count * UNDERFLOW
+    low = np.sum(lo, axis=axis) - (bound * np.sum(np.abs(lo), axis=axis) + slack)
+    high = np.sum(hi, axis=axis) + (bound * np.sum(np.abs(hi), axis=axis) + slack)
     return Bounds(down(low), up(high))
 
 

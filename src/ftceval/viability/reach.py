@@ -58,12 +58,12 @@ import numpy as np
 
 from .. import deadline
 from ..boxes import Box
+from ..rounding import UNIT_ROUNDOFF
 from ..sets import NORM_TOL, Zonotope
 from ..sets.constrained_lp import elastic_membership
 
 ReachExclusion = Literal["target", "states"] | None
 
-UNIT_ROUNDOFF = 2.0**-53
 # Relative shrink of T in the elastic LP: the candidate's x_k is then inside T by 1e-8 of
 # its radius, far above the rounding of a re-simulation (about k n u |x|).
 TARGET_SHRINK = 1e-8

@@ -31,6 +31,7 @@ from scipy.optimize import minimize
 
 from ..boxes import Box
 from ..model import EnclosureError, ModelError
+from ..rounding import UNDERFLOW, gamma
 from ..sets import Zonotope
 from ..sets.lp import equilibrate_rows, solve_lp
 from .backward import System
@@ -114,15 +115,6 @@ def verify(system: System, start: Zonotope, inputs: np.ndarray, target: Box) -> 
     return "reachable sets propagated with guaranteed mean-value enclosures of the model"
 
 
-_UNIT_ROUNDOFF = 2.0**-53
-_UNDERFLOW = 1e-300  # > the error of one product that underflows (half the least subnormal)
-
-
-def _gamma(count: int) -> float:
-    """Higham's ``gamma_K = K u / (1 - K u)``: the relative error bound of ``K`` roundings."""
-    return count * _UNIT_ROUNDOFF / (1 - count * _UNIT_ROUNDOFF)
-
-
 def _lti_path(system: System, start: Zonotope, inputs: np.ndarray) -> list[Box] | None:
     """Guaranteed interval hulls of the reachable sets ``x_0 .. x_k`` of an LTI model
     (design §3: ``A Z + B u + Bd D`` is exact for zonotopes). The float zonotopes
@@ -148,8 +140,8 @@ def _lti_path(system: System, start: Zonotope, inputs: np.ndarray) -> list[Box] 
         centre_error = np.maximum(up(centre - exact.lo), up(exact.hi - centre))
         spread = magnitude @ np.abs(generators).sum(axis=1)
         spread = spread + np.abs(bd) @ d_radius if model.n_disturbances else spread
-        generator_error = up(2 * _gamma(n + 2) * spread + (n + 2) * _UNDERFLOW)
-        carried = up((magnitude @ radius) * (1 + 2 * _gamma(n + 2)))
+        generator_error = up(2 * gamma(n + 2) * spread + (n + 2) * UNDERFLOW)
+        carried = up((magnitude @ radius) * (1 + 2 * gamma(n + 2)))
         radius = up(up(carried + centre_error) + generator_error)
         generators = np.hstack([a @ generators, d_generators])
         hulls.append(_padded_hull(centre, generators, radius))
@@ -161,7 +153,7 @@ def _lti_path(system: System, start: Zonotope, inputs: np.ndarray) -> list[Box] 
 def _padded_hull(centre: np.ndarray, generators: np.ndarray, radius: np.ndarray) -> Box:
     """A box that contains ``<centre, generators> ⊕ [-radius, radius]`` (outward rounded)."""
     count = generators.shape[1] + 2
-    half = up(np.abs(generators).sum(axis=1) * (1 + 2 * _gamma(count)) + radius)
+    half = up(np.abs(generators).sum(axis=1) * (1 + 2 * gamma(count)) + radius)
     return Box(down(centre - half), up(centre + half))
 
 
@@ -244,7 +236,7 @@ def _rounding_pad(magnitude: np.ndarray, count: int) -> np.ndarray:
     """A bound on the rounding of ``count`` chained float operations whose operands are at
     most ``magnitude`` (Higham's ``gamma_K`` with a factor 16 for the operations' number and
     for computing the bound itself), plus the underflow of as many products."""
-    return up(16 * _gamma(count) * magnitude + count * _UNDERFLOW)
+    return up(16 * gamma(count) * magnitude + count * UNDERFLOW)
 
 
 # ------------------------------------------------------------------------------ LTI search
