@@ -35,7 +35,7 @@ from ..rounding import UNDERFLOW, gamma
 from ..sets import Zonotope
 from ..sets.lp import equilibrate_rows, solve_lp
 from .backward import System
-from .prover_enclosure import Bounds, down, matvec, up
+from .prover_enclosure import Bounds, ForwardModel, down, matvec, up
 
 
 @dataclass(frozen=True)
@@ -99,20 +99,26 @@ def verify(system: System, start: Zonotope, inputs: np.ndarray, target: Box) -> 
     if not model.state_dependent:
         hulls = _lti_path(system, start, inputs)
     elif start.n_generators == 0 and fixed_d:
+        # the float simulation first: it refuses most search candidates at a fraction of
+        # the cost of the guaranteed one (it can only refuse, never accept)
+        path = simulate(system, start.center, inputs, d_lo)
+        if not (np.all(np.isfinite(path)) and _holds([Box(x, x) for x in path], system, target)):
+            return None
         hulls = _point_path(system, start.center, inputs, d_lo)
     else:
         hulls = _enclosed_path(system, start, inputs)
-    if hulls is None:
-        return None
-    if not all(_inside(hull, system.states) for hull in hulls):
-        return None
-    if not _inside(hulls[-1], target):
+    if hulls is None or not _holds(hulls, system, target):
         return None
     if start.n_generators == 0 and fixed_d:
         return "re-simulated on the model"
     if not model.state_dependent:
         return "reachable sets propagated exactly on the LTI model"
     return "reachable sets propagated with guaranteed mean-value enclosures of the model"
+
+
+def _holds(hulls: list[Box], system: System, target: Box) -> bool:
+    """Every box in X and the last one in the target."""
+    return all(_inside(hull, system.states) for hull in hulls) and _inside(hulls[-1], target)
 
 
 def _lti_path(system: System, start: Zonotope, inputs: np.ndarray) -> list[Box] | None:
@@ -166,21 +172,21 @@ def _point_path(
     rounding level, so this is the simulation, with its rounding bounded. ``None`` where a
     step has no finite enclosure; for zero-order hold (no step map) the float simulation,
     whose matrix exponentials are not outward rounded either."""
-    cell = {k: (v, v) for k, v in system.parameter_point.items()}
-    box = Box(np.asarray(x0, dtype=np.float64), np.asarray(x0, dtype=np.float64))
-    hulls = [box]
+    point = {k: (v, v) for k, v in system.parameter_point.items()}
     try:
+        model = system.model  # its own step map: the shared enclosure cache, derived once
+        forward = ForwardModel(
+            model.step_map, model.n_states, model.n_inputs, point, Bounds.point(d), d
+        )
+        x = Bounds.point(np.asarray(x0, dtype=np.float64)[None])
+        hulls = [Box(x.lo[0], x.hi[0])]
         for u in inputs:
-            lower = np.concatenate([box[0], u, d])
-            upper = np.concatenate([box[1], u, d])
-            graph = system.model.graph_enclosure(lower[None], upper[None], cell)
-            offset = Bounds(down(lower - graph.centre[0]), up(upper - graph.centre[0]))
-            slope = Bounds(graph.jacobian_lo[0], graph.jacobian_hi[0])
-            step = Bounds(graph.value_lo[0], graph.value_hi[0]) + matvec(slope, offset)
-            if not (np.all(np.isfinite(step.lo)) and np.all(np.isfinite(step.hi))):
+            u_row = np.asarray(u, dtype=np.float64)[None]
+            centre = np.clip((x.lo + x.hi) / 2, x.lo, x.hi)
+            x = forward.linearise(x, centre, Bounds.point(u_row), u_row).one_step
+            if not (np.all(np.isfinite(x.lo)) and np.all(np.isfinite(x.hi))):
                 return None
-            box = Box(step.lo, step.hi)
-            hulls.append(box)
+            hulls.append(Box(x.lo[0], x.hi[0]))
     except EnclosureError:
         return None
     except ModelError:
@@ -220,9 +226,10 @@ def _enclosed_path(system: System, start: Zonotope, inputs: np.ndarray) -> list[
         for zonotope in (current, step, reduced):
             magnitude = magnitude + _extent(zonotope)
         count = slope.shape[1] + step.n_generators + current.n_generators + 8
-        current = reduced + Zonotope(np.zeros(len(lo)), np.diag(_rounding_pad(magnitude, count)))
-        if not np.all(np.isfinite(current.generators)):
+        pad = _rounding_pad(magnitude, count)
+        if not np.all(np.isfinite(pad)):
             return None
+        current = reduced + Zonotope(np.zeros(len(lo)), np.diag(pad))
         hulls.append(_padded_hull(current.center, current.generators, np.zeros(len(lo))))
     return hulls
 
