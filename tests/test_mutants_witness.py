@@ -163,7 +163,7 @@ def test_verify_of_a_set_propagates_the_disturbance_exactly() -> None:
     assert verify(fixed, start, np.array([[0.5]]), _box(0.49, 0.51)) is None
 
 
-def test_verify_of_a_box_needs_the_whole_end_set_in_the_target_and_its_start_in_x() -> None:
+def test_verify_of_a_box_needs_the_whole_end_set_in_the_target() -> None:
     system = _scalar(1.0, 1.0)
     start = Zonotope.from_bounds([-0.1], [0.1])
     target = _box(-0.2, 0.2)
@@ -171,8 +171,8 @@ def test_verify_of_a_box_needs_the_whole_end_set_in_the_target_and_its_start_in_
     assert verify(system, start, np.array([[0.0]]), _box(-0.1, 0.1)) is None  # touches T
     assert verify(system, start, np.array([[0.0]]), _box(-0.1, 0.09)) is None
     assert verify(system, start, np.array([[0.0]]), _box(-0.09, 0.1)) is None
-    # the start itself must lie in X
-    assert verify(system, Zonotope.from_bounds([0.95], [1.05]), np.array([[-1.0]]), target) is None
+    # x_0 in X is the caller's (test_soundness_data: the initial box's own bounds); x_1 is not
+    assert verify(system, Zonotope.from_bounds([0.95], [1.05]), np.array([[0.0]]), target) is None
 
 
 def test_verify_of_a_box_uses_the_matrices_of_the_frozen_grid_point() -> None:

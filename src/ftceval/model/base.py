@@ -17,6 +17,7 @@ import numpy as np
 from ..sets import IntervalMatrix, Zonotope
 from .discretisation import Discretization, TimeDomain
 from .expressions import Expression
+from .interval import EnclosureError
 from .plant import GraphEnclosure, ModelStructure, Params, StepMap, split_range
 
 
@@ -250,7 +251,8 @@ class SteppedModel:
         tighter than boxing ``B(x) u`` when ``B`` depends on the state. Discrete or Euler.
 
         Raises:
-            ModelError: for ZOH; EnclosureError: where an entry has no interval enclosure.
+            ModelError: for ZOH; EnclosureError: where an entry has no interval enclosure,
+            or the enclosure over the box overflows.
         """
         lo, hi = x.interval_hull()
         d_lo, d_hi = (np.asarray(v, dtype=np.float64) for v in d)
@@ -258,6 +260,9 @@ class SteppedModel:
         graph = self.graph_enclosure(
             np.concatenate([lo, u, d_lo])[None], np.concatenate([hi, u, d_hi])[None], cell
         )
+        parts = (graph.value_lo, graph.value_hi, graph.jacobian_lo, graph.jacobian_hi)
+        if not all(np.all(np.isfinite(part)) for part in parts):
+            raise EnclosureError("the step's enclosure over this box is not finite (overflow)")
         n, m = self.n_states, self.n_inputs
         centre: np.ndarray = graph.centre[0]
         jacobian_x = IntervalMatrix(graph.jacobian_lo[0, :, :n], graph.jacobian_hi[0, :, :n])

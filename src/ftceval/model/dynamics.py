@@ -105,6 +105,7 @@ class DynamicsModel(SteppedModel):
         raise _lpv_only("Bd")
 
     discrete_matrices = _unavailable("discrete_matrices")
+    matrix_intervals = _unavailable("matrix_intervals")
     backward_enclosures = _unavailable("backward_enclosures (the Eq. (5) step needs A^-1)")
     point_intervals = _unavailable("point_intervals")
 

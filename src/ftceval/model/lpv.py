@@ -35,7 +35,14 @@ from .checks import (
     norm_condition_bounds,
     scale_free_conditions,
 )
-from .discretisation import Discretization, TimeDomain, euler, euler_intervals, zero_order_hold
+from .discretisation import (
+    Discretization,
+    TimeDomain,
+    euler,
+    euler_intervals,
+    zero_order_hold,
+    zero_order_hold_intervals,
+)
 from .enclosures import (
     BackwardEnclosure,
     hull,
@@ -347,6 +354,32 @@ class LPVModel(SteppedModel):
 
             out.append((diff(self.a), diff(self.b), diff(self.bd)))
         return tuple(out)
+
+    def matrix_intervals(self, params: Mapping[str, float]) -> tuple[Interval, Interval, Interval]:
+        """Guaranteed enclosures of the exact discrete ``A, B, Bd`` at a parameter point of a
+        model that does not depend on the state (design §2): the float matrices of
+        :meth:`discrete_matrices` are these up to rounding (Euler's ``I + T A``, entry
+        expressions, ``expm``), which the witness check must bound. Zero-order hold by
+        :func:`~.discretisation.zero_order_hold_intervals`.
+
+        Raises:
+            ModelError: for a state-dependent model; EnclosureError: where an entry has no
+            finite enclosure.
+        """
+        if self.state_dependent:
+            raise ModelError("this model depends on the state: no matrices at a point")
+        cell = {name: (float(v), float(v)) for name, v in params.items()}
+        if not self.zero_order_hold:
+            return self._discrete_intervals(cell, None)
+        env = interval_environment(
+            self.constants, {k: Interval(lo, hi) for k, (lo, hi) in cell.items()}, self.definitions
+        )
+        a, b, bd = (f.enclose(env, 1) for f in (self.a, self.b, self.bd))
+        inputs = Interval(
+            np.concatenate([b.lo, bd.lo], axis=-1), np.concatenate([b.hi, bd.hi], axis=-1)
+        )
+        ad, b_d, bd_d = zero_order_hold_intervals(a, inputs, self.sample_time, self.n_inputs)
+        return tuple(Interval(m.lo[0], m.hi[0]) for m in (ad, b_d, bd_d))  # type: ignore[return-value]
 
     def point_intervals(
         self, x: np.ndarray, cell: Mapping[str, tuple[float, float]]

@@ -3,16 +3,21 @@
 The MPC's applied inputs, from the case's initial state until the target is entered, are
 replayed *open loop* and checked like any other witness (:func:`ftceval.viability.verify`):
 inside the case's bounds, the trajectory (or, for an initial set, its guaranteed enclosure)
-within the state constraints, the end inside the target. Only runs whose fault acts from
-the start (the analysis' setting) are used.
+within the state constraints, the end inside the target, and with
+``specification.stay_viable`` a certified viable end state
+(:func:`ftceval.viability.witness.viable_end`), as for the analysis' own witnesses. Only
+runs whose fault acts from the start (the analysis' setting) are used.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 from ..scenario import Case, Scenario
 from ..viability import CaseResult, Witness, verify
 from ..viability.evaluation import case_system, witnessed
 from ..viability.steps import LowerBound, combine
+from ..viability.witness import viable_end
 from .closed_loop import replay_case, replay_parameters
 
 
@@ -32,7 +37,7 @@ def replay_witness(scenario: Scenario, case: Case) -> Witness | None:
     check = verify(system, case.initial.zonotope(), inputs, target)
     if check is None:
         return None
-    return Witness(
+    witness = Witness(
         steps,
         (case.initial.zonotope(),),
         (inputs,),
@@ -41,6 +46,10 @@ def replay_witness(scenario: Scenario, case: Case) -> Witness | None:
         "closed-loop MPC replay (OSQP), replayed open loop",
         check,
     )
+    if not scenario.stay_viable:
+        return witness
+    viable = viable_end(system, witness, target)
+    return None if viable is None else replace(witness, check=f"{check}, {viable}")
 
 
 def with_replay_witness(scenario: Scenario, result: CaseResult) -> CaseResult:

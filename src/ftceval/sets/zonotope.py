@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..rounding import difference_up
 from ._arrays import FloatArray, GeneratorShape, as_matrix, as_vector
 
 if TYPE_CHECKING:
@@ -70,7 +71,15 @@ class Zonotope(GeneratorShape):
     # ----------------------------------------------------------------- construction
     @classmethod
     def from_bounds(cls, lower: ArrayLike, upper: ArrayLike) -> Zonotope:
-        """The box ``[lower, upper]`` as a zonotope (exact); zero-width sides give no generator.
+        """The box ``[lower, upper]`` as a zonotope that contains it in exact arithmetic: the
+        centre is the float midpoint, each radius the least float that reaches both bounds
+        from it (:func:`ftceval.rounding.difference_up`), so a side is at most an ulp wider
+        than the box where ``(lower + upper) / 2`` is not a float, and exact where it is.
+        Zero-width sides give no generator.
+
+        >>> box = Zonotope.from_bounds([0.1], [0.7])  # 0.4 - 0.3 rounds below 0.1
+        >>> bool(box.center[0] - box.generators[0, 0] <= 0.1)
+        True
 
         Raises:
             ValueError: if a lower bound exceeds its upper bound, or the lengths differ.
@@ -80,9 +89,10 @@ class Zonotope(GeneratorShape):
         if np.any(lo > hi):
             bad = [int(i) for i in np.flatnonzero(lo > hi)]
             raise ValueError(f"lower bound exceeds upper bound at index {bad}")
-        radius = (hi - lo) / 2.0
-        keep = radius > 0
-        return cls((lo + hi) / 2.0, np.diag(radius)[:, keep])
+        centre = np.where(lo == hi, lo, 0.5 * lo + 0.5 * hi)  # no overflow near the float max
+        radius = np.maximum(difference_up(hi, centre), difference_up(centre, lo))
+        keep = lo < hi
+        return cls(centre, np.diag(radius)[:, keep])
 
     @classmethod
     def point(cls, x: ArrayLike) -> Zonotope:

@@ -177,19 +177,22 @@ def basin_domain(
 
 def _snapped(
     lower: np.ndarray, upper: np.ndarray, states: tuple[np.ndarray, np.ndarray]
-) -> Zonotope:
+) -> tuple[np.ndarray, np.ndarray]:
     """The initial box, with bounds that exceed X by at most 4 ulps (rounding of
     ``center ± radius``) moved onto X's bounds, so that rounding alone never makes a set
     "outside X"."""
     slack = 4 * np.spacing(np.abs(states[0]) + np.abs(states[1]) + 1.0)
     lo = np.where((lower < states[0]) & (states[0] - lower <= slack), states[0], lower)
     hi = np.where((upper > states[1]) & (upper - states[1] <= slack), states[1], upper)
-    return Zonotope.from_bounds(np.minimum(lo, hi), np.maximum(lo, hi))
+    return np.minimum(lo, hi), np.maximum(lo, hi)
 
 
-def _outside_states(initial: Zonotope, states: tuple[np.ndarray, np.ndarray]) -> bool:
-    lo, hi = initial.interval_hull()
-    return bool(np.any(lo < states[0]) or np.any(hi > states[1]))
+def _outside_states(
+    box: tuple[np.ndarray, np.ndarray], states: tuple[np.ndarray, np.ndarray]
+) -> bool:
+    """Whether the initial *box* leaves X: its own bounds, not the hull of its float
+    zonotope (which may stick out of the box by an ulp where the midpoint rounds)."""
+    return bool(np.any(box[0] < states[0]) or np.any(box[1] > states[1]))
 
 
 def _verdict(
@@ -214,7 +217,8 @@ def _verdict(
         warnings.append(
             f"viability kernel: iteration cap {kernel.iterations} reached (still sound)"
         )
-    initial = _snapped(case.initial.lower, case.initial.upper, system.states)
+    initial_box = _snapped(case.initial.lower, case.initial.upper, system.states)
+    initial = Zonotope.from_bounds(*initial_box)
     never = CaptureSteps(None, None, 0, (), None)
     # Sampled enclosures prove nothing unless accepted: neither the kernel nor the basins.
     proven = operator.guaranteed or scenario.analysis.allow_sampled_enclosures
@@ -222,7 +226,7 @@ def _verdict(
         "guaranteed" if operator.guaranteed else "accepted" if proven else "sampled"
     )
     context = context_of(scenario, case, enclosures)
-    if _outside_states(initial, system.states):
+    if _outside_states(initial_box, system.states):
         capture = replace(never, evidence=("outside_states",))
         reason: Reason = OutsideStates(context)
         return Analysis(kernel, None, capture, "not_tolerant", reason, tuple(warnings))

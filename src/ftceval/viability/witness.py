@@ -84,8 +84,9 @@ def verify(system: System, start: Zonotope, inputs: np.ndarray, target: Box) -> 
     """Check a witness; return a sentence saying how it was checked, or ``None`` if it fails.
 
     Sound, also against floating-point rounding: a ``str`` result means every state reachable
-    from ``start`` under ``inputs`` (for every disturbance in D) stays in X at every step and
-    is in the target at the end. A point under a fixed disturbance is re-simulated in
+    from ``start`` under ``inputs`` (for every disturbance in D) is in X at every step
+    ``1 .. k`` and in the target at the end (``start ⊆ X`` is the caller's: see
+    :func:`_holds`). A point under a fixed disturbance is re-simulated in
     outward-rounded interval arithmetic (one guaranteed enclosure of the step per state,
     :func:`_point_path`); the LTI sets carry a bound on their rounding (:func:`_lti_path`);
     the other sets use the guaranteed mean-value enclosure of each step.
@@ -117,8 +118,13 @@ def verify(system: System, start: Zonotope, inputs: np.ndarray, target: Box) -> 
 
 
 def _holds(hulls: list[Box], system: System, target: Box) -> bool:
-    """Every box in X and the last one in the target."""
-    return all(_inside(hull, system.states) for hull in hulls) and _inside(hulls[-1], target)
+    """The boxes of ``x_1 .. x_k`` in X and the last one (``x_0`` for ``k = 0``) in the
+    target. ``x_0 ∈ X`` is the start's own property, not the inputs': the evaluation checks
+    the initial box's bounds against X before any witness (a float zonotope of that box may
+    stick out of it, and of X, by an ulp where its midpoint rounds). ``x_0``'s box is the
+    start's hull in round-to-nearest: for the zonotope of a box (:meth:`Zonotope.from_bounds`,
+    which contains the box exactly) it contains the box, rounding being monotone."""
+    return all(_inside(hull, system.states) for hull in hulls[1:]) and _inside(hulls[-1], target)
 
 
 def _lti_path(system: System, start: Zonotope, inputs: np.ndarray) -> list[Box] | None:
@@ -127,28 +133,48 @@ def _lti_path(system: System, start: Zonotope, inputs: np.ndarray) -> list[Box] 
     ``<c_k, G_k>`` are exact up to rounding, so a radius ``r_k`` with ``true set ⊆ <c_k,
     G_k> ⊕ [-r_k, r_k]`` is carried along: the centre's error from the outward-rounded
     product ``[A B Bd] (c, u, d_c)``, the generators' by Higham's bound ``gamma_{n+2} |A|
-    |G| 1``, and ``r_{k+1} >= |A| r_k``. ``None`` where a value is not finite."""
+    |G| 1``, and ``r_{k+1} >= |A| r_k``. The float matrices are not the exact discrete ones
+    (Euler's ``I + T A``, entry expressions, ``expm`` round): their distance ``R`` to the
+    guaranteed enclosures of :meth:`~ftceval.model.LPVModel.matrix_intervals` adds
+    ``R (|x|, |u|, |d|)`` per step, ``|x|`` bounded over the current set. ``None`` where a
+    value is not finite or a matrix has no enclosure."""
     model = system.model
     a, b, bd = (m[0] for m in model.discrete_matrices(system.parameter_point))
-    n = model.n_states
+    try:
+        enclosed = model.matrix_intervals(system.parameter_point)
+    except (EnclosureError, ModelError):
+        return None
+    lower = np.hstack([m.lo for m in enclosed])
+    upper = np.hstack([m.hi for m in enclosed])
+    # the float matrices, moved into the enclosure where they fall outside (scipy's expm
+    # has no error bound): the propagation may use any matrices the error is measured from
+    stacked = np.clip(np.hstack([a, b, bd]), lower, upper)
+    n, m = model.n_states, model.n_inputs
+    a, bd = stacked[:, :n], stacked[:, n + m :]
+    matrix_error = np.maximum(up(upper - stacked), up(stacked - lower))
     d_lo, d_hi = system.disturbances
     d_centre = np.clip((d_lo + d_hi) / 2, d_lo, d_hi)
     d_radius = np.maximum(up(d_centre - d_lo), up(d_hi - d_centre))  # [d_c -+ r] ⊇ D
+    d_extent = np.maximum(np.abs(d_lo), np.abs(d_hi))
     d_generators = bd * d_radius if model.n_disturbances else np.zeros((n, 0))
-    stacked = np.hstack([a, b, bd])
     magnitude = np.abs(a)
     centre, generators = start.center, start.generators
     radius = np.zeros(n)
-    hulls = [Box(*start.interval_hull())]  # the start as given: no arithmetic yet
+    hulls = [Box(*start.interval_hull())]  # x_0: the start as given (see _holds)
     for u in inputs:
-        exact = matvec(Bounds.point(stacked), Bounds.point(np.concatenate([centre, u, d_centre])))
-        centre = np.clip((exact.lo + exact.hi) / 2, exact.lo, exact.hi)
-        centre_error = np.maximum(up(centre - exact.lo), up(exact.hi - centre))
+        # |x| over the current set, then the matrices' own error on (x, u, d)
+        count = generators.shape[1] + 2
+        extent = up(up(_extent(Zonotope(centre, generators))) * (1 + gamma(count)) + radius)
+        operands = np.concatenate([extent, np.abs(u), d_extent])
+        data_error = up((matrix_error @ operands) * (1 + 2 * gamma(len(operands) + 2)) + UNDERFLOW)
+        product = matvec(Bounds.point(stacked), Bounds.point(np.concatenate([centre, u, d_centre])))
+        centre = np.clip((product.lo + product.hi) / 2, product.lo, product.hi)
+        centre_error = np.maximum(up(centre - product.lo), up(product.hi - centre))
         spread = magnitude @ np.abs(generators).sum(axis=1)
         spread = spread + np.abs(bd) @ d_radius if model.n_disturbances else spread
         generator_error = up(2 * gamma(n + 2) * spread + (n + 2) * UNDERFLOW)
         carried = up((magnitude @ radius) * (1 + 2 * gamma(n + 2)))
-        radius = up(up(carried + centre_error) + generator_error)
+        radius = up(up(up(carried + centre_error) + generator_error) + data_error)
         generators = np.hstack([a @ generators, d_generators])
         hulls.append(_padded_hull(centre, generators, radius))
         if not np.all(np.isfinite(radius)):
@@ -208,7 +234,7 @@ def _enclosed_path(system: System, start: Zonotope, inputs: np.ndarray) -> list[
     cell = {k: (v, v) for k, v in system.parameter_point.items()}
     d_lo, d_hi = system.disturbances
     current = start
-    hulls = [Box(*current.interval_hull())]
+    hulls = [Box(*current.interval_hull())]  # x_0: the start as given (see _holds)
     for u in inputs:
         lo, hi = current.interval_hull()
         try:
@@ -496,8 +522,23 @@ REPEAT_TOLERANCE = 1e-6  # two SLSQP optima this close (relative) are one local 
 
 
 def _vertices(initial: Zonotope) -> tuple[Zonotope, ...]:
-    corners = itertools.product((-1.0, 1.0), repeat=initial.n_generators)
-    return tuple(Zonotope.point(initial.center + initial.generators @ np.array(s)) for s in corners)
+    """The vertices ``c + G s`` (``s ∈ {-1, 1}^g``) of ``initial``, as small boxes whose convex
+    hull contains the set the witness is for (the per-vertex witness covers that hull by
+    convexity). A coordinate with one generator entry is the float ``c_i ± |g_ij|``: the
+    corners of the start's round-to-nearest hull, which contains the box a zonotope of
+    :meth:`Zonotope.from_bounds` was built from (rounding is monotone; see :func:`_holds`);
+    any other coordinate is the outward-rounded interval of ``c_i + (G s)_i``."""
+    c, g = initial.center, initial.generators
+    stacked = Bounds.point(np.hstack([g, c[:, None]]))
+    single = np.count_nonzero(g, axis=1) <= 1
+    vertices = []
+    for signs in itertools.product((-1.0, 1.0), repeat=initial.n_generators):
+        value = matvec(stacked, Bounds.point(np.array([*signs, 1.0])))
+        nearest = c + g @ np.array(signs)
+        lo = np.where(single, nearest, value.lo)
+        hi = np.where(single, nearest, value.hi)
+        vertices.append(Zonotope.from_bounds(lo, hi))
+    return tuple(vertices)
 
 
 def _halves(piece: Zonotope) -> tuple[Zonotope, Zonotope]:
