@@ -29,7 +29,7 @@ from pathlib import Path
 from .execution import SERIAL, Backend, Failure, describe, open_runner
 from .model import ModelError
 from .scenario import ScenarioError, find_scenarios, load_scenario
-from .scenario.limits import with_case_time_limit
+from .scenario.limits import ProverOverride, with_case_time_limit, with_prover_budget
 from .text import printable
 from .viability.evaluation import ScenarioResult, assess_scenario
 
@@ -79,6 +79,7 @@ class AssessOptions:
     strict: bool = False
     case_time_limit: float | None = None
     limits: Mapping[str, int] = field(default_factory=dict)
+    prover: ProverOverride = field(default_factory=ProverOverride)
 
 
 def assess_file(path: str | Path, options: AssessOptions = AssessOptions()) -> FileOutcome:
@@ -90,7 +91,9 @@ def assess_file(path: str | Path, options: AssessOptions = AssessOptions()) -> F
     only in a main thread). ``case_time_limit`` (seconds per case; None: the scenario's
     ``analysis.time_limit``) makes a case that runs longer ``inconclusive`` with reason
     "time limit", the other cases still assessed. ``strict``: the scenario's warnings are
-    errors. ``limits`` (``--limit``) are in force over the file's ``analysis.limits``.
+    errors. ``limits`` (``--limit``) are in force over the file's ``analysis.limits``,
+    ``prover`` (``--prover-max-boxes``, ``--prover-max-seconds``) over its
+    ``analysis.prover`` budget (the result's warnings say so).
 
     ``replay`` (or the scenario's ``analysis.replay_witness``) lets a checked closed-loop
     MPC replay serve as the witness of a case the witness search left inconclusive.
@@ -103,6 +106,7 @@ def assess_file(path: str | Path, options: AssessOptions = AssessOptions()) -> F
     except ScenarioError as error:
         return FileOutcome(str(path), None, None, tuple(str(p) for p in error.problems))
     scenario = with_case_time_limit(scenario, options.case_time_limit)
+    scenario = with_prover_budget(scenario, options.prover)
     try:
         with _time_limit(time_limit), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")

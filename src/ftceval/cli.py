@@ -273,6 +273,29 @@ CASE_TIME_LIMIT = typer.Option(
     "none): a case still running then is inconclusive with reason 'time limit'; the other "
     "cases are assessed as usual.",
 )
+PROVER_MAX_BOXES = typer.Option(
+    "--prover-max-boxes",
+    metavar="BOXES",
+    help="Boxes per horizon of the forward prover, in force over max_boxes of every file's "
+    "analysis.prover (within the same bounds); the report's warnings note it.",
+)
+PROVER_MAX_SECONDS = typer.Option(
+    "--prover-max-seconds",
+    metavar="SECONDS",
+    help="Seconds per horizon of the forward prover, in force over max_seconds of every "
+    "file's analysis.prover (within the same bounds; a case time limit still cuts it short).",
+)
+
+
+def _prover_override(max_boxes: int | None, max_seconds: float | None) -> Any:
+    """The ``--prover-max-*`` options as a :class:`ftceval.scenario.limits.ProverOverride`,
+    or a usage error (exit 2) naming the option and the bound it breaks."""
+    from .scenario.limits import ProverOverride
+
+    try:
+        return ProverOverride(max_boxes, max_seconds)
+    except ValueError as error:
+        raise _fail_usage(str(error)) from None
 
 
 @app.command()
@@ -366,6 +389,8 @@ def assess(
     ] = 600.0,  # ftceval.assess.DEFAULT_TIME_LIMIT (not imported: --help stays fast)
     case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
     limit: Annotated[list[str] | None, LIMIT] = None,
+    prover_max_boxes: Annotated[int | None, PROVER_MAX_BOXES] = None,
+    prover_max_seconds: Annotated[float | None, PROVER_MAX_SECONDS] = None,
     strict: Annotated[bool, STRICT] = False,
     dask: Annotated[str | None, DASK] = None,
     sets_out: Annotated[
@@ -404,11 +429,17 @@ def assess(
         _check_target(output)
     elif sys.stdout is None:
         raise _fail_usage("stdout is closed: the report cannot be written (use --output)")
-    limits = _limits(limit)
+    options = AssessOptions(
+        replay,
+        time_limit,
+        strict,
+        case_time_limit,
+        _limits(limit),
+        _prover_override(prover_max_boxes, prover_max_seconds),
+    )
     backend = _backend(jobs, dask)
     try:
         with _interruptible(backend), _progress("assessing", len(find_scenarios(paths))) as bar:
-            options = AssessOptions(replay, time_limit, strict, case_time_limit, limits)
             outcomes = assess_paths(paths, backend, bar, options)
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None

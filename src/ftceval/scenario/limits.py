@@ -346,3 +346,59 @@ def with_case_time_limit(scenario: Scenario, seconds: float | None) -> Scenario:
         return scenario
     analysis = scenario.analysis.model_copy(update={"time_limit": float(seconds)})
     return replace(scenario, analysis=analysis)
+
+
+@dataclass(frozen=True)
+class ProverOverride:
+    """A budget of the forward prover (design §8) in force over every file's
+    ``analysis.prover`` (``ftceval assess --prover-max-boxes / --prover-max-seconds``);
+    ``None``: the file's value. Checked at construction against the bounds of those schema
+    fields, so that a value no file may hold is refused here too.
+
+    Raises:
+        ValueError: a value outside the bounds of ``analysis.prover.max_boxes`` or
+            ``max_seconds``; the message names the option and the bound.
+
+    >>> ProverOverride(max_boxes=5000).given
+    {'max_boxes': 5000}
+    """
+
+    max_boxes: int | None = None
+    max_seconds: float | None = None
+
+    def __post_init__(self) -> None:
+        from .schema import ProverSpec  # the schema imports this module
+
+        given = self.given
+        try:
+            ProverSpec.model_validate(given)
+        except ValidationError as error:
+            first = error.errors()[0]
+            name = str(first["loc"][0])
+            raise ValueError(
+                f"--prover-{name.replace('_', '-')} {given[name]}: {first['msg']} "
+                f"(as analysis.prover.{name} in a file)"
+            ) from None
+
+    @property
+    def given(self) -> dict[str, int | float]:
+        """The fields set, by their name in ``analysis.prover``."""
+        values = {"max_boxes": self.max_boxes, "max_seconds": self.max_seconds}
+        return {name: value for name, value in values.items() if value is not None}
+
+
+def with_prover_budget(scenario: Scenario, budget: ProverOverride) -> Scenario:
+    """``scenario`` with ``budget`` in force over its ``analysis.prover`` (nothing given:
+    unchanged), and a warning that says so (with the file's values, and whether the file
+    disables the prover, which a budget does not undo). The value travels with the
+    scenario, so it holds in worker processes too."""
+    given = budget.given
+    if not given:
+        return scenario
+    prover = scenario.analysis.prover
+    changes = ", ".join(f"{name} {getattr(prover, name)} -> {v}" for name, v in given.items())
+    note = f"analysis.prover overridden on the command line: {changes}"
+    if not prover.enabled:
+        note += " (no effect: the file disables the prover, analysis.prover.enabled: false)"
+    analysis = scenario.analysis.model_copy(update={"prover": prover.model_copy(update=given)})
+    return replace(scenario, analysis=analysis, warnings=(*scenario.warnings, note))
