@@ -7,7 +7,7 @@ imported inside the commands, so ``ftceval --help`` starts fast.
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from typing import Annotated, Any, Literal
 
 import typer
@@ -287,6 +287,38 @@ PROVER_MAX_SECONDS = typer.Option(
 )
 
 
+OUTPUT = typer.Option("--output", "-o", help="Write the report to this file.")
+FIGURE = typer.Option("--plot", help="Also write the figure (png, svg or pdf).")
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
+
+
+def _alternatives(choices: Sequence[str]) -> str:
+    """``a, b or c``."""
+    return f"{', '.join(choices[:-1])} or {choices[-1]}" if len(choices) > 1 else choices[0]
+
+
+def _format(*choices: str) -> Any:
+    """The ``--format`` option of a command with these ``choices`` (the first: its default);
+    :func:`_one_of` checks the value."""
+    return typer.Option("--format", "-f", help=f"{_alternatives(choices)} (default {choices[0]}).")
+
+
+def _one_of(option: str, value: str, choices: Sequence[str]) -> None:
+    """Refuse a value of ``option`` outside ``choices`` (exit 2)."""
+    if value not in choices:
+        raise _fail_usage(f"{option} must be {_alternatives(choices)}")
+
+
+def _figure_target(option: str, path: str) -> None:
+    """Refuse a figure file that is not png, svg or pdf, or cannot be written (exit 2),
+    before any computation."""
+    from pathlib import Path
+
+    if Path(path).suffix.lower() not in FIGURE_SUFFIXES:
+        raise _fail_usage(f"{option} must end in {_alternatives(FIGURE_SUFFIXES)}")
+    _check_target(path)
+
+
 def _prover_override(max_boxes: int | None, max_seconds: float | None) -> Any:
     """The ``--prover-max-*`` options as a :class:`ftceval.scenario.limits.ProverOverride`,
     or a usage error (exit 2) naming the option and the bound it breaks."""
@@ -353,17 +385,17 @@ def schema() -> None:
 
 FORMATS = ("table", "json", "junit", "markdown")
 FAIL_ON = ("not_tolerant", "inconclusive")
+REPLAY_FORMATS = ("table", "json")
+STARTS = ("timeline", "analysis")
+PLOT_KINDS = ("sets", "replay", "all")
+SWEEP_FORMATS = ("table", "json", "csv")
 
 
 @app.command()
 def assess(
     paths: Annotated[list[str], PATHS],
-    output_format: Annotated[
-        str, typer.Option("--format", "-f", help="table (default), json, junit or markdown.")
-    ] = "table",
-    output: Annotated[
-        str | None, typer.Option("--output", "-o", help="Write the report to this file.")
-    ] = None,
+    output_format: Annotated[str, _format(*FORMATS)] = "table",
+    output: Annotated[str | None, OUTPUT] = None,
     jobs: Annotated[int, JOBS] = 1,
     fail_on: Annotated[
         list[str] | None,
@@ -420,8 +452,7 @@ def assess(
     from .report import render_table, to_document, to_junit, to_markdown
     from .scenario import find_scenarios
 
-    if output_format not in FORMATS:
-        raise _fail_usage(f"--format must be one of {', '.join(FORMATS)}")
+    _one_of("--format", output_format, FORMATS)
     bad = [v for v in fail_on or [] if v not in FAIL_ON]
     if bad:
         raise _fail_usage(f"--fail-on takes {' or '.join(FAIL_ON)}, not {', '.join(bad)}")
@@ -524,10 +555,8 @@ def replay(
     fault: Annotated[
         str | None, typer.Option("--fault", help="Only this fault (and the healthy run).")
     ] = None,
-    output_format: Annotated[str, typer.Option("--format", "-f", help="table or json.")] = "table",
-    plot_file: Annotated[
-        str | None, typer.Option("--plot", help="Also write the replay figure (png/svg/pdf).")
-    ] = None,
+    output_format: Annotated[str, _format(*REPLAY_FORMATS)] = "table",
+    plot_file: Annotated[str | None, FIGURE] = None,
     detection_delay: Annotated[
         float | None,
         typer.Option(
@@ -551,12 +580,10 @@ def replay(
     J_f <= (1 + alpha) J_0, state-constraint violations, divergence, and the solver
     statistics. Stdout carries only the report (JSON is strict: no NaN).
     """
-    if output_format not in ("table", "json"):
-        raise _fail_usage("--format must be table or json")
-    if start not in ("timeline", "analysis"):
-        raise _fail_usage("--start must be timeline or analysis")
+    _one_of("--format", output_format, REPLAY_FORMATS)
+    _one_of("--start", start, STARTS)
     if plot_file:
-        _check_target(plot_file)
+        _figure_target("--plot", plot_file)
     scenario = _load_or_exit(scenario_file)
     with _guard(scenario_file):
         text = _replay_report(
@@ -619,10 +646,13 @@ def plot(
     from .text import printable
     from .viability.evaluation import case_sets
 
-    if kind not in ("sets", "replay", "all"):
-        raise _fail_usage("--kind must be sets, replay or all")
-    if Path(out).suffix.lower() not in (".png", ".svg", ".pdf"):
-        raise _fail_usage("--out must end in .png, .svg or .pdf")
+    _one_of("--kind", kind, PLOT_KINDS)
+    targets = {"sets": [out], "replay": [out]}.get(kind) or [
+        str(Path(out).with_stem(Path(out).stem + "-sets")),
+        str(Path(out).with_stem(Path(out).stem + "-replay")),
+    ]
+    for target in targets:
+        _figure_target("--out", target)
     try:
         pair = tuple(int(v) for v in dims.split(","))
     except ValueError:
@@ -633,12 +663,6 @@ def plot(
     cases = [c for c in scenario.cases if fault is None or c.name == fault]
     if not cases:
         raise _fail_usage(f"no case {fault!r} (cases: {', '.join(c.name for c in scenario.cases)})")
-    targets = {"sets": [out], "replay": [out]}.get(kind) or [
-        str(Path(out).with_stem(Path(out).stem + "-sets")),
-        str(Path(out).with_stem(Path(out).stem + "-replay")),
-    ]
-    for target in targets:
-        _check_target(target)
     with _guard(scenario_file):
         if kind in ("sets", "all"):
             sets = [case_sets(scenario, c) for c in cases]
@@ -647,6 +671,19 @@ def plot(
             results = replay_scenario(scenario, None if fault is None else fault)
             save(plot_replay(scenario, results), targets[-1])
     _emit("".join(f"{printable(t)}\n" for t in targets))
+
+
+def _steps_range(text: str | None) -> tuple[int, int] | None:
+    """``--max-steps A:B`` as ``(A, B)``, or a usage error (exit 2)."""
+    if text is None:
+        return None
+    try:
+        first, last = (int(v) for v in text.split(":"))
+    except ValueError:
+        raise _fail_usage("--max-steps takes A:B, e.g. 1:20") from None
+    if not 0 <= first <= last <= 1000:
+        raise _fail_usage("--max-steps needs 0 <= A <= B <= 1000")
+    return first, last
 
 
 @app.command()
@@ -685,17 +722,11 @@ def sweep(
     ] = None,
     points: Annotated[
         int | None,
-        typer.Option("--points", min=2, max=200, help="Grid values (map or fallback); 9."),
+        typer.Option("--points", help="Grid values of a map or a fallback grid (default 9)."),
     ] = None,
-    output_format: Annotated[
-        str, typer.Option("--format", "-f", help="table, json or csv.")
-    ] = "table",
-    output: Annotated[
-        str | None, typer.Option("--output", "-o", help="Write the report here.")
-    ] = None,
-    plot_file: Annotated[
-        str | None, typer.Option("--plot", help="Also write the figure (png/svg/pdf).")
-    ] = None,
+    output_format: Annotated[str, _format(*SWEEP_FORMATS)] = "table",
+    output: Annotated[str | None, OUTPUT] = None,
+    plot_file: Annotated[str | None, FIGURE] = None,
     jobs: Annotated[int, JOBS] = 1,
     dask: Annotated[str | None, DASK] = None,
     case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
@@ -717,67 +748,65 @@ def sweep(
     """
     import io
     import json
-    from pathlib import Path
 
     import numpy as np
     from rich.console import Console
 
     from .execution import BackendError
     from .report.sweep import render_sweep, sweep_csv, sweep_document
-    from .sweep import SeverityAxis, SweepError, planned_points, sweep_map, sweep_severity
+    from .sweep import (
+        SeverityAxis,
+        SweepError,
+        planned_points,
+        requested_sweep,
+        sweep_map,
+        sweep_severity,
+    )
 
-    if output_format not in ("table", "json", "csv"):
-        raise _fail_usage("--format must be table, json or csv")
-    if plot_file and Path(plot_file).suffix.lower() not in (".png", ".svg", ".pdf"):
-        raise _fail_usage("--plot must end in .png, .svg or .pdf")
-    for target in (output, plot_file):
-        if target:
-            _check_target(target)
+    _one_of("--format", output_format, SWEEP_FORMATS)
+    if output:
+        _check_target(output)
+    if plot_file:
+        _figure_target("--plot", plot_file)
     from .scenario.limits import with_case_time_limit
 
     scenario = with_case_time_limit(_load_or_exit(scenario_file, _limits(limit)), case_time_limit)
-    block = scenario.sweep
-    fault = fault if fault is not None or block is None else block.fault
-    input_name = input_name if input_name is not None or block is None else block.input
-    mildest = mildest if mildest is not None or block is None else block.mildest
-    harshest = harshest if harshest is not None or block is None else block.harshest
-    if fault is None or input_name is None or mildest is None or harshest is None:
-        raise _fail_usage(
-            "give --fault, --input, --from and --to, or a sweep: block in the scenario"
+    try:
+        request = requested_sweep(
+            scenario.sweep,
+            {
+                "fault": fault,
+                "input": input_name,
+                "kind": kind,
+                "mildest": mildest,
+                "harshest": harshest,
+                "resolution": resolution,
+                "points": points,
+                "max_steps": _steps_range(max_steps),
+            },
         )
-    kind = kind or (block.kind if block is not None else "upper")
-    if kind not in ("upper", "lower", "effectiveness"):
-        raise _fail_usage("--kind must be upper, lower or effectiveness")
-    if not (np.isfinite(mildest) and np.isfinite(harshest)):
-        raise _fail_usage("--from and --to must be finite numbers")
-    if resolution is None and block is not None:
-        resolution = block.resolution
-    if points is None:
-        points = block.points if block is not None else 9
-    steps: list[int] | None = None
-    if max_steps is not None:
-        try:
-            first, last = (int(v) for v in max_steps.split(":"))
-        except ValueError:
-            raise _fail_usage("--max-steps takes A:B, e.g. 1:20") from None
-        if not 0 <= first <= last <= 1000:
-            raise _fail_usage("--max-steps needs 0 <= A <= B <= 1000")
-        steps = list(range(first, last + 1))
-    elif block is not None and block.max_steps is not None:
-        steps = list(range(block.max_steps[0], block.max_steps[1] + 1))
-    axis = SeverityAxis(fault, input_name, kind, mildest, harshest)  # type: ignore[arg-type]
-    gap = resolution if resolution is not None else abs(harshest - mildest) / 64 or 1.0
+    except SweepError as error:
+        raise _fail_usage(str(error)) from None
+    axis = SeverityAxis.of(request)
+    first_last = request.max_steps
+    steps = None if first_last is None else list(range(first_last[0], first_last[1] + 1))
     backend = _backend(jobs, dask)
     result: Any
     with _interruptible(backend), _guard(scenario_file):
         try:
             if steps is None:
-                with _progress("sweeping", planned_points(scenario, axis, points)) as advance:
+                planned = planned_points(scenario, axis, request.points)
+                with _progress("sweeping", planned) as advance:
                     result = sweep_severity(
-                        scenario, axis, gap, points=points, backend=backend, progress=advance
+                        scenario,
+                        axis,
+                        request.gap,
+                        points=request.points,
+                        backend=backend,
+                        progress=advance,
                     )
             else:
-                values = list(np.linspace(mildest, harshest, points))
+                values = list(np.linspace(axis.mildest, axis.harshest, request.points))
                 with _progress("sweeping", len(values)) as advance:
                     result = sweep_map(scenario, axis, values, steps, backend, advance)
         except (SweepError, BackendError) as error:

@@ -32,7 +32,7 @@ from __future__ import annotations
 import functools
 import itertools
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Literal
 
@@ -41,6 +41,8 @@ import numpy as np
 from .boxes import Box
 from .execution import SERIAL, Backend, Failure, Runner, open_runner
 from .scenario import Case, Scenario
+from .scenario.limits import refusal
+from .scenario.schema import SweepSpec
 from .viability.evaluation import CaseResult, assess_case
 from .viability.reasons import Reason, VerdictName
 
@@ -64,6 +66,48 @@ class SeverityAxis:
     kind: SeverityKind
     mildest: float
     harshest: float
+
+    @classmethod
+    def of(cls, spec: SweepSpec) -> SeverityAxis:
+        """The axis of a ``sweep:`` block (or of :func:`requested_sweep`)."""
+        return cls(spec.fault, spec.input, spec.kind, spec.mildest, spec.harshest)
+
+
+OPTIONS = {
+    "fault": "--fault",
+    "input": "--input",
+    "kind": "--kind",
+    "mildest": "--from",
+    "harshest": "--to",
+    "resolution": "--resolution",
+    "points": "--points",
+    "max_steps": "--max-steps",
+}
+"""The ``ftceval sweep`` option of each field of a ``sweep:`` block."""
+
+
+def requested_sweep(block: SweepSpec | None, given: Mapping[str, object]) -> SweepSpec:
+    """The sweep asked for: the values ``given`` on the command line (by field name;
+    ``None``: not given) over the scenario's ``sweep:`` block, checked as that block is.
+
+    Raises:
+        SweepError: the fault, input or range given nowhere, or a value that a ``sweep:``
+            block could not hold (the message names the option).
+
+    >>> requested_sweep(None, {"fault": "f", "input": "u", "mildest": 4, "harshest": 0}).gap
+    0.0625
+    """
+    values = {} if block is None else block.model_dump()
+    values |= {name: value for name, value in given.items() if value is not None}
+    if any(name not in values for name in ("fault", "input", "mildest", "harshest")):
+        raise SweepError(
+            "give --fault, --input, --from and --to, or a sweep: block in the scenario"
+        )
+    refused = refusal(SweepSpec, values)
+    if refused is not None:
+        name, reason = refused
+        raise SweepError(f"{OPTIONS[name]} {values[name]}: {reason} (as sweep.{name} in a file)")
+    return SweepSpec.model_validate(values)
 
 
 @dataclass(frozen=True)

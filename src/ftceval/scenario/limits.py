@@ -277,8 +277,7 @@ def _sweep_runs(spec: ScenarioSpec) -> int:
     if block.max_steps is not None:
         return block.points * (block.max_steps[1] - block.max_steps[0] + 1)
     span = abs(block.harshest - block.mildest)
-    gap = block.resolution or span / 64 or 1.0
-    return block.points + max(math.ceil(math.log2(max(span / gap, 1.0))), 1) + 2
+    return block.points + max(math.ceil(math.log2(max(span / block.gap, 1.0))), 1) + 2
 
 
 def work_problems(spec: ScenarioSpec, state_dependent: bool) -> list[Problem]:
@@ -316,16 +315,25 @@ def parse_limits(texts: Iterable[str]) -> dict[str, int]:
             limits[name] = int(value)
         except ValueError:
             raise ValueError(f"--limit {text!r}: give NAME=INTEGER") from None
+    refused = refusal(LimitsSpec, limits)
+    if refused is not None:
+        name, reason = refused
+        raise ValueError(
+            f"--limit {name}={limits[name]}: {reason} (the hard ceiling of {name} is "
+            f"{ceiling(name)})"
+        )
+    return limits
+
+
+def refusal(spec: type[BaseModel], values: Mapping[str, object]) -> tuple[str, str] | None:
+    """The first field of ``values`` that the schema model ``spec`` refuses, with pydantic's
+    reason (``None``: all valid): command-line values checked as a file's would be."""
     try:
-        LimitsSpec.model_validate(limits)
+        spec.model_validate(values)
     except ValidationError as error:
         first = error.errors()[0]
-        name = str(first["loc"][0])
-        raise ValueError(
-            f"--limit {name}={limits[name]}: {first['msg']} (the hard ceiling of {name} is "
-            f"{ceiling(name)})"
-        ) from None
-    return limits
+        return str(first["loc"][0]), first["msg"]
+    return None
 
 
 def with_limits(spec: ScenarioSpec, limits: Mapping[str, int]) -> ScenarioSpec:
@@ -369,16 +377,13 @@ class ProverOverride:
     def __post_init__(self) -> None:
         from .schema import ProverSpec  # the schema imports this module
 
-        given = self.given
-        try:
-            ProverSpec.model_validate(given)
-        except ValidationError as error:
-            first = error.errors()[0]
-            name = str(first["loc"][0])
+        refused = refusal(ProverSpec, self.given)
+        if refused is not None:
+            name, reason = refused
             raise ValueError(
-                f"--prover-{name.replace('_', '-')} {given[name]}: {first['msg']} "
+                f"--prover-{name.replace('_', '-')} {self.given[name]}: {reason} "
                 f"(as analysis.prover.{name} in a file)"
-            ) from None
+            )
 
     @property
     def given(self) -> dict[str, int | float]:

@@ -307,6 +307,11 @@ class SweepSpec(Strict):
         None, description="[A, B]: a severity x max_steps map instead of the bisection"
     )
 
+    @property
+    def gap(self) -> float:
+        """Where the bisection stops: ``resolution``, else range / 64 (1 for no range)."""
+        return self.resolution or abs(self.harshest - self.mildest) / 64 or 1.0
+
 
 class ScenarioSpec(Strict):
     """A whole scenario file."""

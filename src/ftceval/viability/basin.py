@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any, Generic, TypeVar, overload
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 
@@ -31,7 +31,7 @@ from .backward import BackwardOperator
 from .combine import intersect_sets
 from .settings import BasinMode
 
-BasinSet = TypeVar("BasinSet", Zonotope, ConstrainedZonotope)
+BasinSet = TypeVar("BasinSet", bound=Zonotope | ConstrainedZonotope)
 
 
 @dataclass(frozen=True)
@@ -77,33 +77,13 @@ class BasinScan(Generic[BasinSet]):
         return basins
 
 
-@overload
 def iter_capture_basins(
     operator: BackwardOperator,
     target: Zonotope,
-    viable: Zonotope,
+    viable: BasinSet,
     steps: int,
     mode: BasinMode | None = None,
-) -> BasinScan[Zonotope]: ...
-
-
-@overload
-def iter_capture_basins(
-    operator: BackwardOperator,
-    target: Zonotope,
-    viable: ConstrainedZonotope,
-    steps: int,
-    mode: BasinMode | None = None,
-) -> BasinScan[ConstrainedZonotope]: ...
-
-
-def iter_capture_basins(
-    operator: BackwardOperator,
-    target: Zonotope,
-    viable: Zonotope | ConstrainedZonotope,
-    steps: int,
-    mode: BasinMode | None = None,
-) -> BasinScan[Zonotope] | BasinScan[ConstrainedZonotope]:
+) -> BasinScan[BasinSet]:
     """The basins ``C_0 .. C_steps``, lazily (:class:`BasinScan`), in the representation of
     ``viable`` (a zonotope ``viable`` keeps the zonotope path)."""
     chosen = operator.settings.basin if mode is None else mode
