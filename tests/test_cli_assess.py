@@ -17,37 +17,50 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
 runner = CliRunner()
 
-# verdicts and bounds of every shipped case (not floats): the tool's golden results
-GOLDEN = {
-    ("double-integrator", "healthy"): ("tolerant", 4, 4),
-    ("double-integrator", "weak-actuator"): ("not_tolerant", 11, 11),
-    ("double-integrator", "half-effective"): ("tolerant", 6, 6),
-    ("double-integrator", "actuator-lost"): ("not_tolerant", None, None),
-    # singular A (a delay state): assessed once the loader accepts it with sets: constrained
-    ("delay", "healthy"): ("tolerant", 5, 5),
-    ("delay", "weak-actuator"): ("not_tolerant", 12, 12),
-    ("delay", "actuator-lost"): ("not_tolerant", None, None),
-    ("pasteurization-heater-10-steps", "healthy"): ("tolerant", 3, 3),
-    ("pasteurization-heater-10-steps", "P-max-500"): ("not_tolerant", 16, 16),
-    ("pasteurization-heater-10-steps", "P-max-1000"): ("tolerant", 6, 6),
-    ("pasteurization-heater-5-steps", "healthy"): ("tolerant", 3, 3),
-    ("pasteurization-heater-5-steps", "P-max-500"): ("not_tolerant", 16, 16),
-    ("pasteurization-heater-5-steps", "P-max-1000"): ("not_tolerant", 6, 6),
-    ("pasteurization-heater-10-steps-frozen", "healthy"): ("tolerant", 4, 4),
-    ("pasteurization-heater-10-steps-frozen", "P-max-500"): ("not_tolerant", None, None),
-    ("pasteurization-heater-10-steps-frozen", "P-max-1000"): ("not_tolerant", None, None),
-    ("robot-omega-faults", "healthy"): ("tolerant", 3, 3),
-    ("robot-omega-faults", "omega-0.2"): ("tolerant", 3, 3),
-    ("robot-omega-faults", "omega-0.01"): ("not_tolerant", 10, 13),
-    # the forward prover raises the backward lower bounds (6, 9, 38 and 10, 15, 36) and
-    # proves every N up to the scan cap impossible for stuck-coolant and motor-lost
-    ("cstr-coolant-faults", "healthy"): ("tolerant", 12, 13),
-    ("cstr-coolant-faults", "weak-coolant"): ("tolerant", 17, 19),
-    ("cstr-coolant-faults", "stuck-coolant"): ("not_tolerant", 50, None),
-    ("pendulum-motor-faults", "healthy"): ("tolerant", 11, 11),
-    ("pendulum-motor-faults", "half-torque"): ("tolerant", 16, 17),
-    ("pendulum-motor-faults", "motor-lost"): ("not_tolerant", 60, None),
-}
+# verdicts and bounds of every shipped case (not floats): the tool's golden results, one
+# case a row: scenario, case, verdict, lower and upper bound of capture_steps (- for none)
+GOLDEN_TABLE = """
+double-integrator                      healthy         tolerant       4   4
+double-integrator                      weak-actuator   not_tolerant  11  11
+double-integrator                      half-effective  tolerant       6   6
+double-integrator                      actuator-lost   not_tolerant   -   -
+# singular A (a delay state): assessed once the loader accepts it with sets: constrained
+delay                                  healthy         tolerant       5   5
+delay                                  weak-actuator   not_tolerant  12  12
+delay                                  actuator-lost   not_tolerant   -   -
+pasteurization-heater-10-steps         healthy         tolerant       3   3
+pasteurization-heater-10-steps         P-max-500       not_tolerant  16  16
+pasteurization-heater-10-steps         P-max-1000      tolerant       6   6
+pasteurization-heater-5-steps          healthy         tolerant       3   3
+pasteurization-heater-5-steps          P-max-500       not_tolerant  16  16
+pasteurization-heater-5-steps          P-max-1000      not_tolerant   6   6
+pasteurization-heater-10-steps-frozen  healthy         tolerant       4   4
+pasteurization-heater-10-steps-frozen  P-max-500       not_tolerant   -   -
+pasteurization-heater-10-steps-frozen  P-max-1000      not_tolerant   -   -
+robot-omega-faults                     healthy         tolerant       3   3
+robot-omega-faults                     omega-0.2       tolerant       3   3
+robot-omega-faults                     omega-0.01      not_tolerant  10  13
+# the forward prover raises the backward lower bounds (6, 9, 38 and 10, 15, 36) and
+# proves every N up to the scan cap impossible for stuck-coolant and motor-lost
+cstr-coolant-faults                    healthy         tolerant      12  13
+cstr-coolant-faults                    weak-coolant    tolerant      17  19
+cstr-coolant-faults                    stuck-coolant   not_tolerant  50   -
+pendulum-motor-faults                  healthy         tolerant      11  11
+pendulum-motor-faults                  half-torque     tolerant      16  17
+pendulum-motor-faults                  motor-lost      not_tolerant  60   -
+"""
+
+
+def golden(table: str) -> dict[tuple[str, str], tuple[str, int | None, int | None]]:
+    """The rows of ``table`` by (scenario, case); ``#`` lines are comments."""
+    rows = [line.split() for line in table.splitlines() if line.strip()]
+    return {
+        (scenario, case): (verdict, *(None if b == "-" else int(b) for b in (lower, upper)))
+        for scenario, case, verdict, lower, upper in (r for r in rows if r[0] != "#")
+    }
+
+
+GOLDEN = golden(GOLDEN_TABLE)
 
 
 @pytest.fixture(scope="module")

@@ -53,69 +53,41 @@ def check(tmp_path: Path, text: str) -> tuple[int, str]:
     return result.exit_code, result.output.replace(str(path), "FILE")
 
 
-# (edit of the valid model, line:column, message part)
-MISTAKES = {
-    "both_forms": (
-        MODEL + "  A: [[1, 0], [0, 1]]\n  B: [[0], [1]]\n",
-        "9:3",
-        "give either dynamics or the matrices A/B/Bd, not both (found A, B)",
-    ),
-    "neither_form": (
-        MODEL.split("  dynamics:")[0],
-        "3:3",
-        "give the plant: dynamics (one expression per state), or A and B",
-    ),
-    "a_without_b": (
-        MODEL.split("  dynamics:")[0] + "  A: [[1, 0], [0, 1]]\n",
-        "3:3",
-        "B is missing: A and B go together",
-    ),
-    "missing_row": (
-        MODEL.replace('    v: "-k*sin(x) - 0.1*v + F"\n', ""),
-        "10:5",
-        "no expression for state(s) v: give one per state",
-    ),
-    "unknown_state": (
-        MODEL + '    w: "x"\n',
-        "12:5",
-        "unknown state 'w' (states: x, v)",
-    ),
-    "unknown_name": (
-        MODEL.replace("-k*sin(x)", "-q*sin(x)"),
-        "11:8",
-        "bad expression '-q*sin(x) - 0.1*v + F': unknown name 'q'",
-    ),
-    "zoh": (
-        MODEL.replace("discretization: euler", "discretization: zoh"),
-        "4:19",
-        "zero-order hold is not available for dynamics",
-    ),
-    "discrete_with_discretization": (
-        MODEL.replace("time: continuous", "time: discrete"),
-        "4:19",
-        "discretization applies to continuous time only",
-    ),
-    "operating_point_length": (
-        MODEL + "  operating_point: {states: [0], inputs: [0]}\n",
-        "12:29",
-        "operating point state must have 2 entries (one per state), got 1",
-    ),
-    "operating_point_nan": (
-        MODEL + "  operating_point: {states: [0, .nan], inputs: [0]}\n",
-        "12:33",
-        "Input should be a finite number",
-    ),
-    "nan_on_the_box": (
-        MODEL.replace('"v"', '"sqrt(x - 1)"'),
-        "10:8",
-        "evaluates to nan",
-    ),
-    "not_a_string": (
-        MODEL.replace('"v"', "[1, 2]"),
-        "10:8",
-        "Input should be a valid string",
-    ),
+# every mistake: an edit of the valid MODEL ...
+EDITED = {
+    "both_forms": MODEL + "  A: [[1, 0], [0, 1]]\n  B: [[0], [1]]\n",
+    "neither_form": MODEL.split("  dynamics:")[0],
+    "a_without_b": MODEL.split("  dynamics:")[0] + "  A: [[1, 0], [0, 1]]\n",
+    "missing_row": MODEL.replace('    v: "-k*sin(x) - 0.1*v + F"\n', ""),
+    "unknown_state": MODEL + '    w: "x"\n',
+    "unknown_name": MODEL.replace("-k*sin(x)", "-q*sin(x)"),
+    "zoh": MODEL.replace("discretization: euler", "discretization: zoh"),
+    "euler_in_discrete": MODEL.replace("time: continuous", "time: discrete"),
+    "operating_point_length": MODEL + "  operating_point: {states: [0], inputs: [0]}\n",
+    "operating_point_nan": MODEL + "  operating_point: {states: [0, .nan], inputs: [0]}\n",
+    "nan_on_the_box": MODEL.replace('"v"', '"sqrt(x - 1)"'),
+    "not_a_string": MODEL.replace('"v"', "[1, 2]"),
 }
+# ... and where the loader must point (line:column in the file) with what message
+LOCATED = """
+both_forms              9:3   give either dynamics or the matrices A/B/Bd, not both (found A, B)
+neither_form            3:3   give the plant: dynamics (one expression per state), or A and B
+a_without_b             3:3   B is missing: A and B go together
+missing_row             10:5  no expression for state(s) v: give one per state
+unknown_state           12:5  unknown state 'w' (states: x, v)
+unknown_name            11:8  bad expression '-q*sin(x) - 0.1*v + F': unknown name 'q'
+zoh                     4:19  zero-order hold is not available for dynamics
+euler_in_discrete       4:19  discretization applies to continuous time only
+operating_point_length  12:29 operating point state must have 2 entries (one per state), got 1
+operating_point_nan     12:33 Input should be a finite number
+nan_on_the_box          10:8  evaluates to nan
+not_a_string            10:8  Input should be a valid string
+"""
+MISTAKES = {
+    name: (EDITED[name], position, message)
+    for name, position, message in (line.split(maxsplit=2) for line in LOCATED.strip().splitlines())
+}
+assert MISTAKES.keys() == EDITED.keys(), "a row in each table"
 
 
 @pytest.mark.parametrize("name", sorted(MISTAKES))

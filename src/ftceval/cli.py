@@ -686,21 +686,20 @@ def _steps_range(text: str | None) -> tuple[int, int] | None:
     return first, last
 
 
+# the axis of a sweep (each option left out: the scenario's sweep: block's value)
+SWEPT_FAULT = typer.Option("--fault", help="The fault whose severity varies.")
+SWEPT_INPUT = typer.Option("--input", help="The input whose bound varies.")
+MILDEST = typer.Option("--from", help="The mildest value of the bound (or factor).")
+HARSHEST = typer.Option("--to", help="The harshest value of the bound (or factor).")
+
+
 @app.command()
 def sweep(
     scenario_file: Annotated[str, SCENARIO],
-    fault: Annotated[
-        str | None, typer.Option("--fault", help="The fault whose severity varies.")
-    ] = None,
-    input_name: Annotated[
-        str | None, typer.Option("--input", help="The input whose bound varies.")
-    ] = None,
-    mildest: Annotated[
-        float | None, typer.Option("--from", help="The mildest value of the bound.")
-    ] = None,
-    harshest: Annotated[
-        float | None, typer.Option("--to", help="The harshest value of the bound.")
-    ] = None,
+    fault: Annotated[str | None, SWEPT_FAULT] = None,
+    input_name: Annotated[str | None, SWEPT_INPUT] = None,
+    mildest: Annotated[float | None, MILDEST] = None,
+    harshest: Annotated[float | None, HARSHEST] = None,
     kind: Annotated[
         str | None,
         typer.Option(
