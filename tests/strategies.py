@@ -205,6 +205,17 @@ def _box(lo: list[float], hi: list[float]) -> Box:
     return np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
 
 
+def _symmetric_plant(model: LPVModel | DynamicsModel, x: float, u: float, d: float = 0.5) -> Plant:
+    """The plant on X = [-x, x]^n, U = [-u, u]^m, D = [-d, d]^p."""
+
+    def box(size: int, radius: float) -> Box:
+        return np.full(size, -radius), np.full(size, radius)
+
+    return Plant(
+        model, box(model.n_states, x), box(model.n_inputs, u), box(model.n_disturbances, d)
+    )
+
+
 def soundness_plants() -> dict[str, Plant]:
     """Every structure the enclosures must handle: the robot's quasi-LPV ``B(x)`` and
     ``Bd(x)``; a state-dependent ``A(x)`` with sin, cos, exp; an exogenous parameter in a
@@ -223,18 +234,18 @@ def soundness_plants() -> dict[str, Plant]:
             _box([0, -2], [3, 2]),
             _box([0.9, -0.1], [1.1, 0.1]),
         ),
-        "state_dependent_a": Plant(
+        "state_dependent_a": _symmetric_plant(
             lpv_model(
                 ("x", "y"),
                 [["1 + 0.1*cos(y)", "0.1*x"], ["-0.1*sin(x)", "0.9 + 0.02*x*y"]],
                 [["0.1*exp(0.2*y)"], [0.1]],
                 [[0.05], ["0.05*cos(x)"]],
             ),
-            _box([-1, -1], [1, 1]),
-            _box([-1], [1]),
-            _box([-0.5], [0.5]),
+            1.0,
+            1.0,
+            0.5,
         ),
-        "exogenous_euler": Plant(
+        "exogenous_euler": _symmetric_plant(
             lpv_model(
                 ("x", "y"),
                 [["-0.2*p", "0.1*p**2"], [0, "-0.1 - 0.05*sin(p)"]],
@@ -244,11 +255,11 @@ def soundness_plants() -> dict[str, Plant]:
                 time="continuous",
                 sample_time=0.5,
             ),
-            _box([-5, -5], [5, 5]),
-            _box([-1], [1]),
-            _box([-0.2], [0.2]),
+            5.0,
+            1.0,
+            0.2,
         ),
-        "state_and_parameter": Plant(
+        "state_and_parameter": _symmetric_plant(
             lpv_model(
                 ("x", "y"),
                 [[1, 0.1], ["-0.2*p", "1 - 0.1*p"]],
@@ -256,42 +267,35 @@ def soundness_plants() -> dict[str, Plant]:
                 [[0.05], [0]],
                 parameters=(Parameter("p", 0.0, 1.0, 3),),
             ),
-            _box([-1, -1], [1, 1]),
-            _box([-1], [1]),
-            _box([-0.2], [0.2]),
+            1.0,
+            1.0,
+            0.2,
         ),
     }
-
-
-def _dynamics_plant(model: DynamicsModel, x: float, u: float) -> Plant:
-    """The plant on X = [-x, x]^n, U = [-u, u], D = [-0.5, 0.5]^p."""
-    n, p = model.n_states, model.n_disturbances
-    box = (np.full(n, -x), np.full(n, x))
-    return Plant(model, box, (np.array([-u]), np.array([u])), (np.full(p, -0.5), np.full(p, 0.5)))
 
 
 def dynamics_plants() -> dict[str, Plant]:
     """Plants written as ``dynamics`` that use every function a mechanical or chemical model
     needs (``sinc``, ``tanh``, ``abs``, ``min``/``max``, ``exp``, ``log``, ``sqrt``)."""
     return {
-        "pendulum_sinc": _dynamics_plant(
+        "pendulum_sinc": _symmetric_plant(
             dynamics_model({"x": "x + 0.1*y", "y": "y + 0.1*(7*x*sinc(x) - 0.2*y + u)"}), 4.0, 1.0
         ),
-        "tanh_friction": _dynamics_plant(
+        "tanh_friction": _symmetric_plant(
             dynamics_model(
                 {"x": "x + 0.05*y", "y": "y - 0.05*(tanh(3*y) + 0.5*y*abs(y)) + 0.05*u + d"}
             ),
             2.0,
             1.0,
         ),
-        "arrhenius": _dynamics_plant(
+        "arrhenius": _symmetric_plant(
             dynamics_model(
                 {"x": "x + 0.02*(1 - x) - 0.02*exp(-2/(1.5 + 0.1*y))*x", "y": "y + 0.02*(u - y)"}
             ),
             1.0,
             1.0,
         ),
-        "saturation": _dynamics_plant(
+        "saturation": _symmetric_plant(
             dynamics_model(
                 {
                     "x": "x + 0.1*max(min(u, 0.5), -0.5) + 0.05*sqrt(1 + x**2)",

@@ -321,8 +321,15 @@ class SteppedModel:
         d: np.ndarray,
         params: Mapping[str, float] | None = None,
     ) -> np.ndarray:
-        """One step at a point (the plant a witness is simulated on)."""
-        out: np.ndarray = self.step_batch(params or {}, x[None, :], u[None, :], d[None, :])[0]
+        """One step at a point: the plant a witness is simulated on (:meth:`_point_step`)."""
+        return self._point_step(params or {}, np.asarray(x), np.asarray(u), np.asarray(d))
+
+    def _point_step(
+        self, params: Mapping[str, float], x: np.ndarray, u: np.ndarray, d: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`step`: the float step at one point, unless the model form simulates its
+        plant otherwise."""
+        out: np.ndarray = self.step_batch(params, x[None, :], u[None, :], d[None, :])[0]
         return out
 
     def jacobians_at(

@@ -234,17 +234,13 @@ class LPVModel(SteppedModel):
             return euler(a, b, bd, t)
         return zero_order_hold(a, np.concatenate([b, bd], axis=2), t, self.n_inputs)
 
-    def step(
-        self,
-        x: np.ndarray,
-        u: np.ndarray,
-        d: np.ndarray,
-        params: Mapping[str, float] | None = None,
+    def _point_step(
+        self, params: Mapping[str, float], x: np.ndarray, u: np.ndarray, d: np.ndarray
     ) -> np.ndarray:
-        """One step of Eq. (1) at a point: the (nonlinear) plant for a quasi-LPV model
-        (matrix products as witnesses were always checked; :meth:`step_batch` may differ
+        """One step of Eq. (1) at a point: the (nonlinear) plant for a quasi-LPV model, as
+        matrix products (as witnesses were always checked; :meth:`step_batch` may differ
         from it in the last bit)."""
-        a, b, bd = self.discrete_matrices(params or {}, np.asarray(x)[None, :], 1)
+        a, b, bd = self.discrete_matrices(params, x[None, :], 1)
         return np.asarray(a[0] @ x + b[0] @ u + bd[0] @ d, dtype=np.float64)
 
     @property
