@@ -17,24 +17,11 @@ from ftceval.scenario import ScenarioError, load_text
 from ftceval.scenario.limits import ProverOverride, with_prover_budget
 
 from .shipped import DOUBLE_INTEGRATOR
-from .test_dynamics_loader import MODEL
+from .test_dynamics_loader import REST, scenario_text
 
 runner = CliRunner()
-# a nonlinear plant whose weak case the prover settles at N = 18 with 4 boxes (found)
-PENDULUM = (
-    "name: pendulum\n"
-    + MODEL
-    + """\
-constraints:
-  states: {lower: [-2, -3], upper: [2, 3]}
-  inputs: {lower: [-1], upper: [1]}
-faults:
-  - {name: weak, strategy: effectiveness, effectiveness: {F: 0.5}}
-target: {center: [0, 0], radius: 0.1}
-initial: {point: [0.5, 0]}
-specification: {max_steps: 30}
-"""
-)
+# a nonlinear pendulum whose weak case the prover settles at N = 18 with 4 boxes (found)
+PENDULUM = scenario_text(rest="\n".join(line for line in REST.split("\n") if "stuck" not in line))
 
 
 def file_accepts(name: str, value: float) -> bool:

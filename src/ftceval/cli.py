@@ -686,11 +686,21 @@ def _steps_range(text: str | None) -> tuple[int, int] | None:
     return first, last
 
 
-# the axis of a sweep (each option left out: the scenario's sweep: block's value)
+# the options of a sweep (each one left out: the value of the scenario's sweep: block)
 SWEPT_FAULT = typer.Option("--fault", help="The fault whose severity varies.")
 SWEPT_INPUT = typer.Option("--input", help="The input whose bound varies.")
 MILDEST = typer.Option("--from", help="The mildest value of the bound (or factor).")
 HARSHEST = typer.Option("--to", help="The harshest value of the bound (or factor).")
+SEVERITY_KIND = typer.Option(
+    "--kind",
+    help="upper or lower (that bound of the input), or effectiveness (factor); default upper.",
+)
+RESOLUTION = typer.Option("--resolution", help="Bisection stops below this gap (default range/64).")
+MAX_STEPS_MAP = typer.Option(
+    "--max-steps",
+    help="A:B for a severity x max_steps map (grid of --points values), else the case's.",
+)
+POINTS = typer.Option("--points", help="Grid values of a map or a fallback grid (default 9).")
 
 
 @app.command()
@@ -700,29 +710,10 @@ def sweep(
     input_name: Annotated[str | None, SWEPT_INPUT] = None,
     mildest: Annotated[float | None, MILDEST] = None,
     harshest: Annotated[float | None, HARSHEST] = None,
-    kind: Annotated[
-        str | None,
-        typer.Option(
-            "--kind",
-            help="upper or lower (that bound of the input), or effectiveness (factor); "
-            "default upper.",
-        ),
-    ] = None,
-    resolution: Annotated[
-        float | None,
-        typer.Option("--resolution", help="Bisection stops below this gap (default: range/64)."),
-    ] = None,
-    max_steps: Annotated[
-        str | None,
-        typer.Option(
-            "--max-steps",
-            help="A:B for a severity x max_steps map (grid of --points values), else the case's.",
-        ),
-    ] = None,
-    points: Annotated[
-        int | None,
-        typer.Option("--points", help="Grid values of a map or a fallback grid (default 9)."),
-    ] = None,
+    kind: Annotated[str | None, SEVERITY_KIND] = None,
+    resolution: Annotated[float | None, RESOLUTION] = None,
+    max_steps: Annotated[str | None, MAX_STEPS_MAP] = None,
+    points: Annotated[int | None, POINTS] = None,
     output_format: Annotated[str, _format(*SWEEP_FORMATS)] = "table",
     output: Annotated[str | None, OUTPUT] = None,
     plot_file: Annotated[str | None, FIGURE] = None,

@@ -41,7 +41,7 @@ import numpy as np
 from .boxes import Box
 from .execution import SERIAL, Backend, Failure, Runner, open_runner
 from .scenario import Case, Scenario
-from .scenario.limits import refusal
+from .scenario.limits import validated
 from .scenario.schema import SweepSpec
 from .viability.evaluation import CaseResult, assess_case
 from .viability.reasons import Reason, VerdictName
@@ -103,11 +103,14 @@ def requested_sweep(block: SweepSpec | None, given: Mapping[str, object]) -> Swe
         raise SweepError(
             "give --fault, --input, --from and --to, or a sweep: block in the scenario"
         )
-    refused = refusal(SweepSpec, values)
-    if refused is not None:
-        name, reason = refused
-        raise SweepError(f"{OPTIONS[name]} {values[name]}: {reason} (as sweep.{name} in a file)")
-    return SweepSpec.model_validate(values)
+    return validated(
+        SweepSpec,
+        values,
+        lambda name, reason: (
+            f"{OPTIONS[name]} {values[name]}: {reason} (as sweep.{name} in a file)"
+        ),
+        SweepError,
+    )
 
 
 @dataclass(frozen=True)

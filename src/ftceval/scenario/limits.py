@@ -18,10 +18,10 @@ bounds what the estimate cannot (design §1: such a case is ``inconclusive``).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, replace
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
@@ -315,25 +315,38 @@ def parse_limits(texts: Iterable[str]) -> dict[str, int]:
             limits[name] = int(value)
         except ValueError:
             raise ValueError(f"--limit {text!r}: give NAME=INTEGER") from None
-    refused = refusal(LimitsSpec, limits)
-    if refused is not None:
-        name, reason = refused
-        raise ValueError(
-            f"--limit {name}={limits[name]}: {reason} (the hard ceiling of {name} is "
-            f"{ceiling(name)})"
-        )
+    validated(
+        LimitsSpec,
+        limits,
+        lambda name, reason: (
+            f"--limit {name}={limits[name]}: {reason} (the hard ceiling of "
+            f"{name} is {ceiling(name)})"
+        ),
+    )
     return limits
 
 
-def refusal(spec: type[BaseModel], values: Mapping[str, object]) -> tuple[str, str] | None:
-    """The first field of ``values`` that the schema model ``spec`` refuses, with pydantic's
-    reason (``None``: all valid): command-line values checked as a file's would be."""
+Spec = TypeVar("Spec", bound=BaseModel)
+
+
+def validated(
+    spec: type[Spec],
+    values: Mapping[str, object],
+    refusal: Callable[[str, str], str],
+    error: type[ValueError] = ValueError,
+) -> Spec:
+    """``values`` as the schema model ``spec``: command-line values checked as a file's
+    would be.
+
+    Raises:
+        ValueError: (or ``error``) ``refusal(field, reason)`` of the first field refused,
+            with pydantic's reason.
+    """
     try:
-        spec.model_validate(values)
-    except ValidationError as error:
-        first = error.errors()[0]
-        return str(first["loc"][0]), first["msg"]
-    return None
+        return spec.model_validate(values)
+    except ValidationError as refused:
+        first = refused.errors()[0]
+        raise error(refusal(str(first["loc"][0]), first["msg"])) from None
 
 
 def with_limits(spec: ScenarioSpec, limits: Mapping[str, int]) -> ScenarioSpec:
@@ -377,13 +390,15 @@ class ProverOverride:
     def __post_init__(self) -> None:
         from .schema import ProverSpec  # the schema imports this module
 
-        refused = refusal(ProverSpec, self.given)
-        if refused is not None:
-            name, reason = refused
-            raise ValueError(
-                f"--prover-{name.replace('_', '-')} {self.given[name]}: {reason} "
+        given = self.given
+        validated(
+            ProverSpec,
+            given,
+            lambda name, reason: (
+                f"--prover-{name.replace('_', '-')} {given[name]}: {reason} "
                 f"(as analysis.prover.{name} in a file)"
-            )
+            ),
+        )
 
     @property
     def given(self) -> dict[str, int | float]:
