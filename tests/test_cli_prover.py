@@ -105,3 +105,5 @@ def test_assess_runs_the_prover_on_the_given_budget_and_says_so(tmp_path: Path) 
     weak = next(case for case in scenario["cases"] if case["case"] == "weak")
     # the file's budget finds a sequence at N = 18 after 4 boxes; one box cannot
     assert any("N=18: budget_exhausted (1 boxes" in note for note in weak["warnings"])
+    steps = weak["capture_steps"]  # a budget moves the bracket, never past the 18 proven above
+    assert steps["lower_bound"] <= 18 <= steps["upper_bound"]
