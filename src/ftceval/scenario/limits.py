@@ -13,6 +13,10 @@ Every refusal names the limit, the value and how to raise it. The checks run bef
 expression is compiled or matrix evaluated (:func:`size_problems`), and the product once the
 model is known (:func:`work_problems`). A per-case wall-clock limit (``analysis.time_limit``)
 bounds what the estimate cannot (design §1: such a case is ``inconclusive``).
+
+The command line sets these budgets over every file's (``--limit``, ``--case-time-limit``,
+``--prover-max-boxes``, ``--prover-max-seconds``); its values are checked by the same schema
+fields as a file's (:func:`validated`) and travel with the scenario (``with_*``).
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ and still containing every Definition 2.2 basin.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
 
@@ -90,6 +90,31 @@ def iter_capture_basins(
     return BasinScan(operator, target, viable, steps, chosen)
 
 
+def _scan(
+    first: BasinSet | None,
+    goal: BasinSet,
+    every_step: Callable[[BasinSet], BasinSet | None],
+    pre: Callable[[BasinSet], BasinSet | None],
+    cut: Callable[[BasinSet], BasinSet | None],
+    steps: int,
+    chosen: BasinMode,
+) -> Iterator[BasinSet | None]:
+    """The basins from ``C_0 = first`` (module docstring), in either mode: ``every_step``
+    maps ``C_k`` to ``C_{k+1}``; ``end_only`` carries ``Pre^k(goal)`` by ``pre`` and cuts
+    each with ``cut``. ``None`` (proven empty) stays ``None``."""
+    current: BasinSet | None = first
+    backward: BasinSet | None = goal
+    yield current
+    for _ in range(steps):
+        deadline.check()
+        if chosen == "every_step":
+            current = None if current is None else every_step(current)
+        else:
+            backward = None if backward is None else pre(backward)
+            current = None if backward is None else cut(backward)
+        yield current
+
+
 def _zonotope_basins(
     operator: BackwardOperator,
     target: Zonotope,
@@ -97,21 +122,17 @@ def _zonotope_basins(
     steps: int,
     chosen: BasinMode,
 ) -> Iterator[Zonotope | None]:
-    settings = operator.settings
-    scale = operator.system.scale
-    current = _cut(target, viable, scale)
-    yield current
-    backward = target
-    for _ in range(steps):
-        deadline.check()
-        if chosen == "every_step":
-            if current is not None:
-                nxt = _cut(operator(current), viable, scale)
-                current = None if nxt is None else nxt.reduce(settings.order, settings.reduction)
-        else:
-            backward = operator(backward)
-            current = _cut(backward, viable, scale)
-        yield current
+    """The basins on zonotopes: Eq. (27) intersections, reduced after every step."""
+    settings, scale = operator.settings, operator.system.scale
+
+    def cut(backward: Zonotope) -> Zonotope | None:
+        return _cut(backward, viable, scale)
+
+    def every_step(current: Zonotope) -> Zonotope | None:
+        nxt = cut(operator(current))
+        return None if nxt is None else nxt.reduce(settings.order, settings.reduction)
+
+    yield from _scan(cut(target), target, every_step, operator, cut, steps, chosen)
 
 
 def _nonempty(cz: ConstrainedZonotope) -> ConstrainedZonotope | None:
@@ -133,19 +154,15 @@ def _constrained_basins(
     step and one propagation sweep, both linear in the current rows times generators."""
     goal = ConstrainedZonotope.from_zonotope(target)
     states = ConstrainedZonotope.from_zonotope(operator.system.state_zonotope())
-    current = _nonempty(goal.intersect(viable))
-    yield current
-    backward: ConstrainedZonotope | None = goal
-    for _ in range(steps):
-        deadline.check()
-        if chosen == "every_step":
-            if current is not None:
-                current = _nonempty(operator.within(current, viable).set)
-        else:
-            if backward is not None:
-                backward = _nonempty(operator.within(backward, states).set)
-            current = None if backward is None else _nonempty(backward.intersect(viable))
-        yield current
+    yield from _scan(
+        _nonempty(goal.intersect(viable)),
+        goal,
+        lambda current: _nonempty(operator.within(current, viable).set),
+        lambda backward: _nonempty(operator.within(backward, states).set),
+        lambda backward: _nonempty(backward.intersect(viable)),
+        steps,
+        chosen,
+    )
 
 
 def capture_basins(
