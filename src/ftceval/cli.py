@@ -298,9 +298,9 @@ def _alternatives(choices: Sequence[str]) -> str:
 
 
 def _format(*choices: str) -> Any:
-    """The ``--format`` option of a command with these ``choices`` (the first: its default);
-    :func:`_one_of` checks the value."""
-    return typer.Option("--format", "-f", help=f"{_alternatives(choices)} (default {choices[0]}).")
+    """The ``--format`` option of a command with these ``choices``; :func:`_one_of` checks
+    the value."""
+    return typer.Option("--format", "-f", help=f"{_alternatives(choices)}.")
 
 
 def _one_of(option: str, value: str, choices: Sequence[str]) -> None:
