@@ -7,7 +7,7 @@ imported inside the commands, so ``ftceval --help`` starts fast.
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from typing import Annotated, Any, Literal
 
 import typer
@@ -273,6 +273,61 @@ CASE_TIME_LIMIT = typer.Option(
     "none): a case still running then is inconclusive with reason 'time limit'; the other "
     "cases are assessed as usual.",
 )
+PROVER_MAX_BOXES = typer.Option(
+    "--prover-max-boxes",
+    metavar="BOXES",
+    help="Boxes per horizon of the forward prover, in force over max_boxes of every file's "
+    "analysis.prover (within the same bounds); the report's warnings note it.",
+)
+PROVER_MAX_SECONDS = typer.Option(
+    "--prover-max-seconds",
+    metavar="SECONDS",
+    help="Seconds per horizon of the forward prover, in force over max_seconds of every "
+    "file's analysis.prover (within the same bounds; a case time limit still cuts it short).",
+)
+
+
+OUTPUT = typer.Option("--output", "-o", help="Write the report to this file.")
+FIGURE = typer.Option("--plot", help="Also write the figure (png, svg or pdf).")
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
+
+
+def _alternatives(choices: Sequence[str]) -> str:
+    """``a, b or c``."""
+    return f"{', '.join(choices[:-1])} or {choices[-1]}" if len(choices) > 1 else choices[0]
+
+
+def _format(*choices: str) -> Any:
+    """The ``--format`` option of a command with these ``choices``; :func:`_one_of` checks
+    the value."""
+    return typer.Option("--format", "-f", help=f"{_alternatives(choices)}.")
+
+
+def _one_of(option: str, value: str, choices: Sequence[str]) -> None:
+    """Refuse a value of ``option`` outside ``choices`` (exit 2)."""
+    if value not in choices:
+        raise _fail_usage(f"{option} must be {_alternatives(choices)}")
+
+
+def _figure_target(option: str, path: str) -> None:
+    """Refuse a figure file that is not png, svg or pdf, or cannot be written (exit 2),
+    before any computation."""
+    from pathlib import Path
+
+    if Path(path).suffix.lower() not in FIGURE_SUFFIXES:
+        raise _fail_usage(f"{option} must end in {_alternatives(FIGURE_SUFFIXES)}")
+    _check_target(path)
+
+
+def _prover_override(max_boxes: int | None, max_seconds: float | None) -> Any:
+    """The ``--prover-max-*`` options as a :class:`ftceval.scenario.limits.ProverOverride`,
+    or a usage error (exit 2) naming the option and the bound it breaks."""
+    from .scenario.limits import ProverOverride
+
+    try:
+        return ProverOverride(max_boxes, max_seconds)
+    except ValueError as error:
+        raise _fail_usage(str(error)) from None
 
 
 @app.command()
@@ -330,17 +385,17 @@ def schema() -> None:
 
 FORMATS = ("table", "json", "junit", "markdown")
 FAIL_ON = ("not_tolerant", "inconclusive")
+REPLAY_FORMATS = ("table", "json")
+STARTS = ("timeline", "analysis")
+PLOT_KINDS = ("sets", "replay", "all")
+SWEEP_FORMATS = ("table", "json", "csv")
 
 
 @app.command()
 def assess(
     paths: Annotated[list[str], PATHS],
-    output_format: Annotated[
-        str, typer.Option("--format", "-f", help="table (default), json, junit or markdown.")
-    ] = "table",
-    output: Annotated[
-        str | None, typer.Option("--output", "-o", help="Write the report to this file.")
-    ] = None,
+    output_format: Annotated[str, _format(*FORMATS)] = "table",
+    output: Annotated[str | None, OUTPUT] = None,
     jobs: Annotated[int, JOBS] = 1,
     fail_on: Annotated[
         list[str] | None,
@@ -366,6 +421,8 @@ def assess(
     ] = 600.0,  # ftceval.assess.DEFAULT_TIME_LIMIT (not imported: --help stays fast)
     case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
     limit: Annotated[list[str] | None, LIMIT] = None,
+    prover_max_boxes: Annotated[int | None, PROVER_MAX_BOXES] = None,
+    prover_max_seconds: Annotated[float | None, PROVER_MAX_SECONDS] = None,
     strict: Annotated[bool, STRICT] = False,
     dask: Annotated[str | None, DASK] = None,
     sets_out: Annotated[
@@ -395,8 +452,7 @@ def assess(
     from .report import render_table, to_document, to_junit, to_markdown
     from .scenario import find_scenarios
 
-    if output_format not in FORMATS:
-        raise _fail_usage(f"--format must be one of {', '.join(FORMATS)}")
+    _one_of("--format", output_format, FORMATS)
     bad = [v for v in fail_on or [] if v not in FAIL_ON]
     if bad:
         raise _fail_usage(f"--fail-on takes {' or '.join(FAIL_ON)}, not {', '.join(bad)}")
@@ -404,11 +460,17 @@ def assess(
         _check_target(output)
     elif sys.stdout is None:
         raise _fail_usage("stdout is closed: the report cannot be written (use --output)")
-    limits = _limits(limit)
+    options = AssessOptions(
+        replay,
+        time_limit,
+        strict,
+        case_time_limit,
+        _limits(limit),
+        _prover_override(prover_max_boxes, prover_max_seconds),
+    )
     backend = _backend(jobs, dask)
     try:
         with _interruptible(backend), _progress("assessing", len(find_scenarios(paths))) as bar:
-            options = AssessOptions(replay, time_limit, strict, case_time_limit, limits)
             outcomes = assess_paths(paths, backend, bar, options)
     except FileNotFoundError as error:
         raise _fail_usage(f"no such file or folder: {error}") from None
@@ -493,10 +555,8 @@ def replay(
     fault: Annotated[
         str | None, typer.Option("--fault", help="Only this fault (and the healthy run).")
     ] = None,
-    output_format: Annotated[str, typer.Option("--format", "-f", help="table or json.")] = "table",
-    plot_file: Annotated[
-        str | None, typer.Option("--plot", help="Also write the replay figure (png/svg/pdf).")
-    ] = None,
+    output_format: Annotated[str, _format(*REPLAY_FORMATS)] = "table",
+    plot_file: Annotated[str | None, FIGURE] = None,
     detection_delay: Annotated[
         float | None,
         typer.Option(
@@ -520,12 +580,10 @@ def replay(
     J_f <= (1 + alpha) J_0, state-constraint violations, divergence, and the solver
     statistics. Stdout carries only the report (JSON is strict: no NaN).
     """
-    if output_format not in ("table", "json"):
-        raise _fail_usage("--format must be table or json")
-    if start not in ("timeline", "analysis"):
-        raise _fail_usage("--start must be timeline or analysis")
+    _one_of("--format", output_format, REPLAY_FORMATS)
+    _one_of("--start", start, STARTS)
     if plot_file:
-        _check_target(plot_file)
+        _figure_target("--plot", plot_file)
     scenario = _load_or_exit(scenario_file)
     with _guard(scenario_file):
         text = _replay_report(
@@ -588,10 +646,13 @@ def plot(
     from .text import printable
     from .viability.evaluation import case_sets
 
-    if kind not in ("sets", "replay", "all"):
-        raise _fail_usage("--kind must be sets, replay or all")
-    if Path(out).suffix.lower() not in (".png", ".svg", ".pdf"):
-        raise _fail_usage("--out must end in .png, .svg or .pdf")
+    _one_of("--kind", kind, PLOT_KINDS)
+    targets = {"sets": [out], "replay": [out]}.get(kind) or [
+        str(Path(out).with_stem(Path(out).stem + "-sets")),
+        str(Path(out).with_stem(Path(out).stem + "-replay")),
+    ]
+    for target in targets:
+        _figure_target("--out", target)
     try:
         pair = tuple(int(v) for v in dims.split(","))
     except ValueError:
@@ -602,12 +663,6 @@ def plot(
     cases = [c for c in scenario.cases if fault is None or c.name == fault]
     if not cases:
         raise _fail_usage(f"no case {fault!r} (cases: {', '.join(c.name for c in scenario.cases)})")
-    targets = {"sets": [out], "replay": [out]}.get(kind) or [
-        str(Path(out).with_stem(Path(out).stem + "-sets")),
-        str(Path(out).with_stem(Path(out).stem + "-replay")),
-    ]
-    for target in targets:
-        _check_target(target)
     with _guard(scenario_file):
         if kind in ("sets", "all"):
             sets = [case_sets(scenario, c) for c in cases]
@@ -618,53 +673,50 @@ def plot(
     _emit("".join(f"{printable(t)}\n" for t in targets))
 
 
+def _steps_range(text: str | None) -> tuple[int, int] | None:
+    """``--max-steps A:B`` as ``(A, B)``, or a usage error (exit 2)."""
+    if text is None:
+        return None
+    try:
+        first, last = (int(v) for v in text.split(":"))
+    except ValueError:
+        raise _fail_usage("--max-steps takes A:B, e.g. 1:20") from None
+    if not 0 <= first <= last <= 1000:
+        raise _fail_usage("--max-steps needs 0 <= A <= B <= 1000")
+    return first, last
+
+
+# the options of a sweep (each one left out: the value of the scenario's sweep: block)
+SWEPT_FAULT = typer.Option("--fault", help="The fault whose severity varies.")
+SWEPT_INPUT = typer.Option("--input", help="The input whose bound varies.")
+MILDEST = typer.Option("--from", help="The mildest value of the bound (or factor).")
+HARSHEST = typer.Option("--to", help="The harshest value of the bound (or factor).")
+SEVERITY_KIND = typer.Option(
+    "--kind",
+    help="upper or lower (that bound of the input), or effectiveness (factor); default upper.",
+)
+RESOLUTION = typer.Option("--resolution", help="Bisection stops below this gap (default range/64).")
+MAX_STEPS_MAP = typer.Option(
+    "--max-steps",
+    help="A:B for a severity x max_steps map (grid of --points values), else the case's.",
+)
+POINTS = typer.Option("--points", help="Grid values of a map or a fallback grid (default 9).")
+
+
 @app.command()
 def sweep(
     scenario_file: Annotated[str, SCENARIO],
-    fault: Annotated[
-        str | None, typer.Option("--fault", help="The fault whose severity varies.")
-    ] = None,
-    input_name: Annotated[
-        str | None, typer.Option("--input", help="The input whose bound varies.")
-    ] = None,
-    mildest: Annotated[
-        float | None, typer.Option("--from", help="The mildest value of the bound.")
-    ] = None,
-    harshest: Annotated[
-        float | None, typer.Option("--to", help="The harshest value of the bound.")
-    ] = None,
-    kind: Annotated[
-        str | None,
-        typer.Option(
-            "--kind",
-            help="upper or lower (that bound of the input), or effectiveness (factor); "
-            "default upper.",
-        ),
-    ] = None,
-    resolution: Annotated[
-        float | None,
-        typer.Option("--resolution", help="Bisection stops below this gap (default: range/64)."),
-    ] = None,
-    max_steps: Annotated[
-        str | None,
-        typer.Option(
-            "--max-steps",
-            help="A:B for a severity x max_steps map (grid of --points values), else the case's.",
-        ),
-    ] = None,
-    points: Annotated[
-        int | None,
-        typer.Option("--points", min=2, max=200, help="Grid values (map or fallback); 9."),
-    ] = None,
-    output_format: Annotated[
-        str, typer.Option("--format", "-f", help="table, json or csv.")
-    ] = "table",
-    output: Annotated[
-        str | None, typer.Option("--output", "-o", help="Write the report here.")
-    ] = None,
-    plot_file: Annotated[
-        str | None, typer.Option("--plot", help="Also write the figure (png/svg/pdf).")
-    ] = None,
+    fault: Annotated[str | None, SWEPT_FAULT] = None,
+    input_name: Annotated[str | None, SWEPT_INPUT] = None,
+    mildest: Annotated[float | None, MILDEST] = None,
+    harshest: Annotated[float | None, HARSHEST] = None,
+    kind: Annotated[str | None, SEVERITY_KIND] = None,
+    resolution: Annotated[float | None, RESOLUTION] = None,
+    max_steps: Annotated[str | None, MAX_STEPS_MAP] = None,
+    points: Annotated[int | None, POINTS] = None,
+    output_format: Annotated[str, _format(*SWEEP_FORMATS)] = "table",
+    output: Annotated[str | None, OUTPUT] = None,
+    plot_file: Annotated[str | None, FIGURE] = None,
     jobs: Annotated[int, JOBS] = 1,
     dask: Annotated[str | None, DASK] = None,
     case_time_limit: Annotated[float | None, CASE_TIME_LIMIT] = None,
@@ -686,67 +738,65 @@ def sweep(
     """
     import io
     import json
-    from pathlib import Path
 
     import numpy as np
     from rich.console import Console
 
     from .execution import BackendError
     from .report.sweep import render_sweep, sweep_csv, sweep_document
-    from .sweep import SeverityAxis, SweepError, planned_points, sweep_map, sweep_severity
+    from .sweep import (
+        SeverityAxis,
+        SweepError,
+        planned_points,
+        requested_sweep,
+        sweep_map,
+        sweep_severity,
+    )
 
-    if output_format not in ("table", "json", "csv"):
-        raise _fail_usage("--format must be table, json or csv")
-    if plot_file and Path(plot_file).suffix.lower() not in (".png", ".svg", ".pdf"):
-        raise _fail_usage("--plot must end in .png, .svg or .pdf")
-    for target in (output, plot_file):
-        if target:
-            _check_target(target)
+    _one_of("--format", output_format, SWEEP_FORMATS)
+    if output:
+        _check_target(output)
+    if plot_file:
+        _figure_target("--plot", plot_file)
     from .scenario.limits import with_case_time_limit
 
     scenario = with_case_time_limit(_load_or_exit(scenario_file, _limits(limit)), case_time_limit)
-    block = scenario.sweep
-    fault = fault if fault is not None or block is None else block.fault
-    input_name = input_name if input_name is not None or block is None else block.input
-    mildest = mildest if mildest is not None or block is None else block.mildest
-    harshest = harshest if harshest is not None or block is None else block.harshest
-    if fault is None or input_name is None or mildest is None or harshest is None:
-        raise _fail_usage(
-            "give --fault, --input, --from and --to, or a sweep: block in the scenario"
+    try:
+        request = requested_sweep(
+            scenario.sweep,
+            {
+                "fault": fault,
+                "input": input_name,
+                "kind": kind,
+                "mildest": mildest,
+                "harshest": harshest,
+                "resolution": resolution,
+                "points": points,
+                "max_steps": _steps_range(max_steps),
+            },
         )
-    kind = kind or (block.kind if block is not None else "upper")
-    if kind not in ("upper", "lower", "effectiveness"):
-        raise _fail_usage("--kind must be upper, lower or effectiveness")
-    if not (np.isfinite(mildest) and np.isfinite(harshest)):
-        raise _fail_usage("--from and --to must be finite numbers")
-    if resolution is None and block is not None:
-        resolution = block.resolution
-    if points is None:
-        points = block.points if block is not None else 9
-    steps: list[int] | None = None
-    if max_steps is not None:
-        try:
-            first, last = (int(v) for v in max_steps.split(":"))
-        except ValueError:
-            raise _fail_usage("--max-steps takes A:B, e.g. 1:20") from None
-        if not 0 <= first <= last <= 1000:
-            raise _fail_usage("--max-steps needs 0 <= A <= B <= 1000")
-        steps = list(range(first, last + 1))
-    elif block is not None and block.max_steps is not None:
-        steps = list(range(block.max_steps[0], block.max_steps[1] + 1))
-    axis = SeverityAxis(fault, input_name, kind, mildest, harshest)  # type: ignore[arg-type]
-    gap = resolution if resolution is not None else abs(harshest - mildest) / 64 or 1.0
+    except SweepError as error:
+        raise _fail_usage(str(error)) from None
+    axis = SeverityAxis.of(request)
+    first_last = request.max_steps
+    steps = None if first_last is None else list(range(first_last[0], first_last[1] + 1))
     backend = _backend(jobs, dask)
     result: Any
     with _interruptible(backend), _guard(scenario_file):
         try:
             if steps is None:
-                with _progress("sweeping", planned_points(scenario, axis, points)) as advance:
+                planned = planned_points(scenario, axis, request.points)
+                with _progress("sweeping", planned) as advance:
                     result = sweep_severity(
-                        scenario, axis, gap, points=points, backend=backend, progress=advance
+                        scenario,
+                        axis,
+                        request.gap,
+                        points=request.points,
+                        backend=backend,
+                        progress=advance,
                     )
             else:
-                values = list(np.linspace(mildest, harshest, points))
+                values = list(np.linspace(axis.mildest, axis.harshest, request.points))
                 with _progress("sweeping", len(values)) as advance:
                     result = sweep_map(scenario, axis, values, steps, backend, advance)
         except (SweepError, BackendError) as error:

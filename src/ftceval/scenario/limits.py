@@ -13,15 +13,19 @@ Every refusal names the limit, the value and how to raise it. The checks run bef
 expression is compiled or matrix evaluated (:func:`size_problems`), and the product once the
 model is known (:func:`work_problems`). A per-case wall-clock limit (``analysis.time_limit``)
 bounds what the estimate cannot (design §1: such a case is ``inconclusive``).
+
+The command line sets these budgets over every file's (``--limit``, ``--case-time-limit``,
+``--prover-max-boxes``, ``--prover-max-seconds``); its values are checked by the same schema
+fields as a file's (:func:`validated`) and travel with the scenario (``with_*``).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, replace
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
@@ -277,8 +281,7 @@ def _sweep_runs(spec: ScenarioSpec) -> int:
     if block.max_steps is not None:
         return block.points * (block.max_steps[1] - block.max_steps[0] + 1)
     span = abs(block.harshest - block.mildest)
-    gap = block.resolution or span / 64 or 1.0
-    return block.points + max(math.ceil(math.log2(max(span / gap, 1.0))), 1) + 2
+    return block.points + max(math.ceil(math.log2(max(span / block.gap, 1.0))), 1) + 2
 
 
 def work_problems(spec: ScenarioSpec, state_dependent: bool) -> list[Problem]:
@@ -316,16 +319,38 @@ def parse_limits(texts: Iterable[str]) -> dict[str, int]:
             limits[name] = int(value)
         except ValueError:
             raise ValueError(f"--limit {text!r}: give NAME=INTEGER") from None
-    try:
-        LimitsSpec.model_validate(limits)
-    except ValidationError as error:
-        first = error.errors()[0]
-        name = str(first["loc"][0])
-        raise ValueError(
-            f"--limit {name}={limits[name]}: {first['msg']} (the hard ceiling of {name} is "
-            f"{ceiling(name)})"
-        ) from None
+    validated(
+        LimitsSpec,
+        limits,
+        lambda name, reason: (
+            f"--limit {name}={limits[name]}: {reason} (the hard ceiling of "
+            f"{name} is {ceiling(name)})"
+        ),
+    )
     return limits
+
+
+Spec = TypeVar("Spec", bound=BaseModel)
+
+
+def validated(
+    spec: type[Spec],
+    values: Mapping[str, object],
+    refusal: Callable[[str, str], str],
+    error: type[ValueError] = ValueError,
+) -> Spec:
+    """``values`` as the schema model ``spec``: command-line values checked as a file's
+    would be.
+
+    Raises:
+        ValueError: (or ``error``) ``refusal(field, reason)`` of the first field refused,
+            with pydantic's reason.
+    """
+    try:
+        return spec.model_validate(values)
+    except ValidationError as refused:
+        first = refused.errors()[0]
+        raise error(refusal(str(first["loc"][0]), first["msg"])) from None
 
 
 def with_limits(spec: ScenarioSpec, limits: Mapping[str, int]) -> ScenarioSpec:
@@ -346,3 +371,58 @@ def with_case_time_limit(scenario: Scenario, seconds: float | None) -> Scenario:
         return scenario
     analysis = scenario.analysis.model_copy(update={"time_limit": float(seconds)})
     return replace(scenario, analysis=analysis)
+
+
+@dataclass(frozen=True)
+class ProverOverride:
+    """A budget of the forward prover (design §8) in force over every file's
+    ``analysis.prover`` (``ftceval assess --prover-max-boxes / --prover-max-seconds``);
+    ``None``: the file's value. Checked at construction against the bounds of those schema
+    fields, so that a value no file may hold is refused here too.
+
+    Raises:
+        ValueError: a value outside the bounds of ``analysis.prover.max_boxes`` or
+            ``max_seconds``; the message names the option and the bound.
+
+    >>> ProverOverride(max_boxes=5000).given
+    {'max_boxes': 5000}
+    """
+
+    max_boxes: int | None = None
+    max_seconds: float | None = None
+
+    def __post_init__(self) -> None:
+        from .schema import ProverSpec  # the schema imports this module
+
+        given = self.given
+        validated(
+            ProverSpec,
+            given,
+            lambda name, reason: (
+                f"--prover-{name.replace('_', '-')} {given[name]}: {reason} "
+                f"(as analysis.prover.{name} in a file)"
+            ),
+        )
+
+    @property
+    def given(self) -> dict[str, int | float]:
+        """The fields set, by their name in ``analysis.prover``."""
+        values = {"max_boxes": self.max_boxes, "max_seconds": self.max_seconds}
+        return {name: value for name, value in values.items() if value is not None}
+
+
+def with_prover_budget(scenario: Scenario, budget: ProverOverride) -> Scenario:
+    """``scenario`` with ``budget`` in force over its ``analysis.prover`` (nothing given:
+    unchanged), and a warning that says so (with the file's values, and whether the file
+    disables the prover, which a budget does not undo). The value travels with the
+    scenario, so it holds in worker processes too."""
+    given = budget.given
+    if not given:
+        return scenario
+    prover = scenario.analysis.prover
+    changes = ", ".join(f"{name} {getattr(prover, name)} -> {v}" for name, v in given.items())
+    note = f"analysis.prover overridden on the command line: {changes}"
+    if not prover.enabled:
+        note += " (no effect: the file disables the prover, analysis.prover.enabled: false)"
+    analysis = scenario.analysis.model_copy(update={"prover": prover.model_copy(update=given)})
+    return replace(scenario, analysis=analysis, warnings=(*scenario.warnings, note))
