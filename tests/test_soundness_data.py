@@ -78,47 +78,35 @@ def test_an_initial_box_inside_x_is_not_outside_x_by_its_float_hull() -> None:
     assert (case.verdict, case.capture.lower, case.capture.upper) == ("tolerant", 2, 2)
 
 
+def _replay_scenario(specification: str):  # type: ignore[no-untyped-def]
+    return load_text(
+        textwrap.dedent(
+            """
+            name: replay-viability
+            model:
+              states: [x]
+              inputs: [u]
+              A: [[1.5]]
+              B: [["0.1*(1 + 0.01*x**2)"]]
+            constraints: {states: {lower: [-1], upper: [1]}, inputs: {lower: [-1], upper: [1]}}
+            target: {lower: [0.5], upper: [0.6]}
+            initial: {point: [0.3]}
+            mpc: {horizon: 5, Q: [1], R: [0.1], duration: 3}
+            """
+        )
+        + f"specification: {specification}\n"
+    )
+
+
 def test_the_replay_witness_respects_stay_viable() -> None:
     # x+ = 1.5 x + 0.1 (1 + 0.01 x^2) u, |u| <= 1, X = [-1, 1]: every x > 0.21 grows until it
     # leaves X, so T = [0.5, 0.6] holds no viable state; with stay_viable no capture counts.
     # The replay's open-loop check ignored it and upgraded the case to tolerant.
-    scenario = load_text(
-        textwrap.dedent(
-            """
-            name: replay-not-viable
-            model:
-              states: [x]
-              inputs: [u]
-              A: [[1.5]]
-              B: [["0.1*(1 + 0.01*x**2)"]]
-            constraints: {states: {lower: [-1], upper: [1]}, inputs: {lower: [-1], upper: [1]}}
-            target: {lower: [0.5], upper: [0.6]}
-            initial: {point: [0.3]}
-            specification: {max_steps: 3, stay_viable: true}
-            mpc: {horizon: 5, Q: [1], R: [0.1], duration: 3}
-            """
-        )
-    )
-    assert replay_witness(scenario, scenario.cases[0]) is None
+    viable = _replay_scenario("{max_steps: 3, stay_viable: true}")
+    assert replay_witness(viable, viable.cases[0]) is None
     # the same replay without stay_viable is a witness (the test can fail)
-    relaxed = load_text(
-        textwrap.dedent(
-            """
-            name: replay-capture
-            model:
-              states: [x]
-              inputs: [u]
-              A: [[1.5]]
-              B: [["0.1*(1 + 0.01*x**2)"]]
-            constraints: {states: {lower: [-1], upper: [1]}, inputs: {lower: [-1], upper: [1]}}
-            target: {lower: [0.5], upper: [0.6]}
-            initial: {point: [0.3]}
-            specification: {max_steps: 3}
-            mpc: {horizon: 5, Q: [1], R: [0.1], duration: 3}
-            """
-        )
-    )
-    assert replay_witness(relaxed, relaxed.cases[0]) is not None
+    plain = _replay_scenario("{max_steps: 3}")
+    assert replay_witness(plain, plain.cases[0]) is not None
 
 
 def test_verify_refuses_a_set_whose_step_overflows() -> None:
