@@ -164,3 +164,32 @@ def test_the_scalar_form_runs_no_generated_code() -> None:
 
     source = inspect.getsource(program)
     assert "exec(" not in source and "eval(" not in source and "compile(" not in source
+
+
+finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
+
+
+@at_most(200)
+@given(finite, finite, finite, st.booleans())
+def test_a_point_factor_gives_the_bounds_of_all_four_products(
+    a: float, b: float, c: float, point_first: bool
+) -> None:
+    """``Interval.__mul__`` with a point factor (a constant: ``lo is hi``) takes two products
+    instead of four; its bounds are those of the four-product formula, outward rounded."""
+    wide = Interval(min(a, b), max(a, b))
+    point = Interval.point(np.float64(c))
+    product = point * wide if point_first else wide * point
+    corners = [x * c for x in (min(a, b), max(a, b))]
+    np.testing.assert_array_equal(product.lo, np.nextafter(min(corners), -np.inf))
+    np.testing.assert_array_equal(product.hi, np.nextafter(max(corners), np.inf))
+    general = wide * Interval(c, c)  # an equal point that is not the same array: 4 products
+    np.testing.assert_array_equal(product.lo, general.lo)
+    np.testing.assert_array_equal(product.hi, general.hi)
+
+
+def test_a_program_leaf_that_the_environment_lacks_raises_key_error() -> None:
+    program = compile_program(_trees(["x * pi + 2"]))
+    with pytest.raises(KeyError):
+        program.run({}, interval=True)
+    value = program.run({"x": Interval.point(np.float64(1.0))}, interval=True)[0]
+    assert value.lo <= np.pi + 2 <= value.hi

@@ -71,12 +71,14 @@ def _reaches(lo: Array, hi: Array, phase: float, period: float) -> Mask:
     and one of the four integers tried below is the first critical point at or above ``lo``.
     """
     base = np.floor((lo - phase) / period)
-    found = np.zeros(np.shape(lo), dtype=bool)
-    for shift in (-1.0, 0.0, 1.0, 2.0):
-        point = phase + (base + shift) * period
-        error = _CRITICAL_POINT_ERROR * (np.abs(point) + 1.0)
-        found |= (point + error >= lo) & (point - error <= hi)
-    return found
+    # the four candidates side by side on a new last axis: one numpy call per operation
+    point = phase + (base[..., None] + _SHIFTS) * period
+    error = _CRITICAL_POINT_ERROR * (np.abs(point) + 1.0)
+    inside = (point + error >= lo[..., None]) & (point - error <= hi[..., None])
+    return np.asarray(inside.any(axis=-1))
+
+
+_SHIFTS = np.array([-1.0, 0.0, 1.0, 2.0])
 
 
 def _huge(lo: Array, hi: Array) -> Mask:
@@ -101,10 +103,11 @@ class Interval:
 
     @staticmethod
     def _trusted(lo: Array, hi: Array) -> Interval:
-        """Construct without the broadcasting and ordering checks, for results of the
-        operations below (ordered by construction); NaN is still refused."""
-        if np.isnan(lo).any() or np.isnan(hi).any():
-            raise EnclosureError("interval operation produced NaN")
+        """Construct without broadcasting, for results of the operations below (ordered by
+        construction); NaN is still refused, by the one comparison ``lo <= hi`` (False
+        where either bound is NaN; also where an operation broke the order)."""
+        if not np.less_equal(lo, hi).all():
+            raise EnclosureError("interval operation produced NaN (or lower > upper)")
         out = object.__new__(Interval)
         object.__setattr__(out, "lo", lo)
         object.__setattr__(out, "hi", hi)
@@ -134,6 +137,12 @@ class Interval:
         return Interval._trusted(-self.hi, -self.lo)
 
     def __mul__(self, other: Interval) -> Interval:
+        if other.lo is other.hi or self.lo is self.hi:
+            # a point factor (a constant, :meth:`point`): two of the four products are the
+            # other two, so the same bounds from half the operations
+            point, wide = (other, self) if other.lo is other.hi else (self, other)
+            low_end, high_end = wide.lo * point.lo, wide.hi * point.lo
+            return Interval.rounded(np.minimum(low_end, high_end), np.maximum(low_end, high_end))
         a, b = self.lo * other.lo, self.lo * other.hi
         c, d = self.hi * other.lo, self.hi * other.hi
         low = np.minimum(np.minimum(a, b), np.minimum(c, d))

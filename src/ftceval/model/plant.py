@@ -373,20 +373,33 @@ class StepMap:
         """Interval values of the compiled trees (``None`` = 0) over the boxes and parameter
         pieces, hulled over the pieces: an Interval of shape (count, len(trees))."""
         count = lower.shape[0]
-        bound = dict(pieces)
-        for k, name in enumerate(self.variables):
-            bound[name] = Interval._trusted(lower[None, :, k], upper[None, :, k])
-        bound.update({name: interval for name, (interval, _) in self._folded[2].items()})
         # the definitions are compiled into the program
-        env = interval_environment(self.constants, bound)
+        env = dict(self._interval_constants)
+        env.update(pieces)
+        for k, name in enumerate(self.variables):
+            env[name] = Interval._trusted(lower[None, :, k], upper[None, :, k])
         values = compiled.program.run(env, interval=True)
+        width = max((p.lo.shape[0] for p in pieces.values()), default=1)
+        # every root broadcast into one (roots, pieces, boxes) array per bound, then one
+        # reduction over the pieces each (not two numpy calls per root)
+        stacked = np.empty((2, len(values), width, count))
+        for k, value in enumerate(values):
+            stacked[0, k] = value.lo
+            stacked[1, k] = value.hi
         lo = np.zeros((count, compiled.width))
         hi = np.zeros((count, compiled.width))
-        width = max((p.lo.shape[0] for p in pieces.values()), default=1)
-        for k, value in zip(compiled.columns, values, strict=True):
-            lo[:, k] = np.broadcast_to(value.lo, (width, count)).min(axis=0)
-            hi[:, k] = np.broadcast_to(value.hi, (width, count)).max(axis=0)
+        lo[:, compiled.columns] = stacked[0].min(axis=1).T
+        hi[:, compiled.columns] = stacked[1].max(axis=1).T
         return Interval._trusted(lo, hi)
+
+    @cached_property
+    def _interval_constants(self) -> dict[str, Interval]:
+        """The constants as point intervals and the folded constant subtrees' enclosures:
+        the part of every interval environment that never changes (parameters and
+        variables overwrite none of them)."""
+        env = interval_environment(self.constants, {})
+        env.update({name: interval for name, (interval, _) in self._folded[2].items()})
+        return env
 
     def _parameter_pieces(self, cell: Cell) -> dict[str, Interval]:
         """The cell's parameters as intervals of shape (pieces, 1): the cell cut into at most

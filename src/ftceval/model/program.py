@@ -49,8 +49,10 @@ def _as_interval(value: Any) -> Interval:
 
 
 def _interval_binary(name: str) -> Function:
+    method = getattr(Interval, name)
+
     def apply(a: Any, b: Any) -> Interval:
-        return getattr(_as_interval(a), name)(_as_interval(b))  # type: ignore[no-any-return]
+        return method(_as_interval(a), _as_interval(b))  # type: ignore[no-any-return]
 
     return apply
 
@@ -166,14 +168,13 @@ class Program:
             EnclosureError: in interval mode, where an operation has no finite enclosure.
         """
         slots: list[Any] = []
-        for name, number in zip(self.leaves, self.numbers, strict=True):
-            if name is None:
-                value: Any = np.float64(number)
-            elif name in env:
-                value = env[name]
+        for name, value in zip(self.leaves, self._fixed_leaves[interval], strict=True):
+            if name is not None and name in env:
+                slots.append(env[name])
+            elif value is None:
+                raise KeyError(name)
             else:
-                value = np.float64(CONSTANTS[name])
-            slots.append(Interval.point(value) if interval and name not in env else value)
+                slots.append(value)
         append = slots.append
         if interval:
             for _, f, a, b, _ in self.code:
@@ -182,6 +183,20 @@ class Program:
             for f, _, a, b, _ in self.code:
                 append(f(slots[a]) if b < 0 else f(slots[a], slots[b]))
         return [slots[k] for k in self.outputs]
+
+    @cached_property
+    def _fixed_leaves(self) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
+        """The value of every leaf that the environment does not bind (a number, ``pi``,
+        ``e``), in floats and as point intervals (built once, not per run); ``None`` for a
+        name that must come from the environment."""
+        values = [
+            np.float64(number if name is None else CONSTANTS[name])
+            if name is None or name in CONSTANTS
+            else None
+            for name, number in zip(self.leaves, self.numbers, strict=True)
+        ]
+        points = [None if v is None else Interval.point(_read_only(v)) for v in values]
+        return tuple(values), tuple(points)
 
     @cached_property
     def scalar(self) -> Callable[[Mapping[str, float]], tuple[float, ...]]:
@@ -217,6 +232,14 @@ class Program:
             return tuple(values)
 
         return scalar
+
+
+def _read_only(value: np.float64) -> np.ndarray:
+    """A 0-d array of ``value`` that no in-place operation can change (it is shared by
+    every run)."""
+    out = np.array(value)
+    out.setflags(write=False)
+    return out
 
 
 def compile_program(

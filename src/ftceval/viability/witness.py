@@ -35,7 +35,7 @@ from ..rounding import UNDERFLOW, gamma
 from ..sets import Zonotope
 from ..sets.lp import equilibrate_rows, solve_lp
 from .backward import System
-from .prover_enclosure import Bounds, ForwardModel, down, matvec, up
+from .prover_enclosure import Bounds, down, matvec, up
 
 
 @dataclass(frozen=True)
@@ -167,26 +167,27 @@ def _point_path(
     system: System, x0: np.ndarray, inputs: np.ndarray, d: np.ndarray
 ) -> list[Box] | None:
     """Guaranteed boxes of the states ``x_0 .. x_k`` from the point ``x0`` under ``inputs``
-    and the fixed disturbance ``d``: each step's mean-value enclosure over the last box
-    (design §7.1: ``f(z) ∈ [f(ẑ)] + [J] (z - ẑ)``, outward rounded). Widths stay at the
-    rounding level, so this is the simulation, with its rounding bounded. ``None`` where a
-    step has no finite enclosure; for zero-order hold (no step map) the float simulation,
-    whose matrix exponentials are not outward rounded either."""
-    point = {k: (v, v) for k, v in system.parameter_point.items()}
+    and the fixed disturbance ``d``: each step is the outward-rounded interval evaluation of
+    the step map over the last box (:meth:`ftceval.model.plant.StepMap.range_enclosure`,
+    design §7). The boxes stay at the rounding level (a point has no width for a mean-value
+    form to act on), so this is the simulation, with its rounding bounded, at one program
+    run per step. ``None`` where a step has no finite enclosure; for zero-order hold (no
+    step map) the float simulation, whose matrix exponentials are not outward rounded
+    either."""
+    cell = {k: (v, v) for k, v in system.parameter_point.items()}
+    lo = hi = np.asarray(x0, dtype=np.float64)
+    hulls = [Box(lo, hi)]
     try:
-        model = system.model  # its own step map: the shared enclosure cache, derived once
-        forward = ForwardModel(
-            model.step_map, model.n_states, model.n_inputs, point, Bounds.point(d), d
-        )
-        x = Bounds.point(np.asarray(x0, dtype=np.float64)[None])
-        hulls = [Box(x.lo[0], x.hi[0])]
+        step = system.model.step_map
         for u in inputs:
-            u_row = np.asarray(u, dtype=np.float64)[None]
-            centre = np.clip((x.lo + x.hi) / 2, x.lo, x.hi)
-            x = forward.linearise(x, centre, Bounds.point(u_row), u_row).one_step
-            if not (np.all(np.isfinite(x.lo)) and np.all(np.isfinite(x.hi))):
+            u = np.asarray(u, dtype=np.float64)
+            lower, upper = step.range_enclosure(
+                np.concatenate([lo, u, d])[None], np.concatenate([hi, u, d])[None], cell
+            )
+            lo, hi = lower[0], upper[0]
+            if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
                 return None
-            hulls.append(Box(x.lo[0], x.hi[0]))
+            hulls.append(Box(lo, hi))
     except EnclosureError:
         return None
     except ModelError:
