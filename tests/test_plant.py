@@ -29,6 +29,7 @@ from ftceval.model.plant import linear_rows
 from .strategies import (
     Plant,
     at_most,
+    dynamics_model,
     dynamics_plants,
     lpv_model,
     soundness_plants,
@@ -343,3 +344,43 @@ def test_the_matrix_step_of_a_zero_order_hold_model_is_its_discrete_matrices() -
     assert structure.depends.all() and structure.affine.all() and not structure.constant.any()
     lti = replace(LPVModel.from_matrices(np.eye(2), np.ones((2, 1))), time="continuous")
     assert replace(lti, discretization="zoh").structure.constant.all()
+
+
+@pytest.mark.parametrize("name", sorted(GRAPH_PLANTS))
+def test_linearised_path_is_the_float_step_and_jacobian_at_every_point(name: str) -> None:
+    """:meth:`StepMap.linearised_path` (Python floats, one call for a whole rollout) walks
+    the float step: every state is ``f`` of the previous one and every Jacobian ``df/dz``
+    there, to a few ulps of the numpy evaluation (``math`` may differ in the last ulp)."""
+    plant = GRAPH_PLANTS[name]
+    model, cell = plant.model, plant.cells[0]
+    params = {k: lo for k, (lo, _) in cell.items()}
+    rng = np.random.default_rng(7)
+    x0 = rng.uniform(*plant.states) * 0.5
+    inputs = rng.uniform(*plant.inputs, size=(6, model.n_inputs))
+    d = (plant.disturbances[0] + plant.disturbances[1]) / 2
+    states, jacobians = model.step_map.linearised_path(params, x0, inputs, d)
+    assert states.shape == (7, model.n_states)
+    width = model.n_states + model.n_inputs + model.n_disturbances
+    assert jacobians.shape == (6, model.n_states, width)
+    np.testing.assert_array_equal(states[0], x0)
+    for j, u in enumerate(inputs):
+        step = model.step_map.values(params, states[j][None], u[None], d[None])[0]
+        slope = model.step_map.jacobians(params, states[j][None], u[None], d[None])[0]
+        np.testing.assert_allclose(states[j + 1], step, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(jacobians[j], slope, rtol=1e-12, atol=1e-14)
+    one_value, one_jacobian = model.step_map.linearised_point(params, x0, inputs[0], d)
+    np.testing.assert_array_equal(one_value, states[1])
+    np.testing.assert_array_equal(one_jacobian, jacobians[0])
+
+
+def test_linearised_path_goes_on_from_a_step_outside_the_domain() -> None:
+    """A step whose point is outside an operation's domain (``log`` of a negative number)
+    gives NaN for that step; the next step is evaluated from those values, as the numpy
+    evaluation would (a constant Jacobian entry stays finite)."""
+    model = dynamics_model({"x": "log(x) + u", "y": "y + 0.5*u"})
+    states, jacobians = model.step_map.linearised_path(
+        {}, np.array([-1.0, 0.0]), np.ones((2, 1)), np.zeros(0)
+    )
+    assert np.isnan(states[1]).all() and np.isnan(states[2]).all()
+    assert np.isnan(jacobians[0]).all()  # the whole step: one Python evaluation failed
+    assert jacobians[1][1, 2] == 0.5  # from NaN states: the constant entry is still 0.5

@@ -261,23 +261,49 @@ class StepMap:
     def linearised_point(
         self, params: Mapping[str, float], x: np.ndarray, u: np.ndarray, d: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """``f`` (n,) and ``df/dz`` (n, n+m+p) at one point, from one evaluation in Python
-        floats (:attr:`ftceval.model.program.Program.scalar`): the step of a witness rollout
-        with its sensitivities, a search aid (never an enclosure). NaN where the point is
-        outside the domain of some operation (where numpy would give inf or NaN)."""
+        """``f`` (n,) and ``df/dz`` (n, n+m+p) at one point: the one-step
+        :meth:`linearised_path`, a search aid (never an enclosure)."""
+        states, jacobians = self.linearised_path(params, x, np.asarray(u)[None], d)
+        return states[1], jacobians[0]
+
+    def linearised_path(
+        self, params: Mapping[str, float], x0: np.ndarray, inputs: np.ndarray, d: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The states ``x_0 .. x_k`` (k+1, n) from ``x0`` under ``inputs`` (k, m) and the
+        fixed ``d``, with ``df/dz`` (k, n, n+m+p) at every step, one evaluation per step in
+        Python floats (:attr:`ftceval.model.program.Program.scalar`) and the environment
+        built once: a witness rollout with its sensitivities, a search aid (never an
+        enclosure). NaN where a point is outside the domain of some operation (where numpy
+        would give inf or NaN); the next step goes on from those values.
+
+        Raises:
+            MapError: for a point whose length is not ``n + m + p``, or a missing parameter.
+        """
         env = dict(self._scalar_constants)
         if self.parameters:
             env.update((name, float(value)) for name, value in self._checked(params).items())
-        point = [*np.asarray(x).tolist(), *np.asarray(u).tolist(), *np.asarray(d).tolist()]
-        if len(point) != len(self.variables):
-            raise MapError(f"a point has {len(self.variables)} coordinates, not {len(point)}")
-        env.update(zip(self.variables, point, strict=True))
-        try:
-            both = np.array(self._programs[2].scalar(env))
-        except (ArithmeticError, ValueError):
-            both = np.full(self._programs[2].width, np.nan)
-        n = len(self.rows)
-        return both[:n], both[n:].reshape(n, len(self.variables))
+        state = np.asarray(x0, dtype=np.float64).tolist()
+        steps = np.asarray(inputs, dtype=np.float64)
+        rows = steps.reshape(steps.shape[0], -1).tolist()
+        rest = np.asarray(d, dtype=np.float64).tolist()
+        n, width = len(self.rows), len(self.variables)
+        given = len(state) + steps.size // max(steps.shape[0], 1) + len(rest)
+        if steps.shape[0] and given != width:
+            raise MapError(f"a point has {width} coordinates, not {given}")
+        compiled = self._programs[2]
+        scalar = compiled.scalar
+        values = []
+        for u in rows:
+            env.update(zip(self.variables, [*state, *u, *rest], strict=True))
+            try:
+                both = scalar(env)
+            except (ArithmeticError, ValueError):
+                both = (np.nan,) * compiled.width
+            values.append(both)
+            state = list(both[:n])
+        table = np.array(values, dtype=np.float64).reshape(len(values), compiled.width)
+        states = np.vstack([np.asarray(x0, dtype=np.float64)[None], table[:, :n]])
+        return states, table[:, n:].reshape(len(values), n, width)
 
     @cached_property
     def _scalar_constants(self) -> dict[str, float]:

@@ -584,9 +584,8 @@ def lti_witness(
 class _Rollout:
     """Trajectory (k+1, n) of the model from ``x0`` under a flat input sequence, with the
     sensitivities ``dx_j/du`` (k+1, n, k*m) by the forward recursion
-    ``S_{j+1} = J_j S_j + B_j E_j`` (:meth:`ftceval.model.SteppedModel.linearised_point`), for the
-    SLSQP gradients. Remembers the last sequence: SLSQP asks for values and gradients of
-    the same iterate."""
+    ``S_{j+1} = J_j S_j + B_j E_j`` (:func:`_linearised_path`), for the SLSQP gradients.
+    Remembers the last sequence: SLSQP asks for values and gradients of the same iterate."""
 
     def __init__(self, system: System, x0: np.ndarray, steps: int, d: np.ndarray) -> None:
         self.system, self.x0, self.steps, self.d = system, x0, steps, d
@@ -596,20 +595,35 @@ class _Rollout:
         key = np.asarray(flat, dtype=np.float64).tobytes()
         if self.last is not None and self.last[0] == key:
             return self.last[1], self.last[2]
-        model, params = self.system.model, self.system.parameter_point
-        m, n = model.n_inputs, self.x0.shape[0]
+        m, n = self.system.model.n_inputs, self.x0.shape[0]
         inputs = np.asarray(flat, dtype=np.float64).reshape(self.steps, m)
-        states = [np.asarray(self.x0, dtype=np.float64)]
         sensitivity = np.zeros((self.steps + 1, n, self.steps * m))
         with np.errstate(all="ignore"):
-            for j, u in enumerate(inputs):
-                x, jacobian_x, jacobian_u = model.linearised_point(params, states[-1], u, self.d)
-                sensitivity[j + 1] = jacobian_x @ sensitivity[j]
-                sensitivity[j + 1][:, j * m : (j + 1) * m] += jacobian_u
-                states.append(x)
-        path = np.array(states)
+            path, jacobians = _linearised_path(self.system, self.x0, inputs, self.d)
+            for j, jacobian in enumerate(jacobians):
+                sensitivity[j + 1] = jacobian[:, :n] @ sensitivity[j]
+                sensitivity[j + 1][:, j * m : (j + 1) * m] += jacobian[:, n : n + m]
         self.last = (key, path, sensitivity)
         return path, sensitivity
+
+
+def _linearised_path(
+    system: System, x0: np.ndarray, inputs: np.ndarray, d: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """States (k+1, n) and ``df/dz`` (k, n, n+m+p) along the float rollout from ``x0``: one
+    call of the step map (:meth:`ftceval.model.plant.StepMap.linearised_path`), or for
+    zero-order hold (no step map) one :meth:`ftceval.model.SteppedModel.linearised_point` of
+    the matrix step per step."""
+    model, params = system.model, system.parameter_point
+    try:
+        return model.step_map.linearised_path(params, x0, inputs, d)
+    except ModelError:
+        states, jacobians = [np.asarray(x0, dtype=np.float64)], []
+        for u in inputs:
+            x, jacobian_x, jacobian_u = model.linearised_point(params, states[-1], u, d)
+            states.append(x)
+            jacobians.append(np.hstack([jacobian_x, jacobian_u]))
+        return np.array(states), np.array(jacobians).reshape(len(inputs), len(x0), -1)
 
 
 def nonlinear_witness(
@@ -684,6 +698,7 @@ def nonlinear_witness(
     guesses += [rng.uniform(np.tile(u_lo, steps), np.tile(u_hi, steps)) for _ in range(starts - 1)]
     bounds = list(zip(np.tile(u_lo, steps), np.tile(u_hi, steps), strict=True))
     optima: list[float] = []
+    refused: list[np.ndarray] = []
     for guess in guesses:
         result = minimize(
             objective,
@@ -695,6 +710,9 @@ def nonlinear_witness(
             options={"maxiter": 200, "ftol": 1e-12},
         )
         inputs = np.clip(np.asarray(result.x).reshape(steps, m), u_lo, u_hi)
+        repeated = result.success and _repeated(float(result.fun), optima)
+        if repeated and _seen(inputs, refused, system.inputs):
+            return None  # the same local minimum again: its sequence already failed the check
         check = verify(system, initial, inputs, target)
         if check is not None:
             return Witness(
@@ -706,10 +724,11 @@ def nonlinear_witness(
                 "SLSQP from the centre",
                 check,
             )
-        if result.success and _repeated(float(result.fun), optima):
+        if repeated:
             return None
         if result.success:
             optima.append(float(result.fun))
+        refused.append(inputs)
     return None
 
 
@@ -722,6 +741,14 @@ def _repeated(value: float, optima: Sequence[float]) -> bool:
     return value > REPEAT_TOLERANCE and any(
         abs(value - seen) <= REPEAT_TOLERANCE * max(value, seen) for seen in optima
     )
+
+
+def _seen(inputs: np.ndarray, refused: Sequence[np.ndarray], bounds: Box) -> bool:
+    """Whether ``inputs`` equals a sequence the check already refused, to
+    :data:`REPEAT_TOLERANCE` of the input ranges (two starts that converged to one local
+    minimum): checking it again would repeat the refusal."""
+    scale = np.maximum(bounds[1] - bounds[0], 1e-300)
+    return any(bool(np.all(np.abs(inputs - seen) <= REPEAT_TOLERANCE * scale)) for seen in refused)
 
 
 def find_witness(
