@@ -626,27 +626,32 @@ def _linearised_path(
         return np.array(states), np.array(jacobians).reshape(len(inputs), len(x0), -1)
 
 
-def nonlinear_witness(
+def find_witness(
     system: System,
     initial: Zonotope,
     steps: int,
     target: Box,
     margin: float,
-    *,
     starts: int = 4,
-    seed: int = 0,
     warm_starts: Sequence[np.ndarray] = (),
+    *,
+    seed: int = 0,
 ) -> Witness | None:
-    """A checked witness found by SLSQP on the model's own dynamics, or ``None``.
+    """A checked witness for exactly ``steps`` steps, or ``None``: for an LTI system the LPs
+    of :func:`lti_witness` (``starts``, ``warm_starts`` and ``seed`` unused), otherwise
+    SLSQP on the model's own dynamics.
 
-    Starts: ``warm_starts`` (e.g. a replayed MPC sequence, or the forward prover's ``found``
-    or ``best`` sequence, each (steps, m)), the centre of U, then random sequences. The
-    gradients of the objective and of the state constraints are analytic: forward
-    sensitivities of the model's own step (:class:`_Rollout`), exact up to rounding, one
-    rollout per iterate instead of ``steps * m`` finite differences. The starts stop early
-    when two converged ones end at the same objective value without a checked witness
-    (:func:`_repeated`): a heuristic about the search, which can only cost an upper bound,
-    never soundness (every witness is checked by :func:`verify`)."""
+    SLSQP starts: ``warm_starts`` (e.g. a replayed MPC sequence, or the forward prover's
+    ``found`` or ``best`` sequence, each (steps, m)), the centre of U, then ``starts - 1``
+    random sequences (``seed``). The gradients of the objective and of the state
+    constraints are analytic: forward sensitivities of the model's own step
+    (:class:`_Rollout`), exact up to rounding, one rollout per iterate instead of
+    ``steps * m`` finite differences. The starts stop early when two converged ones end at
+    the same objective value without a checked witness (:func:`_repeated`): a heuristic
+    about the search, which can only cost an upper bound, never soundness (every witness is
+    checked by :func:`verify`)."""
+    if system.is_lti:
+        return lti_witness(system, initial, steps, target, margin)
     if steps == 0:
         check = verify(system, initial, np.zeros((0, system.model.n_inputs)), target)
         if check is None:
@@ -751,19 +756,5 @@ def _seen(inputs: np.ndarray, refused: Sequence[np.ndarray], bounds: Box) -> boo
     return any(bool(np.all(np.abs(inputs - seen) <= REPEAT_TOLERANCE * scale)) for seen in refused)
 
 
-def find_witness(
-    system: System,
-    initial: Zonotope,
-    steps: int,
-    target: Box,
-    margin: float,
-    starts: int = 4,
-    warm_starts: Sequence[np.ndarray] = (),
-) -> Witness | None:
-    """A checked witness for exactly ``steps`` steps (LP for LTI systems, SLSQP otherwise,
-    from ``warm_starts`` first)."""
-    if system.is_lti:
-        return lti_witness(system, initial, steps, target, margin)
-    return nonlinear_witness(
-        system, initial, steps, target, margin, starts=starts, warm_starts=warm_starts
-    )
+# the SLSQP search's former name, which its tests (and callers on quasi-LPV systems) use
+nonlinear_witness = find_witness
