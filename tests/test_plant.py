@@ -22,7 +22,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ftceval.model import GraphEnclosure, LPVModel, ModelError, StepMap
+from ftceval.model import EnclosureError, GraphEnclosure, LPVModel, ModelError, StepMap
 from ftceval.model.lpv import MatrixStep
 from ftceval.model.plant import linear_rows
 
@@ -384,3 +384,31 @@ def test_linearised_path_goes_on_from_a_step_outside_the_domain() -> None:
     assert np.isnan(states[1]).all() and np.isnan(states[2]).all()
     assert np.isnan(jacobians[0]).all()  # the whole step: one Python evaluation failed
     assert jacobians[1][1, 2] == 0.5  # from NaN states: the constant entry is still 0.5
+
+
+@pytest.mark.parametrize("name", sorted(GRAPH_PLANTS))
+@pytest.mark.parametrize("separately", [False, True], ids=["one_run", "fallback"])
+def test_graph_enclosure_is_the_jacobian_over_the_box_and_the_rows_at_the_centre(
+    name: str, separately: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The graph enclosure's one program run over centres and boxes stacked (and its
+    fallback, each part on its own, where that run raises) gives bit for bit the interval
+    Jacobian over each box and the interval rows at its centre, each from its own program."""
+    plant = GRAPH_PLANTS[name]
+    step = replace(plant.model.step_map)  # a fresh cache
+    if separately:
+
+        def fail(*args: Any) -> None:
+            raise EnclosureError("the rows over a box")
+
+        monkeypatch.setattr(StepMap, "_graph_parts", fail)
+    lower, upper = draw_boxes(plant, 5, 3, critical=True)
+    cell = plant.cells[-1]
+    graph = step.graph_enclosure(lower, upper, cell, remember=False)
+    jacobian_lo, jacobian_hi = step.jacobian_enclosure(lower, upper, cell, remember=False)
+    value_lo, value_hi = step.range_enclosure(graph.centre, graph.centre, cell)
+    np.testing.assert_array_equal(graph.jacobian_lo, jacobian_lo)
+    np.testing.assert_array_equal(graph.jacobian_hi, jacobian_hi)
+    np.testing.assert_array_equal(graph.value_lo, value_lo)
+    np.testing.assert_array_equal(graph.value_hi, value_hi)
+    np.testing.assert_array_equal(graph.centre, np.clip((lower + upper) / 2, lower, upper))

@@ -329,20 +329,56 @@ class StepMap:
             MapError: for a cell that lacks a parameter the map reads.
         """
         lower, upper = self._boxes(lower, upper)
-        key = b"graph|" + _key(lower, upper, cell)
-        cached = self._cache.get(key)
+        box_key = _key(lower, upper, cell)
+        cached = self._cache.get(b"graph|" + box_key)
         if isinstance(cached, GraphEnclosure):
             return cached
-        jacobian_lo, jacobian_hi = self.jacobian_enclosure(lower, upper, cell, remember)
         centre = np.asarray((lower + upper) / 2, dtype=np.float64)
         centre = np.clip(centre, lower, upper)  # (lo + hi) / 2 can overflow to inf
-        value = self._enclose(self._programs[0], self._parameter_pieces(cell), centre, centre)
-        out = GraphEnclosure(
-            _frozen(centre), _frozen(value.lo), _frozen(value.hi), jacobian_lo, jacobian_hi
-        )
+        pieces = self._parameter_pieces(cell)
+        try:
+            value, jacobian = self._graph_parts(pieces, lower, upper, centre, box_key)
+        except EnclosureError:
+            # the parts the graph does not need (the rows over the boxes, the Jacobian at the
+            # centres) may have no enclosure where the graph has one: each part on its own
+            jacobian = self.jacobian_enclosure(lower, upper, cell, remember)
+            value = self._enclose(self._programs[0], pieces, centre, centre)
+        out = GraphEnclosure(_frozen(centre), _frozen(value.lo), _frozen(value.hi), *jacobian)
         if remember:
-            self._cache.put(key, out)
+            self._cache.put(b"jacobian|" + box_key, jacobian)
+            self._cache.put(b"graph|" + box_key, out)
         return out
+
+    def _graph_parts(
+        self,
+        pieces: dict[str, Interval],
+        lower: np.ndarray,
+        upper: np.ndarray,
+        centre: np.ndarray,
+        box_key: bytes,
+    ) -> tuple[Interval, tuple[np.ndarray, np.ndarray]]:
+        """``[f(ẑ)]`` at the centres and ``[J]`` over the boxes from one run of the program
+        of both (:attr:`_programs`) over the centres and the boxes stacked: each root is the
+        same instruction sequence on the same operands as in its own program, so the same
+        enclosure, at one program run instead of two (the overhead of a run, not the size
+        of the batch, dominates small batches). A Jacobian the cache holds is reused."""
+        count, n = lower.shape[0], len(self.rows)
+        shape = (count, n, len(self.variables))
+        known = self._cache.get(b"jacobian|" + box_key)
+        if isinstance(known, tuple):
+            return self._enclose(self._programs[0], pieces, centre, centre), known
+        both = self._enclose(
+            self._programs[2],
+            pieces,
+            np.concatenate([centre, lower]),
+            np.concatenate([centre, upper]),
+        )
+        value = Interval._trusted(both.lo[:count, :n], both.hi[:count, :n])
+        jacobian = (
+            _frozen(both.lo[count:, n:].reshape(shape)),
+            _frozen(both.hi[count:, n:].reshape(shape)),
+        )
+        return value, jacobian
 
     def jacobian_enclosure(
         self, lower: np.ndarray, upper: np.ndarray, cell: Cell, remember: bool = True
@@ -480,6 +516,8 @@ class _BoundedCache:
         return self.entries.get(key)
 
     def put(self, key: bytes, value: Cached) -> None:
+        if key in self.entries:  # replaced: its bytes are counted once
+            self.bytes -= _size(key, self.entries.pop(key))
         size = _size(key, value)
         while self.entries and (len(self.entries) >= CACHE_SIZE or self.bytes + size > CACHE_BYTES):
             oldest = next(iter(self.entries))

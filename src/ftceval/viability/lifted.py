@@ -165,18 +165,17 @@ def batched_factor_bounds(
         for _ in range(sweeps):
             p1, p2 = a * lo[:, None, :], a * hi[:, None, :]
             p_lo, p_hi = np.minimum(p1, p2), np.maximum(p1, p2)
-            rest_lo = np.sum(p_lo, axis=2, keepdims=True) - p_lo
-            rest_hi = np.sum(p_hi, axis=2, keepdims=True) - p_hi
+            rest_lo = p_lo.sum(axis=2, keepdims=True) - p_lo
+            rest_hi = p_hi.sum(axis=2, keepdims=True) - p_hi
             size = magnitude_a * np.maximum(np.abs(lo), np.abs(hi))[:, None, :]
-            magnitude = np.abs(b) + np.sum(size, axis=2)
+            magnitude = np.abs(b) + size.sum(axis=2)
             t1, t2 = (b[:, :, None] - rest_hi) / a, (b[:, :, None] - rest_lo) / a
             pad = PROPAGATION_PAD * magnitude[:, :, None] / magnitude_a
             r_lo = np.where(nonzero, np.minimum(t1, t2) - pad, -np.inf)
             r_hi = np.where(nonzero, np.maximum(t1, t2) + pad, np.inf)
-            r_lo = np.nan_to_num(r_lo, nan=-np.inf, posinf=np.inf, neginf=-np.inf)
-            r_hi = np.nan_to_num(r_hi, nan=np.inf, posinf=np.inf, neginf=-np.inf)
-            lo = np.maximum(lo, np.max(r_lo, axis=1))
-            hi = np.minimum(hi, np.min(r_hi, axis=1))
+            # a NaN bound (inf - inf) gives no bound: fmax/fmin skip NaN
+            lo = np.fmax(lo, np.fmax.reduce(r_lo, axis=1))
+            hi = np.fmin(hi, np.fmin.reduce(r_hi, axis=1))
     alive = np.all(lo <= hi, axis=1)
     return lo, hi, alive
 
