@@ -17,13 +17,16 @@ every facet was certified before the cap).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
 from ._arrays import FloatArray
 from .constrained import ConstrainedZonotope
 from .constrained_lp import support
+
+if TYPE_CHECKING:
+    from scipy.spatial import ConvexHull
 
 FACET_TOL = 1e-9
 MAX_LPS = 600
@@ -56,6 +59,8 @@ class Polytope:
         slack = self.offsets - self.normals @ centre
         if np.any(slack <= 0):
             return none
+        from scipy.spatial import HalfspaceIntersection, QhullError  # only where outlines are drawn
+
         try:
             cut = HalfspaceIntersection(np.hstack([self.normals, -self.offsets[:, None]]), centre)
         except QhullError:
@@ -64,6 +69,8 @@ class Polytope:
 
 
 def _hull(points: FloatArray) -> ConvexHull | None:
+    from scipy.spatial import ConvexHull, QhullError  # qhull is loaded where it is used
+
     try:
         return ConvexHull(points)
     except QhullError:  # fewer than n + 1 affinely independent points: a flat set

@@ -45,12 +45,14 @@ import functools
 import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from fractions import Fraction
 
 import numpy as np
 
 from ..boxes import Box
 from ..model import BackwardEnclosure, DynamicsModel, EnclosureError, LPVModel, ModelError
 from ..model.enclosures import interval_inverse_bounds
+from ..rounding import UNDERFLOW, gamma
 from ..sets import ConstrainedZonotope, ConstraintReduction, IntervalMatrix, Zonotope
 from .combine import smallest
 from .lifted import GraphMap, LiftedSettings, lifted_pre
@@ -444,17 +446,28 @@ def backward_operator(system: System, settings: ViabilitySettings) -> BackwardOp
 
     For LTI systems the forward matrices ``A, B, Bd`` are kept for the constrained-zonotope
     step; the inverse is needed only by the zonotope step, so a singular ``A`` is accepted
-    with ``settings.sets == "constrained"`` (and raises ``LinAlgError`` otherwise).
+    with ``settings.sets == "constrained"``.
+
+    Raises:
+        numpy.linalg.LinAlgError: (a ``ValueError``) for an LTI system whose ``A`` is
+            singular (:func:`_singular`: exactly, on its float entries, or for LAPACK)
+            unless ``settings.sets == "constrained"``; ``np.linalg.inv`` alone returns a
+            meaningless inverse for some exactly singular matrices.
     """
     model = system.model
     if system.is_lti:
         a, b, bd = model.discrete_matrices(system.parameter_point)
         forward = (a[0], b[0], bd[0])
         try:
+            if _singular(a[0]):
+                raise np.linalg.LinAlgError("exactly singular")
             a_inv = np.linalg.inv(a[0])
-        except np.linalg.LinAlgError:
+        except np.linalg.LinAlgError as error:
             if settings.sets != "constrained":
-                raise
+                raise np.linalg.LinAlgError(
+                    f"A is singular ({error}): the zonotope backward step needs A^-1; "
+                    "constrained zonotopes (analysis.sets: constrained) take a singular A"
+                ) from error
             return BackwardOperator(system, settings, forward=forward)
         lti = (a_inv, -a_inv @ b[0], -a_inv @ bd[0])
         return BackwardOperator(system, settings, lti=lti, forward=forward)
@@ -479,6 +492,40 @@ def backward_operator(system: System, settings: ViabilitySettings) -> BackwardOp
         guaranteed=guaranteed,
         notes=_notes(guaranteed),
     )
+
+
+def _singular(a: np.ndarray) -> bool:
+    """Whether the square ``a`` is singular in exact arithmetic on its float entries.
+
+    A float inverse ``M`` proves most matrices regular: ``||I - M A||_inf < 1`` makes ``M A``
+    and so ``A`` invertible, and the product's rounding is bounded by Higham's
+    ``gamma_n |M| |A|`` (doubled, with the underflow of as many products, for the rounding
+    of the bound itself). Only where that fails (singular or ill-conditioned), Gaussian
+    elimination in rational arithmetic decides (cost O(n^3) operations on fractions). A
+    non-finite entry is not singular here (the inverse reports it)."""
+    n = a.shape[0]
+    if not np.all(np.isfinite(a)):
+        return False
+    with np.errstate(all="ignore"):
+        try:
+            m = np.linalg.inv(a)
+        except np.linalg.LinAlgError:
+            m = np.full_like(a, np.nan)
+        residual = np.abs(np.eye(n) - m @ a) + 2 * gamma(n + 1) * (np.abs(m) @ np.abs(a))
+        contraction = float(np.max(residual.sum(axis=1))) * (1 + 2 * gamma(n)) + n * UNDERFLOW
+    if contraction < 1.0:
+        return False
+    rows = [[Fraction(float(v)) for v in row] for row in a]
+    for column in range(len(rows)):
+        pivot = next((r for r in range(column, len(rows)) if rows[r][column] != 0), None)
+        if pivot is None:
+            return True
+        rows[column], rows[pivot] = rows[pivot], rows[column]
+        head = rows[column]
+        for r in range(column + 1, len(rows)):
+            factor = rows[r][column] / head[column]
+            rows[r] = [x - factor * y for x, y in zip(rows[r], head, strict=True)]
+    return False
 
 
 def _graphs(system: System) -> tuple[GraphMap, ...]:

@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy.spatial import ConvexHull
 
 from .. import deadline
 from ..sets import (
@@ -204,6 +203,8 @@ def _outlines_converged(
         return False
     signs = np.array(list(itertools.product((1.0, -1.0), repeat=radius.size)))
     grown = (current.vertices[:, None, :] + signs[None, :, :] * radius).reshape(-1, radius.size)
+    from scipy.spatial import ConvexHull  # qhull is loaded where it is used
+
     hull = ConvexHull(grown)
     inside = corners @ hull.equations[:, :-1].T + hull.equations[:, -1] <= 0.0
     return bool(np.all(inside))
