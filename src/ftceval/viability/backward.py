@@ -256,6 +256,11 @@ class BackwardOperator:
             self.settings.order, self.settings.reduction
         )
 
+    @functools.cached_property
+    def _input_pieces(self) -> list[Box]:
+        """:func:`_input_pieces` of the system (the same for every step)."""
+        return _input_pieces(self.system.model, self.system.inputs, self.settings.input_pieces)
+
     def _mean_value(self, k: Zonotope, box: Box) -> Zonotope | None:
         """Pre-image by the mean-value form, input box split into pieces.
 
@@ -272,10 +277,9 @@ class BackwardOperator:
         model = self.system.model
         centre: np.ndarray = (box[0] + box[1]) / 2
         d_lo, d_hi = self.system.disturbances
-        pieces = _input_pieces(model, self.system.inputs, self.settings.input_pieces)
+        pieces = self._input_pieces
         n = model.n_states
-        lower = np.array([np.concatenate([box[0], u_lo, d_lo]) for u_lo, _ in pieces])
-        upper = np.array([np.concatenate([box[1], u_hi, d_hi]) for _, u_hi in pieces])
+        lower, upper = _stacked_boxes(box, pieces, self.system.disturbances)
         whole_u = Box(self.system.inputs[0], self.system.inputs[1])
         hulls, inverses, points = [], [], []
         cells = list(self.system.cells) or [{}]
@@ -369,9 +373,7 @@ def _nominals(
     columns multiply 0, so ``value ⊕ [J_u](U_i − û) ⊕ [J_d](D − d̂)``; the interval matrix
     acts on the box ``U_i − û`` as in Eq. (5) (mid part exact, radius part a box)."""
     n = model.n_states
-    d_lo, d_hi = disturbances
-    lower = np.array([np.concatenate([x, u_lo, d_lo]) for u_lo, _ in inputs])
-    upper = np.array([np.concatenate([x, u_hi, d_hi]) for _, u_hi in inputs])
+    lower, upper = _stacked_boxes(Box(x, x), inputs, disturbances)
     graph = model.graph_enclosure(lower, upper, cell)
     value_centre = (graph.value_lo + graph.value_hi) / 2.0
     value_radius = (graph.value_hi - graph.value_lo) / 2.0
@@ -389,6 +391,23 @@ def _nominals(
     generators = np.concatenate([value, mid * rest_radius[:, None, :], _diagonal(wrap)], axis=2)
     keep = np.concatenate([value_radius > 0, rest_radius > 0, wrap > 0], axis=1)
     return _Nominals(centres, generators, keep)
+
+
+def _stacked_boxes(
+    states: Box, inputs: Sequence[Box], disturbances: Box
+) -> tuple[np.ndarray, np.ndarray]:
+    """The boxes ``states × inputs[i] × disturbances`` of ``z = (x, u, d)``, stacked:
+    (len(inputs), n+m+p) lower and upper bounds (``inputs`` not empty)."""
+    count = len(inputs)
+
+    def side(k: int) -> np.ndarray:
+        x, d = (np.asarray(box[k], dtype=np.float64) for box in (states, disturbances))
+        u = np.array([piece[k] for piece in inputs], dtype=np.float64).reshape(count, -1)
+        return np.hstack(
+            [np.broadcast_to(x, (count, x.size)), u, np.broadcast_to(d, (count, d.size))]
+        )
+
+    return side(0), side(1)
 
 
 def _diagonal(vectors: np.ndarray) -> np.ndarray:
