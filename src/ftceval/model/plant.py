@@ -261,23 +261,49 @@ class StepMap:
     def linearised_point(
         self, params: Mapping[str, float], x: np.ndarray, u: np.ndarray, d: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """``f`` (n,) and ``df/dz`` (n, n+m+p) at one point, from one evaluation in Python
-        floats (:attr:`ftceval.model.program.Program.scalar`): the step of a witness rollout
-        with its sensitivities, a search aid (never an enclosure). NaN where the point is
-        outside the domain of some operation (where numpy would give inf or NaN)."""
+        """``f`` (n,) and ``df/dz`` (n, n+m+p) at one point: the one-step
+        :meth:`linearised_path`, a search aid (never an enclosure)."""
+        states, jacobians = self.linearised_path(params, x, np.asarray(u)[None], d)
+        return states[1], jacobians[0]
+
+    def linearised_path(
+        self, params: Mapping[str, float], x0: np.ndarray, inputs: np.ndarray, d: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The states ``x_0 .. x_k`` (k+1, n) from ``x0`` under ``inputs`` (k, m) and the
+        fixed ``d``, with ``df/dz`` (k, n, n+m+p) at every step, one evaluation per step in
+        Python floats (:attr:`ftceval.model.program.Program.scalar`) and the environment
+        built once: a witness rollout with its sensitivities, a search aid (never an
+        enclosure). NaN where a point is outside the domain of some operation (where numpy
+        would give inf or NaN); the next step goes on from those values.
+
+        Raises:
+            MapError: for a point whose length is not ``n + m + p``, or a missing parameter.
+        """
         env = dict(self._scalar_constants)
         if self.parameters:
             env.update((name, float(value)) for name, value in self._checked(params).items())
-        point = [*np.asarray(x).tolist(), *np.asarray(u).tolist(), *np.asarray(d).tolist()]
-        if len(point) != len(self.variables):
-            raise MapError(f"a point has {len(self.variables)} coordinates, not {len(point)}")
-        env.update(zip(self.variables, point, strict=True))
-        try:
-            both = np.array(self._programs[2].scalar(env))
-        except (ArithmeticError, ValueError):
-            both = np.full(self._programs[2].width, np.nan)
-        n = len(self.rows)
-        return both[:n], both[n:].reshape(n, len(self.variables))
+        state = np.asarray(x0, dtype=np.float64).tolist()
+        steps = np.asarray(inputs, dtype=np.float64)
+        rows = steps.reshape(steps.shape[0], -1).tolist()
+        rest = np.asarray(d, dtype=np.float64).tolist()
+        n, width = len(self.rows), len(self.variables)
+        given = len(state) + steps.size // max(steps.shape[0], 1) + len(rest)
+        if steps.shape[0] and given != width:
+            raise MapError(f"a point has {width} coordinates, not {given}")
+        compiled = self._programs[2]
+        scalar = compiled.scalar
+        values = []
+        for u in rows:
+            env.update(zip(self.variables, [*state, *u, *rest], strict=True))
+            try:
+                both = scalar(env)
+            except (ArithmeticError, ValueError):
+                both = (np.nan,) * compiled.width
+            values.append(both)
+            state = list(both[:n])
+        table = np.array(values, dtype=np.float64).reshape(len(values), compiled.width)
+        states = np.vstack([np.asarray(x0, dtype=np.float64)[None], table[:, :n]])
+        return states, table[:, n:].reshape(len(values), n, width)
 
     @cached_property
     def _scalar_constants(self) -> dict[str, float]:
@@ -303,20 +329,56 @@ class StepMap:
             MapError: for a cell that lacks a parameter the map reads.
         """
         lower, upper = self._boxes(lower, upper)
-        key = b"graph|" + _key(lower, upper, cell)
-        cached = self._cache.get(key)
+        box_key = _key(lower, upper, cell)
+        cached = self._cache.get(b"graph|" + box_key)
         if isinstance(cached, GraphEnclosure):
             return cached
-        jacobian_lo, jacobian_hi = self.jacobian_enclosure(lower, upper, cell, remember)
         centre = np.asarray((lower + upper) / 2, dtype=np.float64)
         centre = np.clip(centre, lower, upper)  # (lo + hi) / 2 can overflow to inf
-        value = self._enclose(self._programs[0], self._parameter_pieces(cell), centre, centre)
-        out = GraphEnclosure(
-            _frozen(centre), _frozen(value.lo), _frozen(value.hi), jacobian_lo, jacobian_hi
-        )
+        pieces = self._parameter_pieces(cell)
+        try:
+            value, jacobian = self._graph_parts(pieces, lower, upper, centre, box_key)
+        except EnclosureError:
+            # the parts the graph does not need (the rows over the boxes, the Jacobian at the
+            # centres) may have no enclosure where the graph has one: each part on its own
+            jacobian = self.jacobian_enclosure(lower, upper, cell, remember)
+            value = self._enclose(self._programs[0], pieces, centre, centre)
+        out = GraphEnclosure(_frozen(centre), _frozen(value.lo), _frozen(value.hi), *jacobian)
         if remember:
-            self._cache.put(key, out)
+            self._cache.put(b"jacobian|" + box_key, jacobian)
+            self._cache.put(b"graph|" + box_key, out)
         return out
+
+    def _graph_parts(
+        self,
+        pieces: dict[str, Interval],
+        lower: np.ndarray,
+        upper: np.ndarray,
+        centre: np.ndarray,
+        box_key: bytes,
+    ) -> tuple[Interval, tuple[np.ndarray, np.ndarray]]:
+        """``[f(ẑ)]`` at the centres and ``[J]`` over the boxes from one run of the program
+        of both (:attr:`_programs`) over the centres and the boxes stacked: each root is the
+        same instruction sequence on the same operands as in its own program, so the same
+        enclosure, at one program run instead of two (the overhead of a run, not the size
+        of the batch, dominates small batches). A Jacobian the cache holds is reused."""
+        count, n = lower.shape[0], len(self.rows)
+        shape = (count, n, len(self.variables))
+        known = self._cache.get(b"jacobian|" + box_key)
+        if isinstance(known, tuple):
+            return self._enclose(self._programs[0], pieces, centre, centre), known
+        both = self._enclose(
+            self._programs[2],
+            pieces,
+            np.concatenate([centre, lower]),
+            np.concatenate([centre, upper]),
+        )
+        value = Interval._trusted(both.lo[:count, :n], both.hi[:count, :n])
+        jacobian = (
+            _frozen(both.lo[count:, n:].reshape(shape)),
+            _frozen(both.hi[count:, n:].reshape(shape)),
+        )
+        return value, jacobian
 
     def jacobian_enclosure(
         self, lower: np.ndarray, upper: np.ndarray, cell: Cell, remember: bool = True
@@ -373,20 +435,33 @@ class StepMap:
         """Interval values of the compiled trees (``None`` = 0) over the boxes and parameter
         pieces, hulled over the pieces: an Interval of shape (count, len(trees))."""
         count = lower.shape[0]
-        bound = dict(pieces)
-        for k, name in enumerate(self.variables):
-            bound[name] = Interval._trusted(lower[None, :, k], upper[None, :, k])
-        bound.update({name: interval for name, (interval, _) in self._folded[2].items()})
         # the definitions are compiled into the program
-        env = interval_environment(self.constants, bound)
+        env = dict(self._interval_constants)
+        env.update(pieces)
+        for k, name in enumerate(self.variables):
+            env[name] = Interval._trusted(lower[None, :, k], upper[None, :, k])
         values = compiled.program.run(env, interval=True)
+        width = max((p.lo.shape[0] for p in pieces.values()), default=1)
+        # every root broadcast into one (roots, pieces, boxes) array per bound, then one
+        # reduction over the pieces each (not two numpy calls per root)
+        stacked = np.empty((2, len(values), width, count))
+        for k, value in enumerate(values):
+            stacked[0, k] = value.lo
+            stacked[1, k] = value.hi
         lo = np.zeros((count, compiled.width))
         hi = np.zeros((count, compiled.width))
-        width = max((p.lo.shape[0] for p in pieces.values()), default=1)
-        for k, value in zip(compiled.columns, values, strict=True):
-            lo[:, k] = np.broadcast_to(value.lo, (width, count)).min(axis=0)
-            hi[:, k] = np.broadcast_to(value.hi, (width, count)).max(axis=0)
+        lo[:, compiled.columns] = stacked[0].min(axis=1).T
+        hi[:, compiled.columns] = stacked[1].max(axis=1).T
         return Interval._trusted(lo, hi)
+
+    @cached_property
+    def _interval_constants(self) -> dict[str, Interval]:
+        """The constants as point intervals and the folded constant subtrees' enclosures:
+        the part of every interval environment that never changes (parameters and
+        variables overwrite none of them)."""
+        env = interval_environment(self.constants, {})
+        env.update({name: interval for name, (interval, _) in self._folded[2].items()})
+        return env
 
     def _parameter_pieces(self, cell: Cell) -> dict[str, Interval]:
         """The cell's parameters as intervals of shape (pieces, 1): the cell cut into at most
@@ -441,6 +516,8 @@ class _BoundedCache:
         return self.entries.get(key)
 
     def put(self, key: bytes, value: Cached) -> None:
+        if key in self.entries:  # replaced: its bytes are counted once
+            self.bytes -= _size(key, self.entries.pop(key))
         size = _size(key, value)
         while self.entries and (len(self.entries) >= CACHE_SIZE or self.bytes + size > CACHE_BYTES):
             oldest = next(iter(self.entries))

@@ -45,12 +45,14 @@ import functools
 import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from fractions import Fraction
 
 import numpy as np
 
 from ..boxes import Box
 from ..model import BackwardEnclosure, DynamicsModel, EnclosureError, LPVModel, ModelError
 from ..model.enclosures import interval_inverse_bounds
+from ..rounding import UNDERFLOW, gamma
 from ..sets import ConstrainedZonotope, ConstraintReduction, IntervalMatrix, Zonotope
 from .combine import smallest
 from .lifted import GraphMap, LiftedSettings, lifted_pre
@@ -254,6 +256,11 @@ class BackwardOperator:
             self.settings.order, self.settings.reduction
         )
 
+    @functools.cached_property
+    def _input_pieces(self) -> list[Box]:
+        """:func:`_input_pieces` of the system (the same for every step)."""
+        return _input_pieces(self.system.model, self.system.inputs, self.settings.input_pieces)
+
     def _mean_value(self, k: Zonotope, box: Box) -> Zonotope | None:
         """Pre-image by the mean-value form, input box split into pieces.
 
@@ -270,10 +277,9 @@ class BackwardOperator:
         model = self.system.model
         centre: np.ndarray = (box[0] + box[1]) / 2
         d_lo, d_hi = self.system.disturbances
-        pieces = _input_pieces(model, self.system.inputs, self.settings.input_pieces)
+        pieces = self._input_pieces
         n = model.n_states
-        lower = np.array([np.concatenate([box[0], u_lo, d_lo]) for u_lo, _ in pieces])
-        upper = np.array([np.concatenate([box[1], u_hi, d_hi]) for _, u_hi in pieces])
+        lower, upper = _stacked_boxes(box, pieces, self.system.disturbances)
         whole_u = Box(self.system.inputs[0], self.system.inputs[1])
         hulls, inverses, points = [], [], []
         cells = list(self.system.cells) or [{}]
@@ -367,9 +373,7 @@ def _nominals(
     columns multiply 0, so ``value ⊕ [J_u](U_i − û) ⊕ [J_d](D − d̂)``; the interval matrix
     acts on the box ``U_i − û`` as in Eq. (5) (mid part exact, radius part a box)."""
     n = model.n_states
-    d_lo, d_hi = disturbances
-    lower = np.array([np.concatenate([x, u_lo, d_lo]) for u_lo, _ in inputs])
-    upper = np.array([np.concatenate([x, u_hi, d_hi]) for _, u_hi in inputs])
+    lower, upper = _stacked_boxes(Box(x, x), inputs, disturbances)
     graph = model.graph_enclosure(lower, upper, cell)
     value_centre = (graph.value_lo + graph.value_hi) / 2.0
     value_radius = (graph.value_hi - graph.value_lo) / 2.0
@@ -387,6 +391,23 @@ def _nominals(
     generators = np.concatenate([value, mid * rest_radius[:, None, :], _diagonal(wrap)], axis=2)
     keep = np.concatenate([value_radius > 0, rest_radius > 0, wrap > 0], axis=1)
     return _Nominals(centres, generators, keep)
+
+
+def _stacked_boxes(
+    states: Box, inputs: Sequence[Box], disturbances: Box
+) -> tuple[np.ndarray, np.ndarray]:
+    """The boxes ``states × inputs[i] × disturbances`` of ``z = (x, u, d)``, stacked:
+    (len(inputs), n+m+p) lower and upper bounds (``inputs`` not empty)."""
+    count = len(inputs)
+
+    def side(k: int) -> np.ndarray:
+        x, d = (np.asarray(box[k], dtype=np.float64) for box in (states, disturbances))
+        u = np.array([piece[k] for piece in inputs], dtype=np.float64).reshape(count, -1)
+        return np.hstack(
+            [np.broadcast_to(x, (count, x.size)), u, np.broadcast_to(d, (count, d.size))]
+        )
+
+    return side(0), side(1)
 
 
 def _diagonal(vectors: np.ndarray) -> np.ndarray:
@@ -444,17 +465,28 @@ def backward_operator(system: System, settings: ViabilitySettings) -> BackwardOp
 
     For LTI systems the forward matrices ``A, B, Bd`` are kept for the constrained-zonotope
     step; the inverse is needed only by the zonotope step, so a singular ``A`` is accepted
-    with ``settings.sets == "constrained"`` (and raises ``LinAlgError`` otherwise).
+    with ``settings.sets == "constrained"``.
+
+    Raises:
+        numpy.linalg.LinAlgError: (a ``ValueError``) for an LTI system whose ``A`` is
+            singular (:func:`_singular`: exactly, on its float entries, or for LAPACK)
+            unless ``settings.sets == "constrained"``; ``np.linalg.inv`` alone returns a
+            meaningless inverse for some exactly singular matrices.
     """
     model = system.model
     if system.is_lti:
         a, b, bd = model.discrete_matrices(system.parameter_point)
         forward = (a[0], b[0], bd[0])
         try:
+            if _singular(a[0]):
+                raise np.linalg.LinAlgError("exactly singular")
             a_inv = np.linalg.inv(a[0])
-        except np.linalg.LinAlgError:
+        except np.linalg.LinAlgError as error:
             if settings.sets != "constrained":
-                raise
+                raise np.linalg.LinAlgError(
+                    f"A is singular ({error}): the zonotope backward step needs A^-1; "
+                    "constrained zonotopes (analysis.sets: constrained) take a singular A"
+                ) from error
             return BackwardOperator(system, settings, forward=forward)
         lti = (a_inv, -a_inv @ b[0], -a_inv @ bd[0])
         return BackwardOperator(system, settings, lti=lti, forward=forward)
@@ -479,6 +511,40 @@ def backward_operator(system: System, settings: ViabilitySettings) -> BackwardOp
         guaranteed=guaranteed,
         notes=_notes(guaranteed),
     )
+
+
+def _singular(a: np.ndarray) -> bool:
+    """Whether the square ``a`` is singular in exact arithmetic on its float entries.
+
+    A float inverse ``M`` proves most matrices regular: ``||I - M A||_inf < 1`` makes ``M A``
+    and so ``A`` invertible, and the product's rounding is bounded by Higham's
+    ``gamma_n |M| |A|`` (doubled, with the underflow of as many products, for the rounding
+    of the bound itself). Only where that fails (singular or ill-conditioned), Gaussian
+    elimination in rational arithmetic decides (cost O(n^3) operations on fractions). A
+    non-finite entry is not singular here (the inverse reports it)."""
+    n = a.shape[0]
+    if not np.all(np.isfinite(a)):
+        return False
+    with np.errstate(all="ignore"):
+        try:
+            m = np.linalg.inv(a)
+        except np.linalg.LinAlgError:
+            m = np.full_like(a, np.nan)
+        residual = np.abs(np.eye(n) - m @ a) + 2 * gamma(n + 1) * (np.abs(m) @ np.abs(a))
+        contraction = float(np.max(residual.sum(axis=1))) * (1 + 2 * gamma(n)) + n * UNDERFLOW
+    if contraction < 1.0:
+        return False
+    rows = [[Fraction(float(v)) for v in row] for row in a]
+    for column in range(len(rows)):
+        pivot = next((r for r in range(column, len(rows)) if rows[r][column] != 0), None)
+        if pivot is None:
+            return True
+        rows[column], rows[pivot] = rows[pivot], rows[column]
+        head = rows[column]
+        for r in range(column + 1, len(rows)):
+            factor = rows[r][column] / head[column]
+            rows[r] = [x - factor * y for x, y in zip(rows[r], head, strict=True)]
+    return False
 
 
 def _graphs(system: System) -> tuple[GraphMap, ...]:

@@ -35,7 +35,7 @@ from ..rounding import UNDERFLOW, gamma
 from ..sets import Zonotope
 from ..sets.lp import equilibrate_rows, solve_lp
 from .backward import System
-from .prover_enclosure import Bounds, ForwardModel, down, matvec, up
+from .prover_enclosure import Bounds, down, matvec, up
 
 
 @dataclass(frozen=True)
@@ -193,26 +193,27 @@ def _point_path(
     system: System, x0: np.ndarray, inputs: np.ndarray, d: np.ndarray
 ) -> list[Box] | None:
     """Guaranteed boxes of the states ``x_0 .. x_k`` from the point ``x0`` under ``inputs``
-    and the fixed disturbance ``d``: each step's mean-value enclosure over the last box
-    (design §7.1: ``f(z) ∈ [f(ẑ)] + [J] (z - ẑ)``, outward rounded). Widths stay at the
-    rounding level, so this is the simulation, with its rounding bounded. ``None`` where a
-    step has no finite enclosure; for zero-order hold (no step map) the float simulation,
-    whose matrix exponentials are not outward rounded either."""
-    point = {k: (v, v) for k, v in system.parameter_point.items()}
+    and the fixed disturbance ``d``: each step is the outward-rounded interval evaluation of
+    the step map over the last box (:meth:`ftceval.model.plant.StepMap.range_enclosure`,
+    design §7). The boxes stay at the rounding level (a point has no width for a mean-value
+    form to act on), so this is the simulation, with its rounding bounded, at one program
+    run per step. ``None`` where a step has no finite enclosure; for zero-order hold (no
+    step map) the float simulation, whose matrix exponentials are not outward rounded
+    either."""
+    cell = {k: (v, v) for k, v in system.parameter_point.items()}
+    lo = hi = np.asarray(x0, dtype=np.float64)
+    hulls = [Box(lo, hi)]
     try:
-        model = system.model  # its own step map: the shared enclosure cache, derived once
-        forward = ForwardModel(
-            model.step_map, model.n_states, model.n_inputs, point, Bounds.point(d), d
-        )
-        x = Bounds.point(np.asarray(x0, dtype=np.float64)[None])
-        hulls = [Box(x.lo[0], x.hi[0])]
+        step = system.model.step_map
         for u in inputs:
-            u_row = np.asarray(u, dtype=np.float64)[None]
-            centre = np.clip((x.lo + x.hi) / 2, x.lo, x.hi)
-            x = forward.linearise(x, centre, Bounds.point(u_row), u_row).one_step
-            if not (np.all(np.isfinite(x.lo)) and np.all(np.isfinite(x.hi))):
+            u = np.asarray(u, dtype=np.float64)
+            lower, upper = step.range_enclosure(
+                np.concatenate([lo, u, d])[None], np.concatenate([hi, u, d])[None], cell
+            )
+            lo, hi = lower[0], upper[0]
+            if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
                 return None
-            hulls.append(Box(x.lo[0], x.hi[0]))
+            hulls.append(Box(lo, hi))
     except EnclosureError:
         return None
     except ModelError:
@@ -624,9 +625,8 @@ def lti_witness(
 class _Rollout:
     """Trajectory (k+1, n) of the model from ``x0`` under a flat input sequence, with the
     sensitivities ``dx_j/du`` (k+1, n, k*m) by the forward recursion
-    ``S_{j+1} = J_j S_j + B_j E_j`` (:meth:`ftceval.model.SteppedModel.linearised_point`), for the
-    SLSQP gradients. Remembers the last sequence: SLSQP asks for values and gradients of
-    the same iterate."""
+    ``S_{j+1} = J_j S_j + B_j E_j`` (:func:`_linearised_path`), for the SLSQP gradients.
+    Remembers the last sequence: SLSQP asks for values and gradients of the same iterate."""
 
     def __init__(self, system: System, x0: np.ndarray, steps: int, d: np.ndarray) -> None:
         self.system, self.x0, self.steps, self.d = system, x0, steps, d
@@ -636,43 +636,63 @@ class _Rollout:
         key = np.asarray(flat, dtype=np.float64).tobytes()
         if self.last is not None and self.last[0] == key:
             return self.last[1], self.last[2]
-        model, params = self.system.model, self.system.parameter_point
-        m, n = model.n_inputs, self.x0.shape[0]
+        m, n = self.system.model.n_inputs, self.x0.shape[0]
         inputs = np.asarray(flat, dtype=np.float64).reshape(self.steps, m)
-        states = [np.asarray(self.x0, dtype=np.float64)]
         sensitivity = np.zeros((self.steps + 1, n, self.steps * m))
         with np.errstate(all="ignore"):
-            for j, u in enumerate(inputs):
-                x, jacobian_x, jacobian_u = model.linearised_point(params, states[-1], u, self.d)
-                sensitivity[j + 1] = jacobian_x @ sensitivity[j]
-                sensitivity[j + 1][:, j * m : (j + 1) * m] += jacobian_u
-                states.append(x)
-        path = np.array(states)
+            path, jacobians = _linearised_path(self.system, self.x0, inputs, self.d)
+            for j, jacobian in enumerate(jacobians):
+                sensitivity[j + 1] = jacobian[:, :n] @ sensitivity[j]
+                sensitivity[j + 1][:, j * m : (j + 1) * m] += jacobian[:, n : n + m]
         self.last = (key, path, sensitivity)
         return path, sensitivity
 
 
-def nonlinear_witness(
+def _linearised_path(
+    system: System, x0: np.ndarray, inputs: np.ndarray, d: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """States (k+1, n) and ``df/dz`` (k, n, n+m+p) along the float rollout from ``x0``: one
+    call of the step map (:meth:`ftceval.model.plant.StepMap.linearised_path`), or for
+    zero-order hold (no step map) one :meth:`ftceval.model.SteppedModel.linearised_point` of
+    the matrix step per step."""
+    model, params = system.model, system.parameter_point
+    try:
+        return model.step_map.linearised_path(params, x0, inputs, d)
+    except ModelError:
+        states, jacobians = [np.asarray(x0, dtype=np.float64)], []
+        for u in inputs:
+            x, jacobian_x, jacobian_u = model.linearised_point(params, states[-1], u, d)
+            states.append(x)
+            jacobians.append(np.hstack([jacobian_x, jacobian_u]))
+        return np.array(states), np.array(jacobians).reshape(len(inputs), len(x0), -1)
+
+
+def find_witness(
     system: System,
     initial: Zonotope,
     steps: int,
     target: Box,
     margin: float,
-    *,
     starts: int = 4,
-    seed: int = 0,
     warm_starts: Sequence[np.ndarray] = (),
+    *,
+    seed: int = 0,
 ) -> Witness | None:
-    """A checked witness found by SLSQP on the model's own dynamics, or ``None``.
+    """A checked witness for exactly ``steps`` steps, or ``None``: for an LTI system the LPs
+    of :func:`lti_witness` (``starts``, ``warm_starts`` and ``seed`` unused), otherwise
+    SLSQP on the model's own dynamics.
 
-    Starts: ``warm_starts`` (e.g. a replayed MPC sequence, or the forward prover's ``found``
-    or ``best`` sequence, each (steps, m)), the centre of U, then random sequences. The
-    gradients of the objective and of the state constraints are analytic: forward
-    sensitivities of the model's own step (:class:`_Rollout`), exact up to rounding, one
-    rollout per iterate instead of ``steps * m`` finite differences. The starts stop early
-    when two converged ones end at the same objective value without a checked witness
-    (:func:`_repeated`): a heuristic about the search, which can only cost an upper bound,
-    never soundness (every witness is checked by :func:`verify`)."""
+    SLSQP starts: ``warm_starts`` (e.g. a replayed MPC sequence, or the forward prover's
+    ``found`` or ``best`` sequence, each (steps, m)), the centre of U, then ``starts - 1``
+    random sequences (``seed``). The gradients of the objective and of the state
+    constraints are analytic: forward sensitivities of the model's own step
+    (:class:`_Rollout`), exact up to rounding, one rollout per iterate instead of
+    ``steps * m`` finite differences. The starts stop early when two converged ones end at
+    the same objective value without a checked witness (:func:`_repeated`): a heuristic
+    about the search, which can only cost an upper bound, never soundness (every witness is
+    checked by :func:`verify`)."""
+    if system.is_lti:
+        return lti_witness(system, initial, steps, target, margin)
     if steps == 0:
         check = verify(system, initial, np.zeros((0, system.model.n_inputs)), target)
         if check is None:
@@ -724,6 +744,7 @@ def nonlinear_witness(
     guesses += [rng.uniform(np.tile(u_lo, steps), np.tile(u_hi, steps)) for _ in range(starts - 1)]
     bounds = list(zip(np.tile(u_lo, steps), np.tile(u_hi, steps), strict=True))
     optima: list[float] = []
+    refused: list[np.ndarray] = []
     for guess in guesses:
         result = minimize(
             objective,
@@ -735,6 +756,9 @@ def nonlinear_witness(
             options={"maxiter": 200, "ftol": 1e-12},
         )
         inputs = np.clip(np.asarray(result.x).reshape(steps, m), u_lo, u_hi)
+        repeated = result.success and _repeated(float(result.fun), optima)
+        if repeated and _seen(inputs, refused, system.inputs):
+            return None  # the same local minimum again: its sequence already failed the check
         check = verify(system, initial, inputs, target)
         if check is not None:
             return Witness(
@@ -746,10 +770,11 @@ def nonlinear_witness(
                 "SLSQP from the centre",
                 check,
             )
-        if result.success and _repeated(float(result.fun), optima):
+        if repeated:
             return None
         if result.success:
             optima.append(float(result.fun))
+        refused.append(inputs)
     return None
 
 
@@ -764,19 +789,13 @@ def _repeated(value: float, optima: Sequence[float]) -> bool:
     )
 
 
-def find_witness(
-    system: System,
-    initial: Zonotope,
-    steps: int,
-    target: Box,
-    margin: float,
-    starts: int = 4,
-    warm_starts: Sequence[np.ndarray] = (),
-) -> Witness | None:
-    """A checked witness for exactly ``steps`` steps (LP for LTI systems, SLSQP otherwise,
-    from ``warm_starts`` first)."""
-    if system.is_lti:
-        return lti_witness(system, initial, steps, target, margin)
-    return nonlinear_witness(
-        system, initial, steps, target, margin, starts=starts, warm_starts=warm_starts
-    )
+def _seen(inputs: np.ndarray, refused: Sequence[np.ndarray], bounds: Box) -> bool:
+    """Whether ``inputs`` equals a sequence the check already refused, to
+    :data:`REPEAT_TOLERANCE` of the input ranges (two starts that converged to one local
+    minimum): checking it again would repeat the refusal."""
+    scale = np.maximum(bounds[1] - bounds[0], 1e-300)
+    return any(bool(np.all(np.abs(inputs - seen) <= REPEAT_TOLERANCE * scale)) for seen in refused)
+
+
+# the SLSQP search's former name, which its tests (and callers on quasi-LPV systems) use
+nonlinear_witness = find_witness
