@@ -11,7 +11,7 @@ from ftceval.scenario import load_scenario
 from ftceval.sets import Zonotope
 from ftceval.viability.evaluation import case_system
 from ftceval.viability.prover import ProverBudget, prove_unreachable
-from ftceval.viability.witness import _Rollout, nonlinear_witness
+from ftceval.viability.witness import _Rollout, find_witness
 
 from .test_prover import _robot
 
@@ -40,7 +40,7 @@ def test_prover_sequence_is_a_warm_start_that_the_witness_search_keeps() -> None
     system, x0, target = _robot("omega-0.2", heading_sign=-1.0)
     found = prove_unreachable(system, x0, 3, target, ProverBudget())
     assert found.status == "found" and found.inputs is not None
-    witness = nonlinear_witness(
+    witness = find_witness(
         system, Zonotope.point(x0), 3, target, 0.0, starts=1, warm_starts=[found.inputs]
     )
     assert witness is not None

@@ -308,13 +308,13 @@ def test_mean_value_enclosure_of_the_robot_witness_is_tighter_than_boxing() -> N
     those of boxing B(x) u with interval matrices (about 0.0198 vs 0.0232 in e_y)."""
     from ftceval.sets import IntervalMatrix
     from ftceval.viability.evaluation import case_system
-    from ftceval.viability.witness import nonlinear_witness
+    from ftceval.viability.witness import find_witness
 
     s = load_scenario(ROOT / "scenarios" / "robot" / "omega-faults.yaml")
     case = s.case("omega-0.2")
     target = (s.target.lower, s.target.upper)
     d = (s.disturbances.lower, s.disturbances.upper)
-    witness = nonlinear_witness(case_system(s, case), case.initial.zonotope(), 5, target, 1e-6)
+    witness = find_witness(case_system(s, case), case.initial.zonotope(), 5, target, 1e-6)
     assert witness is not None
     mean_value = boxed = case.initial.zonotope()
     for u in witness.sequences[0]:

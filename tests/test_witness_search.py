@@ -64,7 +64,7 @@ def test_a_start_that_repeats_a_refused_minimum_is_not_checked_again(
 
     monkeypatch.setattr(witness, "verify", refuse)
     target = Box(np.array([5.0, -0.1]), np.array([5.2, 0.1]))
-    found = witness.nonlinear_witness(system, Zonotope.point(np.zeros(2)), 3, target, 0.0, starts=4)
+    found = witness.find_witness(system, Zonotope.point(np.zeros(2)), 3, target, 0.0, starts=4)
     assert found is None
     assert len(checked) == 1
     np.testing.assert_allclose(checked[0], np.ones((3, 1)))

@@ -795,7 +795,3 @@ def _seen(inputs: np.ndarray, refused: Sequence[np.ndarray], bounds: Box) -> boo
     minimum): checking it again would repeat the refusal."""
     scale = np.maximum(bounds[1] - bounds[0], 1e-300)
     return any(bool(np.all(np.abs(inputs - seen) <= REPEAT_TOLERANCE * scale)) for seen in refused)
-
-
-# the SLSQP search's former name, which its tests (and callers on quasi-LPV systems) use
-nonlinear_witness = find_witness
