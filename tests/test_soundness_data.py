@@ -14,6 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ftceval.model import LPVModel
+from ftceval.model.checks import neumann
 from ftceval.model.discretisation import interval_expm
 from ftceval.model.interval import Interval
 from ftceval.replay.witness import replay_witness
@@ -185,3 +186,29 @@ def test_a_zero_order_hold_witness_rests_on_a_guaranteed_exponential() -> None:
     assert verify(system, start, inputs, target) is None
     # with a target that the enclosure's width allows the witness stands
     assert verify(system, start, inputs, (end - 1e-2, end + 1e-2)) is not None
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(2, 3).flatmap(
+        lambda n: st.tuples(
+            st.lists(st.floats(-4, 4), min_size=n * n, max_size=n * n),
+            st.floats(1e-12, 1e-3),
+        )
+    )
+)
+def test_the_neumann_residual_bound_holds_in_exact_arithmetic(data: tuple) -> None:
+    # an ill-conditioned midpoint: a rank-one matrix plus a small perturbation. The float
+    # residual |I - M mid| is rounding noise there, below the exact one; Rohn's test (q < 1)
+    # and the interval inverse rest on Fb bounding the exact residual.
+    values, eps = data
+    n = round(len(values) ** 0.5)
+    v = np.array(values[:n]) + 1.0
+    mid = np.outer(v, v) + eps * np.array(values).reshape(n, n)
+    m, f_bound, _ = neumann(mid, np.zeros((n, n)))
+    if not np.all(np.isfinite(m)):
+        return  # refused as too ill-conditioned: nothing claimed
+    for i in range(n):
+        for j in range(n):
+            exact = (i == j) - sum(Fraction(m[i, k]) * Fraction(mid[k, j]) for k in range(n))
+            assert abs(exact) <= Fraction(f_bound[i, j])

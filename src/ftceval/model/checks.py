@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.linalg
 
+from ..rounding import UNDERFLOW, gamma
 from .base import ModelError
 from .expressions import EnclosureError
 from .interval import Interval
@@ -126,7 +127,10 @@ def neumann(mid: np.ndarray, rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     ``mid`` is not finite or too ill-conditioned to invert (condition above
     ``CONDITION_LIMIT``). For every ``A`` in the interval, ``|I - M A| <= Fb`` entrywise, so
     ``q < 1`` proves every such ``A`` invertible (Rohn's sufficient regularity condition, in
-    the infinity norm)."""
+    the infinity norm). ``Fb`` is an upper bound in exact arithmetic: the float residual
+    ``I - M mid`` is off by at most ``gamma_{n+1} (I + |M| |mid|)`` (Higham, §3.5), far more
+    than the residual itself for an ill-conditioned ``mid``, and ``|M| rad`` by
+    ``gamma_n |M| rad``."""
     n = mid.shape[-1]
     flat_mid, flat_rad = mid.reshape(-1, n, n), rad.reshape(-1, n, n)
     m = np.full_like(flat_mid, np.nan)
@@ -137,13 +141,22 @@ def neumann(mid: np.ndarray, rad: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
     )
     if np.any(usable):
         m[usable] = np.linalg.inv(flat_mid[usable])
-        f_bound[usable] = (
-            np.abs(np.eye(n) - m[usable] @ flat_mid[usable]) + np.abs(m[usable]) @ flat_rad[usable]
-        )
+        f_bound[usable] = _residual_bound(m[usable], flat_mid[usable], flat_rad[usable])
         q[usable] = np.max(np.sum(f_bound[usable], axis=2), axis=1)
     q[~np.isfinite(q)] = np.inf
     shape = mid.shape[:-2]
     return m.reshape(mid.shape), f_bound.reshape(mid.shape), q.reshape(shape)
+
+
+def _residual_bound(m: np.ndarray, mid: np.ndarray, rad: np.ndarray) -> np.ndarray:
+    """``|I - M mid| + |M| rad`` bounded above in exact arithmetic (see :func:`neumann`)."""
+    n = mid.shape[-1]
+    eye = np.eye(n)
+    magnitude = np.abs(m)
+    rounding = gamma(n + 1) * (eye + magnitude @ np.abs(mid)) + (n + 1) * UNDERFLOW
+    spread = (magnitude @ rad) * (1 + gamma(n + 1))
+    total = (np.abs(eye - m @ mid) + rounding + spread) * (1 + gamma(4))
+    return np.asarray(np.nextafter(total, np.inf), dtype=np.float64)
 
 
 def balance(mid: np.ndarray, rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..rounding import difference_up
 from ..sets import IntervalMatrix
 from .base import ModelError
 from .checks import (
@@ -108,7 +109,8 @@ def _interval_inverse(a: Interval) -> Interval:
     Raises:
         ModelError: when ``q >= 1`` for some matrix (it may contain a singular matrix).
     """
-    m, f_bound, q = neumann((a.lo + a.hi) / 2, (a.hi - a.lo) / 2)
+    mid = np.clip((a.lo + a.hi) / 2, a.lo, a.hi)  # [mid -+ rad] contains [A] exactly
+    m, f_bound, q = neumann(mid, np.maximum(difference_up(a.hi, mid), difference_up(mid, a.lo)))
     if not np.all(q < 1.0):
         raise ModelError("interval A may be singular over the cell")
     norm_m = np.max(np.sum(np.abs(m), axis=-1), axis=-1)
