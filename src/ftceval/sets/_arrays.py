@@ -1,5 +1,6 @@
 """Validation helpers shared by the set classes: finite, correctly shaped, read-only arrays,
-and the shape that zonotopes and constrained zonotopes share (:class:`GeneratorShape`)."""
+the shape that zonotopes and constrained zonotopes share (:class:`GeneratorShape`), and the
+status predicates of the certified test results (:class:`StatusFlag`)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
+
+
+class StatusFlag:
+    """A read-only attribute of a result with a ``status``: whether the status is ``value``
+    (``inside = StatusFlag("inside")`` on a membership answer)."""
+
+    def __init__(self, value: str) -> None:
+        self.value = value
+
+    def __get__(self, result: Any, owner: type | None = None) -> bool:
+        return bool(result.status == self.value)
 
 
 class GeneratorShape:

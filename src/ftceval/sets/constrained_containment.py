@@ -57,8 +57,10 @@ class AffineCertificate:
     n: FloatArray
 
 
-# the constrained test's answer: its certificate is an affine map
-ConstrainedContainment = ContainmentResult[AffineCertificate]
+@dataclass(frozen=True)
+class ConstrainedContainment(ContainmentResult[AffineCertificate]):
+    """The constrained test's answer: its certificate is an :class:`AffineCertificate`. A
+    class, not a subscripted alias, so that ``isinstance`` works on it."""
 
 
 def _as_constrained(value: ConstrainedZonotope | Zonotope) -> ConstrainedZonotope:

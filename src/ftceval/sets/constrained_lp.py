@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike
 from scipy.sparse import csc_array
 
 from ..rounding import UNDERFLOW, UNIT_ROUNDOFF
-from ._arrays import FloatArray, as_vector
+from ._arrays import FloatArray, StatusFlag, as_vector
 from .constrained import ConstrainedZonotope
 from .containment import (
     HIGHS_OPTIONS,
@@ -61,13 +61,8 @@ class Emptiness:
     factors: FloatArray | None = field(default=None, repr=False)
     direction: FloatArray | None = field(default=None, repr=False)
 
-    @property
-    def empty(self) -> bool:
-        return self.status == "empty"
-
-    @property
-    def nonempty(self) -> bool:
-        return self.status == "nonempty"
+    empty = StatusFlag("empty")
+    nonempty = StatusFlag("nonempty")
 
 
 def _elastic_rows(generators: FloatArray) -> csc_array:

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.sparse import csr_matrix, hstack, identity, kron, vstack
 
-from ._arrays import FloatArray, as_vector
+from ._arrays import FloatArray, StatusFlag, as_vector
 from .lp import LP_TIME_LIMIT, solve_lp
 from .zonotope import Zonotope
 
@@ -65,13 +65,8 @@ class PointMembership:
     factors: FloatArray | None = field(default=None, repr=False)
     direction: FloatArray | None = field(default=None, repr=False)
 
-    @property
-    def inside(self) -> bool:
-        return self.status == "inside"
-
-    @property
-    def outside(self) -> bool:
-        return self.status == "outside"
+    inside = StatusFlag("inside")
+    outside = StatusFlag("outside")
 
     def decided(self) -> bool:
         """Whether the point is inside, for a certified answer.
@@ -186,7 +181,17 @@ def zonotope_norm_membership(generators: FloatArray, offset: FloatArray) -> Poin
 
 
 def point_membership(zonotope: Zonotope, x: ArrayLike) -> PointMembership:
-    """Certified three-valued membership of the point ``x`` in ``zonotope`` (exact)."""
+    """Certified three-valued membership of the point ``x`` in ``zonotope`` (exact).
+
+    Raises:
+        TypeError: if ``zonotope`` is not a :class:`Zonotope` (a constrained zonotope's
+            equality rows would be ignored: use its own ``membership``).
+    """
+    if not isinstance(zonotope, Zonotope):
+        raise TypeError(
+            f"point_membership needs a Zonotope, not {type(zonotope).__name__} "
+            "(a ConstrainedZonotope answers by its own .membership)"
+        )
     point = as_vector(x, "point", zonotope.dim)
     return zonotope_norm_membership(zonotope.generators, point - zonotope.center)
 
@@ -250,17 +255,14 @@ class ContainmentResult(Generic[Certificate]):
     witness_point: FloatArray | None = field(default=None, repr=False)
     witness_direction: FloatArray | None = field(default=None, repr=False)
 
-    @property
-    def contained(self) -> bool:
-        return self.status == "contained"
-
-    @property
-    def not_contained(self) -> bool:
-        return self.status == "not_contained"
+    contained = StatusFlag("contained")
+    not_contained = StatusFlag("not_contained")
 
 
-# the zonotope test's answer: its certificate is Sadraddini-Tedrake's (Gamma, beta)
-ZonotopeContainment = ContainmentResult[tuple[FloatArray, FloatArray]]
+@dataclass(frozen=True)
+class ZonotopeContainment(ContainmentResult[tuple[FloatArray, FloatArray]]):
+    """The zonotope test's answer: its certificate is Sadraddini-Tedrake's
+    ``(Gamma, beta)``. A class, not a subscripted alias, so that ``isinstance`` works."""
 
 
 def _support_gap(outer: Zonotope, inner: Zonotope, d: FloatArray) -> float:

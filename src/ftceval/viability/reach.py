@@ -36,8 +36,16 @@ distance of the true ``Z_k`` from the computed one per coordinate by the standar
 bound ``|fl(M v) - M v| <= gamma |M| |v|`` (``gamma = 2 (p + 2) u``, ``p`` the inner
 dimension, ``u`` the unit roundoff) carried through the steps with ``|A|``; the hull
 radius is summed upward (:func:`_upward_sum`), since a plain running sum loses terms.
+That bound carries its errors through powers of ``|A|``, whose spectral radius can exceed
+``rho(A)`` by far (1.59 against 1.14 on the n = 16 benchmark: from k = 76 on it swamped
+every gap). A direction the slack refuses is therefore re-checked a second way: its
+backward multipliers ``lambda_j = A'lambda_(j+1)`` are a Farkas certificate of the horizon
+problem, re-checked in outward-rounded arithmetic on the original ``A, B``, U, T with
+a-posteriori bounds per product and the rounding residuals bounded over X
+(:func:`.horizon.infeasible`): valid for the capture problem, whose states lie in X.
 Cost per step: one ``n x n`` times ``n x (m + q)`` product, ``O(n^2)`` for the bounds, a
-dot product per generator for the closed-form check, and at most one LP with ``n`` rows.
+dot product per generator for the closed-form check, at most one LP with ``n`` rows, and
+where the slack refuses, ``O(k n^2)`` per re-checked direction.
 
 With ``lp_until_hit`` (for exact basins, whose own LP decides every ``k`` the reach leaves
 open), the elastic LP stops at the first ``k`` where it finds ``x_k`` in T: later steps try
@@ -52,6 +60,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Literal
 
 import numpy as np
@@ -61,6 +70,7 @@ from ..boxes import Box
 from ..rounding import UNIT_ROUNDOFF
 from ..sets import NORM_TOL, Zonotope
 from ..sets.constrained_lp import elastic_membership
+from .horizon import Horizon, backward_multipliers, infeasible
 
 ReachExclusion = Literal["target", "states"] | None
 
@@ -91,13 +101,40 @@ def _separates(
     return gap > (1.0 + NORM_TOL) * float(np.sum(np.abs(generators.T @ w)))
 
 
-def _axis(generators: np.ndarray, offset: np.ndarray, slack: np.ndarray) -> np.ndarray | None:
-    """The coordinate ``± e_i`` that separates best (the interval hulls of ``Z_k`` and ``T``
-    are disjoint along it), if it passes :func:`_separates`; ``None`` otherwise. No LP."""
+def _best_axis(
+    generators: np.ndarray, offset: np.ndarray, slack: float | np.ndarray = 0.0
+) -> np.ndarray:
+    """The coordinate ``± e_i`` along which the interval hulls of ``Z_k`` and ``T`` are
+    farthest apart (relative to ``slack``)."""
     gap = np.abs(offset) - slack - (1.0 + NORM_TOL) * np.sum(np.abs(generators), axis=1)
     best = int(np.argmax(gap))
     w = np.zeros(offset.size)
     w[best] = 1.0 if offset[best] >= 0 else -1.0
+    return w
+
+
+def _certified(
+    generators: np.ndarray,
+    offset: np.ndarray,
+    slack: np.ndarray,
+    problem: Horizon,
+    x0: np.ndarray,
+    steps: int,
+    w: np.ndarray,
+) -> bool:
+    """Whether ``w`` proves that no trajectory of ``steps`` steps reaches T: by
+    :func:`_separates` on the computed ``Z_k`` with its a-priori rounding slack, else by
+    the horizon identity of its backward multipliers re-checked on the original data
+    (:func:`.horizon.infeasible`; no error carried through ``|A|^k``)."""
+    if _separates(w, generators, offset, slack):
+        return True
+    return steps > 0 and infeasible(problem, x0, backward_multipliers(problem.forward[0], w, steps))
+
+
+def _axis(generators: np.ndarray, offset: np.ndarray, slack: np.ndarray) -> np.ndarray | None:
+    """The coordinate ``± e_i`` that separates best (the interval hulls of ``Z_k`` and ``T``
+    are disjoint along it), if it passes :func:`_separates`; ``None`` otherwise. No LP."""
+    w = _best_axis(generators, offset, slack)
     return w if _separates(w, generators, offset, slack) else None
 
 
@@ -155,6 +192,7 @@ def reach_exclusions(
             np.abs(bd) @ np.sum(np.abs(disturbances.generators), axis=1)
         )
     x_lo, x_hi = states
+    problem = Horizon(forward, inputs, disturbances, states, target)
     centre = np.asarray(x0, dtype=np.float64)
     centre_error = np.zeros(n)
     block, block_error = drive, drive_error
@@ -172,19 +210,24 @@ def reach_exclusions(
         generators = np.hstack(blocks)
         offset = target.center - centre
         slack_t = slack + gamma * np.abs(target.center)
-        if direction is None or not _separates(direction, generators, offset, slack_t):
+        steps = len(blocks) - 1
+        separates = partial(_certified, generators, offset, slack_t, problem, x0, steps)
+        if direction is None or not separates(direction):
             direction = _axis(generators, offset, slack_t)
+            if direction is None and steps > 0:
+                axis = _best_axis(generators, offset)
+                direction = axis if separates(axis) else None
         candidate = None
         if direction is None and use_lp:
             shrunk = generators.copy()
             shrunk[:, : target.n_generators] *= 1.0 - TARGET_SHRINK
             answer = elastic_membership(shrunk, offset)
             found = answer.direction if answer.outside else None
-            if found is not None and _separates(found, generators, offset, slack_t):
+            if found is not None and separates(found):
                 direction = found
             elif answer.factors is not None:
                 factors = answer.factors[target.n_generators :]
-                candidate = _inputs(factors, inputs, len(blocks) - 1)
+                candidate = _inputs(factors, inputs, steps)
                 use_lp = not lp_until_hit
         yield Reach("target") if direction is not None else Reach(None, candidate)
         # one step: c <- A c + shift, one new block A^k drive, bounds carried with |A|

@@ -12,7 +12,12 @@
   it passes the witness check (:func:`.witness.verify`), the scan stops at ``k`` without
   building ``C_k``: a checked witness puts the initial set in the true basin, hence in
   ``C_k``, so the basin test could not have ruled ``k`` out (the stop is where the basin
-  test would stop; any stop at an unexcluded ``k`` only lowers the bound).
+  test would stop; any stop at an unexcluded ``k`` only lowers the bound). For exact
+  (constrained) basins viable in X and a target inside X, the membership of a point in
+  ``C_k`` is asked of the sparse horizon LP instead (:mod:`.horizon`, certified both ways:
+  ``x0`` is in ``C_k`` iff it is feasible), without building ``C_k``; its viability part
+  (X kept for ``k`` steps, no target) is tested at ``k = k_0, k_0 + 1, k_0 + 3, ...``
+  and, once infeasible, ends the scan.
 - **upper**: the shortest *checked* witness (:mod:`.witness`), searched from ``lower`` up.
 """
 
@@ -20,7 +25,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import cast
 
 import numpy as np
@@ -30,6 +35,7 @@ from ..boxes import Box
 from ..sets import ConstrainedZonotope, Zonotope
 from .backward import System
 from .basin import BasinScan, CaptureBasins
+from .horizon import Horizon, horizon_membership
 from .reach import ReachExclusion, reach_exclusions
 from .witness import Witness, find_witness, verify
 
@@ -115,6 +121,40 @@ def _reach(
     )
 
 
+def _horizon(
+    basins: CaptureBasins | Iterable[Zonotope | ConstrainedZonotope | None], initial: Zonotope
+) -> Horizon | None:
+    """The horizon problem (:mod:`.horizon`) whose answer at ``k`` is the membership of the
+    point ``initial`` in the exact basin ``C_k``: for constrained basins of an LTI system
+    viable in X itself (:func:`_through_states`) and a target inside X (then both basin
+    modes ask ``x_0 .. x_(k-1)`` in X and ``x_k`` in T). ``None`` where it is not that."""
+    if not isinstance(basins, BasinScan) or basins.operator.forward is None:
+        return None
+    if not isinstance(basins.viable, ConstrainedZonotope) or not _through_states(basins):
+        return None
+    if initial.remove_zero_generators().n_generators:
+        return None
+    system = basins.operator.system
+    t_lo, t_hi = basins.target.interval_hull()
+    if np.any(t_lo < system.states[0]) or np.any(t_hi > system.states[1]):
+        return None
+    disturbances = system.disturbance_zonotope() if system.model.n_disturbances else None
+    return Horizon(
+        basins.operator.forward,
+        system.input_zonotope(),
+        disturbances,
+        system.states,
+        basins.target,
+    )
+
+
+def _viability_lost(horizon: Horizon, x0: np.ndarray, k: int) -> bool:
+    """Certified: no trajectory from ``x0`` stays in X for ``k`` steps (the horizon problem
+    without its target), so no ``k' >= k`` is a capture step (the monotone part of
+    Definition 2.2)."""
+    return horizon_membership(replace(horizon, target=None), x0, k) == "outside"
+
+
 def capture_lower_bound(
     basins: CaptureBasins | Iterable[Zonotope | ConstrainedZonotope | None],
     initial: Zonotope,
@@ -136,11 +176,21 @@ def capture_lower_bound(
     are then built only up to the last ``k`` that needs its own LP test. Both exclusions are
     of the exact horizon LP, and a witness is a feasible point of it, so the answer never
     exceeds the true minimum; on exact (constrained) basins it is the same as without them,
-    on zonotope basins it can be higher (tighter), never lower."""
+    on zonotope basins it can be higher (tighter), never lower.
+
+    For exact basins of an LTI system viable in X itself and a point (:func:`_horizon`),
+    each ``k >= 1`` the reach leaves open is decided by the certified horizon LP
+    (:func:`.horizon.horizon_membership`: ``"outside"``/``"inside"`` as the basin's own
+    test would say, no basin built); ``"unknown"`` falls back to the basin. At the first
+    such ``k`` and then at gaps doubling (1, 2, 4, ...), a certified infeasible viability
+    problem (:func:`_viability_lost`) rules out that ``k`` and every later one
+    (``"farkas"``), as the reach's ``"states"`` does."""
     evidence: list[str] = []
     point = initial.remove_zero_generators().n_generators == 0
     sequence = basins.basins if isinstance(basins, CaptureBasins) else basins
     reach = _reach(basins, initial)
+    horizon, x0 = _horizon(basins, initial), initial.center
+    probes = (0, 1)  # the next k to test viability at, and the gap to the one after
     last = basins.steps if isinstance(basins, BasinScan) else None
     built = iter(sequence)
     position, basin = -1, None
@@ -155,6 +205,20 @@ def capture_lower_bound(
             continue
         if witnessed:
             evidence.append("witness")
+            return LowerBound(k, tuple(evidence), k)
+        answer = "unknown"
+        if horizon is not None and k > 0 and last is not None:
+            if k >= probes[0] and _viability_lost(horizon, x0, k):
+                evidence += ["farkas"] * (last + 1 - k)
+                return LowerBound(None, tuple(evidence), last)
+            if k >= probes[0]:
+                probes = (k + probes[1], 2 * probes[1])
+            answer = horizon_membership(horizon, x0, k)
+        if answer == "outside":
+            evidence.append(answer)
+            continue
+        if answer == "inside":
+            evidence.append(answer)
             return LowerBound(k, tuple(evidence), k)
         while position < k:
             nxt = next(built, _END)
