@@ -264,26 +264,35 @@ def side_by_side(
     problem: tuple[float, float, float] = (10.0, 3.0, 0.5),
 ) -> Iterator[str]:
     """One line per (n, N): each method's median of ``repeats`` timed runs (after a warm-up
-    run), taken in turns in one process, its answer, and ftceval's ratios to the others.
+    run; wall-clock and process CPU time), taken in turns in one process, its answer, and
+    ftceval's ratios to the others, with the load average at the end.
     ``problem``: X half-width, start, target radius (:func:`_problem`)."""
     for n in sizes:
         system, target, x0 = _problem(n, *problem)
         for steps in horizons:
             samples: dict[str, list[float]] = {name: [] for name in methods}
+            cpu: dict[str, list[float]] = {name: [] for name in methods}
             answers = {name: METHODS[name](system, target, x0, steps) for name in methods}
             for _ in range(repeats):
                 for name in methods:
-                    start = time.perf_counter()
+                    start, start_cpu = time.perf_counter(), time.process_time()
                     METHODS[name](system, target, x0, steps)
                     samples[name].append(time.perf_counter() - start)
+                    cpu[name].append(time.process_time() - start_cpu)
             medians = {name: float(np.median(t)) for name, t in samples.items()}
-            cells = "  ".join(f"{k} {v:8.3f} s ({answers[k]})" for k, v in medians.items())
+            cpu_medians = {name: float(np.median(t)) for name, t in cpu.items()}
+            cells = "  ".join(
+                f"{k} {v:8.3f} s wall {cpu_medians[k]:8.3f} s CPU ({answers[k]})"
+                for k, v in medians.items()
+            )
             ratios = "  ".join(
-                f"cz/{k} {medians['constrained'] / v:6.3f}"
+                f"cz/{k} {medians['constrained'] / v:6.3f} wall"
+                f" {cpu_medians['constrained'] / cpu_medians[k]:6.3f} CPU"
                 for k, v in medians.items()
                 if k != "constrained" and "constrained" in medians
             )
-            yield f"n={n:2d} N={steps:3d}: {cells}   {ratios}"
+            load = os.getloadavg()[0]
+            yield f"n={n:2d} N={steps:3d} (load {load:.1f}): {cells}   {ratios}"
 
 
 if __name__ == "__main__":
@@ -300,7 +309,8 @@ if __name__ == "__main__":
         default="2,1,0.8;10,3,0.5",
         help="X half-width, start, radius; several separated by ';' (default: X binds, "
         "capture at k = 27 / 5 for n = 8 / 16, none within N = 30 at n = 32 (at N = 100 the "
-        "scan stops at k = 83 on an undecided basin LP); then the target out of reach)",
+        "scan proves at k = 33 that X cannot be kept, so no k up to 100 captures); then the target "
+        "out of reach)",
     )
     args = parser.parse_args()
     for problem in args.problems.split(";"):

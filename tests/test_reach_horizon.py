@@ -12,7 +12,6 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ftceval.model import LPVModel
 from ftceval.sets import ConstrainedZonotope, Zonotope
 from ftceval.viability import (
     System,
@@ -32,7 +31,7 @@ from ftceval.viability.steps import _viability_lost
 
 from .horizon import horizon_feasible
 from .strategies import at_most
-from .test_viability_reach import _bench_problem, _grown, lti_problems
+from .test_viability_reach import _bench_problem, _grown, box_system, lti_problems
 
 
 def _horizon(system: System, target: Zonotope) -> Horizon:
@@ -55,13 +54,7 @@ def growing_systems(draw: st.DrawFn) -> tuple[System, np.ndarray, Zonotope]:
     a *= draw(st.sampled_from([1.0, 1.1, 1.2])) / max(abs(np.linalg.eigvals(a)))
     b = rng.standard_normal((n, m)) * np.array(draw(st.sampled_from([[1.0], [1e-3], [1e3]])))
     bd = 0.01 * rng.standard_normal((n, q))
-    x_box = draw(st.sampled_from([10.0, 1e4, 1e9]))
-    system = System(
-        LPVModel.from_matrices(a, b, bd if q else None),
-        (-x_box * np.ones(n), x_box * np.ones(n)),
-        (-np.ones(m), np.ones(m)),
-        (-np.ones(q), np.ones(q)),
-    )
+    system = box_system(a, b, bd, draw(st.sampled_from([10.0, 1e4, 1e9])))
     x0 = rng.uniform(-1.0, 1.0, n)
     centre = draw(st.sampled_from([0.0, 5.0])) * rng.uniform(-1.0, 1.0, n)
     radius = draw(st.sampled_from([0.01, 0.5]))

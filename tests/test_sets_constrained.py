@@ -4,6 +4,8 @@ a sampled point certified outside the true set is outside the result too."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 from hypothesis import assume, given, settings
@@ -11,7 +13,9 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.linalg import null_space
 
-from ftceval.sets import ConstrainedZonotope, Zonotope, factor_bounds
+from ftceval.sets import ConstrainedZonotope, Zonotope, factor_bounds, point_membership
+from ftceval.sets.constrained_containment import ConstrainedContainment
+from ftceval.sets.containment import ContainmentResult, ZonotopeContainment
 
 from .strategies import finite, zonotopes
 
@@ -113,27 +117,28 @@ def test_linear_map_contains_every_mapped_member(
         assert_member(image, m @ x)
 
 
+@pytest.mark.parametrize(
+    ("operation", "combine"),
+    [
+        (lambda z, y: z + y, lambda x, w: x + w),
+        (lambda z, y: z.cartesian_product(y), lambda x, w: np.concatenate([x, w])),
+    ],
+    ids=["minkowski_sum", "cartesian_product"],
+)
 @given(cz_pairs())
 @FAST
-def test_minkowski_sum_contains_every_sum_of_members(
+def test_sum_and_product_contain_every_combination_of_members(
+    operation: Callable[[ConstrainedZonotope, ConstrainedZonotope], ConstrainedZonotope],
+    combine: Callable[[np.ndarray, np.ndarray], np.ndarray],
     pair: tuple[ConstrainedZonotope, ConstrainedZonotope],
 ) -> None:
+    """``Z + Y`` contains ``x + w`` and ``Z × Y`` contains ``(x, w)`` for members ``x``
+    of ``Z`` and ``w`` of ``Y``."""
     z, y = pair
-    total = z + y
+    result = operation(z, y)
+    assert result.dim == combine(z.center, y.center).size
     for x, w in zip(members(z, 6, 1), members(y, 6, 2), strict=True):
-        assert_member(total, x + w)
-
-
-@given(cz_pairs())
-@FAST
-def test_cartesian_product_contains_every_pair_of_members(
-    pair: tuple[ConstrainedZonotope, ConstrainedZonotope],
-) -> None:
-    z, y = pair
-    product = z.cartesian_product(y)
-    assert product.dim == z.dim + y.dim
-    for x, w in zip(members(z, 6, 3), members(y, 6, 4), strict=True):
-        assert_member(product, np.concatenate([x, w]))
+        assert_member(result, combine(x, w))
 
 
 @given(constrained_zonotopes(dim=3), st.integers(0, 2))
@@ -250,3 +255,24 @@ def test_factor_bounds_of_a_tiny_coefficient_give_no_bound_instead_of_nan() -> N
         lo, hi = factor_bounds(cz)
     assert np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))
     assert lo[0] == -1.0 and hi[0] == 1.0 and lo[1] <= 0.5 <= hi[1]
+
+
+def test_point_membership_refuses_a_constrained_zonotope() -> None:
+    """The zonotope test would ignore the equality rows (here ``xi_1 = 1``: only the point
+    1 is in the set, yet 0 is inside the zonotope part): it refuses, and the constrained
+    zonotope's own test answers."""
+    cz = ConstrainedZonotope(np.zeros(1), np.ones((1, 1)), np.ones((1, 1)), np.ones(1))
+    with pytest.raises(TypeError, match="ConstrainedZonotope"):
+        point_membership(cz, [0.0])  # type: ignore[arg-type]
+    assert cz.membership([0.0]).outside and cz.membership([1.0]).inside
+
+
+def test_containment_results_are_classes_that_isinstance_accepts() -> None:
+    """``ConstrainedContainment`` and ``ZonotopeContainment`` were subscripted aliases of
+    ``ContainmentResult``, on which ``isinstance`` raised."""
+    box = Zonotope.from_bounds([-1.0, -1.0], [1.0, 1.0])
+    cz = ConstrainedZonotope.from_zonotope(box)
+    answer = cz.contains(Zonotope.point([0.5, 0.0]))
+    assert isinstance(answer, ConstrainedContainment) and answer.contained
+    assert isinstance(answer, ContainmentResult)
+    assert isinstance(box.contains(Zonotope.point([2.0, 0.0])), ZonotopeContainment)

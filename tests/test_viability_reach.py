@@ -31,6 +31,18 @@ from .strategies import at_most
 STEPS = 8
 
 
+def box_system(a: np.ndarray, b: np.ndarray, bd: np.ndarray, x_box: float) -> System:
+    """The LTI system ``(A, B, Bd)`` (no disturbance where ``Bd`` has no column) with
+    X = +-x_box, U = +-1 and D = +-1."""
+    n, m, q = a.shape[0], b.shape[1], bd.shape[1]
+    return System(
+        LPVModel.from_matrices(a, b, bd if q else None),
+        (-x_box * np.ones(n), x_box * np.ones(n)),
+        (-np.ones(m), np.ones(m)),
+        (-np.ones(q), np.ones(q)),
+    )
+
+
 @st.composite
 def lti_problems(draw: st.DrawFn) -> tuple[System, np.ndarray, Zonotope]:
     """A small random LTI system (sometimes with a disturbance range, sometimes flipping
@@ -45,13 +57,8 @@ def lti_problems(draw: st.DrawFn) -> tuple[System, np.ndarray, Zonotope]:
     a = draw(st.sampled_from([1.0, -1.0])) * a
     b = draw(st.sampled_from([0.3, 1.0])) * rng.standard_normal((n, m))
     bd = 0.05 * rng.standard_normal((n, q))
-    x_box = draw(st.sampled_from([2.0, 4.0, 10.0]))
-    system = System(
-        LPVModel.from_matrices(a, b, bd if q else None),
-        (-x_box * np.ones(n), x_box * np.ones(n)),
-        (-np.ones(m), np.ones(m)),
-        (-np.ones(q), np.ones(q)),
-    )
+    system = box_system(a, b, bd, draw(st.sampled_from([2.0, 4.0, 10.0])))
+    x_box = float(system.states[1][0])
     x0 = rng.uniform(-0.6 * x_box, 0.6 * x_box, n)
     radius = draw(st.sampled_from([0.3, 1.0])) * x_box / 4
     centre = draw(st.sampled_from([0.0, 0.5])) * rng.uniform(-x_box, x_box, n)
