@@ -123,7 +123,7 @@ def test_horizon_membership_agrees_with_the_dense_horizon_lp(
     a target grown by 1e-7, ``inside`` only where it is feasible on that target (the
     residual tolerance of ``inside``), and ``unknown`` never on these small systems."""
     system, x0, target = problem
-    answer = horizon_membership(_horizon(system, target), x0, steps)
+    answer = horizon_membership(_horizon(system, target), x0, steps).status
     grown = _grown(target, 1e-7)
     assert answer != "unknown"
     if answer == "outside":
@@ -137,8 +137,8 @@ def test_horizon_membership_agrees_with_the_dense_horizon_lp(
 def test_horizon_membership_refuses_a_start_outside_x() -> None:
     """``x0`` outside X is in no basin (every ``C_k`` lies in X), whatever the dynamics."""
     system, target, x0 = _bench_problem(8)
-    assert horizon_membership(_horizon(system, target), 3.0 * x0, 27) == "outside"
-    assert horizon_membership(_horizon(system, target), x0, 27) == "inside"
+    assert horizon_membership(_horizon(system, target), 3.0 * x0, 27).status == "outside"
+    assert horizon_membership(_horizon(system, target), x0, 27).status == "inside"
 
 
 def test_the_reach_certifies_every_k_to_100_on_the_badly_scaled_bench_problem() -> None:
@@ -168,7 +168,7 @@ def test_the_scan_answers_exact_basins_by_the_horizon_lp_without_building_them(
         operator, target, ConstrainedZonotope.from_zonotope(system.state_zonotope()), 30
     )
     lower = capture_lower_bound(scan, Zonotope.point(x0))
-    assert lower.value == 27 and lower.evidence[24:] == ("outside",) * 3 + ("inside",)
+    assert lower.value == 27 and lower.evidence[24:] == ("farkas",) * 3 + ("inside",)
     assert not built
 
 
@@ -177,22 +177,22 @@ def test_the_scan_answers_exact_basins_by_the_horizon_lp_without_building_them(
 def test_viability_lost_only_where_no_trajectory_keeps_x(
     problem: tuple[System, np.ndarray, Zonotope], steps: int, tight: float
 ) -> None:
-    """:func:`_viability_lost` (the horizon problem without its target) is certified only
-    where the dense oracle with the goal X (grown by 1e-7) is infeasible, and it is
-    certified where the oracle on X shrunk by 1e-7 is infeasible too; X is sometimes
+    """The viability problem (no target): :func:`horizon_membership` says ``outside`` only
+    where the dense oracle with the goal X (grown by 1e-7) is infeasible, and so does
+    :func:`_viability_lost` on the multipliers of the capture answer; X is sometimes
     shrunk around the start so that it binds."""
     system, x0, target = problem
     half = np.maximum(tight * system.states[1], 1.01 * np.abs(x0))
     system = replace(system, states=(-half, half))
-    lost = _viability_lost(_horizon(system, target), x0, steps)
+    problem_data = _horizon(system, target)
     lo, hi = system.states
-    if lost:
-        assert not horizon_feasible(system, x0, steps, (lo - 1e-7, hi + 1e-7))
+    keeps = horizon_feasible(system, x0, steps, (lo - 1e-7, hi + 1e-7))
+    viability = horizon_membership(replace(problem_data, target=None), x0, steps)
+    assert not (keeps and viability.status == "outside")
+    capture = horizon_membership(problem_data, x0, steps)
+    assert not (keeps and _viability_lost(problem_data, x0, capture.multipliers))
     if not horizon_feasible(system, x0, steps, (lo + 1e-7, hi - 1e-7)):
-        shrunk = replace(system, states=(lo + 1e-7, hi - 1e-7))
-        assert _viability_lost(_horizon(shrunk, target), x0, steps) or horizon_feasible(
-            system, x0, steps, (lo, hi)
-        )
+        assert viability.status == "outside" or keeps
 
 
 def test_the_x_binds_bench_problem_at_n_32_is_decided_exactly_to_100() -> None:

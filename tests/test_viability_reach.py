@@ -123,7 +123,7 @@ def test_reach_exclusions_with_lp_until_hit_exclude_a_subset_and_stop_the_lp(
 def test_the_reach_lp_stops_at_its_first_hit_on_the_bench_problem() -> None:
     """n = 8 of the benchmark: the reach LP first finds a candidate at k = 24; with
     ``lp_until_hit`` it is not solved at k = 25, 26, 27 (no candidates), and the constrained
-    scan (which sets it) still stops at the true minimum 27, by its basin LPs."""
+    scan (which sets it) still stops at the true minimum 27, by its horizon LPs."""
     system, target, x0 = _bench_problem(8)
     operator = backward_operator(system, ViabilitySettings(sets="constrained"))
     assert operator.forward is not None
@@ -137,7 +137,7 @@ def test_the_reach_lp_stops_at_its_first_hit_on_the_bench_problem() -> None:
         operator, target, ConstrainedZonotope.from_zonotope(system.state_zonotope()), 30
     )
     lower = capture_lower_bound(scan, Zonotope.point(x0))
-    assert lower.value == 27 and lower.evidence[24:] == ("outside",) * 3 + ("inside",)
+    assert lower.value == 27 and lower.evidence[24:] == ("farkas",) * 3 + ("inside",)
 
 
 @at_most(40)
@@ -315,7 +315,7 @@ def test_a_checked_reach_witness_ends_the_scan_without_a_basin(
 def test_a_reach_candidate_that_leaves_x_is_refused() -> None:
     """n = 8 of the benchmark: at k = 24, 25, 26 the reach LP reaches T only by leaving X
     (its candidates exist, the horizon LPs are infeasible); the witness check refuses them,
-    the basin LPs rule those k out, and the scan stops at the true minimum 27."""
+    the horizon LPs rule those k out, and the scan stops at the true minimum 27."""
     system, target, x0 = _bench_problem(8)
     operator = backward_operator(system, ViabilitySettings(sets="constrained"))
     assert operator.forward is not None
@@ -332,7 +332,7 @@ def test_a_reach_candidate_that_leaves_x_is_refused() -> None:
         operator, target, ConstrainedZonotope.from_zonotope(system.state_zonotope()), 30
     )
     lower = capture_lower_bound(scan, Zonotope.point(x0))
-    assert lower.value == 27 and lower.evidence[24:27] == ("outside",) * 3
+    assert lower.value == 27 and lower.evidence[24:27] == ("farkas",) * 3
     box = target.interval_hull()
     assert horizon_feasible(system, x0, 27, box)
     assert not any(horizon_feasible(system, x0, k, box) for k in (24, 25, 26))

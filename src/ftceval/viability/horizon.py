@@ -30,7 +30,7 @@ the constrained-zonotope membership's ``inside`` (the basin bloated by that resi
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import OptimizeResult
@@ -55,6 +55,16 @@ class Horizon:
     disturbances: Zonotope | None
     states: Box
     target: Zonotope | None
+
+
+@dataclass(frozen=True)
+class HorizonAnswer:
+    """The certified answer of :func:`horizon_membership`: ``status``, and for ``outside``
+    the ``multipliers`` (k, n) that :func:`infeasible` accepted (they may prove more, e.g.
+    the viability problem without the target)."""
+
+    status: Status
+    multipliers: np.ndarray | None = field(default=None, repr=False)
 
 
 def _products(lam: np.ndarray, matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -206,7 +216,7 @@ def _elastic(
     )
 
 
-def horizon_membership(problem: Horizon, x0: np.ndarray, steps: int) -> Status:
+def horizon_membership(problem: Horizon, x0: np.ndarray, steps: int) -> HorizonAnswer:
     """Certified three-valued answer of the horizon problem for ``steps >= 1``: ``outside``
     by :func:`infeasible` on the LP's Farkas ray or, after an optimum of the elastic LP
     that leaves a residual, its equality marginals; ``inside`` by a primal point within the
@@ -220,7 +230,7 @@ def horizon_membership(problem: Horizon, x0: np.ndarray, steps: int) -> Status:
     point = np.asarray(x0, dtype=np.float64)
     lo, hi = (np.asarray(v, dtype=np.float64) for v in problem.states)
     if np.any(point < lo) or np.any(point > hi):
-        return "outside"
+        return HorizonAnswer("outside")
     matrix, n_states = _rows(problem, steps)
     offset = _offset(problem, point, steps)
     rows, columns = matrix.shape
@@ -237,16 +247,16 @@ def horizon_membership(problem: Horizon, x0: np.ndarray, steps: int) -> Status:
         )
         ray = result.get("dual_ray")
         if ray is not None and infeasible(problem, point, np.reshape(ray, (steps, -1))):
-            return "outside"
+            return HorizonAnswer("outside", np.reshape(ray, (steps, -1)))
     if result is None or result.x is None:
         result = _elastic(matrix, offset, bounds, large)
         marginals = getattr(getattr(result, "eqlin", None), "marginals", None)
         if marginals is not None and infeasible(problem, point, np.reshape(marginals, (steps, -1))):
-            return "outside"
+            return HorizonAnswer("outside", np.reshape(marginals, (steps, -1)))
         if result.x is None:
-            return "unknown"
+            return HorizonAnswer("unknown")
     values = np.clip(np.asarray(result.x[:columns], dtype=np.float64), lower, upper)
     residual = float(np.max(np.abs(matrix @ values - offset), initial=0.0))
     scale = 1.0 + float(np.max(np.abs(offset), initial=0.0))
     scale += float(np.max(np.abs(matrix.data), initial=0.0))
-    return "inside" if residual <= RESIDUAL_TOL * scale else "unknown"
+    return HorizonAnswer("inside" if residual <= RESIDUAL_TOL * scale else "unknown")

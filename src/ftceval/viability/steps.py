@@ -15,9 +15,8 @@
   test would stop; any stop at an unexcluded ``k`` only lowers the bound). For exact
   (constrained) basins viable in X and a target inside X, the membership of a point in
   ``C_k`` is asked of the sparse horizon LP instead (:mod:`.horizon`, certified both ways:
-  ``x0`` is in ``C_k`` iff it is feasible), without building ``C_k``; its viability part
-  (X kept for ``k`` steps, no target) is tested at ``k = k_0, k_0 + 1, k_0 + 3, ...``
-  and, once infeasible, ends the scan.
+  ``x0`` is in ``C_k`` iff it is feasible), without building ``C_k``; where its certificate
+  also proves the viability part infeasible (X not kept for ``k`` steps), the scan ends.
 - **upper**: the shortest *checked* witness (:mod:`.witness`), searched from ``lower`` up.
 """
 
@@ -35,7 +34,7 @@ from ..boxes import Box
 from ..sets import ConstrainedZonotope, Zonotope
 from .backward import System
 from .basin import BasinScan, CaptureBasins
-from .horizon import Horizon, horizon_membership
+from .horizon import Horizon, horizon_membership, infeasible
 from .reach import ReachExclusion, reach_exclusions
 from .witness import Witness, find_witness, verify
 
@@ -148,11 +147,14 @@ def _horizon(
     )
 
 
-def _viability_lost(horizon: Horizon, x0: np.ndarray, k: int) -> bool:
-    """Certified: no trajectory from ``x0`` stays in X for ``k`` steps (the horizon problem
-    without its target), so no ``k' >= k`` is a capture step (the monotone part of
-    Definition 2.2)."""
-    return horizon_membership(replace(horizon, target=None), x0, k) == "outside"
+def _viability_lost(horizon: Horizon, x0: np.ndarray, multipliers: np.ndarray | None) -> bool:
+    """Certified by the multipliers of a ``k``-step capture exclusion, re-checked without
+    the target (:func:`.horizon.infeasible`, no LP): no trajectory from ``x0`` stays in X
+    for ``k`` steps, so no ``k' >= k`` is a capture step (the monotone part of
+    Definition 2.2). On the n = 32 benchmark the first horizon certificate (k = 33) is one."""
+    if multipliers is None:
+        return False
+    return infeasible(replace(horizon, target=None), x0, multipliers)
 
 
 def capture_lower_bound(
@@ -180,17 +182,16 @@ def capture_lower_bound(
 
     For exact basins of an LTI system viable in X itself and a point (:func:`_horizon`),
     each ``k >= 1`` the reach leaves open is decided by the certified horizon LP
-    (:func:`.horizon.horizon_membership`: ``"outside"``/``"inside"`` as the basin's own
-    test would say, no basin built); ``"unknown"`` falls back to the basin. At the first
-    such ``k`` and then at gaps doubling (1, 2, 4, ...), a certified infeasible viability
-    problem (:func:`_viability_lost`) rules out that ``k`` and every later one
-    (``"farkas"``), as the reach's ``"states"`` does."""
+    (:func:`.horizon.horizon_membership`, no basin built): ruled out as ``"farkas"`` (its
+    certificate is the horizon LP's), ``"inside"`` as the basin's own test would say;
+    ``"unknown"`` falls back to the basin. Where the certificate of a ``k`` also proves
+    that X cannot be kept for ``k`` steps (:func:`_viability_lost`), that ``k`` and every
+    later one are ruled out (``"farkas"``), as by the reach's ``"states"``."""
     evidence: list[str] = []
     point = initial.remove_zero_generators().n_generators == 0
     sequence = basins.basins if isinstance(basins, CaptureBasins) else basins
     reach = _reach(basins, initial)
     horizon, x0 = _horizon(basins, initial), initial.center
-    probes = (0, 1)  # the next k to test viability at, and the gap to the one after
     last = basins.steps if isinstance(basins, BasinScan) else None
     built = iter(sequence)
     position, basin = -1, None
@@ -208,14 +209,13 @@ def capture_lower_bound(
             return LowerBound(k, tuple(evidence), k)
         answer = "unknown"
         if horizon is not None and k > 0 and last is not None:
-            if k >= probes[0] and _viability_lost(horizon, x0, k):
+            decided = horizon_membership(horizon, x0, k)
+            if _viability_lost(horizon, x0, decided.multipliers):
                 evidence += ["farkas"] * (last + 1 - k)
                 return LowerBound(None, tuple(evidence), last)
-            if k >= probes[0]:
-                probes = (k + probes[1], 2 * probes[1])
-            answer = horizon_membership(horizon, x0, k)
+            answer = decided.status
         if answer == "outside":
-            evidence.append(answer)
+            evidence.append("farkas")
             continue
         if answer == "inside":
             evidence.append(answer)
