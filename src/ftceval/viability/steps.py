@@ -12,7 +12,11 @@
   it passes the witness check (:func:`.witness.verify`), the scan stops at ``k`` without
   building ``C_k``: a checked witness puts the initial set in the true basin, hence in
   ``C_k``, so the basin test could not have ruled ``k`` out (the stop is where the basin
-  test would stop; any stop at an unexcluded ``k`` only lowers the bound).
+  test would stop; any stop at an unexcluded ``k`` only lowers the bound). For exact
+  (constrained) basins viable in X and a target inside X, the membership of a point in
+  ``C_k`` is asked of the sparse horizon LP instead (:mod:`.horizon`, certified both ways:
+  ``x0`` is in ``C_k`` iff it is feasible), without building ``C_k``; where its certificate
+  also proves the viability part infeasible (X not kept for ``k`` steps), the scan ends.
 - **upper**: the shortest *checked* witness (:mod:`.witness`), searched from ``lower`` up.
 """
 
@@ -20,7 +24,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import cast
 
 import numpy as np
@@ -30,6 +34,7 @@ from ..boxes import Box
 from ..sets import ConstrainedZonotope, Zonotope
 from .backward import System
 from .basin import BasinScan, CaptureBasins
+from .horizon import Horizon, horizon_membership, infeasible
 from .reach import ReachExclusion, reach_exclusions
 from .witness import Witness, find_witness, verify
 
@@ -115,6 +120,43 @@ def _reach(
     )
 
 
+def _horizon(
+    basins: CaptureBasins | Iterable[Zonotope | ConstrainedZonotope | None], initial: Zonotope
+) -> Horizon | None:
+    """The horizon problem (:mod:`.horizon`) whose answer at ``k`` is the membership of the
+    point ``initial`` in the exact basin ``C_k``: for constrained basins of an LTI system
+    viable in X itself (:func:`_through_states`) and a target inside X (then both basin
+    modes ask ``x_0 .. x_(k-1)`` in X and ``x_k`` in T). ``None`` where it is not that."""
+    if not isinstance(basins, BasinScan) or basins.operator.forward is None:
+        return None
+    if not isinstance(basins.viable, ConstrainedZonotope) or not _through_states(basins):
+        return None
+    if initial.remove_zero_generators().n_generators:
+        return None
+    system = basins.operator.system
+    t_lo, t_hi = basins.target.interval_hull()
+    if np.any(t_lo < system.states[0]) or np.any(t_hi > system.states[1]):
+        return None
+    disturbances = system.disturbance_zonotope() if system.model.n_disturbances else None
+    return Horizon(
+        basins.operator.forward,
+        system.input_zonotope(),
+        disturbances,
+        system.states,
+        basins.target,
+    )
+
+
+def _viability_lost(horizon: Horizon, x0: np.ndarray, multipliers: np.ndarray | None) -> bool:
+    """Certified by the multipliers of a ``k``-step capture exclusion, re-checked without
+    the target (:func:`.horizon.infeasible`, no LP): no trajectory from ``x0`` stays in X
+    for ``k`` steps, so no ``k' >= k`` is a capture step (the monotone part of
+    Definition 2.2). On the n = 32 benchmark the first horizon certificate (k = 33) is one."""
+    if multipliers is None:
+        return False
+    return infeasible(replace(horizon, target=None), x0, multipliers)
+
+
 def capture_lower_bound(
     basins: CaptureBasins | Iterable[Zonotope | ConstrainedZonotope | None],
     initial: Zonotope,
@@ -136,11 +178,20 @@ def capture_lower_bound(
     are then built only up to the last ``k`` that needs its own LP test. Both exclusions are
     of the exact horizon LP, and a witness is a feasible point of it, so the answer never
     exceeds the true minimum; on exact (constrained) basins it is the same as without them,
-    on zonotope basins it can be higher (tighter), never lower."""
+    on zonotope basins it can be higher (tighter), never lower.
+
+    For exact basins of an LTI system viable in X itself and a point (:func:`_horizon`),
+    each ``k >= 1`` the reach leaves open is decided by the certified horizon LP
+    (:func:`.horizon.horizon_membership`, no basin built): ruled out as ``"farkas"`` (its
+    certificate is the horizon LP's), ``"inside"`` as the basin's own test would say;
+    ``"unknown"`` falls back to the basin. Where the certificate of a ``k`` also proves
+    that X cannot be kept for ``k`` steps (:func:`_viability_lost`), that ``k`` and every
+    later one are ruled out (``"farkas"``), as by the reach's ``"states"``."""
     evidence: list[str] = []
     point = initial.remove_zero_generators().n_generators == 0
     sequence = basins.basins if isinstance(basins, CaptureBasins) else basins
     reach = _reach(basins, initial)
+    horizon, x0 = _horizon(basins, initial), initial.center
     last = basins.steps if isinstance(basins, BasinScan) else None
     built = iter(sequence)
     position, basin = -1, None
@@ -155,6 +206,19 @@ def capture_lower_bound(
             continue
         if witnessed:
             evidence.append("witness")
+            return LowerBound(k, tuple(evidence), k)
+        answer = "unknown"
+        if horizon is not None and k > 0 and last is not None:
+            decided = horizon_membership(horizon, x0, k)
+            if _viability_lost(horizon, x0, decided.multipliers):
+                evidence += ["farkas"] * (last + 1 - k)
+                return LowerBound(None, tuple(evidence), last)
+            answer = decided.status
+        if answer == "outside":
+            evidence.append("farkas")
+            continue
+        if answer == "inside":
+            evidence.append(answer)
             return LowerBound(k, tuple(evidence), k)
         while position < k:
             nxt = next(built, _END)
