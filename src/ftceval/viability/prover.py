@@ -142,6 +142,12 @@ class ProverBudget:
       by the certified joint LP (:mod:`.prover_lp`). Off by default: on the shipped plants
       it saves 1-15 % of the boxes and costs more time than it saves
       (``benchmarks/bench_prover.py``).
+    - ``idle_pause``: after ``c`` batches in a row whose mean-value enclosure discarded and
+      contracted nothing (the constraint propagation and the norm bounds decided alone),
+      the next ``min(2^(c-1), idle_pause)`` batches skip it and are split by the float
+      sensitivities at their centres instead (:func:`_sensitivity_split`); 0 never skips.
+      Skipping a test is sound (fewer discards). The robot's second E0 at N = 10: the
+      enclosure discards none of 4,871 boxes, and takes 40 % of the time.
     """
 
     max_boxes: int = 200_000
@@ -156,6 +162,7 @@ class ProverBudget:
     norms: bool = True
     projection_floor: int = 16
     projection_margin: float = 4.0
+    idle_pause: int = 16
 
 
 @dataclass(frozen=True)
@@ -383,6 +390,22 @@ class _Search:
     best: np.ndarray | None = None
     best_distance: float = np.inf
     stuck: bool = False  # a box left undecided has no width to split: no proof can follow
+    idle: int = 0  # batches in a row whose mean-value enclosure decided nothing
+    paused: int = 0  # batches left that skip the mean-value enclosure
+
+    def settle(self, useful: bool, pause: int) -> None:
+        """Count a batch whose enclosure was ``useful`` (discarded or contracted a box) or
+        not, and pause the enclosure accordingly (:attr:`ProverBudget.idle_pause`)."""
+        self.idle = 0 if useful else self.idle + 1
+        self.paused = min(2 ** (self.idle - 1), pause) if self.idle else 0
+
+    def nearer(self, distance: np.ndarray, centres: np.ndarray) -> None:
+        """Remember the centre (steps, m) of the box whose reference trajectory ended
+        nearest the target (``distance`` per box, in target half-widths), if nearer."""
+        if distance.size and float(np.min(distance)) < self.best_distance:
+            nearest = int(np.argmin(distance))
+            self.best_distance = float(distance[nearest])
+            self.best = centres[nearest]
 
     def split(self, boxes: _Boxes, coordinate: np.ndarray) -> None:
         """Push both halves of ``boxes`` at ``coordinate``; a box of zero width (a point
@@ -413,13 +436,15 @@ class _Search:
 
 
 def _simulate_batch(
-    system: System, x0: np.ndarray, inputs: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+    system: System, x0: np.ndarray, inputs: np.ndarray, weights: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Float trajectories (B, steps+1, n) of the model for inputs (B, steps, m), disturbance
     at the centre of D, parameters at the system's point, with the sensitivity of the last
     state ``dx_N/du`` (B, n, steps*m) by the forward recursion ``S <- J S + B E_k``
-    (:meth:`~ftceval.model.SteppedModel.jacobians_at`): a search aid only (:func:`_check`
-    re-simulates whatever it proposes)."""
+    (:meth:`~ftceval.model.SteppedModel.jacobians_at`) and, where ``weights`` (B, steps, n)
+    are given, the weighted influence ``sum_k sum_i weights[k, i] |dx_{k+1,i}/du_p|`` (B,
+    steps*m; zeros without): a search aid only (:func:`_check` re-simulates whatever it
+    proposes, and a split at any coordinate is sound)."""
     count, steps, m = inputs.shape
     model = system.model
     d = np.mean(system.disturbances, axis=0)
@@ -428,6 +453,7 @@ def _simulate_batch(
     }
     x = np.broadcast_to(x0, (count, x0.shape[0])).astype(np.float64)
     sensitivity = np.zeros((count, x0.shape[0], steps * m))
+    influence = np.zeros((count, steps * m))
     path = [x]
     with np.errstate(all="ignore"):
         for k in range(steps):
@@ -436,7 +462,39 @@ def _simulate_batch(
             sensitivity[:, :, k * m : (k + 1) * m] += b
             x = model.step_batch(params, x, inputs[:, k], d[None, :])
             path.append(x)
-    return np.stack(path, axis=1), sensitivity
+            if weights is not None:
+                influence += np.einsum("bip,bi->bp", np.abs(sensitivity), weights[:, k])
+    return np.stack(path, axis=1), sensitivity, influence
+
+
+def _sensitivity_split(
+    system: System, x0: np.ndarray, boxes: _Boxes, target: Box, search: _Search
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Split ``boxes`` without their mean-value enclosure (:attr:`ProverBudget.idle_pause`):
+    at the coordinate of largest float influence ``w_p sum_k sum_i |dx_{k,i}/du_p| /
+    halfwidth(domain_{k,i})`` at the box centre (the smear of step 4 of the module
+    docstring with point sensitivities, over every row of the box's state domains).
+    Returns a checked sequence (steps, m) and its trajectory where the centre of a box is
+    one, else ``None`` after pushing the halves; updates the search's ``best`` box."""
+    count = len(boxes)
+    steps = boxes.x_lo.shape[1]
+    m = system.model.n_inputs
+    centres = ((boxes.lo + boxes.hi) / 2).reshape(count, steps, m)
+    halfwidth = np.maximum((boxes.x_hi - boxes.x_lo) / 2, 1e-300)
+    path, _, influence = _simulate_batch(system, x0, centres, 1.0 / halfwidth)
+    t_c = (target[0] + target[1]) / 2
+    scale = np.maximum((target[1] - target[0]) / 2, 1e-12)
+    distance = np.nan_to_num(np.max(np.abs(path[:, -1] - t_c) / scale, axis=1), nan=np.inf)
+    search.nearer(distance, centres)
+    for b in np.flatnonzero(distance <= 1.0)[:4]:
+        checked = _check(system, x0, centres[b], target)
+        if checked is not None:
+            return np.asarray(centres[b]), checked
+    smear = np.nan_to_num(influence, nan=0.0, posinf=0.0) * (boxes.hi - boxes.lo)
+    undecided = np.any(smear > 0, axis=1)
+    widest = np.argmax(boxes.hi - boxes.lo, axis=1)
+    search.split(boxes, np.where(undecided, np.argmax(smear, axis=1), widest))
+    return None
 
 
 def _candidates(
@@ -470,14 +528,14 @@ def _candidates(
     u_lo, u_hi = (np.tile(v, steps) for v in system.inputs)
     u = ((lo + hi) / 2)[chosen].reshape(-1, steps, m)
     for _ in range(iterations if chosen.size else 0):
-        path, sensitivity = _simulate_batch(system, x0, u)
+        path, sensitivity, _ = _simulate_batch(system, x0, u)
         with np.errstate(all="ignore"):
             step = np.einsum("bpn,bn->bp", np.linalg.pinv(sensitivity), t_c - path[:, -1])
         flat = np.clip(u.reshape(u.shape[0], -1) + np.nan_to_num(step), u_lo, u_hi)
         u = flat.reshape(-1, steps, m)
         proposals.append(u)
     inputs = np.concatenate(proposals)
-    path, _ = _simulate_batch(system, x0, inputs)
+    path, _, _ = _simulate_batch(system, x0, inputs)
     x_lo, x_hi = system.states
     ok = np.all((path >= x_lo) & (path <= x_hi), axis=(1, 2))
     ok &= np.all((path[:, -1] >= target[0]) & (path[:, -1] <= target[1]), axis=1)
@@ -585,6 +643,12 @@ def prove_unreachable(
             )
             if len(boxes) == 0:
                 continue
+        if search.paused:
+            search.paused -= 1
+            checked = _sensitivity_split(system, point, boxes, target, search)
+            if checked is not None:
+                return result("found", search.boxes, inputs=checked[0], trajectory=checked[1])
+            continue
         lo, hi = boxes.lo, boxes.hi
         try:
             enclosures = enclose(forward, point, lo, hi, boxes.limits)
@@ -605,12 +669,9 @@ def prove_unreachable(
         if not np.any(alive):
             continue
         distance = np.max(np.abs(enclosures.x_hat[:, -1] - centre_t) / scale_t, axis=1)
-        distance = np.where(alive, distance, np.inf)
-        nearest = int(np.argmin(distance))
-        if distance[nearest] < search.best_distance:
-            search.best_distance = float(distance[nearest])
-            search.best = ((lo[nearest] + hi[nearest]) / 2).reshape(steps, m)
-        _branch(search, enclosures, boxes, chosen, joint)
+        search.nearer(np.where(alive, distance, np.inf), ((lo + hi) / 2).reshape(-1, steps, m))
+        useful = _branch(search, enclosures, boxes, chosen, joint)
+        search.settle(useful or not np.all(alive), chosen.idle_pause)
     if search.stuck:  # an undecided box was dropped unsplit: nothing is proven
         return result("budget_exhausted", search.boxes, best=search.best)
     return result("proved_impossible", search.boxes)
@@ -654,9 +715,10 @@ def _branch(
     boxes: _Boxes,
     budget: ProverBudget,
     joint: _Joint,
-) -> None:
+) -> bool:
     """Contract the surviving boxes, then push them back whole (contracted enough) or,
-    unless the joint LP discards them, bisected."""
+    unless the joint LP discards them, bisected. Returns whether the contraction (or the
+    LP) emptied, discarded or shrank some box (:meth:`_Search.settle`)."""
     lo, hi = boxes.lo, boxes.hi
     new_lo, new_hi, non_empty = _contract(enclosures, lo, hi, boxes.limits, budget.sweeps)
     alive = enclosures.alive & non_empty
@@ -668,11 +730,15 @@ def _branch(
     again = alive & (shrink >= budget.contraction_gain)
     split = alive & ~again
     contracted = _Boxes(new_lo, new_hi, boxes.x_lo, boxes.x_hi)
+    useful = bool(np.any(again) or np.any(enclosures.alive & ~non_empty))
     if budget.lp and np.any(split):
         rows = np.flatnonzero(split)
-        split[rows[_lp_discards(enclosures, boxes, contracted, rows, joint)]] = False
+        discarded = _lp_discards(enclosures, boxes, contracted, rows, joint)
+        split[rows[discarded]] = False
+        useful = useful or bool(np.any(discarded))
     search.split(contracted.take(split), coordinate[split])
     search.push(contracted.take(again))
+    return useful
 
 
 def fixed_input_exclusions(

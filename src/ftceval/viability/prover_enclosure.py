@@ -519,6 +519,20 @@ _RIGHT: dict[type[ast.operator], Callable[[Bounds, Bounds], Bounds]] = {
 }
 
 
+def _projectable(node: ast.expr, variables: set[str]) -> set[int]:
+    """The ids of the nodes under ``node`` (itself included) through which a projection
+    reaches one of ``variables`` (:attr:`TrajectoryContractor._free`)."""
+    if isinstance(node, ast.Name):
+        return {id(node)} if node.id in variables else set()
+    if isinstance(node, ast.UnaryOp):
+        below = _projectable(node.operand, variables)
+        return below | {id(node)} if below else below
+    if isinstance(node, ast.BinOp) and type(node.op) in _LEFT:
+        below = _projectable(node.left, variables) | _projectable(node.right, variables)
+        return below | {id(node)} if below else below
+    return set()
+
+
 def _call_power(a: Bounds, exponent: float) -> Bounds:
     try:
         out = Interval._trusted(a.lo, a.hi).power(exponent)
@@ -554,15 +568,14 @@ class TrajectoryContractor:
 
     @cached_property
     def _free(self) -> frozenset[int]:
-        """The nodes of the rows that read a state, input or disturbance (only those are
-        projected on)."""
+        """The nodes of the rows that the backward pass of :class:`_Revise` can carry down to
+        a state, input or disturbance with a non-point domain: a variable, or a sum,
+        difference, product, quotient or negation with such a child (functions and powers
+        are not inverted, and a point-valued disturbance cannot shrink, so projecting onto
+        them would be work without effect). Only those are projected on."""
         variables = set(self.states) | set(self.inputs) | set(self.disturbances)
-        return frozenset(
-            id(node)
-            for tree in self.rows
-            for node in ast.walk(tree)
-            if any(isinstance(leaf, ast.Name) and leaf.id in variables for leaf in ast.walk(node))
-        )
+        variables -= set(self.fixed)
+        return frozenset(i for tree in self.rows for i in _projectable(tree, variables))
 
     @classmethod
     def of(cls, system: System) -> TrajectoryContractor:
@@ -593,6 +606,9 @@ class TrajectoryContractor:
         if read - known:
             raise ModelError(f"the step reads names without a domain: {sorted(read - known)}")
         d_lo, d_hi = (np.asarray(v, dtype=np.float64) for v in system.disturbances)
+        for j, name in enumerate(step.disturbances):  # a point disturbance is a constant
+            if d_lo[j] == d_hi[j]:
+                fixed[name] = Bounds(np.asarray(d_lo[j]), np.asarray(d_hi[j]))
         return cls(
             tuple(step.rows),
             step.states,
@@ -620,47 +636,53 @@ class TrajectoryContractor:
         count = lo.shape[0]
         steps, n = limits[0].shape[-2:]
         m, p = len(self.inputs), len(self.disturbances)
-        x_lo = np.empty((count, steps + 1, n))
-        x_hi = np.empty((count, steps + 1, n))
-        x_lo[:, 0], x_hi[:, 0] = x0, x0
-        x_lo[:, 1:], x_hi[:, 1:] = limits[0], limits[1]
-        u_lo, u_hi = lo.reshape(count, steps, m).copy(), hi.reshape(count, steps, m).copy()
-        d_lo = np.broadcast_to(self.disturbance.lo, (count, steps, p)).copy()
-        d_hi = np.broadcast_to(self.disturbance.hi, (count, steps, p)).copy()
+        # (step, coordinate, box): every domain a contiguous row of the batch
+        x_lo = np.empty((steps + 1, n, count))
+        x_hi = np.empty((steps + 1, n, count))
+        x_lo[0], x_hi[0] = (np.broadcast_to(np.asarray(x0)[:, None], (n, count)),) * 2
+        x_lo[1:] = np.broadcast_to(limits[0], (count, steps, n)).transpose(1, 2, 0)
+        x_hi[1:] = np.broadcast_to(limits[1], (count, steps, n)).transpose(1, 2, 0)
+        u_lo = lo.reshape(count, steps, m).transpose(1, 2, 0).copy()
+        u_hi = hi.reshape(count, steps, m).transpose(1, 2, 0).copy()
+        d_lo = np.broadcast_to(self.disturbance.lo[None, :, None], (steps, p, count)).copy()
+        d_hi = np.broadcast_to(self.disturbance.hi[None, :, None], (steps, p, count)).copy()
         variables = frozenset(self.states) | frozenset(self.inputs) | frozenset(self.disturbances)
+        free_d = [(j, name) for j, name in enumerate(self.disturbances) if name not in self.fixed]
         with np.errstate(all="ignore"):
             for _ in range(sweeps):
                 before = np.sum(u_hi - u_lo)
                 for k in (*range(steps), *reversed(range(steps))):
                     env = dict(self.fixed)
                     for j, name in enumerate(self.states):
-                        env[name] = Bounds(x_lo[:, k, j], x_hi[:, k, j])
+                        env[name] = Bounds(x_lo[k, j], x_hi[k, j])
                     for j, name in enumerate(self.inputs):
-                        env[name] = Bounds(u_lo[:, k, j], u_hi[:, k, j])
-                    for j, name in enumerate(self.disturbances):
-                        env[name] = Bounds(d_lo[:, k, j], d_hi[:, k, j])
+                        env[name] = Bounds(u_lo[k, j], u_hi[k, j])
+                    for j, name in free_d:
+                        env[name] = Bounds(d_lo[k, j], d_hi[k, j])
                     revise = _Revise(env, variables, self._free)
                     for name, tree in self.definitions:
                         env[name] = revise.forward(tree)
                     for i, tree in enumerate(self.rows):
                         root = revise.forward(tree)
-                        nxt = _meet(Bounds(x_lo[:, k + 1, i], x_hi[:, k + 1, i]), root)
-                        x_lo[:, k + 1, i], x_hi[:, k + 1, i] = nxt.lo, nxt.hi
+                        nxt = _meet(Bounds(x_lo[k + 1, i], x_hi[k + 1, i]), root)
+                        x_lo[k + 1, i], x_hi[k + 1, i] = nxt.lo, nxt.hi
                         revise.backward(tree, nxt)
                     for j, name in enumerate(self.states):
                         if k > 0:  # x_0 is the given point
-                            x_lo[:, k, j], x_hi[:, k, j] = env[name].lo, env[name].hi
+                            x_lo[k, j], x_hi[k, j] = env[name].lo, env[name].hi
                     for j, name in enumerate(self.inputs):
-                        u_lo[:, k, j], u_hi[:, k, j] = env[name].lo, env[name].hi
-                    for j, name in enumerate(self.disturbances):
-                        d_lo[:, k, j], d_hi[:, k, j] = env[name].lo, env[name].hi
+                        u_lo[k, j], u_hi[k, j] = env[name].lo, env[name].hi
+                    for j, name in free_d:
+                        d_lo[k, j], d_hi[k, j] = env[name].lo, env[name].hi
                 after = np.sum(np.where(u_hi >= u_lo, u_hi - u_lo, 0.0))
                 if not after < 0.99 * before:
                     break
         alive = (
-            np.all(u_lo <= u_hi, axis=(1, 2))
-            & np.all(x_lo <= x_hi, axis=(1, 2))
-            & np.all(d_lo <= d_hi, axis=(1, 2))
+            np.all(u_lo <= u_hi, axis=(0, 1))
+            & np.all(x_lo <= x_hi, axis=(0, 1))
+            & np.all(d_lo <= d_hi, axis=(0, 1))
         )
-        states = (x_lo[:, 1:], x_hi[:, 1:])
-        return u_lo.reshape(count, -1), u_hi.reshape(count, -1), alive, states
+        states = (x_lo[1:].transpose(2, 0, 1).copy(), x_hi[1:].transpose(2, 0, 1).copy())
+        lo_out = u_lo.transpose(2, 0, 1).reshape(count, -1)
+        hi_out = u_hi.transpose(2, 0, 1).reshape(count, -1)
+        return lo_out, hi_out, alive, states
