@@ -4,13 +4,16 @@ nonlinear systems with divisions, powers, min/max and exogenous parameters)."""
 
 from __future__ import annotations
 
+import ast
+import dataclasses
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ftceval.model import LPVModel, compile_expression
 from ftceval.viability import System
-from ftceval.viability.prover_enclosure import TrajectoryContractor
+from ftceval.viability.prover_enclosure import TrajectoryContractor, _projectable
 
 from .test_prover import _problem, lpv_plant
 
@@ -44,14 +47,22 @@ def rational_systems(draw: st.DrawFn) -> tuple[System, bool]:
 
 
 @settings(max_examples=40, deadline=None)
-@given(rational_systems(), st.integers(1, 5), st.integers(0, 10**6))
+@given(
+    rational_systems(),
+    st.integers(1, 5),
+    st.integers(0, 10**6),
+    st.none() | st.floats(-0.2, 0.2),
+)
 def test_trajectory_contraction_keeps_every_sampled_admissible_sequence(
-    drawn: tuple[System, bool], steps: int, seed: int
+    drawn: tuple[System, bool], steps: int, seed: int, point: float | None
 ) -> None:
     """Constraint boxes hug one sampled trajectory (X_k = its state ± a small margin, the
     target ± 0.01 around its end), so the projections contract hard; that sequence (and the
-    disturbances and parameters it met) must survive, inside the contracted box."""
+    disturbances and parameters it met) must survive, inside the contracted box. With
+    ``point``, D is that single value (the contractor holds it as a constant)."""
     system, with_rho = drawn
+    if point is not None:
+        system = dataclasses.replace(system, disturbances=(np.array([point]),) * 2)
     rng = np.random.default_rng(seed)
     m = system.model.n_inputs
     x0 = rng.uniform(-1, 1, 2)
@@ -96,3 +107,14 @@ def test_contraction_removes_a_box_that_cannot_reach_the_target() -> None:
     new_lo, new_hi, alive, _ = contractor.contract(np.zeros(1), lo, hi, near)
     assert alive[0]
     assert np.allclose(new_lo[0], [0.5, 0.5]) and np.allclose(new_hi[0], [1.0, 1.0])
+
+
+def test_projections_stop_where_nothing_below_can_shrink() -> None:
+    """``_projectable``: a projection goes through sums and products down to a variable
+    with a domain, not into ``cos`` (not inverted) nor onto a name held constant."""
+    tree = ast.parse("x + Ts*cos(h)*d + u*y", mode="eval").body
+    marked = _projectable(tree, {"x", "u", "y", "h"})
+    names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and id(n) in marked}
+    assert names == {"x", "u", "y"}  # h only under cos, d and Ts constants
+    assert id(tree) in marked
+    assert _projectable(ast.parse("Ts*cos(h)", mode="eval").body, {"h"}) == set()

@@ -7,7 +7,14 @@
      "proven_lower_bound": 6,                        # always the proven bound, or null
      "lower_bound_kind": "basin",                    # see below
      "never": false,                                 # proven: no k at all
-     "scanned": 6}                                   # last k examined (null: none)
+     "scanned": 6,                                   # last k examined (null: none)
+     "centre": {"lower_bound": 12, "upper_bound": 12}}  # where the forward prover ran
+                                                     # and the initial set is not a point:
+                                                     # the bracket of its centre alone
+
+and, where the forward prover ran (design §8), ``prover``: its ``method``, per horizon
+``{"N", "status", "boxes", "seconds", "point": "centre" | "corner", "note"}`` and the
+totals ``boxes``, ``seconds`` (``null`` where it did not run).
 
 ``lower_bound_kind``:
 
@@ -115,7 +122,55 @@ def case_bound(case: CaseResult) -> ProvenLowerBound:
 
 def capture_steps_document(case: CaseResult) -> dict[str, Any]:
     """The ``capture_steps`` mapping of a case (module docstring)."""
-    return _bound(case.capture, case_bound(case))
+    document = _bound(case.capture, case_bound(case))
+    if case.prover is not None and case.prover.centre:
+        document["centre"] = {
+            "lower_bound": case.prover.centre_lower,
+            "upper_bound": case.prover.centre_upper,
+        }
+    return document
+
+
+def prover_document(case: CaseResult) -> dict[str, Any] | None:
+    """The ``prover`` mapping of a case (module docstring), ``None`` where it did not run."""
+    figures = case.prover
+    if figures is None:
+        return None
+    return {
+        "method": figures.method,
+        "horizons": [
+            {
+                "N": h.steps,
+                "status": h.status,
+                "boxes": h.boxes,
+                "seconds": round(h.seconds, 4),
+                "point": "centre" if h.centre else "corner",
+                "note": h.note,
+            }
+            for h in figures.horizons
+        ],
+        "boxes": sum(h.boxes for h in figures.horizons),
+        "seconds": round(sum(h.seconds for h in figures.horizons), 4),
+    }
+
+
+def centre_text(case: CaseResult) -> str:
+    """The sentence that adds the bracket of the initial set's centre alone to a proof
+    (empty where it was not computed), saying which prover gave its lower bound."""
+    figures = case.prover
+    if figures is None or figures.centre_lower is None:
+        return ""
+    lower, upper = figures.centre_lower, figures.centre_upper
+    proven = [h.steps for h in figures.horizons if h.centre and h.status == "proved_impossible"]
+    if proven and max(proven) == lower - 1:
+        how = (
+            f"the forward branch-and-bound prover rules out N = {min(proven)}..{max(proven)} "
+            "from the centre"
+        )
+    else:
+        how = "the basins rule out every smaller k for the centre"
+    bracket = f"[{lower}, {'-' if upper is None else upper}]"
+    return f" The centre of the initial set alone needs {bracket} steps ({how})."
 
 
 def steps_text(steps: dict[str, Any]) -> str:
@@ -184,6 +239,7 @@ def case_document(case: CaseResult) -> dict[str, Any]:
         "seconds": round(case.seconds, 4),
         "basin": case.basin_mode,
         "witness": _witness(case.capture),
+        "prover": prover_document(case),
         "warnings": list(case.warnings),
         "grid": [
             {

@@ -9,7 +9,7 @@ from rich.text import Text
 
 from ..assess import FileOutcome
 from ..text import printable
-from .document import capture_steps_document, steps_text
+from .document import capture_steps_document, centre_text, steps_text
 from .proofs import proof_text
 
 COLOURS = {"tolerant": "green", "not_tolerant": "red", "inconclusive": "yellow"}
@@ -48,7 +48,8 @@ def render_table(outcomes: list[FileOutcome], console: Console) -> None:
                 expected,
                 Text(f"[{number}]"),
             )
-            proofs.append(Text(printable(f"[{number}] {c.case}: {proof_text(c.reason)}")))
+            sentence = f"[{number}] {c.case}: {proof_text(c.reason)}{centre_text(c)}"
+            proofs.append(Text(printable(sentence)))
             notes.extend(Text(printable(f"  {c.case}: {w}"), style="yellow") for w in c.warnings)
         console.print(table)
         for proof in proofs:

@@ -34,7 +34,7 @@ from ..sets import ConstrainedZonotope, Zonotope
 from .backward import System, backward_operator
 from .basin import iter_capture_basins
 from .kernel import KernelResult, viability_kernel
-from .prover import BasinHulls, ProverBudget, forward_lower_bound
+from .prover import BasinHulls, ForwardBound, ProverBudget, forward_lower_bound
 from .reasons import (
     Context,
     EmptyKernel,
@@ -76,6 +76,7 @@ class CaseResult:
     seconds: float
     warnings: tuple[str, ...] = ()
     basin_mode: str = "every_step"
+    prover: ProverFigures | None = None
 
     @property
     def as_expected(self) -> bool | None:
@@ -110,6 +111,41 @@ class Analysis:
     verdict: VerdictName
     reason: Reason
     warnings: tuple[str, ...]
+    prover: ProverFigures | None = None
+
+
+@dataclass(frozen=True)
+class HorizonFigures:
+    """The forward prover's work at one horizon N (design §8): its ``status``
+    (``proved_impossible`` / ``found`` / ``budget_exhausted``), the boxes and seconds of
+    every point tried, whether the deciding point was the ``centre`` of the initial set
+    (else a corner), and a ``note`` (a witness probe settled N, a horizon skipped)."""
+
+    steps: int
+    status: str
+    boxes: int
+    seconds: float
+    centre: bool
+    note: str
+
+
+@dataclass(frozen=True)
+class ProverFigures:
+    """What the forward prover did for a case (design §8): its ``method`` and per-horizon
+    figures, and the bracket ``[centre_lower, centre_upper]`` of the minimum capture steps
+    of the centre of the initial set alone (``None`` for the initial set a point, whose
+    bracket is the case's): a lower bound the prover proved at the centre (or the basins),
+    an upper bound from a checked witness of the centre (or of the whole set)."""
+
+    method: str
+    horizons: tuple[HorizonFigures, ...]
+    centre_lower: int | None = None
+    centre_upper: int | None = None
+
+    @property
+    def centre(self) -> bool:
+        """Whether the centre's bracket was computed."""
+        return self.centre_lower is not None
 
 
 def settings_for(scenario: Scenario) -> ViabilitySettings:
@@ -281,17 +317,22 @@ def _verdict(
     # LTI witnesses are one LP per k: search up to the cap for an informative upper bound.
     # Trajectory optimisation is costlier: search only as far as the specification needs.
     last = settings.max_capture_steps if system_is_lti(witness_systems) else case.max_steps
-    search = functools.partial(
-        shortest_witness,
-        witness_systems,
-        initial,
-        target,
-        margin=settings.witness_margin,
-        starts=settings.witness_starts,
-        certify=_certify_viable(target) if scenario.stay_viable else None,
-    )
+
+    def search_from(start: Zonotope) -> Callable[..., Witness | None]:
+        return functools.partial(
+            shortest_witness,
+            witness_systems,
+            start,
+            target,
+            margin=settings.witness_margin,
+            starts=settings.witness_starts,
+            certify=_certify_viable(target) if scenario.stay_viable else None,
+        )
+
+    search = search_from(initial)
     prover = not system.is_lti and scenario.analysis.prover.enabled
     witness = None
+    forward_scan: ForwardBound | None = None
     warm: dict[int, list[np.ndarray]] = {}
     searched: set[int] = set()  # horizons the witness search already probed
     if prover and lower.value is not None:
@@ -309,7 +350,7 @@ def _verdict(
 
         # the backward bound first, alone (the common case where it is the truth)
         if not probe(backward, None):
-            lower, warm = _forward(
+            lower, warm, forward_scan = _forward(
                 system,
                 initial,
                 target,
@@ -341,7 +382,64 @@ def _verdict(
     verdict, reason = _capture_verdict(
         scenario, case, capture, context, not system_is_lti(witness_systems)
     )
-    return Analysis(kernel, achievable, capture, verdict, reason, tuple(warnings))
+    figures = None
+    if prover and lower.value is not None:
+        point = search_from(Zonotope.point(initial.center))
+        centre = _centre_bracket(initial, capture, forward_scan, hulls.sets, point)
+        figures = _figures(forward_scan, initial, centre)
+    return Analysis(kernel, achievable, capture, verdict, reason, tuple(warnings), figures)
+
+
+def _figures(
+    scan: ForwardBound | None, initial: Zonotope, centre: tuple[int, int | None] | None
+) -> ProverFigures:
+    """The :class:`ProverFigures` of a case from the prover's ``scan`` (``None``: the
+    witness probe at the backward bound settled the case before the prover ran)."""
+    horizons = () if scan is None else scan.horizons
+    return ProverFigures(
+        "" if scan is None else scan.method,
+        tuple(
+            HorizonFigures(
+                h.steps,
+                h.status,
+                h.boxes,
+                h.seconds,
+                bool(np.array_equal(h.start, initial.center)),
+                h.note,
+            )
+            for h in horizons
+        ),
+        *(centre or (None, None)),
+    )
+
+
+def _centre_bracket(
+    initial: Zonotope,
+    capture: CaptureSteps,
+    scan: ForwardBound | None,
+    basins: Sequence[Zonotope | ConstrainedZonotope | None],
+    search: Callable[..., Witness | None],
+) -> tuple[int, int | None] | None:
+    """``[lower, upper]`` of the minimum capture steps of the centre of ``initial`` alone
+    (``None`` for a point: the case's bracket is the centre's). Lower: the first ``k``
+    whose basin may hold the centre (``basins``: those the case's scan consumed), raised
+    by every horizon of the prover's ``scan`` that it proved impossible *at the centre*
+    where the scan starts there; upper: the set's witness (it brings the centre in too),
+    lowered by a checked witness of the centre alone (``search(first, last)``) between
+    the two, searched only where the set has one (a bounded search)."""
+    if initial.remove_zero_generators().n_generators == 0:
+        return None
+    found = capture_lower_bound(basins, Zonotope.point(initial.center))
+    lower = found.value if found.value is not None else found.scanned + 1
+    if scan is not None and lower == scan.first:
+        for h in scan.horizons:
+            if h.status != "proved_impossible" or not np.array_equal(h.start, initial.center):
+                break
+            lower = h.steps + 1
+    if capture.upper is None or lower >= capture.upper:
+        return lower, capture.upper
+    witness = search(lower, capture.upper - 1)
+    return lower, capture.upper if witness is None else witness.steps
 
 
 def _unsearched(first: int, searched: set[int]) -> int:
@@ -379,19 +477,20 @@ def _forward(
     warnings: list[str],
     hulls: BasinHulls | None = None,
     witness: Callable[[int, np.ndarray | None], bool] | None = None,
-) -> tuple[LowerBound, dict[int, list[np.ndarray]]]:
+) -> tuple[LowerBound, dict[int, list[np.ndarray]], ForwardBound | None]:
     """The backward lower bound raised by the forward prover (design §8), scanning
     ``lower.value .. last - 1`` (``last``: a witness's length, or past the scan cap): the
     steps it proves impossible are recorded as ``"forward"``. The prover's figures (boxes,
     seconds per N) go into the warnings list as a note. Also returned: per N, the sequences
     the prover found or ended nearest the target with (warm starts of a witness search).
     ``witness(N, best)``: a witness search at N from the prover's ``best`` sequence, asked
-    before the prover spends its budget on N (:func:`~.prover.forward_lower_bound`)."""
+    before the prover spends its budget on N (:func:`~.prover.forward_lower_bound`); and
+    the prover's scan itself (``None`` where it did not run)."""
     assert lower.value is not None
     if last <= lower.value:
         if witness is not None:
             witness(lower.value, None)
-        return lower, {}
+        return lower, {}, None
     spec = scenario.analysis.prover
     left = deadline.remaining()
     seconds = spec.max_seconds if left is None else min(spec.max_seconds, left)
@@ -403,7 +502,7 @@ def _forward(
         )
     except (ModelError, EnclosureError) as error:
         warnings.append(f"forward prover not applicable: {error}")
-        return lower, {}
+        return lower, {}, None
     figures = ", ".join(
         f"N={h.steps}: {h.status} ({h.note or f'{h.boxes} boxes'}, {h.seconds:.2f} s)"
         for h in bound.horizons
@@ -417,12 +516,13 @@ def _forward(
     }
     new = bound.lower
     if new is not None and new <= lower.value:
-        return lower, warm
+        return lower, warm, bound
     head = () if lower.evidence == ("sampled",) else lower.evidence[: lower.value]
     if new is None:  # every N below ``last`` proven impossible: ``last`` itself is open
         evidence = head + ("forward",) * (last - lower.value) + ("unknown",)
-        return LowerBound(last, evidence, last), warm
-    return LowerBound(new, head + ("forward",) * (new - lower.value) + ("unknown",), new), warm
+        return LowerBound(last, evidence, last), warm, bound
+    raised = LowerBound(new, head + ("forward",) * (new - lower.value) + ("unknown",), new)
+    return raised, warm, bound
 
 
 def _certify_viable(target: Box) -> Callable[[System, Witness], Witness | None]:
@@ -583,6 +683,7 @@ def _result(
         seconds,
         analysis.warnings,
         basin,
+        analysis.prover,
     )
 
 

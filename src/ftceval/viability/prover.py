@@ -800,11 +800,15 @@ def _points(initial: Zonotope, max_corners: int) -> list[np.ndarray]:
 
 def _projected(history: Sequence[int], floor: int) -> float | None:
     """The boxes the next horizon would take by the growth of the last two (``b_N ≈
-    b_{N-1}^2 / b_{N-2}``), or ``None`` when either is below ``floor`` (a horizon decided
-    in a handful of boxes says nothing about the growth)."""
-    if len(history) < 2 or min(history[-2:]) < floor:
+    b_{N-1}^2 / max(b_{N-2}, floor)``), or ``None`` when the last is below ``floor`` (a
+    horizon decided in a handful of boxes says nothing about the growth). A horizon
+    before it decided in fewer than ``floor`` boxes counts as ``floor``: the robot's
+    second E0 takes 1 box at N = 9 and 3,961 at N = 10, so N = 11 is projected at about a
+    million boxes (``benchmarks/bench_prover.py``: more than 150,000)."""
+    if not history or history[-1] < floor:
         return None
-    return history[-1] * (history[-1] / history[-2])
+    before = max(history[-2], floor) if len(history) > 1 else floor
+    return history[-1] * (history[-1] / before)
 
 
 def _attempt(
