@@ -2,8 +2,10 @@
 seconds per horizon N of the forward branch-and-bound prover from the E0 centre, its states
 confined to the backward basins the assessment computes (*meet in the middle*): as the
 assessment runs it (with the norm bounds of :mod:`ftceval.viability.prover_norm`), without
-the norm bounds, and with the certified joint LP; and the shortest checked witnesses past
-the specification (centre point and whole E0 box).
+the norm bounds, and with the certified joint LP; the second E0's horizons N = 10, 11, 12 one
+by one (``prove_unreachable`` from the centre, the assessment's prover with a budget of
+``HORIZON_BOXES``: N = 10 is proven, N = 11 is not within it, N = 12 has a 12-step witness);
+and the shortest checked witnesses past the specification (centre point and whole E0 box).
 
 ``python benchmarks/bench_prover.py [--no-witness]`` prints the rows; ``benchmarks/run.py``
 stores them.
@@ -24,15 +26,21 @@ from ftceval.viability.backward import backward_operator
 from ftceval.viability.basin import iter_capture_basins
 from ftceval.viability.evaluation import basin_domain, case_system, settings_for
 from ftceval.viability.kernel import viability_kernel
-from ftceval.viability.prover import BasinHulls, ProverBudget, forward_lower_bound
+from ftceval.viability.prover import (
+    BasinHulls,
+    ProverBudget,
+    forward_lower_bound,
+    prove_unreachable,
+)
 from ftceval.viability.steps import capture_lower_bound, shortest_witness
 
 ROOT = Path(__file__).resolve().parent.parent
 # second E0, with the basins C_0..C_6: with the norm bounds N = 6..9 take one box each and
-# N = 10 about 4,900 (N = 11 is not proven within 6,000); without them N = 8 takes 1,711
-# boxes and N = 9 more than 40,000 (3,000 show the growth without running for minutes); the
-# joint LP costs tens of ms per box, so its scan stops at N = 9
+# N = 10 about 4,000 (N = 11 is then skipped: projected at about a million boxes); without
+# them N = 8 takes 1,711 boxes and N = 9 more than 40,000 (3,000 show the growth without
+# running for minutes); the joint LP costs tens of ms per box, so its scan stops at N = 9
 BUDGET = ProverBudget(max_boxes=6_000, max_seconds=600.0)
+HORIZONS, HORIZON_BOXES = (10, 11, 12), 20_000
 VARIANTS = {
     "basins": (BUDGET, 12),
     "basins_no_norms": (dataclasses.replace(BUDGET, max_boxes=3_000, norms=False), 9),
@@ -95,9 +103,23 @@ def prover_figures(witnesses: bool = True) -> dict[str, Any]:
                     for h in bound.horizons
                 ],
             }
+    case = robot.case("omega-0.01")
+    system = case_system(robot, case)
+    _, hulls = _basins("omega-0.01")
+    budget = dataclasses.replace(BUDGET, max_boxes=HORIZON_BOXES)
+    for steps in HORIZONS:
+        began, cpu = time.perf_counter(), time.process_time()
+        result = prove_unreachable(
+            system, case.initial.zonotope().center, steps, target, budget, hulls.boxes
+        )
+        rows[f"prover/robot_omega-0.01_centre_N{steps}"] = {
+            "status": result.status,
+            "boxes": result.boxes,
+            "seconds": round(time.perf_counter() - began, 3),
+            "cpu_seconds": round(time.process_time() - cpu, 3),
+        }
     if not witnesses:
         return rows
-    case = robot.case("omega-0.01")
     system = case_system(robot, case)
     initial = case.initial.zonotope()
     for name, start in (("centre", Zonotope.point(initial.center)), ("box", initial)):
@@ -115,6 +137,12 @@ def prover_figures(witnesses: bool = True) -> dict[str, Any]:
 
 if __name__ == "__main__":
     for name, row in prover_figures("--no-witness" not in sys.argv).items():
+        if "_N" in name:
+            print(
+                f"{name:45s} {row['status']:18s} {row['boxes']:8d} boxes {row['seconds']:8.2f} s"
+                f" ({row['cpu_seconds']:.2f} CPU-s)"
+            )
+            continue
         if name.startswith("witness/"):
             print(f"{name:45s} steps {row['steps']}  {row['seconds']} s  ({row['check']})")
             continue

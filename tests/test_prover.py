@@ -5,6 +5,7 @@ robot of the paper."""
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -199,8 +200,14 @@ def enclosed_box(problem: Problem, steps: int, seed: int) -> EnclosedBox:
     return EnclosedBox(rng, x0, centre, lo, hi, wide, enclosures)
 
 
-@settings(max_examples=40, deadline=None)
-@given(both_forms(), st.integers(1, 4), st.integers(0, 10**6))
+def sampled_plants(test: Callable[[Problem, int, int], None]) -> Callable[..., None]:
+    """``test`` run on 40 random plants of either form, horizons 1..4 and a seed for its
+    samples."""
+    drawn = given(both_forms(), st.integers(1, 4), st.integers(0, 10**6))(test)
+    return settings(max_examples=40, deadline=None)(drawn)
+
+
+@sampled_plants
 def test_forward_enclosure_contains_every_sampled_trajectory(
     problem: Problem, steps: int, seed: int
 ) -> None:
@@ -252,8 +259,7 @@ def sampled(problem: Problem, steps: int, seed: int) -> Sampled | None:
     return Sampled(rng, x0, path, (path[-1] - 0.01, path[-1] + 0.01))
 
 
-@settings(max_examples=40, deadline=None)
-@given(both_forms(), st.integers(1, 4), st.integers(0, 10**6))
+@sampled_plants
 def test_prover_never_rules_out_a_horizon_that_a_sampled_sequence_reaches(
     problem: Problem, steps: int, seed: int
 ) -> None:

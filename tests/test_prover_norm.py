@@ -235,7 +235,7 @@ def test_a_witness_at_the_checkpoint_ends_the_scan() -> None:
 def test_the_projected_growth_needs_one_horizon_of_real_work() -> None:
     """74 -> 1,711 boxes (the robot's N = 7, 8 without the norm bounds) project 39,561 for
     N = 9; a horizon before decided on a handful of boxes counts as the floor (1 -> 3,961:
-    the robot's N = 9, 10 with them), and a last horizon decided on a handful of boxes
+    about the robot's N = 9, 10 with them), and a last horizon decided on a handful of boxes
     projects nothing."""
     assert _projected([74, 1_711], 16) == pytest.approx(1_711**2 / 74)
     assert _projected([1, 3_961], 16) == pytest.approx(3_961**2 / 16)

@@ -133,25 +133,22 @@ def capture_steps_document(case: CaseResult) -> dict[str, Any]:
 
 def prover_document(case: CaseResult) -> dict[str, Any] | None:
     """The ``prover`` mapping of a case (module docstring), ``None`` where it did not run."""
-    figures = case.prover
-    if figures is None:
+    if case.prover is None:
         return None
-    return {
-        "method": figures.method,
-        "horizons": [
-            {
-                "N": h.steps,
-                "status": h.status,
-                "boxes": h.boxes,
-                "seconds": round(h.seconds, 4),
-                "point": "centre" if h.centre else "corner",
-                "note": h.note,
-            }
-            for h in figures.horizons
-        ],
-        "boxes": sum(h.boxes for h in figures.horizons),
-        "seconds": round(sum(h.seconds for h in figures.horizons), 4),
-    }
+    horizons = [
+        {
+            "N": h.steps,
+            "status": h.status,
+            "boxes": h.boxes,
+            "seconds": round(h.seconds, 4),
+            "point": "centre" if h.centre else "corner",
+            "note": h.note,
+        }
+        for h in case.prover.horizons
+    ]
+    boxes = sum(h.boxes for h in case.prover.horizons)
+    seconds = round(sum(h.seconds for h in case.prover.horizons), 4)
+    return {"method": case.prover.method, "horizons": horizons, "boxes": boxes, "seconds": seconds}
 
 
 def centre_text(case: CaseResult) -> str:

@@ -59,8 +59,10 @@ keeps the norm, which no interval box follows.
 
 Measured (``benchmarks/bench_prover.py``, robot second E0 centre, boxes per N, the basins
 ``C_0..C_6`` of the assessment): with the norm bounds N = 6..9 are each excluded on the
-first box and N = 10 in about 4,900 boxes (8-9 s), N = 11 not within 20,000; without them
-N = 7 takes 74 boxes, N = 8 1,711 and N = 9 more than 40,000. The true minimum is 12.
+first box and N = 10 in 4,025 boxes (1.8 CPU-s: the mean-value enclosure discards none of
+them there and pauses, :attr:`ProverBudget.idle_pause`), N = 11 not within 221,000 (108
+CPU-s); without them N = 7 takes 74 boxes, N = 8 1,711 and N = 9 more than 40,000. The
+true minimum is 12.
 
 When U is a single point (a stuck or removed actuator) there is one sequence, and
 :func:`fixed_input_exclusions` decides every horizon from one enclosure of its trajectory.
@@ -142,12 +144,15 @@ class ProverBudget:
       by the certified joint LP (:mod:`.prover_lp`). Off by default: on the shipped plants
       it saves 1-15 % of the boxes and costs more time than it saves
       (``benchmarks/bench_prover.py``).
-    - ``idle_pause``: after ``c`` batches in a row whose mean-value enclosure discarded and
-      contracted nothing (the constraint propagation and the norm bounds decided alone),
-      the next ``min(2^(c-1), idle_pause)`` batches skip it and are split by the float
-      sensitivities at their centres instead (:func:`_sensitivity_split`); 0 never skips.
-      Skipping a test is sound (fewer discards). The robot's second E0 at N = 10: the
-      enclosure discards none of 4,871 boxes, and takes 40 % of the time.
+    - ``idle_pause``: after ``c >= 2`` batches in a row whose mean-value enclosure
+      discarded and contracted nothing (the constraint propagation and the norm bounds
+      decided alone), the next ``min(2^(c-2), idle_pause)`` batches skip it and are split
+      by the float sensitivities at their centres instead (:func:`_sensitivity_split`); 0
+      never skips. Skipping a test is sound (fewer discards). The robot's second E0 at
+      N = 10: the enclosure discards none of 4,871 boxes and takes 40 % of the time; with
+      the pause 4,025 boxes, 1.8 CPU-s instead of 4.5. (A pause after one idle batch
+      costs the robot without its norm bounds 3,989 boxes at N = 8 instead of 1,711;
+      after two, 1,793.)
     """
 
     max_boxes: int = 200_000
@@ -397,7 +402,7 @@ class _Search:
         """Count a batch whose enclosure was ``useful`` (discarded or contracted a box) or
         not, and pause the enclosure accordingly (:attr:`ProverBudget.idle_pause`)."""
         self.idle = 0 if useful else self.idle + 1
-        self.paused = min(2 ** (self.idle - 1), pause) if self.idle else 0
+        self.paused = min(2 ** (self.idle - 2), pause) if self.idle >= 2 else 0
 
     def nearer(self, distance: np.ndarray, centres: np.ndarray) -> None:
         """Remember the centre (steps, m) of the box whose reference trajectory ended
@@ -803,7 +808,7 @@ def _projected(history: Sequence[int], floor: int) -> float | None:
     b_{N-1}^2 / max(b_{N-2}, floor)``), or ``None`` when the last is below ``floor`` (a
     horizon decided in a handful of boxes says nothing about the growth). A horizon
     before it decided in fewer than ``floor`` boxes counts as ``floor``: the robot's
-    second E0 takes 1 box at N = 9 and 3,961 at N = 10, so N = 11 is projected at about a
+    second E0 takes 1 box at N = 9 and 4,025 at N = 10, so N = 11 is projected at about a
     million boxes (``benchmarks/bench_prover.py``: more than 150,000)."""
     if not history or history[-1] < floor:
         return None
