@@ -6,10 +6,17 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
 
 from ftceval.report.document import capture_steps_document, centre_text, prover_document
 from ftceval.scenario import load_scenario
-from ftceval.viability.evaluation import assess_case
+from ftceval.sets import Zonotope
+from ftceval.viability.evaluation import _centre_bracket, assess_case
+from ftceval.viability.prover import ForwardBound, ProverResult
+from ftceval.viability.steps import CaptureSteps
 
 ROBOT = Path(__file__).resolve().parent.parent / "scenarios" / "robot" / "omega-faults.yaml"
 
@@ -44,3 +51,25 @@ def test_the_first_e0_centre_bracket_is_the_case_bracket() -> None:
     result = assess_case(scenario, scenario.case("omega-0.2"))
     assert (result.capture.lower, result.capture.upper) == (3, 3)
     assert capture_steps_document(result)["centre"] == {"lower_bound": 3, "upper_bound": 3}
+    assert centre_text(result) == ""  # nothing to add to the case's own bracket
+
+
+def test_the_centre_bound_counts_only_the_horizons_proven_at_the_centre() -> None:
+    """``_centre_bracket``: N = 0, 1 proven at the centre raise its bound to 2, N = 2
+    proven at a corner does not; the centre's own witness (3 steps, searched between 2
+    and the set's 5 - 1) lowers the upper end; a bound above the set's witness is a bug."""
+    initial = Zonotope(np.zeros(1), np.ones((1, 1)))
+    at = {0: initial.center, 1: initial.center, 2: initial.center + 1.0}
+    horizons = tuple(ProverResult("proved_impossible", n, start, 1, 0.0) for n, start in at.items())
+    scan = ForwardBound(3, 0, 4, horizons)
+    asked: list[tuple[int, int]] = []
+
+    def search(first: int, last: int) -> SimpleNamespace:
+        asked.append((first, last))
+        return SimpleNamespace(steps=3)
+
+    capture = CaptureSteps(3, 5, 3, (), None)
+    assert _centre_bracket(initial, capture, scan, (), search) == (2, 3)
+    assert asked == [(2, 4)]
+    with pytest.raises(AssertionError):
+        _centre_bracket(initial, CaptureSteps(3, 1, 3, (), None), scan, (), search)

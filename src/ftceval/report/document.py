@@ -158,12 +158,13 @@ def centre_text(case: CaseResult) -> str:
     if figures is None or figures.centre_lower is None:
         return ""
     lower, upper = figures.centre_lower, figures.centre_upper
+    if (lower, upper) == (case.capture.lower, case.capture.upper):
+        return ""  # the case's own bracket
     proven = [h.steps for h in figures.horizons if h.centre and h.status == "proved_impossible"]
     if proven and max(proven) == lower - 1:
-        how = (
-            f"the forward branch-and-bound prover rules out N = {min(proven)}..{max(proven)} "
-            "from the centre"
-        )
+        first, last = min(proven), max(proven)
+        span = f"N = {first}" if first == last else f"N = {first}..{last}"
+        how = f"the forward branch-and-bound prover rules out {span} from the centre"
     else:
         how = "the basins rule out every smaller k for the centre"
     bracket = f"[{lower}, {'-' if upper is None else upper}]"

@@ -423,20 +423,24 @@ def _centre_bracket(
     """``[lower, upper]`` of the minimum capture steps of the centre of ``initial`` alone
     (``None`` for a point: the case's bracket is the centre's). Lower: the first ``k``
     whose basin may hold the centre (``basins``: those the case's scan consumed), raised
-    by every horizon of the prover's ``scan`` that it proved impossible *at the centre*
-    where the scan starts there; upper: the set's witness (it brings the centre in too),
+    by each next horizon of the prover's ``scan`` that it proved impossible *at the
+    centre*; upper: the set's witness (it brings the centre in too),
     lowered by a checked witness of the centre alone (``search(first, last)``) between
     the two, searched only where the set has one (a bounded search)."""
     if initial.remove_zero_generators().n_generators == 0:
         return None
     found = capture_lower_bound(basins, Zonotope.point(initial.center))
     lower = found.value if found.value is not None else found.scanned + 1
-    if scan is not None and lower == scan.first:
-        for h in scan.horizons:
-            if h.status != "proved_impossible" or not np.array_equal(h.start, initial.center):
-                break
-            lower = h.steps + 1
-    if capture.upper is None or lower >= capture.upper:
+    for h in () if scan is None else scan.horizons:  # consecutive N from scan.first
+        if h.steps < lower:
+            continue
+        centre = np.array_equal(h.start, initial.center)
+        if h.steps > lower or h.status != "proved_impossible" or not centre:
+            break
+        lower = h.steps + 1
+    if capture.upper is not None and lower > capture.upper:  # the set's witness holds it
+        raise AssertionError(f"the centre's lower bound {lower} exceeds a witness's steps")
+    if capture.upper is None or lower == capture.upper:
         return lower, capture.upper
     witness = search(lower, capture.upper - 1)
     return lower, capture.upper if witness is None else witness.steps
