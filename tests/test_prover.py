@@ -27,7 +27,10 @@ from ftceval.viability.evaluation import case_system
 from ftceval.viability.prover import (
     BasinHulls,
     ProverBudget,
+    _Boxes,
     _outward_hull,
+    _Search,
+    _sensitivity_split,
     forward_lower_bound,
     prove_unreachable,
 )
@@ -443,3 +446,27 @@ def test_outward_hull_contains_every_sampled_member_of_a_zonotope_basin(
                 Fraction(g) * Fraction(s) for g, s in zip(basin.generators[i], xi, strict=True)
             )
             assert Fraction(lo[i]) <= exact <= Fraction(hi[i])
+
+
+def test_a_split_by_float_sensitivities_halves_the_most_influential_input() -> None:
+    """``_sensitivity_split`` on ``x+ = x + 3 u0 + u1`` over two steps: the first input
+    moves ``x_2`` three times as much as the second, so a box is cut in half along
+    ``u0`` of one step (the two halves tile it), and the search remembers the box
+    centre as the best so far."""
+    system = System(
+        LPVModel.from_matrices(np.eye(1), np.array([[3.0, 1.0]])),
+        (np.array([-10.0]), np.array([10.0])),
+        (-np.ones(2), np.ones(2)),
+        (np.zeros(0), np.zeros(0)),
+    )
+    boxes = _Boxes(
+        -np.ones((1, 4)), np.ones((1, 4)), np.full((1, 2, 1), -10.0), np.full((1, 2, 1), 10.0)
+    )
+    search = _Search([])
+    target = (np.array([5.0]), np.array([6.0]))
+    assert _sensitivity_split(system, np.zeros(1), boxes, target, search) is None
+    (halves,) = search.stack
+    cut = np.flatnonzero(halves.lo[0] != halves.lo[1])
+    assert cut.size == 1 and cut[0] in (0, 2)  # u0 of step 0 or of step 1
+    assert halves.hi[0, cut[0]] == halves.lo[1, cut[0]] == 0.0
+    assert search.best is not None and np.allclose(search.best, 0.0)
