@@ -138,10 +138,10 @@ def test_a_witness_where_the_prover_excluded_one_fails_loudly_not_as_not_toleran
     from ftceval.viability import assess_case, evaluation
     from ftceval.viability.steps import LowerBound
 
-    def overreaching(*args: object, **_: object) -> tuple[LowerBound, dict[int, object]]:
+    def overreaching(*args: object, **_: object) -> tuple[LowerBound, dict[int, object], None]:
         lower = args[3]
         assert isinstance(lower, LowerBound)
-        return LowerBound(51, lower.evidence, lower.scanned), {}
+        return LowerBound(51, lower.evidence, lower.scanned), {}, None
 
     monkeypatch.setattr(evaluation, "_forward", overreaching)
     scenario = load_scenario(ROOT / "scenarios" / "pendulum" / "motor-faults.yaml")
