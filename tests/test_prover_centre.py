@@ -14,7 +14,7 @@ import pytest
 from ftceval.report.document import capture_steps_document, centre_text, prover_document
 from ftceval.scenario import load_scenario
 from ftceval.sets import Zonotope
-from ftceval.viability.evaluation import _centre_bracket, assess_case
+from ftceval.viability.evaluation import _centre_bracket, _figures, assess_case
 from ftceval.viability.prover import ForwardBound, ProverResult
 from ftceval.viability.steps import CaptureSteps
 
@@ -73,3 +73,23 @@ def test_the_centre_bound_counts_only_the_horizons_proven_at_the_centre() -> Non
     assert asked == [(2, 4)]
     with pytest.raises(AssertionError):
         _centre_bracket(initial, CaptureSteps(3, 1, 3, (), None), scan, (), search)
+
+
+def test_the_prover_block_is_null_where_the_prover_did_not_run() -> None:
+    # the witness probe at the backward bound settled the case: no method, no horizon
+    figures = _figures(None, Zonotope(np.zeros(1), np.ones((1, 1))), (3, 3))
+    assert prover_document(SimpleNamespace(prover=figures)) is None
+
+
+def test_the_centre_sentence_credits_the_prover_only_with_its_run_below_the_bound() -> None:
+    # N = 6 and N = 8 proven at the centre, N = 7 only at a corner (the basins exclude the
+    # centre there): the prover rules out N = 8 from the centre, not N = 6..8
+    initial = Zonotope(np.zeros(1), np.ones((1, 1)))
+    at = {6: initial.center, 7: initial.center + 1.0, 8: initial.center}
+    scan = ForwardBound(
+        9, 6, 12, tuple(ProverResult("proved_impossible", n, s, 1, 0.0) for n, s in at.items())
+    )
+    figures = _figures(scan, initial, (9, 10))
+    case = SimpleNamespace(prover=figures, capture=SimpleNamespace(lower=9, upper=12))
+    text = centre_text(case)  # type: ignore[arg-type]
+    assert "rules out N = 8 from the centre, the basins every smaller k" in text

@@ -132,8 +132,10 @@ def capture_steps_document(case: CaseResult) -> dict[str, Any]:
 
 
 def prover_document(case: CaseResult) -> dict[str, Any] | None:
-    """The ``prover`` mapping of a case (module docstring), ``None`` where it did not run."""
-    if case.prover is None:
+    """The ``prover`` mapping of a case (module docstring), ``None`` where it did not run
+    (no prover, or the witness probe at the backward bound settled the case first: no
+    method, no horizon)."""
+    if case.prover is None or not (case.prover.method or case.prover.horizons):
         return None
     horizons = [
         {
@@ -160,11 +162,14 @@ def centre_text(case: CaseResult) -> str:
     lower, upper = figures.centre_lower, figures.centre_upper
     if (lower, upper) == (case.capture.lower, case.capture.upper):
         return ""  # the case's own bracket
-    proven = [h.steps for h in figures.horizons if h.centre and h.status == "proved_impossible"]
-    if proven and max(proven) == lower - 1:
-        first, last = min(proven), max(proven)
-        span = f"N = {first}" if first == last else f"N = {first}..{last}"
+    proven = {h.steps for h in figures.horizons if h.centre and h.status == "proved_impossible"}
+    first = lower
+    while first - 1 in proven:  # the run of horizons proven at the centre below ``lower``
+        first -= 1
+    if first < lower:
+        span = f"N = {first}" if first == lower - 1 else f"N = {first}..{lower - 1}"
         how = f"the forward branch-and-bound prover rules out {span} from the centre"
+        how += ", the basins every smaller k" if first > 0 else ""
     else:
         how = "the basins rule out every smaller k for the centre"
     bracket = f"[{lower}, {'-' if upper is None else upper}]"
