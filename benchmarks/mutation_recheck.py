@@ -5,7 +5,7 @@ A mutant that survives there may be killed by the full ``ci`` profile of ``make 
 script counts those (what the cheaper profile loses). For each mutant (default: every
 survivor of ``mutmut results``) it runs the tests that mutmut mapped to the mutated function
 (``mutants/mutmut-stats.json``), plus ``--also`` tests (new ones, which mutmut maps only at
-its next run), from this checkout against the mutated code of ``mutants/``, with the mutant
+its next run; with ``--only``, the ``--also`` tests alone: does a new test kill the mutant), from this checkout against the mutated code of ``mutants/``, with the mutant
 switched on by ``MUTANT_UNDER_TEST`` and the profile chosen by
 ``FTCEVAL_HYPOTHESIS_PROFILE``, stopping at the first failing test, in a fork of one
 process that has collected the tests (as mutmut's forkserver runs them). It prints one
@@ -13,7 +13,7 @@ process that has collected the tests (as mutmut's forkserver runs them). It prin
 some mutant is killed (the cheaper profile lost it).
 
 Usage: ``python benchmarks/mutation_recheck.py [--profile ci] [--output FILE] [--also TEST ...]
-[NAME ...]``
+[--only] [NAME ...]``
 (run after ``make mutate``, with the venv's python).
 """
 
@@ -74,6 +74,7 @@ def main() -> int:
     parser.add_argument("--profile", default="ci", help="hypothesis profile (default ci)")
     parser.add_argument("--output", type=Path, help="also write the lines to this file")
     parser.add_argument("--also", nargs="*", default=[], help="tests to run for every mutant")
+    parser.add_argument("--only", action="store_true", help="run the --also tests alone")
     args = parser.parse_args()
     names = args.names or sorted(
         n for n, s in parse_results(_mutmut("results", "--all", "true")).items() if s == "survived"
@@ -82,10 +83,12 @@ def main() -> int:
     tests = stats["tests_by_mangled_function_name"]
     config = toml_loads((ROOT / "pyproject.toml").read_text())["tool"]["mutmut"]
     pytest_args = config["pytest_add_cli_args"]
-    warm_up(args.profile, pytest_args, [*config["pytest_add_cli_args_test_selection"], *args.also])
+    selection = [] if args.only else config["pytest_add_cli_args_test_selection"]
+    warm_up(args.profile, pytest_args, [*selection, *args.also])
     lines, totals = [], Counter[str]()
     for name in names:
-        status, seconds = rerun(name, [*covering_tests(tests, name), *args.also], pytest_args)
+        covering = [] if args.only else covering_tests(tests, name)
+        status, seconds = rerun(name, [*covering, *args.also], pytest_args)
         totals[status] += 1
         lines.append(f"{name}: {status} ({seconds:.1f} s)")
         print(lines[-1], flush=True)
