@@ -10,7 +10,8 @@ switched on by ``MUTANT_UNDER_TEST`` and the profile chosen by
 ``FTCEVAL_HYPOTHESIS_PROFILE``, stopping at the first failing test, in a fork of one
 process that has collected the tests (as mutmut's forkserver runs them). It prints one
 ``name: killed|survived|timeout|error (seconds)`` line per mutant and the totals, and exits 1 if
-some mutant is killed (the cheaper profile lost it).
+some mutant is killed (the cheaper profile lost it), 2 if the ``--also`` tests fail without
+a mutant (they would "kill" every mutant).
 
 Usage: ``python benchmarks/mutation_recheck.py [--profile ci] [--output FILE] [--also TEST ...]
 [--only] [NAME ...]``
@@ -85,6 +86,10 @@ def main() -> int:
     pytest_args = config["pytest_add_cli_args"]
     selection = [] if args.only else config["pytest_add_cli_args_test_selection"]
     warm_up(args.profile, pytest_args, [*selection, *args.also])
+    clean, _ = rerun("", args.also, pytest_args) if args.also else ("survived", 0.0)
+    if clean != "survived":  # a test that fails unmutated would "kill" every mutant
+        print(f"the --also tests fail without a mutant ({clean})", file=sys.stderr)
+        return 2
     lines, totals = [], Counter[str]()
     for name in names:
         covering = [] if args.only else covering_tests(tests, name)

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from ftceval.boxes import Box
-from ftceval.model import BackwardEnclosure, DynamicsModel
+from ftceval.model import BackwardEnclosure, DynamicsModel, LPVModel, MatrixFunction, Parameter
 from ftceval.model.expressions import compile_expression
-from ftceval.sets import ConstrainedZonotope, IntervalMatrix, Zonotope
+from ftceval.sets import ConstrainedZonotope, IntervalMatrix, Zonotope, point_membership
 from ftceval.viability import System, ViabilitySettings, backward_operator
 from ftceval.viability.backward import _hull_matrices, _input_pieces, _nominals
 
@@ -140,3 +140,103 @@ def test_the_hull_of_cell_enclosures_contains_each_cell_and_stays_guaranteed() -
     assert (hull.neg_a_inv_b.lower.tolist(), hull.neg_a_inv_b.upper.tolist()) == ([[-3.0]], [[1.0]])
     assert hull.guaranteed is True
     assert _hull_matrices([cell(1.0, -1.0), cell(2.0, -3.0, False)]).guaranteed is False
+
+
+# ------------------------------------------------- backward_operator: which operator is built
+NO_D = Box(np.zeros(0), np.zeros(0))
+SAMPLED_NOTE = "grid samples"
+
+
+def _continuous(
+    entry: str, discretization: str, parameters: tuple[Parameter, ...] = ()
+) -> LPVModel:
+    """``x' = entry * x + u`` discretised with ``T = 0.1`` by ``discretization``."""
+    names = {"x", *(p.name for p in parameters)}
+    return LPVModel(
+        states=("x",),
+        inputs=("u0",),
+        disturbances=(),
+        a=MatrixFunction(((compile_expression(entry, names),),)),
+        b=MatrixFunction(((1.0,),)),
+        bd=MatrixFunction(((),)),
+        parameters=parameters,
+        time="continuous",
+        discretization=discretization,  # type: ignore[arg-type]
+        sample_time=0.1,
+    )
+
+
+def test_the_lti_pre_image_holds_the_states_of_an_asymmetric_input_and_disturbance() -> None:
+    """``x+ = A x + B u + Bd d`` with ``U = [0.5, 1]``, ``D = [0.2, 0.4]`` (not symmetric about
+    0, where ``-A^-1 B U = A^-1 B U`` would hide a sign): for sampled ``x, u, d`` the pre-image
+    of a small box around ``f(x, u, d)`` contains ``x`` (Eq. (5), design §3)."""
+    a, b, bd = (
+        np.array([[1.0, 0.1], [0.0, 1.0]]),
+        np.array([[0.0], [1.0]]),
+        np.array([[1.0], [0.0]]),
+    )
+    model = LPVModel.from_matrices(a, b, bd)
+    inputs, disturbances = (
+        Box(np.array([0.5]), np.array([1.0])),
+        Box(np.array([0.2]), np.array([0.4])),
+    )
+    system = System(model, Box(-3 * np.ones(2), 3 * np.ones(2)), inputs, disturbances)
+    operator = backward_operator(system, ViabilitySettings())
+    np.testing.assert_array_equal(operator.forward[0], a)
+    np.testing.assert_array_equal(operator.forward[1], b)
+    np.testing.assert_array_equal(operator.forward[2], bd)
+    rng = np.random.default_rng(5)
+    for _ in range(6):
+        x, u, d = rng.uniform(-1, 1, 2), rng.uniform(0.5, 1.0, 1), rng.uniform(0.2, 0.4, 1)
+        y = a @ x + b @ u + bd @ d
+        pre = operator.apply(Zonotope.from_bounds(y - 0.01, y + 0.01))
+        assert point_membership(pre, x).status == "inside"
+
+
+def test_a_nonlinear_model_gets_guaranteed_graph_maps_one_per_cell() -> None:
+    model = DynamicsModel(("x",), ("u",), (), (compile_expression("x + x * u", {"x", "u"}),))
+    system = System(
+        model, Box(np.array([-1.0]), np.array([1.0])), Box(np.array([0.0]), np.array([1.0])), NO_D
+    )
+    operator = backward_operator(system, ViabilitySettings())
+    assert operator.guaranteed is True
+    assert operator.notes == ()
+    assert len(operator.graphs) == 1
+
+
+@pytest.mark.parametrize(("discretization", "guaranteed"), [("euler", True), ("zoh", False)])
+def test_a_quasi_lpv_operator_is_guaranteed_unless_its_enclosures_are_sampled(
+    discretization: str, guaranteed: bool
+) -> None:
+    """Zero-order hold has no interval enclosure: the cells fall back to samples, which the
+    operator must say (``guaranteed`` False, a note), design §3."""
+    model = _continuous("-1 - 0.1*x", discretization)
+    system = System(
+        model, Box(np.array([-2.0]), np.array([2.0])), Box(np.array([0.0]), np.array([1.0])), NO_D
+    )
+    operator = backward_operator(system, ViabilitySettings())
+    assert operator.guaranteed is guaranteed
+    assert len(operator.notes) == (0 if guaranteed else 1)
+    assert all(SAMPLED_NOTE in note for note in operator.notes)
+    assert len(operator.graphs) == 1
+
+
+@pytest.mark.parametrize(("discretization", "guaranteed"), [("euler", True), ("zoh", False)])
+def test_exogenous_cell_enclosures_are_those_of_the_systems_cells(
+    discretization: str, guaranteed: bool
+) -> None:
+    """One enclosure per cell of the *system* (a refined sub-cell here, not the model's grid
+    cells), guaranteed unless sampled (zero-order hold)."""
+    model = _continuous("-1 - rho", discretization, (Parameter("rho", 0.0, 1.0, 3),))
+    cells = ({"rho": (0.0, 0.1)},)
+    system = System(
+        model,
+        Box(np.array([-2.0]), np.array([2.0])),
+        Box(np.array([0.0]), np.array([1.0])),
+        NO_D,
+        cells,
+    )
+    operator = backward_operator(system, ViabilitySettings())
+    assert len(operator.cell_enclosures) == 1
+    assert operator.guaranteed is guaranteed
+    assert len(operator.notes) == (0 if guaranteed else 1)
