@@ -240,3 +240,96 @@ def test_exogenous_cell_enclosures_are_those_of_the_systems_cells(
     assert len(operator.cell_enclosures) == 1
     assert operator.guaranteed is guaranteed
     assert len(operator.notes) == (0 if guaranteed else 1)
+
+
+# ------------------------------------------------- the mean-value pre-image of one step
+def _scalar_system(row: str, states: tuple[float, float], cells: int = 0) -> System:
+    """``x+ = row(x, u, rho)`` over ``X = states``, ``U = [0, 1]``; ``cells`` > 0: ``rho`` in
+    ``[0, 1]`` on ``cells + 1`` grid points (varying semantics, ``cells`` cells)."""
+    parameters = (Parameter("rho", 0.0, 1.0, cells + 1),) if cells else ()
+    model = DynamicsModel(
+        ("x",), ("u",), (), (compile_expression(row, {"x", "u", "rho"}),), parameters=parameters
+    )
+    grid = tuple(model.parameter_cells()) if cells else ()
+    return System(model, Box(np.array([states[0]]), np.array([states[1]])), UNIT_INPUT, NO_D, grid)
+
+
+UNIT_INPUT = Box(np.array([0.0]), np.array([1.0]))
+MEAN_VALUE_CASES = [  # the row, X, rho's cells: the Jacobian 2 + x (+ u, + rho) varies
+    ("2*x + 0.5*x**2 + u", (3.0, 4.0), 0),  # one piece, one cell; X away from 0
+    ("2*x + 0.5*x**2 + 4*x*u", (3.0, 4.0), 0),  # the input slope 4 x varies: input pieces
+    ("2*x + 0.5*x**2 + rho*x + u", (3.0, 4.0), 2),  # two cells of rho
+]
+
+
+@pytest.mark.parametrize(("row", "states", "cells"), MEAN_VALUE_CASES)
+def test_the_mean_value_pre_image_holds_every_sampled_state(
+    row: str, states: tuple[float, float], cells: int
+) -> None:
+    """For ``x`` at the corners and inside ``X``, ``u`` and ``rho`` at their corners: the
+    mean-value pre-image (over ``X``) of a small box around ``f(x, u, rho)`` contains ``x``
+    (every piece, every cell and the whole Jacobian interval count)."""
+    system = _scalar_system(row, states, cells)
+    operator = backward_operator(system, ViabilitySettings(input_pieces=4))
+    tree = compile_expression(row, {"x", "u", "rho"})
+    for x in np.linspace(*states, 5):
+        for u in (0.0, 1.0):
+            for rho in (0.0, 1.0) if cells else (0.0,):
+                y = float(tree.evaluate({"x": x, "u": u, "rho": rho}))
+                k = Zonotope.from_bounds([y - 1e-3], [y + 1e-3])
+                pre = operator._mean_value(k, system.states)
+                assert pre is not None
+                assert point_membership(pre, np.array([x])).status != "outside", (x, u, rho)
+
+
+@pytest.mark.parametrize("entry", ["2 + rho", "2 + rho + 0.1*x"])
+def test_the_interval_matrix_pre_image_holds_the_states_of_every_cell(entry: str) -> None:
+    """``x+ = (2 + rho (+ 0.1 x)) x + u``, ``rho`` over two cells: the pre-image of a small
+    box around a sampled step contains its state (the hull over the cells, Eq. (5)),
+    exogenous (``_combine`` on the cell enclosures) and quasi-LPV (the lifted hull's box per
+    cell, then ``_contracted``)."""
+    parameters = (Parameter("rho", 0.0, 1.0, 3),)
+    model = LPVModel(
+        states=("x",),
+        inputs=("u0",),
+        disturbances=(),
+        a=MatrixFunction(((compile_expression(entry, {"x", "rho"}),),)),
+        b=MatrixFunction(((1.0,),)),
+        bd=MatrixFunction(((),)),
+        parameters=parameters,
+    )
+    cells = tuple(model.parameter_cells())
+    system = System(model, Box(np.array([1.0]), np.array([2.0])), UNIT_INPUT, NO_D, cells)
+    operator = backward_operator(system, ViabilitySettings())
+    for x in (1.0, 1.5, 2.0):
+        for u in (0.0, 1.0):
+            for rho in (0.0, 1.0):
+                y = model.step(np.array([x]), np.array([u]), np.zeros(0), {"rho": rho})
+                k = Zonotope.from_bounds(y - 1e-3, y + 1e-3)
+                pre = operator.apply(k)
+                assert point_membership(pre, np.array([x])).status != "outside", (x, u, rho)
+
+
+def test_the_lifted_hull_holds_the_states_of_every_disturbance_and_cell() -> None:
+    """``x+ = 2 x + 0.5 x^2 + rho x + u + d``, ``D = [-0.5, 0.5]``, two cells of ``rho``, a
+    second state fixed at ``y = 0.5`` (a zero-width side of X): the lifted-graph box of a
+    small target around a sampled step contains the sampled state, and is not "empty"."""
+    names = {"x", "y", "u", "d", "rho"}
+    model = DynamicsModel(
+        ("x", "y"),
+        ("u",),
+        ("d",),
+        tuple(compile_expression(r, names) for r in ("2*x + 0.5*x**2 + rho*x + u + d", "y")),
+        parameters=(Parameter("rho", 0.0, 1.0, 3),),
+    )
+    states = Box(np.array([1.0, 0.5]), np.array([2.0, 0.5]))
+    disturbances = Box(np.array([-0.5]), np.array([0.5]))
+    system = System(model, states, UNIT_INPUT, disturbances, tuple(model.parameter_cells()))
+    operator = backward_operator(system, ViabilitySettings())
+    for x, u, d, rho in ((1.0, 0.0, -0.5, 0.0), (2.0, 1.0, 0.5, 1.0), (1.5, 0.0, -0.5, 1.0)):
+        y = model.step(np.array([x, 0.5]), np.array([u]), np.array([d]), {"rho": rho})
+        k = ConstrainedZonotope.from_zonotope(Zonotope.from_bounds(y - 1e-3, y + 1e-3))
+        box = operator.lifted_hull(k)
+        assert box is not None
+        assert box[0].shape == (2,)
+        assert box[0][0] <= x <= box[1][0], (x, u, d, rho)
