@@ -1,15 +1,24 @@
-"""Tests that kill surviving mutants (make mutate) of ``ftceval.model.expressions``: the
-interval form of each unary function (:func:`_interval_only`, whose closures are built once
-at import, so only a call made inside a test sees a mutant of it) and the names a symbolic
-derivative reads (design §3: an enclosure is evaluated over the names it declares)."""
+"""Tests that kill surviving mutants (make mutate) of ``ftceval.model.expressions`` and of the
+pruning of ``ftceval.model.lpv``: the interval form of each unary function
+(:func:`_interval_only`, whose closures are built once at import, so only a call made inside
+a test sees a mutant of it), the names a symbolic derivative reads (design §3: an enclosure
+is evaluated over the names it declares), the value of derivatives and signed exponents, and
+which parameters an LPV model's pruned entries and definitions read (design §2)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from ftceval.model import Interval
-from ftceval.model.expressions import FUNCTIONS, _interval_only, compile_expression, derivative
+from ftceval.model import Interval, LPVModel, MatrixFunction, Parameter
+from ftceval.model.expressions import (
+    FUNCTIONS,
+    ExpressionError,
+    _interval_only,
+    compile_expression,
+    derivative,
+    derivative_tree,
+)
 
 UNARY = sorted(FUNCTIONS - {"min", "max"})
 
@@ -28,3 +37,79 @@ def test_a_derivative_reads_the_names_of_its_expression_and_the_variable() -> No
     assert slope is not None
     assert slope.names == frozenset({"x", "y", "rho"})
     assert slope.text == "d(x * sin(y) + rho)/dx"
+
+
+@pytest.mark.parametrize(
+    ("text", "slope"),
+    [
+        ("-x", -1.0),
+        ("+x", 1.0),
+        ("x ** 1", 1.0),
+        ("x ** -2", -2.0 / 8.0),
+        ("x ** +2", 4.0),
+        ("cos(x)", -np.sin(2.0)),
+        ("tan(x)", 1.0 / np.cos(2.0) ** 2),
+    ],
+)
+def test_a_derivative_has_the_value_of_the_true_slope(text: str, slope: float) -> None:
+    """``d/dx`` at ``x = 2``: the sign of a unary minus, the power rule at ``p = 1`` and
+    with a signed literal exponent, the outer derivatives of ``cos`` and ``tan``."""
+    tree = derivative(compile_expression(text, {"x"}), "x")
+    assert tree is not None
+    assert float(tree.evaluate({"x": 2.0})) == pytest.approx(slope, rel=1e-12)
+
+
+def test_a_power_with_a_signed_literal_exponent_has_its_value() -> None:
+    """``x ** -2`` and ``x ** +2`` at ``x = 2`` (the literal's sign is read, not dropped)."""
+    assert compile_expression("x ** -2", {"x"}).evaluate({"x": 2.0}) == 0.25
+    assert compile_expression("x ** +2", {"x"}).evaluate({"x": 2.0}) == 4.0
+
+
+def test_an_exponent_that_is_not_a_number_literal_is_refused() -> None:
+    with pytest.raises(ExpressionError, match="number literal"):
+        compile_expression("x ** -y", {"x", "y"})
+
+
+def test_the_chain_rule_goes_through_a_definition_given_as_an_expression() -> None:
+    """``d(q u)/dx`` with ``q = x^2``: ``chain`` holds ``dq/dx`` built by
+    :func:`derivative_tree` from the definition's :class:`Expression`."""
+    q = compile_expression("x ** 2", {"x"})
+    chain = {"q": derivative_tree(q, "x", {})}
+    tree = derivative(compile_expression("q * u", {"q", "u"}), "x", chain)
+    assert tree is not None
+    assert float(tree.evaluate({"x": 3.0, "u": 2.0, "q": 9.0})) == pytest.approx(12.0)
+
+
+# ------------------------------------------------- LPV models: pruning with the definitions
+RHO = (Parameter("rho", 0.5, 1.0, 2),)
+
+
+def _lpv(entry: str, definitions: list[tuple[str, str]]) -> LPVModel:
+    """``x+ = entry x + u`` with ``definitions``, ``rho`` in ``[0.5, 1]``."""
+    names = {"x", "rho", *(name for name, _ in definitions)}
+    return LPVModel(
+        states=("x",),
+        inputs=("u0",),
+        disturbances=(),
+        a=MatrixFunction(((compile_expression(entry, names),),)),
+        b=MatrixFunction(((1.0,),)),
+        bd=MatrixFunction(((),)),
+        parameters=RHO,
+        definitions=tuple((name, compile_expression(t, names)) for name, t in definitions),
+    )
+
+
+@pytest.mark.parametrize(
+    ("entry", "definitions", "scheduling"),
+    [
+        ("1 + 0*rho", [], ()),  # the entry is pruned: LTI
+        ("k", [("k", "1 + 0*rho")], ()),  # the definition is pruned (and stored pruned)
+        ("1 + 0*q", [("q", "1/rho")], ("rho",)),  # 0 * q is not 0 where q may be undefined
+    ],
+)
+def test_an_lpv_model_is_scheduled_by_what_its_pruned_entries_read(
+    entry: str, definitions: list[tuple[str, str]], scheduling: tuple[str, ...]
+) -> None:
+    """Design §2: an LTI model written with ``0*rho`` terms is LTI; a definition that may
+    be undefined (``1/rho``) keeps its names (:func:`prune_expression`)."""
+    assert _lpv(entry, definitions).scheduling_parameters == scheduling
