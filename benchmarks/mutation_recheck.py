@@ -5,13 +5,13 @@ A mutant that survives there may be killed by the full ``ci`` profile of ``make 
 script counts those (what the cheaper profile loses). For each mutant (default: every
 survivor of ``mutmut results``) it runs the tests that mutmut mapped to the mutated function
 (``mutants/mutmut-stats.json``), plus ``--also`` tests (new ones, which mutmut maps only at
-its next run; with ``--only``, the ``--also`` tests alone: does a new test kill the mutant), from this checkout against the mutated code of ``mutants/``, with the mutant
-switched on by ``MUTANT_UNDER_TEST`` and the profile chosen by
-``FTCEVAL_HYPOTHESIS_PROFILE``, stopping at the first failing test, in a fork of one
-process that has collected the tests (as mutmut's forkserver runs them). It prints one
-``name: killed|survived|timeout|error (seconds)`` line per mutant and the totals, and exits 1 if
-some mutant is killed (the cheaper profile lost it), 2 if the ``--also`` tests fail without
-a mutant (they would "kill" every mutant).
+its next run; with ``--only`` the ``--also`` tests alone: does a new test kill the mutant),
+from this checkout against the mutated code of ``mutants/``, with the mutant switched on by
+``MUTANT_UNDER_TEST`` and the profile chosen by ``FTCEVAL_HYPOTHESIS_PROFILE``, stopping at
+the first failing test, in a fork of one process that has collected the tests (as mutmut's
+forkserver runs them). It prints one ``name: killed|survived|timeout|error (seconds)`` line
+per mutant and the totals, and exits 1 if some mutant is killed (the cheaper profile lost
+it), 2 if the ``--also`` tests fail without a mutant (they would "kill" every mutant).
 
 Usage: ``python benchmarks/mutation_recheck.py [--profile ci] [--output FILE] [--also TEST ...]
 [--only] [NAME ...]``

@@ -1,9 +1,11 @@
 """Tests that kill surviving mutants (make mutate) of ``ftceval.sets.intersection``: which
 candidate :func:`intersect` returns, and the strip steps of :func:`intersect_strip` and
-:func:`intersect_bounds` (which lambda, which coordinates are cut, which inputs are refused). Any combination ``E Z1 + (I - E) Z2`` contains
-``Z1 ∩ Z2`` (Eq. (27)), so the soundness tests cannot tell a wrong ``E`` or a dropped
-candidate; the F-radius of ``Z ∩ Z`` can: ``E* = 1/2 I`` halves each generator, so the
-combined candidate has ``1/sqrt(2)`` of the F-radius of ``Z`` (design §3)."""
+:func:`intersect_bounds` (which lambda, which coordinates are cut, which inputs are
+refused). Any combination ``E Z1 + (I - E) Z2`` contains ``Z1 ∩ Z2`` (Eq. (27)), so the
+soundness tests cannot tell a wrong ``E`` or a dropped candidate; the F-radius of ``Z ∩ Z``
+can: ``E* = 1/2 I`` halves each generator, so the combined candidate has ``1/sqrt(2)`` of the
+F-radius of ``Z`` (design §3). Likewise any strip lambda is sound: the optimal one is pinned
+by its F-radius."""
 
 from __future__ import annotations
 
@@ -73,7 +75,7 @@ def test_bounds_cut_every_finite_coordinate() -> None:
     cut is a cut."""
     for lower, upper in (([-np.inf, -0.5], [np.inf, 0.5]), ([-3.0, -0.5], [3.0, 0.5])):
         lo, hi = intersect_bounds(UNIT, lower, upper).interval_hull()
-        assert -0.6 - 1e-12 <= lo[1] and hi[1] <= 0.6 + 1e-12
+        assert lo[1] >= -0.6 - 1e-12 and hi[1] <= 0.6 + 1e-12
     lo, _ = intersect_bounds(UNIT, [-0.5, -5.0], [5.0, 5.0]).interval_hull()
     assert lo[0] > -0.99
 

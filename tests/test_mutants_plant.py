@@ -12,7 +12,7 @@ import ast
 import numpy as np
 import pytest
 
-from ftceval.model import DynamicsModel, StepMap, compile_expression
+from ftceval.model import DynamicsModel, Parameter, StepMap, compile_expression
 from ftceval.sets import Zonotope
 
 NAMES = frozenset({"x", "y", "u", "d", "q", "k"})
@@ -127,3 +127,19 @@ def test_step_enclosure_holds_the_sampled_steps_of_an_off_centre_disturbance(
     )
     assert np.all(steps >= lo - 1e-12) and np.all(steps <= hi + 1e-12)
     assert all(out.contains_point(s) for s in steps[::10])
+
+
+def test_the_parameter_grid_is_one_flat_array_per_parameter() -> None:
+    """Two parameters on 2 and 3 points: 6 grid points, each parameter a flat array of them;
+    no parameter: one grid point."""
+    rows = (compile_expression("a * x + b * u", {"x", "u", "a", "b"}),)
+    parameters = (Parameter("a", 0.0, 1.0, 2), Parameter("b", 0.0, 2.0, 3))
+    model = DynamicsModel(("x",), ("u",), (), rows, parameters=parameters)
+    grid = model.parameter_grid()
+    assert model.grid_size() == 6
+    assert all(values.shape == (6,) for values in grid.values())
+    assert sorted(zip(grid["a"].tolist(), grid["b"].tolist(), strict=True)) == [
+        (a, b) for a in (0.0, 1.0) for b in (0.0, 1.0, 2.0)
+    ]
+    plain = DynamicsModel(("x",), ("u",), (), (compile_expression("x", {"x"}),))
+    assert plain.grid_size() == 1
