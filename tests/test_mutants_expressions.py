@@ -113,3 +113,23 @@ def test_an_lpv_model_is_scheduled_by_what_its_pruned_entries_read(
     """Design §2: an LTI model written with ``0*rho`` terms is LTI; a definition that may
     be undefined (``1/rho``) keeps its names (:func:`prune_expression`)."""
     assert _lpv(entry, definitions).scheduling_parameters == scheduling
+
+
+def test_an_expression_encloses_as_an_interval_over_numbers_too() -> None:
+    """A constant, or a name bound to a float: the enclosure is an :class:`Interval`."""
+    box = compile_expression("2 * pi", set()).enclose({})
+    assert isinstance(box, Interval)
+    assert box.lo <= 2 * np.pi <= box.hi
+    point = compile_expression("x", {"x"}).enclose({"x": 2.0})
+    assert isinstance(point, Interval)
+    assert point.lo == point.hi == 2.0
+
+
+def test_the_interval_matrices_of_a_cell_are_hulled_over_pieces() -> None:
+    """``A = 1 + rho^2 - rho`` over ``rho in [0, 1]`` is ``[3/4, 1]``: hulled over the pieces
+        of the cell, ``A^-1`` is below 1.36 (the pieces of a quarter of them: above 1.45; one
+    interval evaluation: ``[0, 2]``, no inverse)."""
+    model = _lpv("1 + rho*rho - rho", [])
+    enclosure = model.backward_enclosures(None, [{"rho": (0.0, 1.0)}])[0]
+    assert enclosure.guaranteed
+    assert enclosure.a_inv.lower[0, 0] <= 1.0 and enclosure.a_inv.upper[0, 0] < 1.36

@@ -110,3 +110,11 @@ def test_bounds_of_the_wrong_length_or_order_are_refused(
 ) -> None:
     with pytest.raises(ValueError, match=message):
         intersect_bounds(UNIT, lower, upper)
+
+
+def test_ranking_candidates_of_huge_generators_is_silent() -> None:
+    """An F-radius beyond 1e308 (inf) ranks last, without an overflow warning."""
+    huge = Zonotope(np.zeros(2), np.array([[1e200, 0.0], [0.0, 1e200]]))
+    with warnings.catch_warnings(), np.errstate(over="warn"):
+        warnings.simplefilter("error")
+        assert intersect(huge, UNIT) is not huge

@@ -8,11 +8,13 @@ its test, so that a mutant of the code that builds it is seen (a map built at im
 from __future__ import annotations
 
 import ast
+import warnings
 
 import numpy as np
 import pytest
 
-from ftceval.model import DynamicsModel, Parameter, StepMap, compile_expression
+from ftceval.model import DynamicsModel, EnclosureError, Parameter, StepMap, compile_expression
+from ftceval.model.plant import PARAMETER_PIECES, MapError
 from ftceval.sets import Zonotope
 
 NAMES = frozenset({"x", "y", "u", "d", "q", "k"})
@@ -143,3 +145,76 @@ def test_the_parameter_grid_is_one_flat_array_per_parameter() -> None:
     ]
     plain = DynamicsModel(("x",), ("u",), (), (compile_expression("x", {"x"}),))
     assert plain.grid_size() == 1
+
+
+# ------------------------------------------------- float evaluation, boxes and parameter cells
+def test_float_values_broadcast_one_row_against_many() -> None:
+    """``x u + d`` with one of ``x``, ``u``, ``d`` given at 3 points, the others at one: 3
+    values, each from its own row (the count is the largest batch, whichever it is)."""
+    step = _map(["x * u + d"])
+    many, one = np.array([[1.0], [2.0], [3.0]]), np.array([[2.0]])
+    np.testing.assert_array_equal(step.values({}, many, one, one), [[4.0], [6.0], [8.0]])
+    np.testing.assert_array_equal(step.values({}, one, many, one), [[4.0], [6.0], [8.0]])
+    np.testing.assert_array_equal(step.values({}, one, one, many), [[5.0], [6.0], [7.0]])
+    two = np.array([[1.0], [2.0]])
+    np.testing.assert_array_equal(step.values({}, two, one, one), [[4.0], [6.0]])
+
+
+def test_float_values_of_integer_points_and_constant_rows() -> None:
+    """Integer coordinates are read as floats (``x ** -2`` of the integer 2 is 0.25, not an
+    integer power error); constant rows have their value at every point of a batch."""
+    np.testing.assert_array_equal(_map(["x ** -2"]).values({}, [[2]], [[1]], [[0]]), [[0.25]])
+    step = _map(["2.0", "3.0"])
+    points = np.array([[1.0, 2.0], [3.0, 4.0]])
+    np.testing.assert_array_equal(step.values({}, points, [[1.0]], [[0.0]]), [[2.0, 3.0]] * 2)
+
+
+def test_float_values_outside_the_domain_are_silent() -> None:
+    """``log(0)``: the float evaluation (a search aid) gives -inf without a warning."""
+    with warnings.catch_warnings(), np.errstate(all="warn"):
+        warnings.simplefilter("error")
+        assert _map(["log(x)"]).values({}, [[0.0]], [[0.0]], [[0.0]])[0, 0] == -np.inf
+
+
+def test_a_parameter_without_a_value_or_a_range_is_refused() -> None:
+    step = StepMap(
+        ("x",), ("u",), (), ("rho",), {}, (), (compile_expression("rho * x", {"x", "rho"})._tree,)
+    )
+    with pytest.raises(MapError, match="no value for parameter"):
+        step.values({}, [[1.0]], [[0.0]], np.zeros((1, 0)))
+    with pytest.raises(MapError, match="no range for parameter"):
+        step.graph_enclosure(np.array([[1.0, 0.0]]), np.array([[1.0, 0.0]]), {})
+
+
+def test_boxes_of_the_wrong_shape_or_order_are_refused() -> None:
+    step = _map(["x + u"])
+    with pytest.raises(MapError, match="boxes must have shape"):
+        step.graph_enclosure(np.zeros((1, 2)), np.zeros((1, 2)), {})
+    with pytest.raises(MapError, match="boxes must have shape"):
+        step.graph_enclosure(np.zeros((1, 3)), np.zeros((2, 3)), {})
+    with pytest.raises(EnclosureError, match="lower > upper"):
+        step.graph_enclosure(np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 0.0, 0.0]]), {})
+
+
+@pytest.mark.parametrize("end", [-1.5e308, 1.5e308])
+def test_the_centre_of_a_huge_box_stays_in_the_box(end: float) -> None:
+    """``(lo + hi) / 2`` overflows for ``lo = hi = ±1.5e308``: the centre is clipped back
+    into the box from either side (the mean-value form expands at a point of the box)."""
+    box = np.array([[end, 0.0, 0.0]])
+    with np.errstate(over="ignore"):  # the sum's overflow is expected
+        graph = _map(["x"]).graph_enclosure(box, box, {})
+    assert graph.centre[0, 0] == end
+    assert graph.value_lo[0, 0] <= end <= graph.value_hi[0, 0]
+
+
+def test_a_wide_parameter_cell_is_cut_into_pieces() -> None:
+    """``rho^2 - rho`` over ``rho in [0, 1]`` is ``[-1/4, 0]``; one interval evaluation gives
+    ``[-1, 1]``, the ``PARAMETER_PIECES`` pieces hulled about ``[-0.254, 0.004]`` (a
+    degenerate second parameter takes no share of the pieces)."""
+    tree = compile_expression("rho*rho - rho + 0*k*x", {"x", "rho", "k"})._tree
+    step = StepMap(("x",), (), (), ("rho", "k"), {}, (), (tree,))
+    box = np.array([[0.0]])
+    graph = step.graph_enclosure(box, box, {"rho": (0.0, 1.0), "k": (2.0, 2.0)})
+    assert -0.26 < graph.value_lo[0, 0] <= -0.25 and 0.0 <= graph.value_hi[0, 0] < 0.01
+    pieces = step._parameter_pieces({"rho": (0.0, 1.0), "k": (2.0, 2.0)})
+    assert pieces["rho"].lo.shape == (PARAMETER_PIECES, 1)
