@@ -5,6 +5,8 @@ only the pieces themselves can show which inputs are cut and into how many parts
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -258,6 +260,9 @@ UNIT_INPUT = Box(np.array([0.0]), np.array([1.0]))
 MEAN_VALUE_CASES = [  # the row, X, rho's cells: the Jacobian 2 + x (+ u, + rho) varies
     ("2*x + 0.5*x**2 + u", (3.0, 4.0), 0),  # one piece, one cell; X away from 0
     ("2*x + 0.5*x**2 + 4*x*u", (3.0, 4.0), 0),  # the input slope 4 x varies: input pieces
+    # the input slope x - 3.5 is 0 at the centre (f(x̄, U) a point): each piece's inverse
+    # [1 / (2 + u)] counts, the first piece's alone misses x = 4 at u = 1
+    ("2*x + (x - 3.5)*u", (3.0, 4.0), 0),
     ("2*x + 0.5*x**2 + rho*x + u", (3.0, 4.0), 2),  # two cells of rho
 ]
 
@@ -268,11 +273,12 @@ def test_the_mean_value_pre_image_holds_every_sampled_state(
 ) -> None:
     """For ``x`` at the corners and inside ``X``, ``u`` and ``rho`` at their corners: the
     mean-value pre-image (over ``X``) of a small box around ``f(x, u, rho)`` contains ``x``
-    (every piece, every cell and the whole Jacobian interval count)."""
+    (every piece, every cell and the whole Jacobian interval count), with 2 and 4 input
+    pieces."""
     system = _scalar_system(row, states, cells)
-    operator = backward_operator(system, ViabilitySettings(input_pieces=4))
+    operators = [backward_operator(system, ViabilitySettings(input_pieces=p)) for p in (2, 4)]
     tree = compile_expression(row, {"x", "u", "rho"})
-    for x in np.linspace(*states, 5):
+    for operator, x in itertools.product(operators, np.linspace(*states, 5)):
         for u in (0.0, 1.0):
             for rho in (0.0, 1.0) if cells else (0.0,):
                 y = float(tree.evaluate({"x": x, "u": u, "rho": rho}))

@@ -218,3 +218,18 @@ def test_a_wide_parameter_cell_is_cut_into_pieces() -> None:
     assert -0.26 < graph.value_lo[0, 0] <= -0.25 and 0.0 <= graph.value_hi[0, 0] < 0.01
     pieces = step._parameter_pieces({"rho": (0.0, 1.0), "k": (2.0, 2.0)})
     assert pieces["rho"].lo.shape == (PARAMETER_PIECES, 1)
+
+
+@pytest.mark.parametrize(
+    ("rows", "definitions"),
+    [
+        (["x*y*u*d + sin(x*y)*u", "y"], ()),
+        (["q*u + d*q", "y*q"], (("q", "x*y"),)),
+    ],
+)
+def test_the_names_a_jacobian_reads_are_all_found_in_a_shared_dag(
+    rows: list[str], definitions: tuple[tuple[str, str], ...]
+) -> None:
+    """Derivative trees share subtrees (``x*y`` in ``d/dx`` and ``d/dy``): a walk that
+    stops at the first node it has seen would miss ``u`` or ``d`` (the scheduling names)."""
+    assert _map(rows, definitions=definitions).jacobian_reads == {"x", "y", "u", "d"}
