@@ -2,17 +2,21 @@
 diagonal similarity of :func:`balance` (LAPACK ``gebal`` without permutation, powers of 2)
 and the balanced bound that :func:`condition_bounds` takes where the plain one exceeds the
 limit (design §2: the backward step needs ``A^-1``; a rescaling of the states is not an
-ill-posed model)."""
+ill-posed model), and the stacked :func:`condition_numbers` (which matrix is ``inf``)."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
+import pytest
 
 from ftceval.model import Interval
 from ftceval.model.checks import (
     BALANCED_CONDITION_LIMIT,
     balance,
     condition_bounds,
+    condition_numbers,
     norm_condition_bounds,
     scale_free_conditions,
 )
@@ -50,3 +54,15 @@ def test_condition_bounds_of_a_rescaled_interval_are_those_of_the_balanced_one()
 def test_scale_free_condition_of_a_rescaled_matrix_is_the_balanced_one() -> None:
     expected = np.linalg.cond(SCALED * SIMILARITY)
     np.testing.assert_allclose(scale_free_conditions(SCALED[None]), [expected], rtol=1e-12)
+
+
+def test_condition_numbers_of_a_stack_mark_only_the_non_finite_matrix() -> None:
+    """``inf`` for the matrix with a NaN entry and for a singular one (silently), the true
+    condition number of the others; a single matrix gives a scalar."""
+    stack = np.array([np.eye(2), [[np.nan, 0.0], [0.0, 1.0]], [[1.0, 0.0], [0.0, 0.0]]])
+    with warnings.catch_warnings(), np.errstate(all="warn"):
+        warnings.simplefilter("error")
+        out = condition_numbers(stack)
+    np.testing.assert_array_equal(out, [1.0, np.inf, np.inf])
+    single = condition_numbers(np.diag([2.0, 1.0]))
+    assert single.shape == () and float(single) == pytest.approx(2.0)

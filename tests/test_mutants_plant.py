@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from ftceval.model import DynamicsModel, EnclosureError, Parameter, StepMap, compile_expression
-from ftceval.model.plant import PARAMETER_PIECES, MapError
+from ftceval.model.plant import PARAMETER_PIECES, MapError, split_range
 from ftceval.sets import Zonotope
 
 NAMES = frozenset({"x", "y", "u", "d", "q", "k"})
@@ -233,3 +233,15 @@ def test_the_names_a_jacobian_reads_are_all_found_in_a_shared_dag(
     """Derivative trees share subtrees (``x*y`` in ``d/dx`` and ``d/dy``): a walk that
     stops at the first node it has seen would miss ``u`` or ``d`` (the scheduling names)."""
     assert _map(rows, definitions=definitions).jacobian_reads == {"x", "y", "u", "d"}
+
+
+def test_a_parameter_grid_and_its_cells_cover_the_range() -> None:
+    """One grid point on a range means its two ends; a range of one value is one point;
+    two points give one cell ``[lo, hi]``; a range is cut into equal pieces whose ends are
+    exactly its ends (design §2: the cells cover the whole parameter range)."""
+    np.testing.assert_array_equal(Parameter("rho", 0.0, 1.0, 1).grid(), [0.0, 1.0])
+    np.testing.assert_array_equal(Parameter("rho", 0.5, 0.5, 3).grid(), [0.5])
+    rows = (compile_expression("rho * x", {"x", "rho"}),)
+    model = DynamicsModel(("x",), (), (), rows, parameters=(Parameter("rho", 0.0, 1.0, 2),))
+    assert model.parameter_cells() == [{"rho": (0.0, 1.0)}]
+    assert split_range(0.0, 1.0, 4) == [(0.0, 0.25), (0.25, 0.5), (0.5, 0.75), (0.75, 1.0)]

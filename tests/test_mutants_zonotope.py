@@ -44,3 +44,12 @@ def test_dropping_small_generators_boxes_them(tol: float) -> None:
     into the centre's neighbourhood, the result still contains ``Z``."""
     small = _small_generators()
     _assert_encloses(small.remove_zero_generators(tol), small)
+
+
+def test_a_translation_must_have_the_dimension_of_the_zonotope() -> None:
+    """A vector of another length is refused by name, not broadcast (``Z + [1]`` would
+    shift every coordinate)."""
+    zonotope = Zonotope(np.array([1.0, -1.0]), np.eye(2))
+    np.testing.assert_array_equal((zonotope + np.array([1.0, 2.0])).center, [2.0, 1.0])
+    with pytest.raises(ValueError, match="translation must have length 2"):
+        zonotope + np.array([1.0])
