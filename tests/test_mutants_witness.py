@@ -10,7 +10,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from ftceval.model import LPVModel, Parameter
+from ftceval.model import DynamicsModel, LPVModel, Parameter, compile_expression
 from ftceval.sets import Zonotope, lp
 from ftceval.viability import System, verify
 from ftceval.viability.witness import Witness, lti_impossible, simulate, viable_end
@@ -394,3 +394,18 @@ def test_impossibility_over_unbounded_states_solves_no_lp(monkeypatch: pytest.Mo
     system = _scalar(1.0, 1.0, states=(-np.inf, np.inf))
     monkeypatch.setattr("ftceval.viability.witness.solve_lp", refuse)
     assert lti_impossible(system, np.array([0.0]), 2, _box(5.0, 6.0)) is False
+
+
+def test_a_set_start_of_a_nonlinear_model_is_verified_as_a_set() -> None:
+    """``x+ = x + x^2/10 + u`` from ``[0.9, 1.1]`` (one generator, no disturbance): the
+    centre's step 1.1 is in the target ``[1.05, 1.15]``, the set's ``[0.98, 1.22]`` is not,
+    so the witness fails. Only a point start is re-simulated alone (design §3)."""
+    model = DynamicsModel(("x",), ("u",), (), (compile_expression("x + 0.1*x*x + u", {"x", "u"}),))
+    none = (np.zeros(0), np.zeros(0))
+    system = System(
+        model, (np.array([-10.0]), np.array([10.0])), (np.array([-1.0]), np.array([1.0])), none
+    )
+    start = Zonotope(np.array([1.0]), np.array([[0.1]]))
+    target = (np.array([1.05]), np.array([1.15]))
+    assert verify(system, start, np.array([[0.0]]), target) is None
+    assert verify(system, Zonotope(np.array([1.0])), np.array([[0.0]]), target) is not None
