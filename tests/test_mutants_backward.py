@@ -11,13 +11,14 @@ import numpy as np
 import pytest
 
 from ftceval.boxes import Box
-from ftceval.model import BackwardEnclosure, DynamicsModel, LPVModel, MatrixFunction, Parameter
+from ftceval.model import BackwardEnclosure, DynamicsModel, LPVModel, Parameter
 from ftceval.model.expressions import compile_expression
 from ftceval.sets import ConstrainedZonotope, IntervalMatrix, Zonotope, point_membership
 from ftceval.viability import System, ViabilitySettings, backward_operator
 from ftceval.viability.backward import _hull_matrices, _input_pieces, _nominals
 
 from .strategies import lpv_model
+from .test_mutants_expressions import scalar_lpv
 
 # x+ = x + x u0 + u1 + x u2: the slopes in u0 and u2 vary with x, the one in u1 does not
 MODEL = lpv_model(("x",), [[1.0]], [["x", 1.0, "x"]])
@@ -153,18 +154,8 @@ def _continuous(
     entry: str, discretization: str, parameters: tuple[Parameter, ...] = ()
 ) -> LPVModel:
     """``x' = entry * x + u`` discretised with ``T = 0.1`` by ``discretization``."""
-    names = {"x", *(p.name for p in parameters)}
-    return LPVModel(
-        states=("x",),
-        inputs=("u0",),
-        disturbances=(),
-        a=MatrixFunction(((compile_expression(entry, names),),)),
-        b=MatrixFunction(((1.0,),)),
-        bd=MatrixFunction(((),)),
-        parameters=parameters,
-        time="continuous",
-        discretization=discretization,  # type: ignore[arg-type]
-        sample_time=0.1,
+    return scalar_lpv(
+        entry, parameters, time="continuous", discretization=discretization, sample_time=0.1
     )
 
 
@@ -294,16 +285,7 @@ def test_the_interval_matrix_pre_image_holds_the_states_of_every_cell(entry: str
     box around a sampled step contains its state (the hull over the cells, Eq. (5)),
     exogenous (``_combine`` on the cell enclosures) and quasi-LPV (the lifted hull's box per
     cell, then ``_contracted``)."""
-    parameters = (Parameter("rho", 0.0, 1.0, 3),)
-    model = LPVModel(
-        states=("x",),
-        inputs=("u0",),
-        disturbances=(),
-        a=MatrixFunction(((compile_expression(entry, {"x", "rho"}),),)),
-        b=MatrixFunction(((1.0,),)),
-        bd=MatrixFunction(((),)),
-        parameters=parameters,
-    )
+    model = scalar_lpv(entry, (Parameter("rho", 0.0, 1.0, 3),))
     cells = tuple(model.parameter_cells())
     system = System(model, Box(np.array([1.0]), np.array([2.0])), UNIT_INPUT, NO_D, cells)
     operator = backward_operator(system, ViabilitySettings())

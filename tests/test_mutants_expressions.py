@@ -7,6 +7,8 @@ which parameters an LPV model's pruned entries and definitions read (design §2)
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -84,9 +86,15 @@ def test_the_chain_rule_goes_through_a_definition_given_as_an_expression() -> No
 RHO = (Parameter("rho", 0.5, 1.0, 2),)
 
 
-def _lpv(entry: str, definitions: list[tuple[str, str]]) -> LPVModel:
-    """``x+ = entry x + u`` with ``definitions``, ``rho`` in ``[0.5, 1]``."""
-    names = {"x", "rho", *(name for name, _ in definitions)}
+def scalar_lpv(
+    entry: str,
+    parameters: tuple[Parameter, ...] = (),
+    definitions: tuple[tuple[str, str], ...] = (),
+    **options: Any,
+) -> LPVModel:
+    """``x+ = entry x + u0`` (or its continuous form with the model ``options``), over the
+    ``parameters`` and ``definitions``."""
+    names = {"x", *(p.name for p in parameters), *(name for name, _ in definitions)}
     return LPVModel(
         states=("x",),
         inputs=("u0",),
@@ -94,25 +102,26 @@ def _lpv(entry: str, definitions: list[tuple[str, str]]) -> LPVModel:
         a=MatrixFunction(((compile_expression(entry, names),),)),
         b=MatrixFunction(((1.0,),)),
         bd=MatrixFunction(((),)),
-        parameters=RHO,
+        parameters=parameters,
         definitions=tuple((name, compile_expression(t, names)) for name, t in definitions),
+        **options,
     )
 
 
 @pytest.mark.parametrize(
     ("entry", "definitions", "scheduling"),
     [
-        ("1 + 0*rho", [], ()),  # the entry is pruned: LTI
-        ("k", [("k", "1 + 0*rho")], ()),  # the definition is pruned (and stored pruned)
-        ("1 + 0*q", [("q", "1/rho")], ("rho",)),  # 0 * q is not 0 where q may be undefined
+        ("1 + 0*rho", (), ()),  # the entry is pruned: LTI
+        ("k", (("k", "1 + 0*rho"),), ()),  # the definition is pruned (and stored pruned)
+        ("1 + 0*q", (("q", "1/rho"),), ("rho",)),  # 0 * q is not 0 where q may be undefined
     ],
 )
 def test_an_lpv_model_is_scheduled_by_what_its_pruned_entries_read(
-    entry: str, definitions: list[tuple[str, str]], scheduling: tuple[str, ...]
+    entry: str, definitions: tuple[tuple[str, str], ...], scheduling: tuple[str, ...]
 ) -> None:
     """Design §2: an LTI model written with ``0*rho`` terms is LTI; a definition that may
     be undefined (``1/rho``) keeps its names (:func:`prune_expression`)."""
-    assert _lpv(entry, definitions).scheduling_parameters == scheduling
+    assert scalar_lpv(entry, RHO, definitions).scheduling_parameters == scheduling
 
 
 def test_an_expression_encloses_as_an_interval_over_numbers_too() -> None:
@@ -129,7 +138,7 @@ def test_the_interval_matrices_of_a_cell_are_hulled_over_pieces() -> None:
     """``A = 1 + rho^2 - rho`` over ``rho in [0, 1]`` is ``[3/4, 1]``: hulled over the pieces
         of the cell, ``A^-1`` is below 1.36 (the pieces of a quarter of them: above 1.45; one
     interval evaluation: ``[0, 2]``, no inverse)."""
-    model = _lpv("1 + rho*rho - rho", [])
+    model = scalar_lpv("1 + rho*rho - rho", RHO)
     enclosure = model.backward_enclosures(None, [{"rho": (0.0, 1.0)}])[0]
     assert enclosure.guaranteed
     assert enclosure.a_inv.lower[0, 0] <= 1.0 and enclosure.a_inv.upper[0, 0] < 1.36
