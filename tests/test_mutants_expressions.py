@@ -132,6 +132,8 @@ def test_an_expression_encloses_as_an_interval_over_numbers_too() -> None:
     point = compile_expression("x", {"x"}).enclose({"x": 2.0})
     assert isinstance(point, Interval)
     assert point.lo == point.hi == 2.0
+    value = compile_expression("x * 2 + 1", {"x"}).enclose({"x": 2.0})
+    assert value.lo <= 5.0 <= value.hi
 
 
 def test_the_interval_matrices_of_a_cell_are_hulled_over_pieces() -> None:
