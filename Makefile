@@ -67,7 +67,7 @@ schema: $(STAMP)  # the package data, and the copy editors point at
 # the hypothesis profile "mutation" (tests/conftest.py: 4 examples, no shrinking,
 # derandomized);
 # benchmarks/mutation_recheck.py reruns the survivors under "ci" (what the cheap profile
-# lets through).
+# lets through); with --only NAME... --also TEST... it checks that a new test kills them.
 MUTANTS ?=
 MUTATE_JOBS ?= 1
 .PHONY: mutate
