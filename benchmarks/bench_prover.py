@@ -22,16 +22,11 @@ from typing import Any
 
 from ftceval.scenario import load_scenario
 from ftceval.sets import Zonotope
+from ftceval.viability import prover
 from ftceval.viability.backward import backward_operator
 from ftceval.viability.basin import iter_capture_basins
 from ftceval.viability.evaluation import basin_domain, case_system, settings_for
 from ftceval.viability.kernel import viability_kernel
-from ftceval.viability.prover import (
-    BasinHulls,
-    ProverBudget,
-    forward_lower_bound,
-    prove_unreachable,
-)
 from ftceval.viability.steps import capture_lower_bound, shortest_witness
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -39,7 +34,7 @@ ROOT = Path(__file__).resolve().parent.parent
 # N = 10 about 4,000 (N = 11 is then skipped: projected at about a million boxes); without
 # them N = 8 takes 1,711 boxes and N = 9 more than 40,000 (3,000 show the growth without
 # running for minutes); the joint LP costs tens of ms per box, so its scan stops at N = 9
-BUDGET = ProverBudget(max_boxes=6_000, max_seconds=600.0)
+BUDGET = prover.ProverBudget(max_boxes=6_000, max_seconds=600.0)
 HORIZONS, HORIZON_BOXES = (10, 11, 12), 20_000
 VARIANTS = {
     "basins": (BUDGET, 12),
@@ -49,7 +44,7 @@ VARIANTS = {
 WITNESS_FIRST, WITNESS_LAST = 11, 13  # second E0: 12 from the centre, 13 for the box
 
 
-def _basins(fault: str) -> tuple[int, BasinHulls]:
+def _basins(fault: str) -> tuple[int, prover.BasinHulls]:
     """The backward lower bound of the E0 of ``fault`` and the basins ``C_0 .. C_L`` the
     assessment scans for it (``L`` that bound), hulls and sets."""
     robot = load_scenario(ROOT / "scenarios" / "robot" / "omega-faults.yaml")
@@ -61,7 +56,7 @@ def _basins(fault: str) -> tuple[int, BasinHulls]:
     assert domain is not None
     steps = settings.max_capture_steps
     basins = iter_capture_basins(operator, robot.target.zonotope(), domain, steps)
-    hulls = BasinHulls(basins, system.model.n_states)
+    hulls = prover.BasinHulls(basins, system.model.n_states)
     lower = capture_lower_bound(hulls, case.initial.zonotope())
     assert lower.value is not None
     return lower.value, hulls
@@ -84,7 +79,7 @@ def prover_figures(witnesses: bool = True) -> dict[str, Any]:
         centre = Zonotope.point(case.initial.zonotope().center)
         first, hulls = _basins(fault)
         for variant, (budget, last) in VARIANTS.items():
-            bound = forward_lower_bound(
+            bound = prover.forward_lower_bound(
                 system, centre, target, first, last, budget, hulls.boxes, hulls.sets
             )
             rows[f"prover/robot_{fault}_centre_{variant}"] = {
@@ -109,7 +104,7 @@ def prover_figures(witnesses: bool = True) -> dict[str, Any]:
     budget = dataclasses.replace(BUDGET, max_boxes=HORIZON_BOXES)
     for steps in HORIZONS:
         began, cpu = time.perf_counter(), time.process_time()
-        result = prove_unreachable(
+        result = prover.prove_unreachable(
             system, case.initial.zonotope().center, steps, target, budget, hulls.boxes
         )
         rows[f"prover/robot_omega-0.01_centre_N{steps}"] = {
