@@ -21,6 +21,8 @@ from ftceval.replay.witness import replay_witness
 from ftceval.scenario import load_text
 from ftceval.sets import Zonotope
 from ftceval.viability import System, assess_scenario
+from ftceval.viability.horizon import Horizon, infeasible
+from ftceval.viability.reach import reach_exclusions
 from ftceval.viability.witness import _vertices, verify
 from tests.strategies import dynamics_model
 
@@ -212,3 +214,23 @@ def test_the_neumann_residual_bound_holds_in_exact_arithmetic(data: tuple) -> No
         for j in range(n):
             exact = (i == j) - sum(Fraction(m[i, k]) * Fraction(mid[k, j]) for k in range(n))
             assert abs(exact) <= Fraction(f_bound[i, j])
+
+
+def test_horizon_and_reach_certificates_bound_the_underflow_of_their_products() -> None:
+    # x1 = a x0 + sum b_i u_i at subnormal scale: the target point 3 * 2^-1074 is reached
+    # exactly (u_i = s 2^-1074, s = 0.854), but every product 0.49 * 2^-1074 underflows with
+    # an absolute error the relative slacks miss: both certificates excluded k = 1
+    tiny = 2.0**-1074
+    a, b = np.array([[0.49]]), np.full((1, 6), 0.49)
+    inputs = Zonotope(np.zeros(6), tiny * np.eye(6))
+    target = Zonotope(np.array([3 * tiny]), np.zeros((1, 1)))
+    states = (np.array([-1.0]), np.array([1.0]))
+    x0 = np.array([tiny])
+    s = (3 * Fraction(tiny) - Fraction(0.49) * Fraction(tiny)) / (
+        6 * Fraction(0.49) * Fraction(tiny)
+    )
+    assert -1 <= s <= 1  # the exact trajectory exists
+    problem = Horizon((a, b, np.zeros((1, 0))), inputs, None, states, target)
+    assert not infeasible(problem, x0, np.array([[1.0]]))
+    reach = reach_exclusions((a, b, np.zeros((1, 0))), inputs, None, x0, target, states)
+    assert [next(reach).exclusion for _ in range(2)][1] is None

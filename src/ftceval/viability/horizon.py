@@ -81,13 +81,16 @@ def _over_zonotope(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per row ``c`` of ``coefficients``: ``min_{z in Z} c'z`` in floating point, and a bound
     of how far the true minimum of every ``c~`` with ``|c~ - c| <= error`` lies below it
-    (the error times ``max |z|``, plus the rounding of the value: ``gamma |c|'max |z|``)."""
+    (the error times ``max |z|``, plus the rounding of the value: ``gamma |c|'max |z|``, and
+    an absolute underflow bound per product of the value, which the relative terms miss
+    where ``|c| |z|`` is subnormal)."""
     magnitude = np.abs(zonotope.center) + np.sum(np.abs(zonotope.generators), axis=1)
     value = coefficients @ zonotope.center - np.sum(
         np.abs(coefficients @ zonotope.generators), axis=1
     )
     length = zonotope.dim + zonotope.n_generators + 2
-    slack = (error + gamma(2 * length) * np.abs(coefficients)) @ magnitude
+    products = zonotope.dim * (zonotope.n_generators + 1)
+    slack = (error + gamma(2 * length) * np.abs(coefficients)) @ magnitude + products * UNDERFLOW
     return value, slack
 
 
@@ -100,7 +103,7 @@ def _over_box(
     magnitude = np.maximum(np.abs(lo), np.abs(hi))
     value = np.sum(np.minimum(coefficients * lo, coefficients * hi), axis=1)
     slack = (error + gamma(2 * lo.size + 4) * np.abs(coefficients)) @ magnitude
-    return value, slack
+    return value, slack + 2 * lo.size * UNDERFLOW  # the products' underflow, as above
 
 
 def _positive(problem: Horizon, x0: np.ndarray, lam: np.ndarray) -> bool:

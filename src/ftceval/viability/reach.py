@@ -67,7 +67,7 @@ import numpy as np
 
 from .. import deadline
 from ..boxes import Box
-from ..rounding import UNIT_ROUNDOFF
+from ..rounding import UNDERFLOW, UNIT_ROUNDOFF
 from ..sets import NORM_TOL, Zonotope
 from ..sets.constrained_lp import elastic_membership
 from .horizon import Horizon, backward_multipliers, infeasible
@@ -96,9 +96,11 @@ def _separates(
     w: np.ndarray, generators: np.ndarray, offset: np.ndarray, slack: np.ndarray
 ) -> bool:
     """``|w'r| - |w|'slack > (1 + NORM_TOL) ||M'w||_1``: no ``xi`` with ``||xi||_inf <= 1``
-    solves ``M xi = r + e`` for any ``|e| <= slack``."""
+    solves ``M xi = r + e`` for any ``|e| <= slack``. The products' underflow (absolute, which
+    the relative tolerance misses at subnormal scale) is bounded by ``UNDERFLOW`` each."""
     gap = abs(float(w @ offset)) - float(np.abs(w) @ slack)
-    return gap > (1.0 + NORM_TOL) * float(np.sum(np.abs(generators.T @ w)))
+    underflow = (offset.size + generators.size + 2) * UNDERFLOW
+    return gap > (1.0 + NORM_TOL) * float(np.sum(np.abs(generators.T @ w))) + underflow
 
 
 def _best_axis(
