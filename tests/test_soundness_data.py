@@ -18,6 +18,7 @@ from ftceval.model.checks import neumann
 from ftceval.model.discretisation import interval_expm
 from ftceval.model.interval import Interval
 from ftceval.replay.witness import replay_witness
+from ftceval.rounding import difference_up, sum_bounds
 from ftceval.scenario import load_text
 from ftceval.sets import Zonotope
 from ftceval.viability import System, assess_scenario
@@ -234,3 +235,12 @@ def test_horizon_and_reach_certificates_bound_the_underflow_of_their_products() 
     assert not infeasible(problem, x0, np.array([[1.0]]))
     reach = reach_exclusions((a, b, np.zeros((1, 0))), inputs, None, x0, target, states)
     assert [next(reach).exclusion for _ in range(2)][1] is None
+
+
+@given(finite, finite)
+def test_sum_bounds_and_difference_up_bracket_the_exact_value(a: float, b: float) -> None:
+    lo, hi = sum_bounds(np.array(a), np.array(b))
+    exact = Fraction(a) + Fraction(b)
+    assert Fraction(float(lo)) <= exact <= Fraction(float(hi))
+    assert float(hi) - float(lo) <= 2 * np.spacing(abs(a) + abs(b))  # tight: a neighbour
+    assert Fraction(float(difference_up(np.array(a), np.array(b)))) >= Fraction(a) - Fraction(b)
