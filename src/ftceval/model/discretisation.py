@@ -10,7 +10,7 @@ from typing import Literal
 import numpy as np
 import scipy.linalg
 
-from .interval import EnclosureError, Interval
+from .interval import EnclosureError, Interval, interval_matmul
 
 # Taylor order of :func:`interval_expm` after scaling to ||X||_inf <= 1/2: the remainder bound
 # 2^-17 / 17! (1 - 1/36)^-1 is 2e-20, below the rounding of the sum itself
@@ -50,16 +50,6 @@ def zero_order_hold(
     return ad, bd_all[:, :, :m], bd_all[:, :, m:]
 
 
-def _matmul(a: Interval, b: Interval) -> Interval:
-    """Stacked interval matrix products ``(..., n, k) @ (..., k, p)``, outward rounded."""
-    out = Interval.point(np.zeros(a.lo.shape[:-1] + b.lo.shape[-1:]))
-    for j in range(a.lo.shape[-1]):
-        column = Interval._trusted(a.lo[..., :, j : j + 1], a.hi[..., :, j : j + 1])
-        row = Interval._trusted(b.lo[..., j : j + 1, :], b.hi[..., j : j + 1, :])
-        out = out + column * row
-    return out
-
-
 def interval_expm(m: Interval) -> Interval:
     """A guaranteed enclosure of ``expm(M)`` for every ``M`` in the stacked interval matrices
     ``m`` (count, N, N): scaling and squaring with a Taylor remainder bound (Moler and Van
@@ -86,13 +76,13 @@ def interval_expm(m: Interval) -> Interval:
     identity = Interval.point(np.broadcast_to(np.eye(m.lo.shape[-1]), m.lo.shape).copy())
     total, term = identity, identity
     for j in range(1, TAYLOR_ORDER + 1):
-        term = _matmul(term, x) * Interval.point(1.0 / j)
+        term = interval_matmul(term, x) * Interval.point(1.0 / j)
         total = total + term
     factorial = float(np.prod(np.arange(1, TAYLOR_ORDER + 2, dtype=np.float64)))
     rho = nu ** (TAYLOR_ORDER + 1) / factorial / (1 - nu / (TAYLOR_ORDER + 2)) * (1 + 1e-10)
     total = total + Interval(-rho, rho)
     for _ in range(squarings):
-        total = _matmul(total, total)
+        total = interval_matmul(total, total)
     if not (np.all(np.isfinite(total.lo)) and np.all(np.isfinite(total.hi))):
         raise EnclosureError("expm enclosure overflowed")
     return total

@@ -27,7 +27,7 @@ from .checks import (
     point_text,
     scale_free_conditions,
 )
-from .interval import Interval
+from .interval import Interval, interval_matmul
 
 if TYPE_CHECKING:
     from .lpv import LPVModel
@@ -51,18 +51,6 @@ class BackwardEnclosure:
 def hull(values: Interval) -> Interval:
     """Hull over the leading (pieces) axis."""
     return Interval(values.lo.min(axis=0), values.hi.max(axis=0))
-
-
-def interval_matmul(left: Interval, right: Interval) -> Interval:
-    """Interval matrix product (rounded outward at every operation)."""
-    n, k = left.lo.shape
-    _, m = right.lo.shape
-    total = Interval.point(np.zeros((n, m)))
-    for j in range(k):
-        column = Interval._trusted(left.lo[:, j : j + 1], left.hi[:, j : j + 1])
-        row = Interval._trusted(right.lo[j : j + 1, :], right.hi[j : j + 1, :])
-        total = total + column * row
-    return total
 
 
 def interval_inverse(matrix: IntervalMatrix) -> IntervalMatrix:

@@ -283,6 +283,18 @@ SINC_ULPS = 2 * LIBRARY_ULPS + 1
 SINC_MIN = -0.2173  # below the global minimum of sinc, -0.21723362821 at x = 4.4934
 
 
+def interval_matmul(left: Interval, right: Interval) -> Interval:
+    """Interval matrix product ``(..., n, k) @ (..., k, p)`` of stacks (leading axes
+    broadcast), rounded outward at every operation."""
+    shape = np.broadcast_shapes(left.lo[..., :, :1].shape, right.lo[..., :1, :].shape)
+    total = Interval.point(np.zeros(shape))
+    for j in range(left.lo.shape[-1]):
+        column = Interval._trusted(left.lo[..., :, j : j + 1], left.hi[..., :, j : j + 1])
+        row = Interval._trusted(right.lo[..., j : j + 1, :], right.hi[..., j : j + 1, :])
+        total = total + column * row
+    return total
+
+
 def _magnitudes(lo: Array, hi: Array) -> tuple[Array, Array]:
     """``min |x|`` and ``max |x|`` over ``[lo, hi]``."""
     straddles = (lo <= 0) & (hi >= 0)
