@@ -164,7 +164,8 @@ def _lti_path(system: System, start: Zonotope, inputs: np.ndarray) -> list[Box] 
     for u in inputs:
         # |x| over the current set, then the matrices' own error on (x, u, d)
         count = generators.shape[1] + 2
-        extent = up(up(_extent(Zonotope(centre, generators))) * (1 + gamma(count)) + radius)
+        magnitude_x = np.abs(centre) + np.abs(generators).sum(axis=1)
+        extent = up(up(magnitude_x) * (1 + gamma(count)) + radius)
         operands = np.concatenate([extent, np.abs(u), d_extent])
         data_error = up((matrix_error @ operands) * (1 + 2 * gamma(len(operands) + 2)) + UNDERFLOW)
         product = matvec(Bounds.point(stacked), Bounds.point(np.concatenate([centre, u, d_centre])))
@@ -177,7 +178,7 @@ def _lti_path(system: System, start: Zonotope, inputs: np.ndarray) -> list[Box] 
         radius = up(up(up(carried + centre_error) + generator_error) + data_error)
         generators = np.hstack([a @ generators, d_generators])
         hulls.append(_padded_hull(centre, generators, radius))
-        if not np.all(np.isfinite(radius)):
+        if not (np.all(np.isfinite(radius)) and np.all(np.isfinite(generators))):
             return None
     return hulls
 
