@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from ftceval.model import (
@@ -32,6 +32,7 @@ from ftceval.viability.prover import (
     _Search,
     _sensitivity_split,
     forward_lower_bound,
+    nonlinear_states,
     prove_unreachable,
 )
 from ftceval.viability.prover_enclosure import (
@@ -248,6 +249,7 @@ class Sampled:
     x0: np.ndarray
     path: np.ndarray
     target: tuple[np.ndarray, np.ndarray]
+    inputs: np.ndarray
 
 
 def sampled(problem: Problem, steps: int, seed: int) -> Sampled | None:
@@ -259,7 +261,7 @@ def sampled(problem: Problem, steps: int, seed: int) -> Sampled | None:
     path = _sample_path(problem, x0, inputs, rng)
     if np.max(np.abs(path)) > 9:
         return None
-    return Sampled(rng, x0, path, (path[-1] - 0.01, path[-1] + 0.01))
+    return Sampled(rng, x0, path, (path[-1] - 0.01, path[-1] + 0.01), inputs)
 
 
 @sampled_plants
@@ -267,8 +269,8 @@ def test_prover_never_rules_out_a_horizon_that_a_sampled_sequence_reaches(
     problem: Problem, steps: int, seed: int
 ) -> None:
     case = sampled(problem, steps, seed)
-    if case is None:
-        return
+    assume(case is not None)
+    assert case is not None
     target = case.target
     outcome = prove_unreachable(problem.system, case.x0, steps, target, SMALL)
     assert outcome.status != "proved_impossible"
@@ -288,8 +290,8 @@ def test_prover_meeting_the_basins_never_rules_out_a_horizon_that_a_sampled_sequ
     path ± a small random margin) confine the intermediate states; the sampled sequence
     must still not be ruled out."""
     case = sampled(problem, steps, seed)
-    if case is None:
-        return
+    assume(case is not None)
+    assert case is not None
     path = case.path
     margins = case.rng.uniform(0.0, 0.05, path.shape)
     # basins[j] holds x_{N-j}: j = 0 the end point, up to j = N - 1 the first step
@@ -470,3 +472,89 @@ def test_a_split_by_float_sensitivities_halves_the_most_influential_input() -> N
     assert cut.size == 1 and cut[0] in (0, 2)  # u0 of step 0 or of step 1
     assert halves.hi[0, cut[0]] == halves.lo[1, cut[0]] == 0.0
     assert search.best is not None and np.allclose(search.best, 0.0)
+
+
+def test_the_states_the_search_may_split_are_those_the_step_reads_nonlinearly() -> None:
+    """The robot's heading enters its position rows through cos and sin: its domains may be
+    bisected; its position errors enter affinely (times omega, an input), and a linear
+    plant has no such state at all."""
+    system, _, _ = _robot("omega-0.01")
+    assert nonlinear_states(system).tolist() == [False, False, True]
+    assert not nonlinear_states(integrator(np.eye(2), (-1.0, 1.0))).any()
+
+
+def test_a_state_split_halves_one_state_domain_and_shares_the_inputs() -> None:
+    """``bisect`` at ``steps*m + k*n + i`` cuts the domain of state i at step k at its
+    midpoint (the halves tile it) and copies the input box into both halves; below
+    ``steps*m`` it cuts an input and shares the domains."""
+    rng = np.random.default_rng(4)
+    steps, m, n = 3, 2, 2
+    lo, x_lo = rng.uniform(-2, -1, (2, steps * m)), rng.uniform(-2, -1, (2, steps, n))
+    boxes = _Boxes(lo, lo + 2.0, x_lo, x_lo + 4.0)
+    state, flat = (1, 1), steps * m + 1 * n + 1
+    halves = boxes.bisect(np.array([flat, 3]))
+    left, right = halves.take(slice(0, 2)), halves.take(slice(2, 4))  # both boxes, each half
+    assert np.array_equal(left.lo, boxes.lo) and np.array_equal(right.hi, boxes.hi)
+    middle = (boxes.x_lo[0][state] + boxes.x_hi[0][state]) / 2
+    assert left.x_hi[0][state] == right.x_lo[0][state] == middle
+    assert np.array_equal(left.lo[0], right.lo[0]) and np.array_equal(left.hi[0], right.hi[0])
+    untouched = np.ones((steps, n), dtype=bool)
+    untouched[state] = False
+    assert np.array_equal(left.x_hi[0][untouched], boxes.x_hi[0][untouched])
+    assert np.array_equal(right.x_lo[0][untouched], boxes.x_lo[0][untouched])
+    # the second box was cut at input 3 and shares its state domains
+    assert left.hi[1, 3] == right.lo[1, 3] == (boxes.lo[1, 3] + boxes.hi[1, 3]) / 2
+    assert np.array_equal(left.x_lo[1], boxes.x_lo[1])
+    assert np.array_equal(right.x_hi[1], boxes.x_hi[1])
+
+
+STATE_SPLITS = ProverBudget(max_boxes=2000, max_seconds=2.0, batch=256, state_preference=1e9)
+
+
+@sampled_plants
+def test_prover_splitting_state_domains_never_rules_out_a_sampled_horizon(
+    problem: Problem, steps: int, seed: int
+) -> None:
+    """With state-domain splits preferred over every input (where the plant has a state it
+    reads nonlinearly), the sampled sequence is still never ruled out: a split of a state
+    domain keeps every trajectory in one of the halves."""
+    case = sampled(problem, steps, seed)
+    assume(case is not None)
+    assert case is not None
+    outcome = prove_unreachable(problem.system, case.x0, steps, case.target, STATE_SPLITS)
+    assert outcome.status != "proved_impossible"
+
+
+def _holds(boxes: _Boxes, inputs: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Per box: whether the sequence ``inputs`` and its states ``path[1:]`` lie in it."""
+    return np.all((boxes.lo <= inputs) & (inputs <= boxes.hi), axis=1) & np.all(
+        (boxes.x_lo <= path[1:]) & (path[1:] <= boxes.x_hi), axis=(1, 2)
+    )
+
+
+@sampled_plants
+def test_the_search_never_loses_a_sampled_admissible_trajectory(
+    problem: Problem, steps: int, seed: int
+) -> None:
+    """Stronger than the verdict: at every batch the search takes, the sampled sequence and
+    its trajectory lie in some box of the batch or of the stack (contraction, the norm
+    bounds, the enclosures and every split, of an input or of a state domain, keep every
+    admissible trajectory), until the search stops."""
+    case = sampled(problem, steps, seed)
+    assume(case is not None)
+    assert case is not None
+    inputs = case.inputs.ravel()
+    pop = _Search.pop
+    lost: list[int] = []
+
+    def watched(search: _Search, batch: int) -> _Boxes:
+        taken = pop(search, batch)
+        parts = [taken, *search.stack]
+        if not any(_holds(part, inputs, case.path).any() for part in parts if len(part)):
+            lost.append(search.boxes)
+        return taken
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(_Search, "pop", watched)
+        prove_unreachable(problem.system, case.x0, steps, case.target, STATE_SPLITS)
+    assert not lost

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import OptimizeResult
 
@@ -138,8 +138,8 @@ def test_prover_with_the_joint_lp_and_basin_sets_never_rules_out_a_sampled_seque
     boxes cut by a half-space), their hulls and the sets themselves given to the prover with
     the joint LP on; the sampled sequence must not be ruled out."""
     case = sampled(problem, steps, seed)
-    if case is None:
-        return
+    assume(case is not None)
+    assert case is not None
     rng, path = case.rng, case.path
     sets = [
         _basin_around(path[-1 - j], rng.uniform(0.0, 0.05, 2) + 1e-3, constrained, rng)[0]

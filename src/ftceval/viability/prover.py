@@ -153,6 +153,12 @@ class ProverBudget:
       the pause 4,025 boxes, 1.8 CPU-s instead of 4.5. (A pause after one idle batch
       costs the robot without its norm bounds 3,989 boxes at N = 8 instead of 1,711;
       after two, 1,793.)
+    - ``state_preference``: the search may also bisect the domain of a state in which the
+      step is not affine (:func:`nonlinear_states`) at some step ``x_k``; such a split is
+      chosen where the state's float smear times this factor beats every input's (0:
+      never). The smear is linear and does not see that a halved heading also narrows,
+      through the contractor's inversion of its affine row, every input that leads to
+      it, hence the factor. The robot's second E0 at N = 10: STATE_FIGURES.
     """
 
     max_boxes: int = 200_000
@@ -168,6 +174,20 @@ class ProverBudget:
     projection_floor: int = 16
     projection_margin: float = 4.0
     idle_pause: int = 16
+    state_preference: float = 100.0
+
+
+def nonlinear_states(system: System) -> np.ndarray:
+    """The states (n,) in which some row of the step is not affine (design §8): the
+    domains of these along the trajectory are what the search may bisect besides the
+    inputs (:attr:`ProverBudget.state_preference`), e.g. the robot's heading, whose cosine and
+    sine the position rows read: a heading interval halved narrows the inputs that lead to
+    it (the contractor inverts its affine row) and every later step's nonlinearity at once.
+    A split of a state domain is sound like one of the inputs: every trajectory of the box
+    lies in one of the halves."""
+    n = system.model.n_states
+    structure = system.model.structure
+    return np.asarray(np.any(structure.depends[:, :n] & ~structure.affine[:, :n], axis=0))
 
 
 @dataclass(frozen=True)
@@ -367,18 +387,29 @@ class _Boxes:
         return _Boxes(*(np.concatenate([getattr(p, f) for p in parts]) for f in _BOX_FIELDS))
 
     def bisect(self, coordinate: np.ndarray) -> _Boxes:
-        """Both halves of every box, its input sequence split at the midpoint of
-        ``coordinate`` (the state domains are shared)."""
+        """Both halves of every box at ``coordinate``: below ``steps*m`` an input of the
+        sequence, split at its midpoint (the state domains are shared); from ``steps*m`` on
+        the state domain ``(k, i)`` at ``steps*m + k*n + i``, split at its midpoint (the
+        input box is shared). Either way every trajectory of the box lies in a half."""
         rows = np.arange(len(self))
-        middle = (self.lo[rows, coordinate] + self.hi[rows, coordinate]) / 2
-        left_hi, right_lo = self.hi.copy(), self.lo.copy()
-        left_hi[rows, coordinate] = middle
-        right_lo[rows, coordinate] = middle
+        width = self.lo.shape[1]
+        count, steps, n = self.x_lo.shape
+        on_input = coordinate < width
+        x_lo, x_hi = self.x_lo.reshape(count, steps * n), self.x_hi.reshape(count, steps * n)
+        left_in, right_in = self.hi.copy(), self.lo.copy()
+        left_x, right_x = x_hi.copy(), x_lo.copy()
+        r_in, c_in = rows[on_input], coordinate[on_input]
+        middle = (self.lo[r_in, c_in] + self.hi[r_in, c_in]) / 2
+        left_in[r_in, c_in], right_in[r_in, c_in] = middle, middle
+        r_x, c_x = rows[~on_input], coordinate[~on_input] - width
+        middle = (x_lo[r_x, c_x] + x_hi[r_x, c_x]) / 2
+        left_x[r_x, c_x], right_x[r_x, c_x] = middle, middle
+        shape = (count, steps, n)
         return _Boxes(
-            np.concatenate([self.lo, right_lo]),
-            np.concatenate([left_hi, self.hi]),
-            np.concatenate([self.x_lo, self.x_lo]),
-            np.concatenate([self.x_hi, self.x_hi]),
+            np.concatenate([self.lo, right_in]),
+            np.concatenate([left_in, self.hi]),
+            np.concatenate([self.x_lo, right_x.reshape(shape)]),
+            np.concatenate([left_x.reshape(shape), self.x_hi]),
         )
 
 
@@ -442,47 +473,89 @@ class _Search:
 
 def _simulate_batch(
     system: System, x0: np.ndarray, inputs: np.ndarray, weights: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
     """Float trajectories (B, steps+1, n) of the model for inputs (B, steps, m), disturbance
     at the centre of D, parameters at the system's point, with the sensitivity of the last
     state ``dx_N/du`` (B, n, steps*m) by the forward recursion ``S <- J S + B E_k``
     (:meth:`~ftceval.model.SteppedModel.jacobians_at`) and, where ``weights`` (B, steps, n)
-    are given, the weighted influence ``sum_k sum_i weights[k, i] |dx_{k+1,i}/du_p|`` (B,
-    steps*m; zeros without): a search aid only (:func:`_check` re-simulates whatever it
-    proposes, and a split at any coordinate is sound)."""
+    of ``x_1 .. x_N`` are given, the weighted influences (zeros without) by the backward
+    recursion ``L_N = 0``, ``g_k = w_{k+1} + L_{k+1}``, ``L_k = |J_k|^T g_k``: of the
+    inputs, ``|B_k|^T g_k`` (B, steps*m), and of the states ``x_1 .. x_N``, ``L_k`` (B,
+    steps, n): how much a change of each moves the weighted later states. A search aid
+    only (:func:`_check` re-simulates whatever it proposes, and a split at any coordinate
+    is sound)."""
     count, steps, m = inputs.shape
+    n = x0.shape[0]
     model = system.model
     d = np.mean(system.disturbances, axis=0)
     params: dict[str, np.ndarray | float] = {
         k: np.full(count, v) for k, v in system.parameter_point.items()
     }
-    x = np.broadcast_to(x0, (count, x0.shape[0])).astype(np.float64)
-    sensitivity = np.zeros((count, x0.shape[0], steps * m))
-    influence = np.zeros((count, steps * m))
-    path = [x]
+    x = np.broadcast_to(x0, (count, n)).astype(np.float64)
+    sensitivity = np.zeros((count, n, steps * m))
+    on_inputs, on_states = np.zeros((count, steps * m)), np.zeros((count, steps, n))
+    path, slopes = [x], []
     with np.errstate(all="ignore"):
         for k in range(steps):
             jacobian, b = model.jacobians_at(params, x, inputs[:, k], d[None, :])
             sensitivity = np.einsum("bij,bjp->bip", jacobian, sensitivity)
             sensitivity[:, :, k * m : (k + 1) * m] += b
+            slopes.append((np.abs(jacobian), np.abs(b)))
             x = model.step_batch(params, x, inputs[:, k], d[None, :])
             path.append(x)
-            if weights is not None:
-                influence += np.einsum("bip,bi->bp", np.abs(sensitivity), weights[:, k])
-    return np.stack(path, axis=1), sensitivity, influence
+        if weights is not None:
+            later = np.zeros((count, n))
+            for k in range(steps - 1, -1, -1):
+                g = weights[:, k] + later
+                on_inputs[:, k * m : (k + 1) * m] = np.einsum("bip,bi->bp", slopes[k][1], g)
+                later = np.einsum("bij,bi->bj", slopes[k][0], g)
+                if k:
+                    on_states[:, k - 1] = later
+    return np.stack(path, axis=1), sensitivity, (on_inputs, on_states)
+
+
+def _float_split(
+    boxes: _Boxes,
+    influence: tuple[np.ndarray, np.ndarray],
+    splittable: np.ndarray,
+    preference: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per box, the coordinate of largest float smear (influence times width, as in step
+    4 of the module docstring) for :meth:`_Boxes.bisect`, over the inputs and the domains
+    of the ``splittable`` states (n,) of ``x_1 .. x_{N-1}``, the latter's smear times
+    ``preference`` (:attr:`ProverBudget.state_preference`); and whether some coordinate
+    has a positive smear (else: the widest input)."""
+    count, steps, n = boxes.x_lo.shape
+    on_inputs = np.nan_to_num(influence[0], nan=0.0, posinf=0.0) * (boxes.hi - boxes.lo)
+    with np.errstate(invalid="ignore"):
+        on_states = np.nan_to_num(influence[1], nan=0.0, posinf=0.0) * np.where(
+            splittable, boxes.x_hi - boxes.x_lo, 0.0
+        )
+    on_states = np.nan_to_num(on_states, nan=0.0, posinf=0.0).reshape(count, steps * n)
+    smear = np.concatenate([on_inputs, on_states * preference], axis=1)
+    undecided = np.any(smear > 0, axis=1)
+    widest = np.argmax(boxes.hi - boxes.lo, axis=1)
+    return np.where(undecided, np.argmax(smear, axis=1), widest), undecided
 
 
 def _sensitivity_split(
-    system: System, x0: np.ndarray, boxes: _Boxes, target: Box, search: _Search
+    system: System,
+    x0: np.ndarray,
+    boxes: _Boxes,
+    target: Box,
+    search: _Search,
+    splittable: np.ndarray | None = None,
+    preference: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """Split ``boxes`` without their mean-value enclosure (:attr:`ProverBudget.idle_pause`):
-    at the coordinate of largest float influence ``w_p sum_k sum_i |dx_{k,i}/du_p| /
-    halfwidth(domain_{k,i})`` at the box centre (the smear of step 4 of the module
-    docstring with point sensitivities, over every row of the box's state domains).
+    at the coordinate of largest float smear at the box centre (:func:`_float_split`, the
+    influences of :func:`_simulate_batch` weighted by ``1 / halfwidth(domain_{k,i})`` over
+    every row of the box's state domains), among the inputs and the domains of the
+    ``splittable`` states (none where not given), their smear times ``preference``.
     Returns a checked sequence (steps, m) and its trajectory where the centre of a box is
     one, else ``None`` after pushing the halves; updates the search's ``best`` box."""
     count = len(boxes)
-    steps = boxes.x_lo.shape[1]
+    steps, n = boxes.x_lo.shape[1:]
     m = system.model.n_inputs
     centres = ((boxes.lo + boxes.hi) / 2).reshape(count, steps, m)
     halfwidth = np.maximum((boxes.x_hi - boxes.x_lo) / 2, 1e-300)
@@ -495,10 +568,8 @@ def _sensitivity_split(
         checked = _check(system, x0, centres[b], target)
         if checked is not None:
             return np.asarray(centres[b]), checked
-    smear = np.nan_to_num(influence, nan=0.0, posinf=0.0) * (boxes.hi - boxes.lo)
-    undecided = np.any(smear > 0, axis=1)
-    widest = np.argmax(boxes.hi - boxes.lo, axis=1)
-    search.split(boxes, np.where(undecided, np.argmax(smear, axis=1), widest))
+    chosen = np.zeros(n, dtype=bool) if splittable is None else splittable
+    search.split(boxes, _float_split(boxes, influence, chosen, preference)[0])
     return None
 
 
@@ -614,6 +685,7 @@ def prove_unreachable(
         np.tile(u_lo, steps)[None, :], np.tile(u_hi, steps)[None, :], *(c[None] for c in limits)
     )
     search = _Search([root])
+    splittable = nonlinear_states(system) & (chosen.state_preference > 0)
     joint = _Joint(
         point,
         forward.disturbance,
@@ -650,7 +722,9 @@ def prove_unreachable(
                 continue
         if search.paused:
             search.paused -= 1
-            checked = _sensitivity_split(system, point, boxes, target, search)
+            checked = _sensitivity_split(
+                system, point, boxes, target, search, splittable, chosen.state_preference
+            )
             if checked is not None:
                 return result("found", search.boxes, inputs=checked[0], trajectory=checked[1])
             continue
@@ -675,7 +749,7 @@ def prove_unreachable(
             continue
         distance = np.max(np.abs(enclosures.x_hat[:, -1] - centre_t) / scale_t, axis=1)
         search.nearer(np.where(alive, distance, np.inf), ((lo + hi) / 2).reshape(-1, steps, m))
-        useful = _branch(search, enclosures, boxes, chosen, joint)
+        useful = _branch(search, enclosures, boxes, chosen, joint, system, splittable)
         search.settle(useful or not np.all(alive), chosen.idle_pause)
     if search.stuck:  # an undecided box was dropped unsplit: nothing is proven
         return result("budget_exhausted", search.boxes, best=search.best)
@@ -720,14 +794,25 @@ def _branch(
     boxes: _Boxes,
     budget: ProverBudget,
     joint: _Joint,
+    system: System,
+    splittable: np.ndarray,
 ) -> bool:
     """Contract the surviving boxes, then push them back whole (contracted enough) or,
-    unless the joint LP discards them, bisected. Returns whether the contraction (or the
-    LP) emptied, discarded or shrank some box (:meth:`_Search.settle`)."""
+    unless the joint LP discards them, bisected: at the input of largest interval smear
+    (:func:`_split_coordinate`), or at the domain of a ``splittable`` state where its float
+    smear beats every input's (:func:`_float_split`). Returns whether the contraction (or
+    the LP) emptied, discarded or shrank some box (:meth:`_Search.settle`)."""
     lo, hi = boxes.lo, boxes.hi
     new_lo, new_hi, non_empty = _contract(enclosures, lo, hi, boxes.limits, budget.sweeps)
     alive = enclosures.alive & non_empty
     coordinate = _split_coordinate(enclosures, lo, hi, boxes.limits)
+    if np.any(splittable):
+        count, steps = len(boxes), boxes.x_lo.shape[1]
+        centres = ((lo + hi) / 2).reshape(count, steps, -1)
+        halfwidth = np.maximum((boxes.x_hi - boxes.x_lo) / 2, 1e-300)
+        influence = _simulate_batch(system, joint.x0, centres, 1.0 / halfwidth)[2]
+        best = _float_split(boxes, influence, splittable, budget.state_preference)[0]
+        coordinate = np.where(best >= lo.shape[1], best, coordinate)
     width = hi - lo
     shrink = np.max(
         np.where(width > 0, 1 - (new_hi - new_lo) / np.where(width > 0, width, 1.0), 0.0), axis=1
