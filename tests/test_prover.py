@@ -32,8 +32,8 @@ from ftceval.viability.prover import (
     _Search,
     _sensitivity_split,
     forward_lower_bound,
-    nonlinear_states,
     prove_unreachable,
+    splittable_states,
 )
 from ftceval.viability.prover_enclosure import (
     Bounds,
@@ -43,6 +43,7 @@ from ftceval.viability.prover_enclosure import (
     enclose,
     matvec,
 )
+from ftceval.viability.prover_norm import NormGroup
 from ftceval.viability.witness import lti_impossible, lti_witness
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -474,13 +475,17 @@ def test_a_split_by_float_sensitivities_halves_the_most_influential_input() -> N
     assert search.best is not None and np.allclose(search.best, 0.0)
 
 
-def test_the_states_the_search_may_split_are_those_the_step_reads_nonlinearly() -> None:
-    """The robot's heading enters its position rows through cos and sin: its domains may be
-    bisected; its position errors enter affinely (times omega, an input), and a linear
-    plant has no such state at all."""
+def test_the_states_the_search_may_split_are_those_the_norm_group_reads_nonlinearly() -> None:
+    """The robot's heading enters its position rows (the norm group) through cos and sin:
+    its domains may be bisected; without the norm group nothing is, and a linear plant has
+    no such state at all."""
     system, _, _ = _robot("omega-0.01")
-    assert nonlinear_states(system).tolist() == [False, False, True]
-    assert not nonlinear_states(integrator(np.eye(2), (-1.0, 1.0))).any()
+    group = NormGroup.of(system.model.step_map)
+    assert group is not None and group.states == (0, 1)
+    assert splittable_states(system, group).tolist() == [False, False, True]
+    assert not splittable_states(system, None).any()
+    linear = integrator(np.eye(2), (-1.0, 1.0))
+    assert not splittable_states(linear, NormGroup.of(linear.model.step_map)).any()
 
 
 def test_a_state_split_halves_one_state_domain_and_shares_the_inputs() -> None:
@@ -508,28 +513,39 @@ def test_a_state_split_halves_one_state_domain_and_shares_the_inputs() -> None:
     assert np.array_equal(right.x_hi[1], boxes.x_hi[1])
 
 
-STATE_SPLITS = ProverBudget(max_boxes=2000, max_seconds=2.0, batch=256, state_preference=1e9)
-
-
-@sampled_plants
-def test_prover_splitting_state_domains_never_rules_out_a_sampled_horizon(
-    problem: Problem, steps: int, seed: int
-) -> None:
-    """With state-domain splits preferred over every input (where the plant has a state it
-    reads nonlinearly), the sampled sequence is still never ruled out: a split of a state
-    domain keeps every trajectory in one of the halves."""
-    case = sampled(problem, steps, seed)
-    assume(case is not None)
-    assert case is not None
-    outcome = prove_unreachable(problem.system, case.x0, steps, case.target, STATE_SPLITS)
-    assert outcome.status != "proved_impossible"
-
-
 def _holds(boxes: _Boxes, inputs: np.ndarray, path: np.ndarray) -> np.ndarray:
     """Per box: whether the sequence ``inputs`` and its states ``path[1:]`` lie in it."""
     return np.all((boxes.lo <= inputs) & (inputs <= boxes.hi), axis=1) & np.all(
         (boxes.x_lo <= path[1:]) & (path[1:] <= boxes.x_hi), axis=(1, 2)
     )
+
+
+def losses(
+    system: System,
+    x0: np.ndarray,
+    inputs: np.ndarray,
+    path: np.ndarray,
+    target: tuple[np.ndarray, np.ndarray],
+    budget: ProverBudget,
+) -> list[int]:
+    """Run the prover on the admissible trajectory ``path`` of ``inputs`` (steps, m) and
+    return the box counts at which a batch was taken while no box of the batch or of the
+    stack held it any more (empty: it was never lost until the search stopped)."""
+    pop = _Search.pop
+    flat = inputs.ravel()
+    lost: list[int] = []
+
+    def watched(search: _Search, batch: int) -> _Boxes:
+        taken = pop(search, batch)
+        parts = [taken, *search.stack]
+        if not any(_holds(part, flat, path).any() for part in parts if len(part)):
+            lost.append(search.boxes)
+        return taken
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(_Search, "pop", watched)
+        prove_unreachable(system, x0, inputs.shape[0], target, budget)
+    return lost
 
 
 @sampled_plants
@@ -538,23 +554,9 @@ def test_the_search_never_loses_a_sampled_admissible_trajectory(
 ) -> None:
     """Stronger than the verdict: at every batch the search takes, the sampled sequence and
     its trajectory lie in some box of the batch or of the stack (contraction, the norm
-    bounds, the enclosures and every split, of an input or of a state domain, keep every
-    admissible trajectory), until the search stops."""
+    bounds, the enclosures and every split keep every admissible trajectory), until the
+    search stops."""
     case = sampled(problem, steps, seed)
     assume(case is not None)
     assert case is not None
-    inputs = case.inputs.ravel()
-    pop = _Search.pop
-    lost: list[int] = []
-
-    def watched(search: _Search, batch: int) -> _Boxes:
-        taken = pop(search, batch)
-        parts = [taken, *search.stack]
-        if not any(_holds(part, inputs, case.path).any() for part in parts if len(part)):
-            lost.append(search.boxes)
-        return taken
-
-    with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(_Search, "pop", watched)
-        prove_unreachable(problem.system, case.x0, steps, case.target, STATE_SPLITS)
-    assert not lost
+    assert not losses(problem.system, case.x0, case.inputs, case.path, case.target, SMALL)

@@ -9,7 +9,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from ftceval.model import DynamicsModel, Parameter, compile_expression
@@ -29,6 +29,7 @@ from ftceval.viability.prover_enclosure import Bounds, ForwardModel
 
 from .shipped import ROOT
 from .test_prover import Problem as Plant  # a system and its parameter range
+from .test_prover import losses
 
 SMALL = ProverBudget(max_boxes=400, max_seconds=2.0, batch=128)
 ROBOT = ROOT / "scenarios" / "robot" / "omega-faults.yaml"
@@ -168,6 +169,25 @@ def test_prover_with_norms_never_rules_out_a_horizon_that_a_sampled_sequence_rea
     target = (path[-1] - 0.01, path[-1] + 0.01)
     outcome = prove_unreachable(plant.system, x0, steps, target, SMALL)
     assert outcome.status != "proved_impossible"
+
+
+@settings(max_examples=40, deadline=None)
+@given(rotation_plants(), st.integers(1, 4), st.integers(0, 10**6))
+def test_the_search_splitting_headings_never_loses_a_sampled_trajectory(
+    plant: Plant, steps: int, seed: int
+) -> None:
+    """Rotation plants have a norm group whose offset reads the heading ``h`` nonlinearly,
+    so the search bisects heading domains (preferred over every input here) as well as
+    inputs; the sampled trajectory stays in some box of the batch or the stack at every
+    batch until the search stops."""
+    rng = np.random.default_rng(seed)
+    x0 = np.concatenate([rng.uniform(-2, 2, 2), rng.uniform(-3, 3, 1)])
+    inputs = np.column_stack([rng.uniform(0, 3, steps), rng.uniform(-2, 2, steps)])
+    path = _path(plant, x0, inputs, rng)
+    assume(np.max(np.abs(path)) <= 9)
+    target = (path[-1] - 0.01, path[-1] + 0.01)
+    budget = dataclasses.replace(SMALL, state_preference=1e9)
+    assert not losses(plant.system, x0, inputs, path, target, budget)
 
 
 def test_the_robot_second_e0_is_excluded_up_to_nine_steps_on_the_first_box() -> None:

@@ -47,7 +47,9 @@ sub-boxes):
    :mod:`.prover_lp` (all mean-value and step-graph rows at once, the basins as sets);
    otherwise split it at the midpoint of the coordinate of largest *smear*
    ``w_j Σ |[S_k]_{ij}| / halfwidth(C_{k,i})`` over the undecided rows (the input whose
-   uncertainty moves the undecided states most);
+   uncertainty moves the undecided states most), or at the trajectory domain of a state
+   that the norm bounds read (:func:`splittable_states`, the robot's heading at some step)
+   where its float smear, times :attr:`ProverBudget.state_preference`, is larger;
 5. near the target, candidate sequences (centres of surviving boxes whose reference ends
    in T, Gauss-Newton iterates from the nearest ones) are re-simulated on the model
    (:func:`.witness.simulate`, disturbance at the centre of D, parameters at the system's
@@ -59,10 +61,11 @@ keeps the norm, which no interval box follows.
 
 Measured (``benchmarks/bench_prover.py``, robot second E0 centre, boxes per N, the basins
 ``C_0..C_6`` of the assessment): with the norm bounds N = 6..9 are each excluded on the
-first box and N = 10 in 4,025 boxes (1.8 CPU-s: the mean-value enclosure discards none of
-them there and pauses, :attr:`ProverBudget.idle_pause`), N = 11 not within 221,000 (108
-CPU-s); without them N = 7 takes 74 boxes, N = 8 1,711 and N = 9 more than 40,000. The
-true minimum is 12.
+first box and N = 10 in 1,697 boxes (1.8 CPU-s; 4,519 without the heading splits of
+:func:`splittable_states`; the mean-value enclosure discards none of them there and
+pauses, :attr:`ProverBudget.idle_pause`), N = 11 not within 401,000 (191 CPU-s on a
+loaded machine); without the norm bounds N = 7 takes 77 boxes and N = 8 more than 3,000.
+The true minimum is 12.
 
 When U is a single point (a stuck or removed actuator) there is one sequence, and
 :func:`fixed_input_exclusions` decides every horizon from one enclosure of its trajectory.
@@ -154,11 +157,12 @@ class ProverBudget:
       costs the robot without its norm bounds 3,989 boxes at N = 8 instead of 1,711;
       after two, 1,793.)
     - ``state_preference``: the search may also bisect the domain of a state in which the
-      step is not affine (:func:`nonlinear_states`) at some step ``x_k``; such a split is
+      step is not affine (:func:`splittable_states`) at some step ``x_k``; such a split is
       chosen where the state's float smear times this factor beats every input's (0:
       never). The smear is linear and does not see that a halved heading also narrows,
       through the contractor's inversion of its affine row, every input that leads to
-      it, hence the factor. The robot's second E0 at N = 10: STATE_FIGURES.
+      it, hence the factor. The robot's second E0 at N = 10 (with its norm bounds): 1,697
+      boxes with 100, 2,241 with 10, 5,419 with 3, 4,519 with 0 (input splits only).
     """
 
     max_boxes: int = 200_000
@@ -177,17 +181,26 @@ class ProverBudget:
     state_preference: float = 100.0
 
 
-def nonlinear_states(system: System) -> np.ndarray:
-    """The states (n,) in which some row of the step is not affine (design §8): the
-    domains of these along the trajectory are what the search may bisect besides the
-    inputs (:attr:`ProverBudget.state_preference`), e.g. the robot's heading, whose cosine and
-    sine the position rows read: a heading interval halved narrows the inputs that lead to
-    it (the contractor inverts its affine row) and every later step's nonlinearity at once.
-    A split of a state domain is sound like one of the inputs: every trajectory of the box
-    lies in one of the halves."""
+def splittable_states(system: System, norm: NormGroup | None) -> np.ndarray:
+    """The states (n,) whose domains along the trajectory the search may bisect besides the
+    inputs (:attr:`ProverBudget.state_preference`, design §8): where the model has a norm
+    group (:mod:`.prover_norm`), the states outside it that its rows read and are not
+    affine in, e.g. the robot's heading, whose cosine and sine its position rows read. The
+    norm bounds enclose the group's offset ``|g|`` over these domains, so a halved heading
+    tightens them at every later step at once, and the contractor carries the split back to
+    the inputs that lead to it (it inverts the heading's affine row). Without a norm group
+    there are none: the contractor alone gains less from them than from input splits (the
+    robot without its norm bounds at N = 7: 77 boxes with input splits only, 1,838 with
+    state splits preferred). A split of a state domain is sound like one of an input: every
+    trajectory of the box lies in one of the halves."""
     n = system.model.n_states
+    if norm is None:
+        return np.zeros(n, dtype=bool)
     structure = system.model.structure
-    return np.asarray(np.any(structure.depends[:, :n] & ~structure.affine[:, :n], axis=0))
+    rows = list(norm.states)
+    read = np.any(structure.depends[rows, :n] & ~structure.affine[rows, :n], axis=0)
+    read[rows] = False
+    return np.asarray(read)
 
 
 @dataclass(frozen=True)
@@ -685,7 +698,7 @@ def prove_unreachable(
         np.tile(u_lo, steps)[None, :], np.tile(u_hi, steps)[None, :], *(c[None] for c in limits)
     )
     search = _Search([root])
-    splittable = nonlinear_states(system) & (chosen.state_preference > 0)
+    splittable = splittable_states(system, norm) & (chosen.state_preference > 0)
     joint = _Joint(
         point,
         forward.disturbance,
