@@ -4,7 +4,8 @@ confined to the backward basins the assessment computes (*meet in the middle*): 
 assessment runs it (with the norm bounds of :mod:`ftceval.viability.prover_norm`), without
 the norm bounds, and with the certified joint LP; the second E0's horizons N = 10, 11, 12 one
 by one (``prove_unreachable`` from the centre, the assessment's prover with a budget of
-``HORIZON_BOXES``: N = 10 is proven, N = 11 is not within it, N = 12 has a 12-step witness);
+``HORIZON_BOXES``: N = 10 is proven, N = 11 is not within it, N = 12 has a 12-step witness,
+which the witness search finds and this search does not within the budget);
 and the shortest checked witnesses past the specification (centre point and whole E0 box).
 
 ``python benchmarks/bench_prover.py [--no-witness]`` prints the rows; ``benchmarks/run.py``
@@ -31,13 +32,15 @@ from ftceval.viability.steps import capture_lower_bound, shortest_witness
 
 ROOT = Path(__file__).resolve().parent.parent
 # second E0, with the basins C_0..C_6: with the norm bounds N = 6..9 take one box each and
-# N = 10 about 4,000 (N = 11 is then skipped: projected at about a million boxes); without
-# them N = 8 takes 1,711 boxes and N = 9 more than 40,000 (3,000 show the growth without
-# running for minutes); the joint LP costs tens of ms per box, so its scan stops at N = 9
+# N = 10 about 1,700 with heading splits, about 4,500 without (N = 11 is then skipped:
+# projected at about 180,000 boxes); without the norm bounds N = 7 takes 77 boxes and N = 8
+# more than 3,000 (3,000 show the growth without running for minutes); the joint LP costs
+# tens of ms per box, so its scan stops at N = 9
 BUDGET = prover.ProverBudget(max_boxes=6_000, max_seconds=600.0)
 HORIZONS, HORIZON_BOXES = (10, 11, 12), 20_000
 VARIANTS = {
     "basins": (BUDGET, 12),
+    "basins_no_state_splits": (dataclasses.replace(BUDGET, state_preference=0.0), 12),
     "basins_no_norms": (dataclasses.replace(BUDGET, max_boxes=3_000, norms=False), 9),
     "basins_lp": (dataclasses.replace(BUDGET, max_boxes=3_000, lp=True), 9),
 }
@@ -64,7 +67,8 @@ def _basins(fault: str) -> tuple[int, prover.BasinHulls]:
 
 def prover_figures(witnesses: bool = True) -> dict[str, Any]:
     """Per robot case and variant (``basins``: the assessment's prover, its states confined
-    to the backward basins; ``basins_no_norms``: the same without the norm bounds;
+    to the backward basins; ``basins_no_state_splits``: the same splitting inputs only;
+    ``basins_no_norms``: the same without the norm bounds;
     ``basins_lp``: with the certified joint LP meeting the basin sets), the forward lower
     bound from the E0 centre scanned up from the backward bound and, per horizon, the
     status, boxes, seconds and note; with ``witnesses``, for the second E0, the shortest

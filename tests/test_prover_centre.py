@@ -22,12 +22,12 @@ ROBOT = Path(__file__).resolve().parent.parent / "scenarios" / "robot" / "omega-
 
 
 def test_a_budget_that_proves_ten_gives_the_centre_eleven_to_twelve_and_skips_eleven() -> None:
-    """With 6,000 boxes the prover excludes N = 6..10 from the centre (N = 10 in about
-    4,000 boxes), projects N = 11 far past the budget and skips it; the centre's own
-    witness is 12 steps, the box's 13: centre [11, 12], box [11, 13]. The proof sentence
-    names the prover of the centre's bound."""
+    """With 2,000 boxes the prover excludes N = 6..10 from the centre (N = 10 in about
+    1,700 boxes, its heading domains split), projects N = 11 far past the budget and skips
+    it; the centre's own witness is 12 steps, the box's 13: centre [11, 12], box [11, 13].
+    The proof sentence names the prover of the centre's bound."""
     scenario = load_scenario(ROBOT)
-    prover = scenario.analysis.prover.model_copy(update={"max_boxes": 6_000})
+    prover = scenario.analysis.prover.model_copy(update={"max_boxes": 2_000})
     scenario = replace(scenario, analysis=scenario.analysis.model_copy(update={"prover": prover}))
     result = assess_case(scenario, scenario.case("omega-0.01"))
     assert result.verdict == "not_tolerant"

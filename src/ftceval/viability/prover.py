@@ -906,8 +906,8 @@ def _projected(history: Sequence[int], floor: int) -> float | None:
     b_{N-1}^2 / max(b_{N-2}, floor)``), or ``None`` when the last is below ``floor`` (a
     horizon decided in a handful of boxes says nothing about the growth). A horizon
     before it decided in fewer than ``floor`` boxes counts as ``floor``: the robot's
-    second E0 takes 1 box at N = 9 and 4,025 at N = 10, so N = 11 is projected at about a
-    million boxes (``benchmarks/bench_prover.py``: more than 150,000)."""
+    second E0 takes 1 box at N = 9 and 1,697 at N = 10, so N = 11 is projected at about
+    180,000 boxes (``benchmarks/bench_prover.py``: more than 401,000)."""
     if not history or history[-1] < floor:
         return None
     before = max(history[-2], floor) if len(history) > 1 else floor
