@@ -42,10 +42,10 @@ def test_an_exactly_singular_a_that_numpy_inverts_is_refused_with_a_clear_error(
 
 
 def test_a_regular_a_keeps_its_inverse() -> None:
-    a = np.array([[1.0, 1.0 / 3.0], [3.0, 1.0 + 2.0**-40]])
+    a = np.array([[1.0, 1.0 / 3.0], [3.0, 1.0 + 2.0**-20]])
     operator = backward_operator(_system(a), ViabilitySettings())
-    assert operator.lti is not None
-    np.testing.assert_allclose(operator.lti[0] @ a, np.eye(2), atol=1e-3)
+    assert operator.lti is not None  # a guaranteed interval inverse
+    np.testing.assert_allclose(operator.lti.mid @ a, np.eye(2), atol=1e-3)
 
 
 def _determinant(rows: list[list[Fraction]]) -> Fraction:

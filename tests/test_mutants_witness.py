@@ -339,26 +339,28 @@ def test_an_lp_stopped_by_its_time_limit_proves_no_impossibility(
 
 
 def test_impossibility_needs_a_gap_beyond_the_rounding_tolerance_of_its_magnitudes() -> None:
-    # x+ = x + u, |u| <= 1e6: one step reaches [-1e6, 1e6]. The re-check's magnitude is
-    # |h|'y + |G|'y reach = 2e6, so its tolerance is 1e-9 (1 + 2e6) ~ 2e-3: a target 1e-4
-    # beyond reach is truly unreachable but not proven (a gap that rounding of numbers of
-    # that size could produce), one 1e-2 beyond is proven.
+    # x+ = x + u, |u| <= 1e6: one step reaches [-1e6, 1e6]. The certificate is re-checked
+    # with rigorous rounding bounds (horizon.infeasible), about 1e-9 at this size; whether
+    # a gap of 1e-4 is proven depends on the LP's feasibility tolerance (HiGHS may call it
+    # feasible: then nothing is certified). A target that touches the reach (u = 1e6 hits
+    # it) is not proven, one 1e-2 beyond it is
     system = _scalar(1.0, 1.0, states=(-1e7, 1e7), inputs=(-1e6, 1e6))
     x0 = np.array([0.0])
-    assert lti_impossible(system, x0, 1, _box(1e6 + 1e-4, 2e6)) is False
-    assert lti_impossible(system, x0, 1, _box(-2e6, -1e6 - 1e-4)) is False
+    assert lti_impossible(system, x0, 1, _box(1e6, 2e6)) is False
+    assert lti_impossible(system, x0, 1, _box(-2e6, -1e6)) is False
     assert lti_impossible(system, x0, 1, _box(1e6 + 1e-2, 2e6)) is True
     assert lti_impossible(system, x0, 1, _box(-2e6, -1e6 - 1e-2)) is True
 
 
 def test_impossibility_by_a_gap_just_above_the_absolute_tolerance_is_proven() -> None:
-    # x+ = x + u, |u| <= 1e-12: magnitudes near 0, so the re-check's tolerance is its
-    # absolute part, 1e-9; a target 1.5e-9 beyond reach is proven unreachable, 0.5e-9 is not
+    # x+ = x + u, |u| <= 1e-12: magnitudes near 0, so the rigorous tolerance is far below
+    # 1e-9 (the old absolute part): a target 0.5e-9 beyond reach is proven unreachable, one
+    # that touches it is not
     system = _scalar(1.0, 1.0, inputs=(-1e-12, 1e-12))
     x0 = np.array([0.0])
-    assert lti_impossible(system, x0, 1, _box(1e-12 + 1.5e-9, 1.0)) is True
-    assert lti_impossible(system, x0, 1, _box(-1.0, -1e-12 - 1.5e-9)) is True
-    assert lti_impossible(system, x0, 1, _box(1e-12 + 0.5e-9, 1.0)) is False
+    assert lti_impossible(system, x0, 1, _box(1e-12 + 0.5e-9, 1.0)) is True
+    assert lti_impossible(system, x0, 1, _box(-1.0, -1e-12 - 0.5e-9)) is True
+    assert lti_impossible(system, x0, 1, _box(1e-12, 1.0)) is False
 
 
 def test_impossibility_from_a_start_off_the_origin_shifts_both_bounds_by_it() -> None:

@@ -128,8 +128,11 @@ def linear_form(model: DynamicsModel) -> LPVModel | None:
     interval enclosure at 0 within ``ZERO`` over every parameter value (an offset below
     1e-300 is dropped, far below the rounding of the matrix entries) and its float value
     exactly 0 at every grid point. The matrices are the float values of the
-    constant derivatives (the rounding an A/B/Bd file written with the same numbers has).
-    ``None`` when the map is not linear."""
+    constant derivatives (the rounding an A/B/Bd file written with the same numbers has);
+    their interval enclosure at 0 (the exact derivatives, e.g. ``1 + T a`` of Euler, which
+    the floats round) is the model's :attr:`~.lpv.LPVModel.enclosure`, so that its
+    ``matrix_intervals`` is a true enclosure (design §2). ``None`` when the map is not
+    linear."""
     n, m, p = model.n_states, model.n_inputs, model.n_disturbances
     if not model.structure.constant.all():
         return None
@@ -151,7 +154,7 @@ def linear_form(model: DynamicsModel) -> LPVModel | None:
     jacobian = model.step_map.jacobians(params, x[:1], u[:1], d[:1])[0]
 
     def matrix(columns: slice) -> MatrixFunction:
-        return MatrixFunction(tuple(tuple(float(v) for v in row) for row in jacobian[:, columns]))
+        return MatrixFunction(_rows(jacobian[:, columns]))
 
     return LPVModel(
         states=model.states,
@@ -166,6 +169,7 @@ def linear_form(model: DynamicsModel) -> LPVModel | None:
         sample_time=model.sample_time,
         units=model.units,
         operating_point=model.operating_point,
+        enclosure=(_rows(origin.jacobian_lo[0]), _rows(origin.jacobian_hi[0])),
         origin=(
             "model.dynamics is exactly linear (constant Jacobian, f(0) = 0): analysed as the "
             "LTI system x+ = A x + B u + Bd d with A, B, Bd its Jacobian"
@@ -176,6 +180,11 @@ def linear_form(model: DynamicsModel) -> LPVModel | None:
             )
         ),
     )
+
+
+def _rows(matrix: np.ndarray) -> tuple[tuple[float, ...], ...]:
+    """A matrix as rows of floats (hashable, for a frozen model)."""
+    return tuple(tuple(float(v) for v in row) for row in matrix)
 
 
 __all__ = ["DynamicsModel", "linear_form"]

@@ -143,6 +143,10 @@ class LPVModel(SteppedModel):
     origin: str | None = None
     """How the matrices were obtained when not written as A/B/Bd (e.g. a linear
     ``model.dynamics``), for :attr:`description_of_map`."""
+    enclosure: tuple[tuple[tuple[float, ...], ...], tuple[tuple[float, ...], ...]] | None = None
+    """Guaranteed bounds (lower rows, upper rows) of the exact discrete ``[A B Bd]`` where
+    the float entries are only their rounded values (a linear ``model.dynamics``: its interval
+    Jacobian), for :meth:`matrix_intervals`; ``None``: the entries are the data."""
 
     def __post_init__(self) -> None:
         """Normalise the entries once (:func:`prune_expression`): an LTI model written with
@@ -351,12 +355,18 @@ class LPVModel(SteppedModel):
             out.append((diff(self.a), diff(self.b), diff(self.bd)))
         return tuple(out)
 
+    @cached_property
+    def _matrix_interval_cache(self) -> dict[tuple[tuple[str, float], ...], tuple[Interval, ...]]:
+        """:meth:`matrix_intervals` per parameter point (computed once per verify before)."""
+        return {}
+
     def matrix_intervals(self, params: Mapping[str, float]) -> tuple[Interval, Interval, Interval]:
         """Guaranteed enclosures of the exact discrete ``A, B, Bd`` at a parameter point of a
         model that does not depend on the state (design §2): the float matrices of
         :meth:`discrete_matrices` are these up to rounding (Euler's ``I + T A``, entry
-        expressions, ``expm``), which the witness check must bound. Zero-order hold by
-        :func:`~.discretisation.zero_order_hold_intervals`.
+        expressions, ``expm``), which the witness check and the not_tolerant side must
+        bound. Zero-order hold by :func:`~.discretisation.zero_order_hold_intervals`; a model
+        with an :attr:`enclosure` returns that. Cached per point.
 
         Raises:
             ModelError: for a state-dependent model; EnclosureError: where an entry has no
@@ -364,6 +374,21 @@ class LPVModel(SteppedModel):
         """
         if self.state_dependent:
             raise ModelError("this model depends on the state: no matrices at a point")
+        key = tuple(sorted((name, float(v)) for name, v in params.items()))
+        cache = self._matrix_interval_cache
+        if key not in cache:
+            cache[key] = self._matrix_intervals(params)
+        a, b, bd = cache[key]
+        return a, b, bd
+
+    def _matrix_intervals(self, params: Mapping[str, float]) -> tuple[Interval, Interval, Interval]:
+        """:meth:`matrix_intervals`, not cached."""
+        if self.enclosure is not None:
+            lo, hi = (np.array(side, dtype=np.float64) for side in self.enclosure)
+            n, m = self.n_states, self.n_inputs
+            columns = (slice(0, n), slice(n, n + m), slice(n + m, lo.shape[1]))
+            a, b, bd = (Interval(lo[:, c], hi[:, c]) for c in columns)
+            return a, b, bd
         cell = {name: (float(v), float(v)) for name, v in params.items()}
         if not self.zero_order_hold:
             return self._discrete_intervals(cell, None)

@@ -4,8 +4,12 @@ over one step (paper, Eq. (4)/(5), Definition 2.3 with t = 1).
 A :class:`BackwardOperator` is built once per system and scheduling semantics and applied
 to zonotopes. Four regimes:
 
-- **LTI** (one frozen grid point, no state in the matrices): the exact
-  ``A^-1 K (+) (-A^-1 B) U (+) (-A^-1 Bd) D``.
+- **LTI** (one frozen grid point, no state in the matrices):
+  ``[A^-1] (K (+) (-B) U (+) (-Bd) D (+) box(p))`` with ``[A^-1]`` a guaranteed interval
+  inverse of the float ``A``, and ``box(p)`` the pad of
+  :meth:`BackwardOperator._goal_pad` (design §3): the
+  float ``A, B, Bd`` are not the exact discrete matrices (Euler's ``I + T A``, ``expm``
+  round; design §2), and the set operations round.
 - **exogenous rho over cells** (varying semantics): per grid cell, interval matrices that
   enclose the backward matrices for every rho in the cell
   (:meth:`ftceval.model.LPVModel.backward_enclosures`). The result is the Eq. (5) zonotope
@@ -30,13 +34,15 @@ Disturbances enter through ``Bd`` as a zonotope ``D`` (a point for a fixed value
 Minkowski sum computes the *exists-d* pre-image, which contains the robust (*for-all-d*)
 one: over-approximations stay over-approximations for either reading.
 
-Soundness: every result contains the true ``Pre(K) ∩ X`` (for the LTI regime: equals
-``Pre(K)``). The result is reduced to the configured order.
+Soundness: every result contains the true ``Pre(K) ∩ X`` (for the LTI regime: up to the
+pad, ``Pre(K)`` of the float matrices). The result is reduced to the configured order.
 
 On constrained zonotopes (``settings.sets == "constrained"``, :meth:`BackwardOperator.within`)
-the step returns ``Pre(K) ∩ S`` for a viability set ``S``: exact for LTI systems with any
-``A``, singular included (design §6), and for the other regimes the zonotope step above on a
-zonotope enclosure of ``K`` with the intersection with ``S`` exact.
+the step returns ``Pre(K) ∩ S`` for a viability set ``S``: for LTI systems with any ``A``,
+singular included (design §6), exact for the float matrices, and padded by
+:meth:`BackwardOperator._goal_pad` so that it contains the exact one; and for the other
+regimes the zonotope step above on a zonotope enclosure of ``K`` with the intersection with
+``S`` exact.
 """
 
 from __future__ import annotations
@@ -51,10 +57,11 @@ import numpy as np
 
 from ..boxes import Box
 from ..model import BackwardEnclosure, DynamicsModel, EnclosureError, LPVModel, ModelError
-from ..model.enclosures import interval_inverse_bounds
-from ..rounding import UNDERFLOW, gamma
+from ..model.enclosures import interval_inverse, interval_inverse_bounds
+from ..rounding import UNDERFLOW, difference_up, gamma
 from ..sets import ConstrainedZonotope, ConstraintReduction, IntervalMatrix, Zonotope
 from .combine import smallest
+from .horizon import ForwardMatrices, magnitude, step_error
 from .lifted import GraphMap, LiftedSettings, lifted_pre
 from .settings import ViabilitySettings
 
@@ -138,8 +145,9 @@ class BackwardOperator:
 
     system: System
     settings: ViabilitySettings
-    lti: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-    forward: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    lti: IntervalMatrix | None = None
+    """LTI with a regular ``A``: a guaranteed enclosure of the inverse of the float ``A``."""
+    forward: ForwardMatrices | None = None
     cell_enclosures: tuple[BackwardEnclosure, ...] = ()
     guaranteed: bool = True
     notes: tuple[str, ...] = field(default=())
@@ -152,8 +160,10 @@ class BackwardOperator:
         """``Pre(K) ∩ S`` on constrained zonotopes, reduced to ``settings.constraint_cap``
         and ``settings.generator_cap`` (the reduction report says whether it stayed exact).
 
-        - LTI (design §6): ``[I 0] ((S × U) ∩_[A B] (K ⊕ -Bd D))``, exact for any ``A``; the
-          Minkowski sum with ``-Bd D`` is the *exists-d* pre-image, as in :meth:`apply`.
+        - LTI (design §6): ``[I 0] ((S × U) ∩_[A B] (K ⊕ -Bd D ⊕ box(p)))``, for any ``A``;
+          the Minkowski sum with ``-Bd D`` is the *exists-d* pre-image, as in :meth:`apply`,
+          and ``box(p)`` (:meth:`_goal_pad`) covers the data error of the float matrices
+          and the rounding of the step's products.
         - otherwise: :meth:`apply` on the zonotope enclosure of ``K`` (its rows eliminated,
           Scott 2016 §4.2), which contains ``Pre(K) ∩ X``, intersected exactly with ``S``
           and, for a quasi-LPV model, with the lifted-graph box of ``K`` itself
@@ -165,9 +175,11 @@ class BackwardOperator:
         if self.forward is not None:
             a, b, bd = self.forward
             goal = k
+            disturbances = self.system.disturbance_zonotope()
             if self.system.model.n_disturbances:
-                goal = k + (-self.system.disturbance_zonotope().linear_map(bd))
+                goal = k + (-disturbances.linear_map(bd))
             joint = viable.cartesian_product(self.system.input_zonotope())
+            goal = goal + _pad_box(self._goal_pad(magnitude(viable.zonotope_part()), goal.center))
             lifted = joint.generalized_intersection(goal, np.hstack([a, b]))
             step = lifted.project(range(self.system.model.n_states))
         else:
@@ -222,12 +234,20 @@ class BackwardOperator:
         u, d = self.system.input_zonotope(), self.system.disturbance_zonotope()
         if self.lti is None and self.forward is not None:
             raise ModelError("A is singular: the zonotope backward step needs A^-1")
-        if self.lti is not None:
-            a_inv, neg_b, neg_bd = self.lti
-            out = k.linear_map(a_inv) + u.linear_map(neg_b)
+        if self.lti is not None and self.forward is not None:
+            _, b, bd = self.forward
+            goal = k + (-u.linear_map(b))
             if d.dim and self.system.model.n_disturbances:
-                out = out + d.linear_map(neg_bd)
-            return out.reduce(self.settings.order, self.settings.reduction)
+                goal = goal + (-d.linear_map(bd))
+            x_lo, x_hi = self.system.states
+            states = np.maximum(np.abs(x_lo), np.abs(x_hi))
+            goal = goal + _pad_box(self._goal_pad(states, goal.center))
+            out = self.lti @ goal
+            # the rounding of mid c, mid G and the wrap: Higham's bound, doubled as above
+            count = 2 * (self.system.model.n_states + 2)
+            size = (np.abs(self.lti.mid) + self.lti.rad) @ magnitude(goal)
+            rounding = np.nextafter(gamma(count) * size + count * UNDERFLOW, np.inf)
+            return (out + _pad_box(rounding)).reduce(self.settings.order, self.settings.reduction)
         if not self.system.model.state_dependent:
             return self._combine(self.cell_enclosures, k, u, d)
         lifted = self.lifted_hull(ConstrainedZonotope.from_zonotope(k))
@@ -235,6 +255,41 @@ class BackwardOperator:
             x_lo, x_hi = self.system.states
             return Zonotope.point(x_hi + (x_hi - x_lo) + 1.0)
         return self._contracted(k, lifted)
+
+    def _goal_pad(self, states: np.ndarray, centre: np.ndarray) -> np.ndarray:
+        """The pad ``p`` of the LTI goal (design §3): ``x`` (``|x| <= states``) with ``u`` in
+        U and ``d`` in D reaches K in the exact step only if ``A x + B u`` lies in the
+        computed ``K ⊕ -Bd D ⊕ box(p)`` (``A, B, Bd`` the floats), where
+
+        ``p = E + gamma_K (|A| |x| + |B| |u| + |Bd| |d| + |c|)``.
+
+        Derivation: the exact step is ``A x + B u + Bd d + e`` with ``|e| <= E``
+        (:func:`.horizon.step_error`, the matrices' distance from the exact ones times the
+        magnitudes); the computed ``-Bd D`` and ``K``'s sum with it differ from the exact
+        ones by at most ``gamma_(q+1) (|c_K| + |Bd| (|c_D| + |G_D| 1))`` at any point of the
+        set (Higham's ``|fl(M v) - M v| <= gamma_p |M| |v|``, one more rounding for the
+        centre's sum), and the generalised intersection's row ``fl([A B] G) xi - G_goal eta
+        = fl(c_goal - fl([A B] c))`` differs from the exact one by at most ``gamma_(n+m+1)
+        (|[A B]| (|c| + |G| 1) + |c_goal|)``. ``box(p)`` adds the free factors that absorb
+        all three; ``K = 2 (n + m + q) + 4`` doubles the inner length for the rounding of
+        the bound itself, with an underflow term per product. For the zonotope step
+        :meth:`apply` the same pad on ``K ⊕ -B U ⊕ -Bd D`` covers the data error and the
+        sums' rounding (the intersection row is not formed there)."""
+        system, forward = self.system, self.forward
+        assert forward is not None
+        model = system.model
+        inputs = magnitude(system.input_zonotope())
+        disturbances = magnitude(system.disturbance_zonotope()) if model.n_disturbances else None
+        count = 2 * (model.n_states + model.n_inputs + model.n_disturbances) + 4
+        a, b, bd = forward
+        scaled = (gamma(count) * np.abs(a), gamma(count) * np.abs(b), gamma(count) * np.abs(bd))
+        rounding = ForwardMatrices(a, b, bd, scaled)
+        total = (
+            step_error(forward, states, inputs, disturbances)
+            + step_error(rounding, states, inputs, disturbances)
+            + gamma(count) * np.abs(centre)
+        )
+        return np.asarray(np.nextafter(total * (1.0 + gamma(4)), np.inf), dtype=np.float64)
 
     def _combine(
         self,
@@ -475,21 +530,27 @@ def backward_operator(system: System, settings: ViabilitySettings) -> BackwardOp
     """
     model = system.model
     if system.is_lti:
-        a, b, bd = model.discrete_matrices(system.parameter_point)
-        forward = (a[0], b[0], bd[0])
+        forward = forward_matrices(system)
+        a = forward.a
+        guaranteed = forward.radii is not None
+        notes = () if guaranteed else (_UNBOUNDED_MATRICES,)
         try:
-            if _singular(a[0]):
+            if _singular(a):
                 raise np.linalg.LinAlgError("exactly singular")
-            a_inv = np.linalg.inv(a[0])
-        except np.linalg.LinAlgError as error:
+            inverse = interval_inverse(IntervalMatrix(a, a))
+        except (np.linalg.LinAlgError, ModelError) as error:
             if settings.sets != "constrained":
                 raise np.linalg.LinAlgError(
-                    f"A is singular ({error}): the zonotope backward step needs A^-1; "
+                    f"A is singular ({error}): the zonotope backward step needs a "
+                    "guaranteed A^-1 (A too ill-conditioned for one counts as singular); "
                     "constrained zonotopes (analysis.sets: constrained) take a singular A"
                 ) from error
-            return BackwardOperator(system, settings, forward=forward)
-        lti = (a_inv, -a_inv @ b[0], -a_inv @ bd[0])
-        return BackwardOperator(system, settings, lti=lti, forward=forward)
+            return BackwardOperator(
+                system, settings, forward=forward, guaranteed=guaranteed, notes=notes
+            )
+        return BackwardOperator(
+            system, settings, lti=inverse, forward=forward, guaranteed=guaranteed, notes=notes
+        )
     if model.state_dependent:
         guaranteed = True  # graph enclosures are guaranteed (they raise where they cannot be)
         if isinstance(model, LPVModel):
@@ -511,6 +572,37 @@ def backward_operator(system: System, settings: ViabilitySettings) -> BackwardOp
         guaranteed=guaranteed,
         notes=_notes(guaranteed),
     )
+
+
+_UNBOUNDED_MATRICES = (
+    "the discrete matrices have no guaranteed enclosure (an entry without a finite interval "
+    "value): not_tolerant is proven for their floating-point values only"
+)
+
+
+def forward_matrices(system: System) -> ForwardMatrices:
+    """The float discrete ``A, B, Bd`` of an LTI system at its grid point, with bounds of
+    ``|M_exact - M|`` from the guaranteed enclosures
+    :meth:`~ftceval.model.LPVModel.matrix_intervals` (design §2): ``max(hi - M, M - lo)``
+    rounded up. ``radii`` is ``None`` where the model has no finite enclosure."""
+    model, point = system.model, system.parameter_point
+    a_f, b_f, bd_f = (m[0] for m in model.discrete_matrices(point))
+    floats = (a_f, b_f, bd_f)
+    try:
+        enclosed = model.matrix_intervals(point)
+    except (EnclosureError, ModelError):
+        return ForwardMatrices(*floats)
+    a, b, bd = (
+        np.maximum(difference_up(e.hi, m), difference_up(m, e.lo))
+        for e, m in zip(enclosed, floats, strict=True)
+    )
+    finite = all(np.all(np.isfinite(r)) for r in (a, b, bd))
+    return ForwardMatrices(*floats, radii=(a, b, bd) if finite else None)
+
+
+def _pad_box(pad: np.ndarray) -> Zonotope:
+    """``box(pad)`` centred at 0: one generator per nonzero entry."""
+    return Zonotope(np.zeros(pad.size), np.diag(pad)[:, pad > 0])
 
 
 def _singular(a: np.ndarray) -> bool:

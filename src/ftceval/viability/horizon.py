@@ -19,6 +19,13 @@ coefficients are recomputed here from ``A, B, Bd`` and the sets as given, each p
 its a-posteriori bound ``|fl(M v) - M v| <= gamma |M| |v|``, and the bound over each set
 is rounded outward: nothing is believed from the solver, and no error is carried through
 powers of ``|A|`` (what limits the a-priori bounds of :mod:`.reach` to moderate ``k``).
+
+The float ``A, B, Bd`` need not be the exact discrete matrices (Euler's ``I + T A``, entry
+expressions and ``expm`` round; design §2). :class:`ForwardMatrices` carries bounds ``R`` of
+that distance, and the exact step is the float one plus a free disturbance ``e_j`` with
+``|e_j| <= E = R_A |x| + R_B |u| + R_Bd |d|`` (:func:`step_error`, ``|x|`` over X and
+``x0``): the identity gains ``-sum_j lambda_j'e_j``, so its lower bound loses
+``sum_j |lambda_j|'E`` (design §3, §4).
 :func:`backward_multipliers` makes the multipliers of a separating direction ``w`` of the
 forward reachable set (``lambda_j = A'lambda_(j+1)`` in floating point: the residuals on
 the ``x_j`` are rounding errors, bounded with X).
@@ -30,6 +37,7 @@ the constrained-zonotope membership's ``inside`` (the basin bloated by that resi
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,14 +51,74 @@ from ..sets.constrained_lp import IPM_ENTRIES
 from ..sets.containment import HIGHS_OPTIONS, Status
 from ..sets.lp import solve_lp
 
+Matrices = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True, eq=False)
+class ForwardMatrices:
+    """The float forward matrices ``A, B, Bd`` of an LTI step and ``radii``: componentwise
+    bounds of their distance from the exact discrete matrices (``|A_exact - A| <= R_A``,
+    design §2); ``None`` when the floats are the data. Unpacks as ``a, b, bd`` and indexes
+    as that triple."""
+
+    a: np.ndarray
+    b: np.ndarray
+    bd: np.ndarray
+    radii: Matrices | None = None
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        return iter((self.a, self.b, self.bd))
+
+    def __getitem__(self, index: int) -> np.ndarray:
+        return (self.a, self.b, self.bd)[index]
+
+
+def magnitude(zonotope: Zonotope) -> np.ndarray:
+    """``|c| + |G| 1`` rounded up: a bound of ``|z|`` over the zonotope (no zero generator
+    is rounded: ``(1 + gamma)`` covers the sum's rounding)."""
+    total = np.abs(zonotope.center) + np.sum(np.abs(zonotope.generators), axis=1)
+    count = zonotope.n_generators + 1
+    return np.asarray(np.nextafter(total * (1.0 + gamma(count)), np.inf), dtype=np.float64)
+
+
+def step_error(
+    forward: ForwardMatrices | Matrices,
+    states: np.ndarray,
+    inputs: np.ndarray,
+    disturbances: np.ndarray | None,
+) -> np.ndarray:
+    """``E = R_A |x| + R_B |u| + R_Bd |d|`` rounded up (``states``, ``inputs``,
+    ``disturbances``: bounds of ``|x|``, ``|u|``, ``|d|``): the distance of the exact step
+    from the float one, per row (module docstring). Zero for exact data; a zero radius
+    times an infinite magnitude counts 0 (that entry has no error).
+
+    >>> exact = ForwardMatrices(np.eye(1), np.eye(1), np.zeros((1, 0)))
+    >>> float(step_error(exact, np.array([1e300]), np.ones(1), None)[0])
+    0.0
+    """
+    radii = forward.radii if isinstance(forward, ForwardMatrices) else None
+    if radii is None:
+        return np.zeros(forward[0].shape[0])
+    parts = [(radii[0], states), (radii[1], inputs)]
+    if disturbances is not None:
+        parts.append((radii[2], disturbances))
+    radius = np.hstack([r for r, _ in parts])
+    size = np.concatenate([np.asarray(v, dtype=np.float64) for _, v in parts])
+    with np.errstate(invalid="ignore"):
+        products = np.where(radius > 0, radius * size[None, :], 0.0)
+    total = np.sum(products, axis=1) * (1.0 + gamma(2 * size.size + 2)) + size.size * UNDERFLOW
+    return np.asarray(np.nextafter(total, np.inf), dtype=np.float64)
+
 
 @dataclass(frozen=True)
 class Horizon:
-    """The data of the capture problem: the forward matrices ``(A, B, Bd)``, U, D (``None``:
-    no disturbance), X (a box) and T (``None``: the viability problem, ``x_k`` in X: if it
-    is infeasible at ``k``, so is every capture problem from ``k`` on, Definition 2.2)."""
+    """The data of the capture problem: the forward matrices ``(A, B, Bd)`` (with their
+    distance from the exact ones, :class:`ForwardMatrices`; a plain triple is exact data),
+    U, D (``None``: no disturbance), X (a box) and T (``None``: the viability problem,
+    ``x_k`` in X: if it is infeasible at ``k``, so is every capture problem from ``k`` on,
+    Definition 2.2)."""
 
-    forward: tuple[np.ndarray, np.ndarray, np.ndarray]
+    forward: ForwardMatrices | Matrices
     inputs: Zonotope
     disturbances: Zonotope | None
     states: Box
@@ -108,8 +176,9 @@ def _over_box(
 
 def _positive(problem: Horizon, x0: np.ndarray, lam: np.ndarray) -> bool:
     """Whether the left side of the identity (module docstring) is proven positive for every
-    trajectory: the sum of its lower bounds over the sets, minus their slacks and the
-    rounding of the sum, all rounded down."""
+    trajectory: the sum of its lower bounds over the sets, minus their slacks (with the
+    data error ``|lambda_j|'E`` of every step) and the rounding of the sum, all rounded
+    down."""
     a, b, bd = problem.forward
     through_a, a_error = _products(lam, a)
     through_b, b_error = _products(lam, b)
@@ -134,13 +203,32 @@ def _positive(problem: Horizon, x0: np.ndarray, lam: np.ndarray) -> bool:
         through_d, d_error = _products(lam, bd)
         parts.append(_over_zonotope(-through_d, d_error, problem.disturbances))
     values = np.concatenate([value for value, _ in parts])
-    slacks = np.concatenate([slack for _, slack in parts])
+    slacks = np.concatenate([slack for _, slack in parts] + [_data_slack(problem, x0, lam)])
     if not (np.all(np.isfinite(values)) and np.all(np.isfinite(slacks))):
         return False
     count = values.size + steps + 2
     rounding = gamma(2 * count) * (float(np.sum(np.abs(values))) + float(np.sum(slacks)))
     bound = float(np.sum(values)) - float(np.sum(slacks)) * (1.0 + gamma(2 * count)) - rounding
     return bool(np.nextafter(bound, -np.inf) > 0.0)
+
+
+def _data_slack(problem: Horizon, x0: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """``sum_j |lambda_j|'E`` rounded up (:func:`step_error` with ``|x|`` over X and
+    ``x0``): what the data error of the matrices can move the identity; one entry."""
+    lo, hi = (np.asarray(v, dtype=np.float64) for v in problem.states)
+    states = np.maximum(np.maximum(np.abs(lo), np.abs(hi)), np.abs(x0))
+    d = problem.disturbances
+    error = step_error(
+        problem.forward,
+        states,
+        magnitude(problem.inputs),
+        magnitude(d) if d is not None and d.dim else None,
+    )
+    if not np.any(error):
+        return np.zeros(1)
+    with np.errstate(invalid="ignore"):
+        total = float(np.sum(np.abs(lam) @ error)) * (1.0 + gamma(lam.size + 2))
+    return np.array([np.nextafter(total, np.inf)])
 
 
 def infeasible(problem: Horizon, x0: np.ndarray, multipliers: np.ndarray) -> bool:

@@ -70,7 +70,15 @@ from ..boxes import Box
 from ..rounding import UNDERFLOW, UNIT_ROUNDOFF
 from ..sets import NORM_TOL, Zonotope
 from ..sets.constrained_lp import elastic_membership
-from .horizon import Horizon, backward_multipliers, infeasible
+from .horizon import (
+    ForwardMatrices,
+    Horizon,
+    Matrices,
+    backward_multipliers,
+    infeasible,
+    magnitude,
+    step_error,
+)
 
 ReachExclusion = Literal["target", "states"] | None
 
@@ -160,7 +168,7 @@ def _inputs(factors: np.ndarray, inputs: Zonotope, steps: int) -> np.ndarray:
 
 
 def reach_exclusions(
-    forward: tuple[np.ndarray, np.ndarray, np.ndarray],
+    forward: ForwardMatrices | Matrices,
     inputs: Zonotope,
     disturbances: Zonotope | None,
     x0: np.ndarray,
@@ -196,6 +204,13 @@ def reach_exclusions(
     x_lo, x_hi = states
     problem = Horizon(forward, inputs, disturbances, states, target)
     centre = np.asarray(x0, dtype=np.float64)
+    data_error = step_error(
+        forward,
+        np.maximum(np.maximum(np.abs(x_lo), np.abs(x_hi)), np.abs(centre)),
+        magnitude(inputs),
+        magnitude(disturbances) if disturbances is not None and disturbances.dim else None,
+    )
+    shift_error = shift_error + data_error
     centre_error = np.zeros(n)
     block, block_error = drive, drive_error
     blocks: list[np.ndarray] = [target.generators]

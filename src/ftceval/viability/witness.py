@@ -33,8 +33,9 @@ from ..boxes import Box
 from ..model import EnclosureError, ModelError
 from ..rounding import UNDERFLOW, gamma
 from ..sets import Zonotope
-from ..sets.lp import equilibrate_rows, solve_lp
-from .backward import System
+from ..sets.lp import solve_lp
+from .backward import System, forward_matrices
+from .horizon import Horizon, horizon_membership
 from .prover_enclosure import Bounds, down, matvec, up
 
 
@@ -465,57 +466,29 @@ def viable_end(system: System, witness: Witness, target: Box) -> str | None:
 
 def lti_impossible(system: System, x0: np.ndarray, steps: int, target: Box) -> bool:
     """Certified proof that no input sequence takes ``x0`` into ``target`` in exactly
-    ``steps`` steps through X (LTI system), by a Farkas certificate re-checked in numpy.
+    ``steps`` steps through X (LTI system): the horizon problem's Farkas certificate
+    (:func:`.horizon.horizon_membership`, re-checked in outward-rounded arithmetic), on the
+    float matrices with their distance from the exact ones as one more free disturbance
+    (:func:`.backward.forward_matrices`, design §3, §4).
 
     Disturbances are free variables of the LP (*exists d*): the certificate shows that no
     pair of input and disturbance sequences works, so no feedback policy (the input may
     depend on the states seen so far) can work for every disturbance sequence either.
-
-    ``G u <= h`` with ``lo <= u <= hi`` is infeasible iff some ``y >= 0`` has
-    ``min_{lo<=u<=hi} y'G u > y'h``. The certificate comes from an LP
-    (``max sum(w) - h'y``, ``w_i <= c_i lo_i``, ``w_i <= c_i hi_i``, ``c = G'y``,
-    ``sum(y) = 1``) over the row-equilibrated system ``(R G) u <= R h`` (``R`` positive
-    diagonal, :func:`ftceval.sets.lp.equilibrate_rows`: same feasible set, and a scaled
-    certificate ``y`` maps back to ``R y``), so that states of very different magnitudes do
-    not stall HiGHS. Only the numpy re-check on the original, unscaled ``G, h`` counts, with
-    a tolerance that bounds the rounding of ``G'y`` and ``h'y``. ``False`` means "not proven"
-    (also when the LP hit its time limit). Cost: one LP of ``rows + steps m`` variables.
+    ``False`` means "not proven". Cost: one or two sparse LPs of ``steps (n + m + q)``
+    variables.
     """
     point = np.asarray(x0, dtype=np.float64)
     if steps == 0:
         return bool(np.any(point < target[0]) or np.any(point > target[1]))
-    lp = _stacked(system, Zonotope.point(point), steps, target, 0.0, free_disturbances=True)
-    if not (np.all(np.isfinite(lp.g)) and np.all(np.isfinite(lp.h))):
-        return False
-    rows, cols = lp.g.shape
-    row_scale = equilibrate_rows(np.hstack([lp.g, lp.h[:, None]]))
-    g, h = lp.g * row_scale[:, None], lp.h * row_scale
-    # variables [y (rows), w (cols)]; minimise -(sum w - h'y)
-    cost = np.concatenate([h, -np.ones(cols)])
-    # w - diag(lo) G'y <= 0 and w - diag(hi) G'y <= 0
-    a_ub = np.vstack(
-        [
-            np.hstack([-(g * lp.u_lo[None, :]).T, np.eye(cols)]),
-            np.hstack([-(g * lp.u_hi[None, :]).T, np.eye(cols)]),
-        ]
+    model = system.model
+    problem = Horizon(
+        forward_matrices(system),
+        system.input_zonotope(),
+        system.disturbance_zonotope() if model.n_disturbances else None,
+        system.states,
+        Zonotope.from_bounds(*target),
     )
-    a_eq = np.concatenate([np.ones(rows), np.zeros(cols)])[None, :]
-    bounds = [(0.0, None)] * rows + [(None, None)] * cols
-    result = solve_lp(
-        cost, A_ub=a_ub, b_ub=np.zeros(2 * cols), A_eq=a_eq, b_eq=[1.0], bounds=bounds
-    )
-    if result.x is None:
-        return False
-    y = np.maximum(np.asarray(result.x[:rows], dtype=np.float64), 0.0) * row_scale
-    total = float(np.sum(y))
-    if not (np.isfinite(total) and total > 0.0):
-        return False
-    y = y / total
-    c = lp.g.T @ y
-    gap = float(np.sum(np.minimum(c * lp.u_lo, c * lp.u_hi)) - lp.h @ y)
-    reach = np.maximum(np.abs(lp.u_lo), np.abs(lp.u_hi))
-    magnitude = float(np.abs(lp.h) @ y + (np.abs(lp.g).T @ y) @ reach)
-    return gap > 1e-9 * (1.0 + magnitude)
+    return horizon_membership(problem, point, steps).status == "outside"
 
 
 VERTEX_LIMIT = 6  # up to 2**6 vertex LPs per k for a box initial set

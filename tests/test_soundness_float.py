@@ -1,0 +1,268 @@
+"""The not_tolerant side against the exact discrete matrices (design §2-§4): the float
+matrices of an Euler or ``dynamics:`` model are not the data, and the LTI backward step,
+the horizon and reach certificates and the Farkas test must not exclude what the exact
+step reaches. Points and trajectories are sampled and stepped in rational arithmetic
+(Fraction) with the exact matrices ``I + T A`` of the parsed numbers, at adversarial
+magnitudes (states up to 1e11, Euler entries that cancel to 0 in floats). Each test fails
+on the code before the pads (checked by planting the old behaviour back)."""
+
+from __future__ import annotations
+
+import textwrap
+from dataclasses import replace
+from fractions import Fraction
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ftceval.model import LPVModel
+from ftceval.scenario import load_text
+from ftceval.sets import ConstrainedZonotope, Zonotope
+from ftceval.viability import System, assess_scenario
+from ftceval.viability.backward import backward_operator, forward_matrices
+from ftceval.viability.horizon import (
+    ForwardMatrices,
+    Horizon,
+    horizon_membership,
+    magnitude,
+    step_error,
+)
+from ftceval.viability.reach import reach_exclusions
+from ftceval.viability.settings import ViabilitySettings
+from ftceval.viability.witness import lti_impossible
+
+F = Fraction
+
+# Euler pairs (T, a) whose fl(1 + fl(T a)) cancels or nearly cancels: the exact 1 + T a of
+# the parsed numbers is off by up to 1e-16 from the float entry
+EULER = [(0.1, -10.0), (0.3, -10.0 / 3.0), (0.01, -100.0), (0.1, -9.99), (0.7, -1.0 / 0.7)]
+
+
+def _euler(a: list[list[float]], b: list[list[float]], ts: float) -> LPVModel:
+    base = LPVModel.from_matrices(np.array(a), np.array(b))
+    return replace(base, time="continuous", discretization="euler", sample_time=ts)
+
+
+def _exact(model: LPVModel) -> tuple[list[list[Fraction]], list[list[Fraction]]]:
+    """The exact Euler matrices ``I + T A``, ``T B`` of the float entries."""
+    t = F(model.sample_time)
+    a, b = model.a.constant, model.b.constant
+    assert a is not None and b is not None
+    n, m = b.shape
+    ad = [[F(i == j) + t * F(float(a[i, j])) for j in range(n)] for i in range(n)]
+    bd = [[t * F(float(b[i, j])) for j in range(m)] for i in range(n)]
+    return ad, bd
+
+
+def _step(ad: list, bd: list, x: list[Fraction], u: list[Fraction]) -> list[Fraction]:
+    return [
+        sum((ad[i][j] * x[j] for j in range(len(x))), F(0))
+        + sum((bd[i][j] * u[j] for j in range(len(u))), F(0))
+        for i in range(len(ad))
+    ]
+
+
+def _box_around(point: list[Fraction]) -> tuple[np.ndarray, np.ndarray]:
+    """A float box of a few ulps that contains the exact ``point``."""
+    mid = np.array([float(v) for v in point])
+    return np.nextafter(np.nextafter(mid, -np.inf), -np.inf), np.nextafter(
+        np.nextafter(mid, np.inf), np.inf
+    )
+
+
+@st.composite
+def cancelling_systems(draw: st.DrawFn) -> tuple[System, list[Fraction], list[Fraction]]:
+    """A 1- or 2-state Euler system with a cancelling diagonal entry, a state box up to
+    1e11 and an exact state and input inside X and U."""
+    n = draw(st.integers(1, 2))
+    ts, a = draw(st.sampled_from(EULER))
+    coupling = draw(st.sampled_from([0.0, 0.5, -1.25]))
+    matrix = [[a, coupling], [0.0, draw(st.sampled_from([a, -1.0, 0.5]))]][:n]
+    matrix = [row[:n] for row in matrix]
+    model = _euler(matrix, [[1.0]] + [[0.25]] * (n - 1), ts)
+    size = draw(st.sampled_from([1.0, 1e6, 1e11]))
+    states = (np.full(n, -size), np.full(n, size))
+    system = System(model, states, (np.array([-1.0]), np.array([1.0])), (np.zeros(0),) * 2)
+    fractions = st.fractions(-1, 1, max_denominator=1000)
+    x = [F(float(size * draw(fractions))) for _ in range(n)]  # a float start
+    return system, x, [draw(fractions)]
+
+
+def _assess(text: str):  # type: ignore[no-untyped-def]
+    return assess_scenario(load_text(textwrap.dedent(text))).cases[0]
+
+
+R12 = """
+    name: r12
+    model:
+      time: continuous
+      discretization: euler
+      sample_time: 0.1
+      states: [x]
+      inputs: [u]
+      A: [[-10]]
+      B: [[1]]
+    constraints: {states: {lower: [-1e12], upper: [1e12]}, inputs: {lower: [-1], upper: [1]}}
+    target: {lower: [0.10001], upper: [0.1001]}
+    initial: {lower: [-5e11], upper: [-5e11]}
+    specification: {max_steps: 3}
+    analysis: {sets: constrained}
+    """
+
+
+def test_r12_an_euler_cancellation_is_not_proven_never_capturable() -> None:
+    # fl(1 + fl(0.1 * -10)) = 0 but the exact entry is -5.55e-17: from -5e11, u = 1 reaches
+    # 0.1 + 2.78e-5, inside the target, in one step. It was not_tolerant ("> 20 steps").
+    ad, bd = _exact(_euler([[-10.0]], [[1.0]], 0.1))
+    end = _step(ad, bd, [F(-5e11)], [F(1)])[0]
+    assert F(0.10001) <= end <= F(0.1001)
+    case = _assess(R12)
+    assert case.verdict != "not_tolerant"
+    assert case.capture.lower is not None and case.capture.lower <= 1
+
+
+def test_r2d_a_linear_dynamics_model_carries_the_error_of_its_float_jacobian() -> None:
+    # the same map written as model.dynamics: its LTI form (model.dynamics.linear_form) had
+    # the float Jacobian 0 as exact
+    case = _assess(R12.replace("A: [[-10]]", 'dynamics: {x: "-10*x + u"}').replace("B: [[1]]", ""))
+    assert case.verdict != "not_tolerant"
+    text = textwrap.dedent(R12).replace("A: [[-10]]", 'dynamics: {x: "-10*x + u"}')
+    model = load_text(text.replace("B: [[1]]", "")).model  # the loader's linear_form
+    assert isinstance(model, LPVModel) and model.origin is not None
+    assert model.a.constant is not None
+    assert model.a.constant[0, 0] == 0.0  # the float Jacobian cancels
+    a, b, _ = model.matrix_intervals({})
+    exact = 1 + F(0.1) * F(-10.0)
+    assert F(float(a.lo[0, 0])) <= exact <= F(float(a.hi[0, 0])) and exact != 0
+    assert F(float(b.lo[0, 0])) <= F(0.1) <= F(float(b.hi[0, 0]))
+
+
+@settings(max_examples=80, deadline=None)
+@given(cancelling_systems())
+def test_step_error_bounds_the_exact_step_minus_the_float_step(data: tuple) -> None:
+    system, x, u = data
+    forward = forward_matrices(system)
+    ad, bd = _exact(system.model)  # type: ignore[arg-type]
+    exact = _step(ad, bd, x, u)
+    float_step = _step(
+        [[F(float(v)) for v in row] for row in forward.a],
+        [[F(float(v)) for v in row] for row in forward.b],
+        x,
+        u,
+    )
+    lo, hi = system.states
+    error = step_error(forward, np.maximum(np.abs(lo), np.abs(hi)), np.ones(1), None)
+    for i, value in enumerate(exact):
+        assert abs(value - float_step[i]) <= F(float(error[i]))
+    # magnitude bounds |z| over a zonotope (here the state box)
+    assert all(
+        F(float(m)) >= abs(v) for m, v in zip(magnitude(system.state_zonotope()), x, strict=True)
+    )
+
+
+@settings(max_examples=80, deadline=None)
+@given(cancelling_systems())
+def test_the_constrained_lti_step_holds_every_exact_pre_image_point(data: tuple) -> None:
+    # x in S and u in U with the exact step in K (a few ulps around it): the computed
+    # Pre(K) ∩ S must hold x. Its rows are [fl([A B] G_J) -G_goal] (xi, eta) =
+    # fl(c_goal - fl([A B] c_J)); with K and the pad boxes (diagonal generators) the goal
+    # factors exist iff |fl([A B] G_J) xi - b|_i <= r_K,i + p_i, checked exactly.
+    system, x, u = data
+    model = system.model
+    n = model.n_states
+    ad, bd = _exact(model)  # type: ignore[arg-type]
+    goal = Zonotope.from_bounds(*_box_around(_step(ad, bd, x, u)))
+    operator = backward_operator(system, ViabilitySettings(sets="constrained"))
+    viable = ConstrainedZonotope.from_zonotope(system.state_zonotope())
+    step = operator.within(ConstrainedZonotope.from_zonotope(goal), viable).set
+    s, uz = system.state_zonotope(), system.input_zonotope()
+    xi = [(x[i] - F(s.center[i])) / F(s.generators[i, i]) for i in range(n)]
+    xi += [(u[0] - F(uz.center[0])) / F(uz.generators[0, 0])]
+    g_joint = len(xi)
+    rows, rhs = step.A[-n:], step.b[-n:]
+    for i in range(n):
+        value = sum((F(rows[i, j]) * xi[j] for j in range(g_joint)), F(0)) - F(rhs[i])
+        reach = sum((abs(F(v)) for v in rows[i, g_joint:]), F(0))
+        assert abs(value) <= reach
+    # and the point itself is the projection of those factors
+    for i in range(n):
+        centre = F(step.center[i]) + sum(
+            (F(step.generators[i, j]) * xi[j] for j in range(g_joint)), F(0)
+        )
+        assert centre == x[i]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from([(0.1, -9.99), (0.3, -3.33), (0.7, -1.4)]), st.sampled_from([1e6, 1e11]))
+def test_the_zonotope_lti_step_holds_every_exact_pre_image_point(pair: tuple, size: float) -> None:
+    # 1-D, A regular in floats: the exact x with its exact step in K lies in the hull of the
+    # computed Pre(K) (exact for one dimension), checked in rational arithmetic
+    ts, a = pair
+    model = _euler([[a]], [[1.0]], ts)
+    system = System(
+        model,
+        (np.array([-size]), np.array([size])),
+        (np.array([-1.0]), np.array([1.0])),
+        (np.zeros(0),) * 2,
+    )
+    ad, bd = _exact(model)
+    operator = backward_operator(system, ViabilitySettings())
+    for x, u in [(F(size), F(1)), (F(-size), F(-1)), (F(size) / 3, F(0)), (F(-size) / 7, F(1))]:
+        goal = Zonotope.from_bounds(*_box_around(_step(ad, bd, [x], [u])))
+        pre = operator.apply(goal)
+        centre = F(pre.center[0])
+        radius = sum((abs(F(v)) for v in pre.generators[0]), F(0))
+        assert centre - radius <= x <= centre + radius
+
+
+def _trajectory(
+    system: System, x0: list[Fraction], inputs: list[list[Fraction]]
+) -> list[list[Fraction]]:
+    ad, bd = _exact(system.model)  # type: ignore[arg-type]
+    states = [x0]
+    for u in inputs:
+        states.append(_step(ad, bd, states[-1], u))
+    return states
+
+
+@settings(max_examples=60, deadline=None)
+@given(cancelling_systems(), st.integers(1, 3), st.data())
+def test_no_certificate_excludes_an_exact_trajectory(data: tuple, steps: int, draw) -> None:  # type: ignore[no-untyped-def]
+    # an exact trajectory through X ends in a target of a few ulps around its end: the
+    # horizon LP, the Farkas test and the forward reach must not exclude its k
+    system, x0, u0 = data
+    more = [[draw.draw(st.fractions(-1, 1, max_denominator=100))] for _ in range(steps - 1)]
+    path = _trajectory(system, x0, [u0, *more])
+    lo, hi = system.states
+    if any(not (F(lo[i]) <= v <= F(hi[i])) for x in path[:-1] for i, v in enumerate(x)):
+        return  # leaves X: not a capture trajectory
+    start = np.array([float(v) for v in x0])  # exact: x0 is a float
+    target = _box_around(path[-1])
+    assert lti_impossible(system, start, steps, target) is False
+    problem = Horizon(
+        forward_matrices(system),
+        system.input_zonotope(),
+        None,
+        system.states,
+        Zonotope.from_bounds(*target),
+    )
+    assert horizon_membership(problem, start, steps).status != "outside"
+    reach = reach_exclusions(
+        problem.forward,
+        problem.inputs,
+        None,
+        start,
+        problem.target,
+        system.states,  # type: ignore[arg-type]
+    )
+    exclusions = [next(reach).exclusion for _ in range(steps + 1)]
+    assert exclusions[steps] is None
+
+
+def test_exact_matrices_carry_no_data_error() -> None:
+    # a plain triple (exact data) and zero radii: the step error is 0 or the underflow term
+    exact = ForwardMatrices(np.eye(2), np.ones((2, 1)), np.zeros((2, 0)))
+    assert not np.any(step_error(exact, np.full(2, 1e300), np.ones(1), None))
+    zero = replace(exact, radii=(np.zeros((2, 2)), np.zeros((2, 1)), np.zeros((2, 0))))
+    assert np.all(step_error(zero, np.full(2, np.inf), np.ones(1), None) < 1e-290)
