@@ -45,11 +45,14 @@ def _euler(a: list[list[float]], b: list[list[float]], ts: float) -> LPVModel:
 
 
 def _exact(model: LPVModel) -> tuple[list[list[Fraction]], list[list[Fraction]]]:
-    """The exact Euler matrices ``I + T A``, ``T B`` of the float entries."""
-    t = F(model.sample_time)
+    """The exact Euler matrices ``I + T A``, ``T B`` of the float entries (a discrete
+    model: the entries)."""
     a, b = model.a.constant, model.b.constant
     assert a is not None and b is not None
     n, m = b.shape
+    if model.time == "discrete":
+        return [[F(float(v)) for v in row] for row in a], [[F(float(v)) for v in row] for row in b]
+    t = F(model.sample_time)
     ad = [[F(i == j) + t * F(float(a[i, j])) for j in range(n)] for i in range(n)]
     bd = [[t * F(float(b[i, j])) for j in range(m)] for i in range(n)]
     return ad, bd
@@ -71,6 +74,10 @@ def _box_around(point: list[Fraction]) -> tuple[np.ndarray, np.ndarray]:
     )
 
 
+# inputs at the bounds of U half the time: where the exact step leaves the float reach
+_inputs = st.one_of(st.sampled_from([F(-1), F(1)]), st.fractions(-1, 1, max_denominator=1000))
+
+
 @st.composite
 def cancelling_systems(draw: st.DrawFn) -> tuple[System, list[Fraction], list[Fraction]]:
     """A 1- or 2-state Euler system with a cancelling diagonal entry, a state box up to
@@ -86,7 +93,7 @@ def cancelling_systems(draw: st.DrawFn) -> tuple[System, list[Fraction], list[Fr
     system = System(model, states, (np.array([-1.0]), np.array([1.0])), (np.zeros(0),) * 2)
     fractions = st.fractions(-1, 1, max_denominator=1000)
     x = [F(float(size * draw(fractions))) for _ in range(n)]  # a float start
-    return system, x, [draw(fractions)]
+    return system, x, [draw(_inputs)]
 
 
 def _assess(text: str):  # type: ignore[no-untyped-def]
@@ -161,17 +168,13 @@ def test_step_error_bounds_the_exact_step_minus_the_float_step(data: tuple) -> N
     )
 
 
-@settings(max_examples=80, deadline=None)
-@given(cancelling_systems())
-def test_the_constrained_lti_step_holds_every_exact_pre_image_point(data: tuple) -> None:
-    # x in S and u in U with the exact step in K (a few ulps around it): the computed
-    # Pre(K) ∩ S must hold x. Its rows are [fl([A B] G_J) -G_goal] (xi, eta) =
-    # fl(c_goal - fl([A B] c_J)); with K and the pad boxes (diagonal generators) the goal
-    # factors exist iff |fl([A B] G_J) xi - b|_i <= r_K,i + p_i, checked exactly.
-    system, x, u = data
-    model = system.model
-    n = model.n_states
-    ad, bd = _exact(model)  # type: ignore[arg-type]
+def _within_holds(system: System, x: list[Fraction], u: list[Fraction]) -> None:
+    """x in S and u in U with the exact step in K (a few ulps around it): the computed
+    ``Pre(K) ∩ S`` must hold x. Its rows are ``[fl([A B] G_J) -G_goal] (xi, eta) =
+    fl(c_goal - fl([A B] c_J))``; with K and the pad boxes (diagonal generators) the goal
+    factors exist iff ``|fl([A B] G_J) xi - b|_i <= r_K,i + p_i``, checked exactly."""
+    n = system.model.n_states
+    ad, bd = _exact(system.model)  # type: ignore[arg-type]
     goal = Zonotope.from_bounds(*_box_around(_step(ad, bd, x, u)))
     operator = backward_operator(system, ViabilitySettings(sets="constrained"))
     viable = ConstrainedZonotope.from_zonotope(system.state_zonotope())
@@ -179,41 +182,81 @@ def test_the_constrained_lti_step_holds_every_exact_pre_image_point(data: tuple)
     s, uz = system.state_zonotope(), system.input_zonotope()
     xi = [(x[i] - F(s.center[i])) / F(s.generators[i, i]) for i in range(n)]
     xi += [(u[0] - F(uz.center[0])) / F(uz.generators[0, 0])]
-    g_joint = len(xi)
+    joint = len(xi)
     rows, rhs = step.A[-n:], step.b[-n:]
     for i in range(n):
-        value = sum((F(rows[i, j]) * xi[j] for j in range(g_joint)), F(0)) - F(rhs[i])
-        reach = sum((abs(F(v)) for v in rows[i, g_joint:]), F(0))
-        assert abs(value) <= reach
-    # and the point itself is the projection of those factors
-    for i in range(n):
-        centre = F(step.center[i]) + sum(
-            (F(step.generators[i, j]) * xi[j] for j in range(g_joint)), F(0)
+        value = sum((F(rows[i, j]) * xi[j] for j in range(joint)), F(0)) - F(rhs[i])
+        assert abs(value) <= sum((abs(F(v)) for v in rows[i, joint:]), F(0))
+        # and the point itself is the projection of those factors
+        point = F(step.center[i]) + sum(
+            (F(step.generators[i, j]) * xi[j] for j in range(joint)), F(0)
         )
-        assert centre == x[i]
+        assert point == x[i]
+
+
+@settings(max_examples=80, deadline=None)
+@given(cancelling_systems())
+def test_the_constrained_lti_step_holds_every_exact_pre_image_point(data: tuple) -> None:
+    _within_holds(*data)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.floats(0.1, 1.0), st.floats(-1.0, 1.0), st.sampled_from([1e6, 1e11]))
+def test_the_constrained_step_pads_the_rounding_of_its_rows(
+    a: float, s: float, size: float
+) -> None:
+    # exact data (discrete x+ = a x + u), but a x + u cancels: the rows' rounding
+    # (fl(a r_S) xi) is far above the width of K, so only the rounding pad holds x
+    model = LPVModel.from_matrices([[a]], [[1.0]])
+    box = (np.array([-size]), np.array([size]))
+    system = System(model, box, box, (np.zeros(0),) * 2)
+    x = F(float(s * size))
+    _within_holds(system, [x], [F(float(-a * float(x)))])
+
+
+def _apply_holds(system: System, points: list[tuple[Fraction, Fraction]]) -> None:
+    """1-D: every exact ``x`` whose exact step with ``u`` lies in K (a few ulps around it)
+    lies in the hull of the computed ``Pre(K)`` (exact for one dimension), in rationals."""
+    ad, bd = _exact(system.model)  # type: ignore[arg-type]
+    operator = backward_operator(system, ViabilitySettings())
+    for x, u in points:
+        pre = operator.apply(Zonotope.from_bounds(*_box_around(_step(ad, bd, [x], [u]))))
+        centre = F(pre.center[0])
+        radius = sum((abs(F(v)) for v in pre.generators[0]), F(0))
+        assert centre - radius <= x <= centre + radius
+
+
+def _scalar(model: LPVModel, states: float, inputs: float) -> System:
+    return System(
+        model,
+        (np.array([-states]), np.array([states])),
+        (np.array([-inputs]), np.array([inputs])),
+        (np.zeros(0),) * 2,
+    )
 
 
 @settings(max_examples=60, deadline=None)
 @given(st.sampled_from([(0.1, -9.99), (0.3, -3.33), (0.7, -1.4)]), st.sampled_from([1e6, 1e11]))
 def test_the_zonotope_lti_step_holds_every_exact_pre_image_point(pair: tuple, size: float) -> None:
-    # 1-D, A regular in floats: the exact x with its exact step in K lies in the hull of the
-    # computed Pre(K) (exact for one dimension), checked in rational arithmetic
+    # 1-D Euler, A regular in floats but off from the exact 1 + T a by the rounding
     ts, a = pair
-    model = _euler([[a]], [[1.0]], ts)
-    system = System(
-        model,
-        (np.array([-size]), np.array([size])),
-        (np.array([-1.0]), np.array([1.0])),
-        (np.zeros(0),) * 2,
+    system = _scalar(_euler([[a]], [[1.0]], ts), size, 1.0)
+    _apply_holds(
+        system,
+        [(F(size), F(1)), (F(-size), F(-1)), (F(size) / 3, F(0)), (F(-size) / 7, F(1))],
     )
-    ad, bd = _exact(model)
-    operator = backward_operator(system, ViabilitySettings())
-    for x, u in [(F(size), F(1)), (F(-size), F(-1)), (F(size) / 3, F(0)), (F(-size) / 7, F(1))]:
-        goal = Zonotope.from_bounds(*_box_around(_step(ad, bd, [x], [u])))
-        pre = operator.apply(goal)
-        centre = F(pre.center[0])
-        radius = sum((abs(F(v)) for v in pre.generators[0]), F(0))
-        assert centre - radius <= x <= centre + radius
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.floats(1.0, 10.0), st.sampled_from([1e6, 1e11]), st.integers(-40, 40))
+def test_the_zonotope_step_bounds_its_inverse_and_rounding(a: float, size: float, j: int) -> None:
+    # exact data (discrete x+ = a x + u), x at the edge of Pre(K) (u = u_max): a x + u_max
+    # cancels to some ulps of the size, so the inverse's error (|1/a - fl(1/a)| size) and the
+    # rounding of the products exceed K's width
+    system = _scalar(LPVModel.from_matrices([[a]], [[1.0]]), size, size)
+    edge = float(-size / a)
+    x = F(edge) + j * F(np.spacing(edge))
+    _apply_holds(system, [(x, F(size)), (-x, F(-size))])
 
 
 def _trajectory(
@@ -232,11 +275,11 @@ def test_no_certificate_excludes_an_exact_trajectory(data: tuple, steps: int, dr
     # an exact trajectory through X ends in a target of a few ulps around its end: the
     # horizon LP, the Farkas test and the forward reach must not exclude its k
     system, x0, u0 = data
-    more = [[draw.draw(st.fractions(-1, 1, max_denominator=100))] for _ in range(steps - 1)]
+    more = [[draw.draw(_inputs)] for _ in range(steps - 1)]
     path = _trajectory(system, x0, [u0, *more])
     lo, hi = system.states
-    if any(not (F(lo[i]) <= v <= F(hi[i])) for x in path[:-1] for i, v in enumerate(x)):
-        return  # leaves X: not a capture trajectory
+    if any(not (F(lo[i]) <= v <= F(hi[i])) for x in path for i, v in enumerate(x)):
+        return  # leaves X: not a capture trajectory (T lies in X, Definition 2.2)
     start = np.array([float(v) for v in x0])  # exact: x0 is a float
     target = _box_around(path[-1])
     assert lti_impossible(system, start, steps, target) is False
