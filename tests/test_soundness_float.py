@@ -281,26 +281,28 @@ def test_no_certificate_excludes_an_exact_trajectory(data: tuple, steps: int, dr
     if any(not (F(lo[i]) <= v <= F(hi[i])) for x in path for i, v in enumerate(x)):
         return  # leaves X: not a capture trajectory (T lies in X, Definition 2.2)
     start = np.array([float(v) for v in x0])  # exact: x0 is a float
-    target = _box_around(path[-1])
+    _not_excluded(system, start, steps, _box_around(path[-1]))
+
+
+def _not_excluded(
+    system: System, start: np.ndarray, steps: int, target: tuple[np.ndarray, np.ndarray]
+) -> None:
+    """The horizon LP, the Farkas test and the forward reach leave ``steps`` open for a
+    target that holds an exact end state from ``start``."""
     assert lti_impossible(system, start, steps, target) is False
+    disturbances = system.disturbance_zonotope() if system.model.n_disturbances else None
     problem = Horizon(
         forward_matrices(system),
         system.input_zonotope(),
-        None,
+        disturbances,
         system.states,
         Zonotope.from_bounds(*target),
     )
     assert horizon_membership(problem, start, steps).status != "outside"
     reach = reach_exclusions(
-        problem.forward,
-        problem.inputs,
-        None,
-        start,
-        problem.target,
-        system.states,  # type: ignore[arg-type]
+        forward_matrices(system), problem.inputs, disturbances, start, problem.target, system.states
     )
-    exclusions = [next(reach).exclusion for _ in range(steps + 1)]
-    assert exclusions[steps] is None
+    assert [next(reach).exclusion for _ in range(steps + 1)][steps] is None
 
 
 def test_exact_matrices_carry_no_data_error() -> None:
