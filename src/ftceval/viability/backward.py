@@ -243,7 +243,8 @@ class BackwardOperator:
             states = np.maximum(np.abs(x_lo), np.abs(x_hi))
             goal = goal + _pad_box(self._goal_pad(states, goal.center))
             out = self.lti @ goal
-            # the rounding of mid c, mid G and the wrap: Higham's bound, doubled as above
+            # the rounding of mid c, mid G and the wrap (Higham's bound, doubled as above),
+            # which also covers [mid -+ rad] missing [lo, hi] by the rounding of mid and rad
             count = 2 * (self.system.model.n_states + 2)
             size = (np.abs(self.lti.mid) + self.lti.rad) @ magnitude(goal)
             rounding = np.nextafter(gamma(count) * size + count * UNDERFLOW, np.inf)
