@@ -24,6 +24,7 @@ from ftceval.viability.backward import backward_operator, forward_matrices
 from ftceval.viability.horizon import (
     ForwardMatrices,
     Horizon,
+    _data_slack,
     horizon_membership,
     magnitude,
     step_error,
@@ -311,3 +312,30 @@ def test_exact_matrices_carry_no_data_error() -> None:
     assert not np.any(step_error(exact, np.full(2, 1e300), np.ones(1), None))
     zero = replace(exact, radii=(np.zeros((2, 2)), np.zeros((2, 1)), np.zeros((2, 0))))
     assert np.all(step_error(zero, np.full(2, np.inf), np.ones(1), None) < 1e-290)
+
+
+@settings(max_examples=60, deadline=None)
+@given(cancelling_systems())
+def test_the_goal_pad_and_the_data_slack_cover_the_exact_step(data: tuple) -> None:
+    # _goal_pad (backward step) and horizon._data_slack (the certificates' |lambda|'E) are
+    # at least the exact step's distance from the float one, at the sampled point
+    system, x, u = data
+    forward = forward_matrices(system)
+    ad, bd = _exact(system.model)  # type: ignore[arg-type]
+    floats = _step(
+        [[F(float(v)) for v in row] for row in forward.a],
+        [[F(float(v)) for v in row] for row in forward.b],
+        x,
+        u,
+    )
+    gap = [abs(e - f) for e, f in zip(_step(ad, bd, x, u), floats, strict=True)]
+    operator = backward_operator(system, ViabilitySettings(sets="constrained"))
+    lo, hi = system.states
+    pad = operator._goal_pad(np.maximum(np.abs(lo), np.abs(hi)), np.zeros(len(x)))
+    assert all(F(float(p)) >= g for p, g in zip(pad, gap, strict=True))
+    problem = Horizon(forward, system.input_zonotope(), None, system.states, None)
+    start = np.array([float(v) for v in x])
+    for i in range(len(x)):
+        unit = np.zeros((1, len(x)))
+        unit[0, i] = 1.0
+        assert F(float(_data_slack(problem, start, unit)[0])) >= gap[i]
