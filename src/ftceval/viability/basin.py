@@ -19,6 +19,7 @@ and still containing every Definition 2.2 basin.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
@@ -75,6 +76,44 @@ class BasinScan(Generic[BasinSet]):
                 self.operator, self.target, self.viable, self.steps, self.mode
             )
         return basins
+
+
+class SharedBasins:
+    """The basins of a :class:`BasinScan`, built once and remembered: every iteration
+    yields those already built, then builds on. The basins depend only on the operator, the
+    target and the viable set, so the cases of a scenario that share them (e.g. a fault
+    assessed after it cleared, under the healthy input bounds, from another initial set)
+    build each ``C_k`` once. Iterations may interleave; a step stopped by an exception (the
+    per-case time limit, :mod:`ftceval.deadline`) leaves the basins built before it, and
+    the next step asked restarts the scan past them (rebuilding them on the way)."""
+
+    def __init__(self, scan: BasinScan[Any]) -> None:
+        self._scan = scan
+        self._built: list[Zonotope | ConstrainedZonotope | None] = []
+        self._source: Iterator[Zonotope | ConstrainedZonotope | None] | None = None
+        self._ended = False
+
+    def __iter__(self) -> Iterator[Zonotope | ConstrainedZonotope | None]:
+        k = 0
+        while k < len(self._built) or self._advance():
+            yield self._built[k]
+            k += 1
+
+    def _advance(self) -> bool:
+        """Build the next basin; ``False`` past ``C_steps``."""
+        if self._ended:
+            return False
+        if self._source is None:
+            self._source = itertools.islice(iter(self._scan), len(self._built), None)
+        try:
+            self._built.append(next(self._source))
+        except StopIteration:
+            self._ended = True
+            return False
+        except BaseException:
+            self._source = None  # a generator that raised is closed
+            raise
+        return True
 
 
 def iter_capture_basins(

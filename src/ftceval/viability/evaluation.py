@@ -31,8 +31,8 @@ from ..boxes import Box
 from ..model import EnclosureError, ModelError
 from ..scenario import Case, Scenario
 from ..sets import ConstrainedZonotope, Zonotope
-from .backward import System, backward_operator
-from .basin import iter_capture_basins
+from .backward import BackwardOperator, System, backward_operator
+from .basin import BasinScan, SharedBasins, iter_capture_basins
 from .kernel import KernelResult, viability_kernel
 from .prover import BasinHulls, ForwardBound, ProverBudget, forward_lower_bound
 from .reasons import (
@@ -54,7 +54,14 @@ from .reasons import (
     Witnessed,
 )
 from .settings import ViabilitySettings
-from .steps import CaptureSteps, LowerBound, capture_lower_bound, combine, shortest_witness
+from .steps import (
+    CaptureSteps,
+    LowerBound,
+    SearchLog,
+    capture_lower_bound,
+    combine,
+    shortest_witness,
+)
 from .witness import Witness, lti_impossible, viable_end
 
 
@@ -231,12 +238,57 @@ def _outside_states(
     return bool(np.any(box[0] < states[0]) or np.any(box[1] > states[1]))
 
 
+@dataclass(frozen=True)
+class _Backward:
+    """The backward analysis of one system: its operator, viability kernel and the scan of
+    its capture basins in ``V`` (:func:`basin_domain`; ``None``: ``V`` proven empty): for a
+    quasi-LPV system the basins as they are built
+    (:class:`.SharedBasins`), for an LTI system a :class:`.BasinScan`, built per case only
+    as far as its exclusions need (:func:`.capture_lower_bound`). The cases of a scenario
+    with the same system share it (:data:`BackwardCache`)."""
+
+    operator: BackwardOperator
+    kernel: KernelResult
+    basins: BasinScan[Any] | SharedBasins | None
+
+
+BackwardCache = dict[tuple[Any, ...], _Backward]
+"""The :class:`_Backward` of each system of one scenario, by its input bounds and settings
+(the scenario fixes the rest of the system: X, D, the scheduling cells, the target)."""
+
+
+def _backward(
+    scenario: Scenario, system: System, settings: ViabilitySettings, cache: BackwardCache | None
+) -> _Backward:
+    """The :class:`_Backward` of ``system`` in ``scenario``, from ``cache`` where it holds
+    it (and added to it)."""
+    key = (system.inputs[0].tobytes(), system.inputs[1].tobytes(), settings)
+    if cache is not None and key in cache:
+        return cache[key]
+    operator = backward_operator(system, settings)
+    kernel = viability_kernel(operator)
+    domain = basin_domain(scenario, system, kernel, settings)
+    scan = (
+        None
+        if domain is None
+        else iter_capture_basins(
+            operator, scenario.target.zonotope(), domain, settings.max_capture_steps
+        )
+    )
+    basins = scan if scan is None or system.is_lti else SharedBasins(scan)
+    made = _Backward(operator, kernel, basins)
+    if cache is not None:
+        cache[key] = made
+    return made
+
+
 def _verdict(
     scenario: Scenario,
     case: Case,
     system: System,
     settings: ViabilitySettings,
     witness_systems: Sequence[System],
+    cache: BackwardCache | None = None,
 ) -> Analysis:
     """One case's verdict under the semantics of the README table (design §1, §4).
 
@@ -246,8 +298,8 @@ def _verdict(
     sequence, with feedback); ``specification.stay_viable`` adds a viable end state. The
     kernel is always computed; it decides only with ``stay_viable`` or a given reference.
     """
-    operator = backward_operator(system, settings)
-    kernel = viability_kernel(operator)
+    backward_analysis = _backward(scenario, system, settings, cache)
+    operator, kernel = backward_analysis.operator, backward_analysis.kernel
     warnings = list(operator.notes)
     if kernel.stop == "max_iterations":
         warnings.append(
@@ -296,15 +348,9 @@ def _verdict(
             return Analysis(kernel, False, never, "not_tolerant", reason, tuple(warnings))
         achievable = True if membership.inside else None
     target = scenario.target
-    domain = basin_domain(scenario, system, kernel, settings)
     hulls = BasinHulls((), system.model.n_states)  # the forward prover meets these (design §8)
-    if proven and domain is not None:
-        scan = iter_capture_basins(
-            operator,
-            target.zonotope(),
-            domain,
-            settings.max_capture_steps,
-        )
+    scan = backward_analysis.basins
+    if proven and scan is not None:
         # the forward prover (non-LTI only) meets the basins the scan consumes; an LTI scan
         # stays a BasinScan, whose cheap reach exclusions capture_lower_bound reads
         basins = scan if system.is_lti else (hulls := BasinHulls(scan, system.model.n_states))
@@ -321,6 +367,7 @@ def _verdict(
     # LTI witnesses are one LP per k: search up to the cap for an informative upper bound.
     # Trajectory optimisation is costlier: search only as far as the specification needs.
     last = settings.max_capture_steps if system_is_lti(witness_systems) else case.max_steps
+    log: SearchLog = {}  # the searches below share their outcomes (the centre's bracket)
 
     def search_from(start: Zonotope) -> Callable[..., Witness | None]:
         return functools.partial(
@@ -331,6 +378,7 @@ def _verdict(
             margin=settings.witness_margin,
             starts=settings.witness_starts,
             certify=_certify_viable(target) if scenario.stay_viable else None,
+            log=log,
         )
 
     search = search_from(initial)
@@ -705,16 +753,21 @@ class _Proven:
 
 
 def assess_case(
-    scenario: Scenario, case: Case, settings: ViabilitySettings | None = None
+    scenario: Scenario,
+    case: Case,
+    settings: ViabilitySettings | None = None,
+    cache: BackwardCache | None = None,
 ) -> CaseResult:
     """Algorithm 3 for one case of ``scenario``, within ``analysis.time_limit`` seconds of
     wall clock (design §1): a case that runs out of time is ``inconclusive`` with reason
-    ``"time limit"`` and the bounds proven before the stop."""
+    ``"time limit"`` and the bounds proven before the stop. ``cache``: the backward
+    analyses of the cases of ``scenario`` assessed before, shared where the system is the
+    same (:class:`_Backward`; the varying semantics)."""
     seconds = scenario.analysis.time_limit
     began = time.perf_counter()
     try:
         with deadline.limit(seconds):
-            return _assess_case(scenario, case, settings)
+            return _assess_case(scenario, case, settings, cache)
     except deadline.DeadlineExceeded as stop:
         proven = stop.progress if isinstance(stop.progress, _Proven) else None
         return _timed_out(scenario, case, stop.seconds, proven, time.perf_counter() - began)
@@ -745,9 +798,12 @@ def _timed_out(
 
 # ------------------------------------------------------------------------------------------
 def _assess_case(
-    scenario: Scenario, case: Case, settings: ViabilitySettings | None = None
+    scenario: Scenario,
+    case: Case,
+    settings: ViabilitySettings | None = None,
+    cache: BackwardCache | None = None,
 ) -> CaseResult:
-    """Algorithm 3 for one case of ``scenario``."""
+    """Algorithm 3 for one case of ``scenario`` (``cache``: :func:`assess_case`)."""
     chosen = settings or settings_for(scenario)
     if chosen.max_capture_steps < case.max_steps:  # e.g. a sweep's case: scan far enough
         chosen = replace(chosen, max_capture_steps=case.max_steps)
@@ -756,7 +812,7 @@ def _assess_case(
     if scenario.analysis.semantics == "frozen" and model.parameters:
         return _assess_frozen(scenario, case, chosen, began)
     system = case_system(scenario, case, varying_cells(scenario))
-    analysis = _verdict(scenario, case, system, chosen, frozen_systems(scenario, case))
+    analysis = _verdict(scenario, case, system, chosen, frozen_systems(scenario, case), cache)
     elapsed = time.perf_counter() - began
     return _result(case, scenario.analysis.semantics, analysis, elapsed, chosen.basin)
 
@@ -796,6 +852,7 @@ def assess_scenario(
 ) -> ScenarioResult:
     """Algorithm 3 for every case (healthy first, then each fault in file order)."""
     done: dict[tuple[Any, ...], CaseResult] = {}
+    cache: BackwardCache = {}  # e.g. the healthy bounds of faults assessed after they cleared
     results = []
     for case in scenario.cases:
         # cases whose analysis is identical (e.g. a transient fault assessed after it cleared
@@ -820,6 +877,6 @@ def assess_scenario(
                 )
             )
             continue
-        done[key] = assess_case(scenario, case, settings)
+        done[key] = assess_case(scenario, case, settings, cache)
         results.append(done[key])
     return ScenarioResult(scenario.source, scenario.name, tuple(results), scenario.warnings)

@@ -243,6 +243,34 @@ def capture_lower_bound(
     return LowerBound(None, tuple(evidence), k)
 
 
+SearchLog = dict[tuple[int, bytes, bytes, int], Witness | None]
+"""Outcomes of :func:`find_witness` by (system index, start centre, start generators, k),
+shared by the witness searches of one case (:func:`shortest_witness`'s ``log``)."""
+
+
+def _logged_witness(
+    log: SearchLog | None,
+    index: int,
+    system: System,
+    start: Zonotope,
+    k: int,
+    target: Box,
+    margin: float,
+    starts: int,
+    guesses: Sequence[np.ndarray],
+) -> Witness | None:
+    """:func:`find_witness` for ``start`` at ``k``, or the outcome ``log`` already holds for
+    them (found with the warm starts of that time: a heuristic search, whose every witness
+    is checked, so a reused outcome changes at most how tight an upper bound is)."""
+    key = (index, start.center.tobytes(), start.generators.tobytes(), k)
+    if log is not None and key in log:
+        return log[key]
+    found = find_witness(system, start, k, target, margin, starts, guesses)
+    if log is not None:
+        log[key] = found
+    return found
+
+
 def shortest_witness(
     systems: Sequence[System],
     initial: Zonotope,
@@ -254,6 +282,7 @@ def shortest_witness(
     certify: Callable[[System, Witness], Witness | None] | None = None,
     warm_starts: Mapping[int, Sequence[np.ndarray]] | None = None,
     centre_first: bool = False,
+    log: SearchLog | None = None,
 ) -> Witness | None:
     """The shortest checked witness with ``first <= k <= last``, trying every system (e.g.
     every frozen grid point) at each ``k``; ``certify``, when given, is a further check a
@@ -265,22 +294,35 @@ def shortest_witness(
     set only where the centre has a witness (a set is captured at ``k`` only if its centre
     is), starting the set's search from the centre's sequence; the centre's sequences also
     warm-start the next ``k`` (extended by their last input). A scan far past the
-    specification costs one cheap point search per ``k`` instead of one set search."""
+    specification costs one cheap point search per ``k`` instead of one set search.
+    ``log``: the outcomes of earlier searches of the same case (same target, margin and
+    starts), reused and extended, so that the centre's bracket after a ``centre_first``
+    scan of the set repeats none of its point searches."""
     warm = dict(warm_starts or {})
     for k in range(max(first, 0), last + 1):
-        for system in systems:
+        for index, system in enumerate(systems):
             deadline.check()
             guesses = list(warm.get(k, ()))
             if centre_first and initial.n_generators:
-                centre = find_witness(
-                    system, Zonotope.point(initial.center), k, target, margin, starts, guesses
+                centre = _logged_witness(
+                    log,
+                    index,
+                    system,
+                    Zonotope.point(initial.center),
+                    k,
+                    target,
+                    margin,
+                    starts,
+                    guesses,
                 )
                 if centre is None:
                     continue
                 guesses = [centre.sequences[0], *guesses]
                 extended = np.vstack([centre.sequences[0], centre.sequences[0][-1:]])
                 warm[k + 1] = [extended, *warm.get(k + 1, ())]
-            witness = find_witness(system, initial, k, target, margin, starts, guesses)
+            witness = _logged_witness(
+                log, index, system, initial, k, target, margin, starts, guesses
+            )
             if witness is not None and certify is not None:
                 witness = certify(system, witness)
             if witness is not None:
