@@ -449,7 +449,6 @@ def assess(
 
     from .assess import AssessOptions, assess_paths
     from .execution import BackendError
-    from .report import render_table, to_document, to_junit, to_markdown
     from .scenario import find_scenarios
 
     _one_of("--format", output_format, FORMATS)
@@ -486,15 +485,7 @@ def assess(
         except OSError as error:
             raise _fail_usage(f"--sets-out: {error}") from None
     failing = frozenset(fail_on or [])
-    if output_format == "json":
-        text = _json(to_document(outcomes))
-    elif output_format == "junit":
-        text = to_junit(outcomes, failing)
-    elif output_format == "markdown":
-        text = to_markdown(to_document(outcomes))
-    else:
-        terminal = output is None and sys.stdout.isatty()
-        text = _rendered(lambda console: render_table(outcomes, console), terminal)
+    text = _report(outcomes, output_format, failing, output is None and sys.stdout.isatty())
     if output:
         _write_atomic(output, text)
     else:
@@ -507,6 +498,27 @@ def assess(
     if any(c.as_expected is False for c in cases) or any(c.verdict in failing for c in cases):
         raise typer.Exit(EXIT_UNEXPECTED)
     raise typer.Exit(EXIT_OK)
+
+
+def _report(outcomes: Any, output_format: str, failing: frozenset[str], terminal: bool) -> str:
+    """The assessment report in ``output_format``, importing only that format's module
+    (rich only for the table)."""
+    if output_format == "json":
+        from .report.document import to_document
+
+        return _json(to_document(outcomes))
+    if output_format == "junit":
+        from .report.junit import to_junit
+
+        return to_junit(outcomes, failing)
+    if output_format == "markdown":
+        from .report.document import to_document
+        from .report.markdown import to_markdown
+
+        return to_markdown(to_document(outcomes))
+    from .report.table import render_table
+
+    return _rendered(lambda console: render_table(outcomes, console), terminal)
 
 
 def _interrupt(signum: int, frame: Any) -> None:

@@ -21,9 +21,11 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
-from typing import Any, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
+
+if TYPE_CHECKING:  # the pool's modules (multiprocessing) load only when a pool starts
+    from concurrent.futures import Future, ProcessPoolExecutor
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -141,6 +143,8 @@ class _PoolRunner:
         wanted = min(self.jobs, len(items))
         if self.pool is None and wanted <= 1:
             return _SerialRunner().map(function, items, done)
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
         if self.pool is None or self.size < wanted:
             self.close()
             self.pool, self.size = ProcessPoolExecutor(max_workers=wanted), wanted
