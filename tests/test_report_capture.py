@@ -83,7 +83,7 @@ def test_json_keeps_the_bound_beyond_the_scan(outcomes: list[FileOutcome]) -> No
     assert lost["lower_bound_kind"] == "scan_exhausted" and lost["never"] is False
     assert lost["proven_lower_bound"] == lost["scanned"] + 1 == 25
     weak = cases["weak-actuator"]["capture_steps"]
-    assert (weak["lower_bound_kind"], weak["proven_lower_bound"]) == ("basin", 11)
+    assert (weak["lower_bound_kind"], weak["proven_lower_bound"]) == ("reach", 11)
     assert "| [>24, -] | 8 |" in to_markdown(to_document(outcomes))
 
 

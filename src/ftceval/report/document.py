@@ -22,13 +22,18 @@ totals ``boxes``, ``seconds`` (``null`` where it did not run).
   basins, or for an LTI system by certified infeasible horizon LPs).
 - ``"forward"``: the forward branch-and-bound prover (design §8) ruled out the steps from
   the first basin that may contain the start up to ``lower - 1``.
+- ``"reach"`` (LTI): every smaller ``k`` is ruled out as for ``"basin"``, and at ``lower``
+  the forward reach LP of the initial centre gave inputs that pass the witness check, so
+  the scan stopped there without building ``C_lower`` (a checked witness of ``lower``
+  steps: ``lower = upper``).
 - ``"scan_exhausted"``: every basin up to ``scanned`` (the cap ``max_capture_steps``) is ruled
   out, so ``proven_lower_bound = scanned + 1``; ``lower_bound`` stays ``null``. Tables print
   ``>scanned``.
 - ``"never"``: proven impossible at any ``k``: the initial set is not inside X, or the kernel
   is empty and ``specification.stay_viable`` asks for a viable end, or a basin is proven
-  empty (in the ``every_step`` mode every later basin is then empty too). Tables print
-  ``never``.
+  empty (in the ``every_step`` mode every later basin is then empty too), or a certificate
+  of the horizon LP or of the reach (LTI) proves that no trajectory keeps X for some ``k``
+  steps (then for no later ``k`` either). Tables print ``never``.
 - ``"not_computed"``: no basin was scanned (the given reference lies outside the kernel, or
   a frozen grid point decided before the scan); ``proven_lower_bound`` is ``null``. Tables
   print ``-``.
@@ -58,7 +63,9 @@ from ..viability.reasons import PointVerdict, TimeLimit
 from ..viability.steps import CaptureSteps
 from .proofs import proof_text, reason_document
 
-BoundKind = Literal["basin", "forward", "scan_exhausted", "never", "not_computed", "sampled"]
+BoundKind = Literal[
+    "basin", "forward", "reach", "scan_exhausted", "never", "not_computed", "sampled"
+]
 
 
 @dataclass(frozen=True)
@@ -77,15 +84,24 @@ def proven_lower_bound(
     if capture.evidence == ("sampled",):
         return ProvenLowerBound("sampled", 0, None)
     if capture.lower is not None:
-        kind: BoundKind = "forward" if "forward" in capture.evidence else "basin"
-        return ProvenLowerBound(kind, capture.lower, capture.scanned)
+        return ProvenLowerBound(_found_kind(capture.evidence), capture.lower, capture.scanned)
     if capture.evidence == ("outside_states",):
         return ProvenLowerBound("never", None, None)
     if not capture.evidence:  # nothing scanned: an empty kernel decided, or the reference
         return ProvenLowerBound("never" if kernel_empty else "not_computed", None, None)
     if basin_mode == "every_step" and "empty" in capture.evidence:
         return ProvenLowerBound("never", None, capture.scanned)
+    if capture.viability_lost:
+        return ProvenLowerBound("never", None, capture.scanned)
     return ProvenLowerBound("scan_exhausted", capture.scanned + 1, capture.scanned)
+
+
+def _found_kind(evidence: Sequence[str]) -> BoundKind:
+    """The kind of a bound the scan found (module docstring): the forward prover's where
+    it raised the bound, else the reach witness's where the scan stopped on one."""
+    if "forward" in evidence:
+        return "forward"
+    return "reach" if evidence[-1:] == ("witness",) else "basin"
 
 
 def worst_point_bound(points: Sequence[ProvenLowerBound]) -> ProvenLowerBound:

@@ -44,20 +44,27 @@ class LowerBound:
     """``value``: first ``k`` not ruled out (``None``: every scanned ``k`` ruled out);
     ``evidence[k]``: ``"empty"``, ``"outside"``, ``"farkas"`` (proven), or at the stop
     ``"inside"`` / ``"unknown"`` / ``"witness"`` (a checked witness for ``k``: the basin
-    was not built)."""
+    was not built). ``viability_lost``: the scan ended on a certificate that no trajectory
+    keeps X for some ``k`` steps (the horizon LP's or the reach's), which rules out that
+    ``k`` and every later one, beyond the scan too (Definition 2.2's monotone part)."""
 
     value: int | None
     evidence: tuple[str, ...]
     scanned: int
+    viability_lost: bool = False
 
 
 @dataclass(frozen=True)
 class CaptureSteps:
+    """``[lower, upper]`` with the scan's evidence and ``viability_lost`` (as in
+    :class:`LowerBound`), and the checked witness of ``upper``."""
+
     lower: int | None
     upper: int | None
     scanned: int
     evidence: tuple[str, ...]
     witness: Witness | None
+    viability_lost: bool = False
 
 
 _END = object()
@@ -200,7 +207,7 @@ def capture_lower_bound(
         label, witnessed = (None, False) if reach is None else next(reach)
         if label == "states" and last is not None:
             evidence += ["farkas"] * (last + 1 - k)
-            return LowerBound(None, tuple(evidence), last)
+            return LowerBound(None, tuple(evidence), last, viability_lost=True)
         if label == "target":
             evidence.append("farkas")
             continue
@@ -212,7 +219,7 @@ def capture_lower_bound(
             decided = horizon_membership(horizon, x0, k)
             if _viability_lost(horizon, x0, decided.multipliers):
                 evidence += ["farkas"] * (last + 1 - k)
-                return LowerBound(None, tuple(evidence), last)
+                return LowerBound(None, tuple(evidence), last, viability_lost=True)
             answer = decided.status
         if answer == "outside":
             evidence.append("farkas")
@@ -337,4 +344,6 @@ def combine(lower: LowerBound, witness: Witness | None) -> CaptureSteps:
         raise AssertionError(f"witness of {upper} steps below the proven lower bound {lower.value}")
     if lower.value is None and upper is not None and upper <= lower.scanned:
         raise AssertionError(f"witness of {upper} steps where every basin up to it is empty")
-    return CaptureSteps(lower.value, upper, lower.scanned, lower.evidence, witness)
+    return CaptureSteps(
+        lower.value, upper, lower.scanned, lower.evidence, witness, lower.viability_lost
+    )
