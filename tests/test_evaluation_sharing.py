@@ -118,3 +118,24 @@ def _figures(result: evaluation.CaseResult) -> tuple[object, ...]:
     assert prover is not None
     horizons = [(h.steps, h.status, h.boxes, h.centre) for h in prover.horizons]
     return result.capture.evidence, horizons, prover.centre_lower, prover.centre_upper
+
+
+def test_the_time_limit_during_the_centre_search_keeps_the_verdict(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The centre's search runs after the verdict: a time limit that passes during it
+    leaves the centre the set's bracket (its witness brings the centre in too)."""
+    original = evaluation.shortest_witness
+
+    def out_of_time_at_the_centre(systems, initial, *args, **kwargs):  # type: ignore[no-untyped-def]
+        if initial.n_generators == 0:
+            raise deadline.DeadlineExceeded(1.0)
+        return original(systems, initial, *args, **kwargs)
+
+    monkeypatch.setattr(evaluation, "shortest_witness", out_of_time_at_the_centre)
+    scenario = load_scenario(ROBOT)
+    result = evaluation.assess_case(scenario, scenario.case("omega-0.01"))
+    assert not result.timed_out and result.verdict == "not_tolerant"
+    assert (result.capture.lower, result.capture.upper) == (10, 13)
+    assert result.prover is not None
+    assert (result.prover.centre_lower, result.prover.centre_upper) == (10, 13)

@@ -436,7 +436,7 @@ def _verdict(
     )
     figures = None
     if prover and lower.value is not None:
-        point = search_from(Zonotope.point(initial.center))
+        point = _within_time(search_from(Zonotope.point(initial.center)))
         centre = _centre_bracket(initial, capture, forward_scan, hulls.sets, point)
         figures = _figures(forward_scan, initial, centre)
     return Analysis(kernel, achievable, capture, verdict, reason, tuple(warnings), figures)
@@ -496,6 +496,20 @@ def _centre_bracket(
         return lower, capture.upper
     witness = search(lower, capture.upper - 1)
     return lower, capture.upper if witness is None else witness.steps
+
+
+def _within_time(search: Callable[..., Witness | None]) -> Callable[..., Witness | None]:
+    """``search``, finding nothing (``None``) where the case's time limit passes during it:
+    for a search after the verdict is decided (the centre's bracket, which a set's witness
+    bounds already), so that the limit costs a tighter bracket, not the verdict."""
+
+    def bounded(*args: Any, **kwargs: Any) -> Witness | None:
+        try:
+            return search(*args, **kwargs)
+        except deadline.DeadlineExceeded:
+            return None
+
+    return bounded
 
 
 def _unsearched(first: int, searched: set[int]) -> int:
