@@ -7,6 +7,8 @@ horizon LP of constrained basins."""
 
 from __future__ import annotations
 
+import textwrap
+
 import pytest
 
 from ftceval.report.document import capture_steps_document, steps_text
@@ -16,24 +18,18 @@ from ftceval.viability import ViabilitySettings, backward_operator, iter_capture
 from ftceval.viability.evaluation import assess_case, assess_scenario
 from ftceval.viability.steps import capture_lower_bound, combine
 from tests.shipped import DOUBLE_INTEGRATOR
+from tests.test_semantics import UNSTABLE as GROWING
 from tests.test_viability_reach import _bench_problem
 
-# x+ = 2 x + u, |u| <= 0.1, X = [-1, 1]: from 0.5, x_1 >= 0.9 and x_2 >= 1.7 leaves X, so
-# no trajectory keeps X for 2 steps; x_0 and x_1 miss the target around 0
-UNSTABLE = """
-name: unstable
-model:
-  states: [x]
-  inputs: [u]
-  A: [[2]]
-  B: [[1]]
-constraints:
-  states: {lower: [-1], upper: [1]}
-  inputs: {lower: [-0.1], upper: [0.1]}
-target: {center: [0], radius: 0.05}
-initial: {point: [0.5]}
-specification: {max_steps: 3}
-"""
+# test_semantics' x+ = 2 x + u with |u| <= 0.1 and X = [-1, 1]: from 0.5, x_1 >= 0.9 and
+# x_2 >= 1.7 leaves X, so no trajectory keeps X for 2 steps; x_0 and x_1 miss the target
+UNSTABLE = (
+    textwrap.dedent(GROWING)
+    .replace("{lower: [-10], upper: [10]}", "{lower: [-1], upper: [1]}")
+    .replace("{lower: [-1], upper: [1]}\ntarget", "{lower: [-0.1], upper: [0.1]}\ntarget")
+    .replace("target: {lower: [5], upper: [6]}", "target: {center: [0], radius: 0.05}")
+    .replace("initial: {point: [3]}", "initial: {point: [0.5]}")
+)
 
 
 @pytest.mark.parametrize("sets", ["zonotope", "constrained"])
