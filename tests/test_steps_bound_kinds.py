@@ -11,7 +11,7 @@ import textwrap
 
 import pytest
 
-from ftceval.report.document import capture_steps_document, steps_text
+from ftceval.report.document import _found_kind, capture_steps_document, steps_text
 from ftceval.scenario import load_text
 from ftceval.sets import ConstrainedZonotope, Zonotope
 from ftceval.viability import ViabilitySettings, backward_operator, iter_capture_basins
@@ -78,3 +78,10 @@ def test_the_horizon_certificate_of_lost_viability_marks_the_scan() -> None:
     )
     assert lower.value is None and lower.viability_lost
     assert combine(lower, None).viability_lost
+
+
+def test_the_kind_of_a_found_bound_names_what_raised_or_stopped_the_scan() -> None:
+    assert _found_kind(("outside", "farkas", "witness")) == "reach"
+    assert _found_kind(("outside", "forward", "unknown")) == "forward"
+    assert _found_kind(("farkas", "inside")) == "basin"
+    assert _found_kind(("witness", "forward", "unknown")) == "forward"

@@ -15,7 +15,7 @@ from ftceval.scenario import load_scenario
 from ftceval.sets import Zonotope
 from ftceval.viability import steps
 from ftceval.viability.evaluation import assess_case, case_system
-from ftceval.viability.steps import SearchLog, shortest_witness
+from ftceval.viability.steps import SearchLog, _logged_witness, shortest_witness
 
 ROBOT = Path(__file__).resolve().parent.parent / "scenarios" / "robot" / "omega-faults.yaml"
 
@@ -53,6 +53,7 @@ def test_a_logged_outcome_is_reused_and_a_new_start_is_searched(
     asked: list[int] = []
     monkeypatch.setattr(steps, "find_witness", lambda *a, **k: asked.append(a[2]))
     assert shortest_witness([system], start, target, 3, 3, 1e-6, log=log) is found
+    assert _logged_witness(log, 0, system, start, 3, target, 1e-6, 4, ()) is found
     assert asked == []
     other = Zonotope.point(np.array([0.5, -0.19, -0.59]))
     assert shortest_witness([system], other, target, 3, 3, 1e-6, log=log) is None
