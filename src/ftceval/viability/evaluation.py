@@ -242,10 +242,11 @@ def _outside_states(
 class _Backward:
     """The backward analysis of one system: its operator, viability kernel and the scan of
     its capture basins in ``V`` (:func:`basin_domain`; ``None``: ``V`` proven empty): for a
-    quasi-LPV system the basins as they are built
-    (:class:`.SharedBasins`), for an LTI system a :class:`.BasinScan`, built per case only
-    as far as its exclusions need (:func:`.capture_lower_bound`). The cases of a scenario
-    with the same system share it (:data:`BackwardCache`)."""
+    quasi-LPV system the basins as they are built (:class:`.SharedBasins`), for an LTI
+    system a :class:`.BasinScan`, built per case only as far as its exclusions need
+    (:func:`.capture_lower_bound`). The cases of a scenario with the same system share it
+    (:data:`BackwardCache`; design §4: the kernel and the basins depend on the system, the
+    target and ``V`` only)."""
 
     operator: BackwardOperator
     kernel: KernelResult
