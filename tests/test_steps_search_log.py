@@ -13,7 +13,7 @@ import pytest
 
 from ftceval.scenario import load_scenario
 from ftceval.sets import Zonotope
-from ftceval.viability import steps
+from ftceval.viability import steps, witness
 from ftceval.viability.evaluation import assess_case, case_system
 from ftceval.viability.steps import SearchLog, _logged_witness, shortest_witness
 
@@ -40,6 +40,25 @@ def test_the_robot_s_centre_bracket_repeats_no_search_of_the_set_scan(
     assert max(searched.values()) == 1
 
 
+def test_the_set_s_search_repeats_no_slsqp_run_of_its_centre(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A set and its centre optimise the same trajectory: after the centre's search at a
+    ``k``, the set's search there runs SLSQP only from guesses the centre did not try."""
+    runs: Counter[bytes] = Counter()
+    original = witness.minimize
+
+    def counted(objective, guess, *args, **kwargs):  # type: ignore[no-untyped-def]
+        runs[np.asarray(guess).tobytes()] += 1
+        return original(objective, guess, *args, **kwargs)
+
+    monkeypatch.setattr(witness, "minimize", counted)
+    scenario = load_scenario(ROBOT)
+    result = assess_case(scenario, scenario.case("omega-0.01"))
+    assert (result.capture.lower, result.capture.upper) == (10, 13)
+    assert max(runs.values()) == 1
+
+
 def test_a_logged_outcome_is_reused_and_a_new_start_is_searched(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
@@ -47,7 +66,7 @@ def test_a_logged_outcome_is_reused_and_a_new_start_is_searched(
     system = case_system(scenario, scenario.case("healthy"))
     start = Zonotope.point(np.array([0.52, -0.19, -0.59]))
     target = scenario.target
-    log: SearchLog = {}
+    log = SearchLog()
     found = shortest_witness([system], start, target, 3, 3, 1e-6, log=log)
     assert found is not None and found.steps == 3
     asked: list[int] = []

@@ -368,7 +368,7 @@ def _verdict(
     # LTI witnesses are one LP per k: search up to the cap for an informative upper bound.
     # Trajectory optimisation is costlier: search only as far as the specification needs.
     last = settings.max_capture_steps if system_is_lti(witness_systems) else case.max_steps
-    log: SearchLog = {}  # the searches below share their outcomes (the centre's bracket)
+    log = SearchLog()  # the searches below share their outcomes (the centre's bracket)
 
     def search_from(start: Zonotope) -> Callable[..., Witness | None]:
         return functools.partial(

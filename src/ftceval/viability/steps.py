@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import cast
 
 import numpy as np
@@ -36,7 +36,7 @@ from .backward import System
 from .basin import BasinScan, CaptureBasins
 from .horizon import Horizon, horizon_membership, infeasible
 from .reach import ReachExclusion, reach_exclusions
-from .witness import Witness, find_witness, verify
+from .witness import SlsqpRuns, Witness, find_witness, verify
 
 
 @dataclass(frozen=True)
@@ -250,9 +250,15 @@ def capture_lower_bound(
     return LowerBound(None, tuple(evidence), k)
 
 
-SearchLog = dict[tuple[int, bytes, bytes, int], Witness | None]
-"""Outcomes of :func:`find_witness` by (system index, start centre, start generators, k),
-shared by the witness searches of one case (:func:`shortest_witness`'s ``log``)."""
+@dataclass(frozen=True)
+class SearchLog:
+    """What the witness searches of one case (same target, margin and starts) found, for
+    the next ones to reuse (:func:`shortest_witness`'s ``log``): ``outcomes`` of
+    :func:`find_witness` by (system index, start centre, start generators, k), and per
+    system index its SLSQP ``runs`` (:data:`.witness.SlsqpRuns`)."""
+
+    outcomes: dict[tuple[int, bytes, bytes, int], Witness | None] = field(default_factory=dict)
+    runs: dict[int, SlsqpRuns] = field(default_factory=dict)
 
 
 def _logged_witness(
@@ -269,13 +275,15 @@ def _logged_witness(
     """:func:`find_witness` for ``start`` at ``k``, or the outcome ``log`` already holds for
     them (found with the warm starts of that time: a heuristic search, whose every witness
     is checked, so a reused outcome changes at most how tight an upper bound is)."""
+    if log is None:
+        return find_witness(system, start, k, target, margin, starts, guesses)
     key = (index, start.center.tobytes(), start.generators.tobytes(), k)
-    if log is not None and key in log:
-        return log[key]
-    found = find_witness(system, start, k, target, margin, starts, guesses)
-    if log is not None:
-        log[key] = found
-    return found
+    if key not in log.outcomes:
+        runs = log.runs.setdefault(index, {})
+        log.outcomes[key] = find_witness(
+            system, start, k, target, margin, starts, guesses, runs=runs
+        )
+    return log.outcomes[key]
 
 
 def shortest_witness(

@@ -668,6 +668,13 @@ def _linearised_path(
         return np.array(states), np.array(jacobians).reshape(len(inputs), len(x0), -1)
 
 
+SlsqpRuns = dict[tuple[bytes, int, bytes], tuple[np.ndarray, float, bool]]
+"""SLSQP outcomes ``(x, objective, converged)`` of :func:`find_witness` by (start centre,
+steps, first guess), for one system, target and margin: a point and a set with that centre
+optimise the same trajectory (only their checks differ), so a set's search after its
+centre's repeats none of the centre's runs."""
+
+
 def find_witness(
     system: System,
     initial: Zonotope,
@@ -678,6 +685,7 @@ def find_witness(
     warm_starts: Sequence[np.ndarray] = (),
     *,
     seed: int = 0,
+    runs: SlsqpRuns | None = None,
 ) -> Witness | None:
     """A checked witness for exactly ``steps`` steps, or ``None``: for an LTI system the LPs
     of :func:`lti_witness` (``starts``, ``warm_starts`` and ``seed`` unused), otherwise
@@ -691,7 +699,9 @@ def find_witness(
     ``steps * m`` finite differences. The starts stop early when two converged ones end at
     the same objective value without a checked witness (:func:`_repeated`): a heuristic
     about the search, which can only cost an upper bound, never soundness (every witness is
-    checked by :func:`verify`)."""
+    checked by :func:`verify`). ``runs``: SLSQP outcomes of earlier searches with the same
+    system, target and margin, reused and extended (:data:`SlsqpRuns`; the same outcomes,
+    SLSQP being deterministic)."""
     if system.is_lti:
         return lti_witness(system, initial, steps, target, margin)
     if steps == 0:
@@ -747,17 +757,25 @@ def find_witness(
     optima: list[float] = []
     refused: list[np.ndarray] = []
     for guess in guesses:
-        result = minimize(
-            objective,
-            guess,
-            jac=objective_gradient,
-            method="SLSQP",
-            bounds=bounds,
-            constraints=[{"type": "ineq", "fun": state_margins, "jac": state_margins_jacobian}],
-            options={"maxiter": 200, "ftol": 1e-12},
-        )
-        inputs = np.clip(np.asarray(result.x).reshape(steps, m), u_lo, u_hi)
-        repeated = result.success and _repeated(float(result.fun), optima)
+        key = (x0.tobytes(), steps, guess.tobytes())
+        if runs is None or key not in runs:
+            result = minimize(
+                objective,
+                guess,
+                jac=objective_gradient,
+                method="SLSQP",
+                bounds=bounds,
+                constraints=[{"type": "ineq", "fun": state_margins, "jac": state_margins_jacobian}],
+                options={"maxiter": 200, "ftol": 1e-12},
+            )
+            run = (np.asarray(result.x), float(result.fun), bool(result.success))
+            if runs is not None:
+                runs[key] = run
+        else:
+            run = runs[key]
+        optimum, value, converged = run
+        inputs = np.clip(optimum.reshape(steps, m), u_lo, u_hi)
+        repeated = converged and _repeated(value, optima)
         if repeated and _seen(inputs, refused, system.inputs):
             return None  # the same local minimum again: its sequence already failed the check
         check = verify(system, initial, inputs, target)
@@ -773,8 +791,8 @@ def find_witness(
             )
         if repeated:
             return None
-        if result.success:
-            optima.append(float(result.fun))
+        if converged:
+            optima.append(value)
         refused.append(inputs)
     return None
 
