@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import cast
 
 import numpy as np
@@ -36,7 +36,7 @@ from .backward import System
 from .basin import BasinScan, CaptureBasins
 from .horizon import Horizon, horizon_membership, infeasible
 from .reach import ReachExclusion, reach_exclusions
-from .witness import Witness, find_witness, verify
+from .witness import SlsqpRuns, Witness, find_witness, verify
 
 
 @dataclass(frozen=True)
@@ -44,20 +44,27 @@ class LowerBound:
     """``value``: first ``k`` not ruled out (``None``: every scanned ``k`` ruled out);
     ``evidence[k]``: ``"empty"``, ``"outside"``, ``"farkas"`` (proven), or at the stop
     ``"inside"`` / ``"unknown"`` / ``"witness"`` (a checked witness for ``k``: the basin
-    was not built)."""
+    was not built). ``viability_lost``: the scan ended on a certificate that no trajectory
+    keeps X for some ``k`` steps (the horizon LP's or the reach's), which rules out that
+    ``k`` and every later one, beyond the scan too (Definition 2.2's monotone part)."""
 
     value: int | None
     evidence: tuple[str, ...]
     scanned: int
+    viability_lost: bool = False
 
 
 @dataclass(frozen=True)
 class CaptureSteps:
+    """``[lower, upper]`` with the scan's evidence and ``viability_lost`` (as in
+    :class:`LowerBound`), and the checked witness of ``upper``."""
+
     lower: int | None
     upper: int | None
     scanned: int
     evidence: tuple[str, ...]
     witness: Witness | None
+    viability_lost: bool = False
 
 
 _END = object()
@@ -200,7 +207,7 @@ def capture_lower_bound(
         label, witnessed = (None, False) if reach is None else next(reach)
         if label == "states" and last is not None:
             evidence += ["farkas"] * (last + 1 - k)
-            return LowerBound(None, tuple(evidence), last)
+            return LowerBound(None, tuple(evidence), last, viability_lost=True)
         if label == "target":
             evidence.append("farkas")
             continue
@@ -212,7 +219,7 @@ def capture_lower_bound(
             decided = horizon_membership(horizon, x0, k)
             if _viability_lost(horizon, x0, decided.multipliers):
                 evidence += ["farkas"] * (last + 1 - k)
-                return LowerBound(None, tuple(evidence), last)
+                return LowerBound(None, tuple(evidence), last, viability_lost=True)
             answer = decided.status
         if answer == "outside":
             evidence.append("farkas")
@@ -243,6 +250,42 @@ def capture_lower_bound(
     return LowerBound(None, tuple(evidence), k)
 
 
+@dataclass(frozen=True)
+class SearchLog:
+    """What the witness searches of one case (same target, margin and starts) found, for
+    the next ones to reuse (:func:`shortest_witness`'s ``log``): ``outcomes`` of
+    :func:`find_witness` by (system index, start centre, start generators, k), and per
+    system index its SLSQP ``runs`` (:data:`.witness.SlsqpRuns`)."""
+
+    outcomes: dict[tuple[int, bytes, bytes, int], Witness | None] = field(default_factory=dict)
+    runs: dict[int, SlsqpRuns] = field(default_factory=dict)
+
+
+def _logged_witness(
+    log: SearchLog | None,
+    index: int,
+    system: System,
+    start: Zonotope,
+    k: int,
+    target: Box,
+    margin: float,
+    starts: int,
+    guesses: Sequence[np.ndarray],
+) -> Witness | None:
+    """:func:`find_witness` for ``start`` at ``k``, or the outcome ``log`` already holds for
+    them (found with the warm starts of that time: a heuristic search, whose every witness
+    is checked, so a reused outcome changes at most how tight an upper bound is)."""
+    if log is None:
+        return find_witness(system, start, k, target, margin, starts, guesses)
+    key = (index, start.center.tobytes(), start.generators.tobytes(), k)
+    if key not in log.outcomes:
+        runs = log.runs.setdefault(index, {})
+        log.outcomes[key] = find_witness(
+            system, start, k, target, margin, starts, guesses, runs=runs
+        )
+    return log.outcomes[key]
+
+
 def shortest_witness(
     systems: Sequence[System],
     initial: Zonotope,
@@ -254,6 +297,7 @@ def shortest_witness(
     certify: Callable[[System, Witness], Witness | None] | None = None,
     warm_starts: Mapping[int, Sequence[np.ndarray]] | None = None,
     centre_first: bool = False,
+    log: SearchLog | None = None,
 ) -> Witness | None:
     """The shortest checked witness with ``first <= k <= last``, trying every system (e.g.
     every frozen grid point) at each ``k``; ``certify``, when given, is a further check a
@@ -265,22 +309,35 @@ def shortest_witness(
     set only where the centre has a witness (a set is captured at ``k`` only if its centre
     is), starting the set's search from the centre's sequence; the centre's sequences also
     warm-start the next ``k`` (extended by their last input). A scan far past the
-    specification costs one cheap point search per ``k`` instead of one set search."""
+    specification costs one cheap point search per ``k`` instead of one set search.
+    ``log``: the outcomes of earlier searches of the same case (same target, margin and
+    starts), reused and extended, so that the centre's bracket after a ``centre_first``
+    scan of the set repeats none of its point searches."""
     warm = dict(warm_starts or {})
     for k in range(max(first, 0), last + 1):
-        for system in systems:
+        for index, system in enumerate(systems):
             deadline.check()
             guesses = list(warm.get(k, ()))
             if centre_first and initial.n_generators:
-                centre = find_witness(
-                    system, Zonotope.point(initial.center), k, target, margin, starts, guesses
+                centre = _logged_witness(
+                    log,
+                    index,
+                    system,
+                    Zonotope.point(initial.center),
+                    k,
+                    target,
+                    margin,
+                    starts,
+                    guesses,
                 )
                 if centre is None:
                     continue
                 guesses = [centre.sequences[0], *guesses]
                 extended = np.vstack([centre.sequences[0], centre.sequences[0][-1:]])
                 warm[k + 1] = [extended, *warm.get(k + 1, ())]
-            witness = find_witness(system, initial, k, target, margin, starts, guesses)
+            witness = _logged_witness(
+                log, index, system, initial, k, target, margin, starts, guesses
+            )
             if witness is not None and certify is not None:
                 witness = certify(system, witness)
             if witness is not None:
@@ -295,4 +352,6 @@ def combine(lower: LowerBound, witness: Witness | None) -> CaptureSteps:
         raise AssertionError(f"witness of {upper} steps below the proven lower bound {lower.value}")
     if lower.value is None and upper is not None and upper <= lower.scanned:
         raise AssertionError(f"witness of {upper} steps where every basin up to it is empty")
-    return CaptureSteps(lower.value, upper, lower.scanned, lower.evidence, witness)
+    return CaptureSteps(
+        lower.value, upper, lower.scanned, lower.evidence, witness, lower.viability_lost
+    )
