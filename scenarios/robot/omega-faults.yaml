@@ -60,12 +60,12 @@ analysis:
    input_pieces: 64,
    # a box budget, not a clock, bounds the forward prover: the same bound on any machine
    # (its states confined to the backward basins C_0..C_6 and the norm of (ex, ey) bounded
-   # along the trajectory, N = 6..9 of the second E0 are each excluded on the first box;
+   # along the trajectory, N = 6..9 of the second E0 are each excluded on the first box,
+   # so one box per horizon gives the paper's bound 10: centre [10, 12], box [10, 13].
    # N = 10 needs 1,697 boxes (its heading domains split), about 1.8 CPU-s: max_boxes 2000
    # gives the lower bound 11, the centre alone [11, 12], the box [11, 13], and skips N = 11
-   # by projection; N = 11, for the true 12, is not proven within 401,000 boxes (191 CPU-s).
-   # 16 boxes keep the assessment fast at the paper's bound 10: centre [10, 12], box [10, 13])
-   prover: {max_boxes: 16, max_seconds: 300}}
+   # by projection; N = 11, for the true 12, is not proven within 401,000 boxes (191 CPU-s))
+   prover: {max_boxes: 1, max_seconds: 300}}
 healthy: {expect: tolerant}
 # Eq. (25). The full-timeline replay tracks a circle (v_r = 1 m/s, omega_r = -0.5 rad/s,
 # radius 2 m), so that both faults strike while the robot turns (the assessment keeps the
