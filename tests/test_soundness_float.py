@@ -13,6 +13,7 @@ from dataclasses import replace
 from fractions import Fraction
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -31,7 +32,7 @@ from ftceval.viability.horizon import (
 )
 from ftceval.viability.reach import reach_exclusions
 from ftceval.viability.settings import ViabilitySettings
-from ftceval.viability.witness import lti_impossible
+from ftceval.viability.witness import _invariant_radius, lti_impossible
 
 F = Fraction
 
@@ -339,3 +340,54 @@ def test_the_goal_pad_and_the_data_slack_cover_the_exact_step(data: tuple) -> No
         unit = np.zeros((1, len(x)))
         unit[0, i] = 1.0
         assert F(float(_data_slack(problem, start, unit)[0])) >= gap[i]
+
+
+VIABLE_END = """
+    name: viable-end-half
+    model:
+      time: continuous
+      discretization: euler
+      sample_time: 0.1
+      states: [x]
+      inputs: [u]
+      MODEL
+    constraints: {states: {lower: [0.2], upper: [0.3]}, inputs: {lower: [-1], upper: [1]}}
+    target: {lower: [0.2], upper: [0.25]}
+    initial: {lower: [0.2], upper: [0.2]}
+    specification: {max_steps: 3, stay_viable: true}
+    analysis: {sets: SETS}
+    """
+
+
+@pytest.mark.parametrize("sets", ["constrained", "zonotope"])
+@pytest.mark.parametrize("model", ["A: [[-5]]\n      B: [[1]]", 'dynamics: {x: "-5*x + u"}'])
+def test_a_viable_end_certificate_holds_for_the_exact_matrices_not_the_float_ones(
+    model: str, sets: str
+) -> None:
+    """Euler T = 0.1, a = -5: the float A is exactly 0.5, the exact one 1 + fl(0.1) * -5 is
+    below it. With u = 1 the float map fixes x = fl(0.2), the bottom of X; the exact map's
+    fixed point lies below it and every exact trajectory from X (u = 1 is the highest)
+    leaves X, so no end state is viable and capture with stay_viable is impossible. The
+    invariance check took the float map as exact (a wrong tolerant [0, 0]); with the data
+    error it certifies nothing here."""
+    ad, bd = _exact(_euler([[-5.0]], [[1.0]], 0.1))
+    x, steps = F(0.3), 0
+    while x >= F(0.2) and steps < 1000:
+        x, steps = _step(ad, bd, [x], [F(1)])[0], steps + 1
+    assert x < F(0.2)  # the highest exact trajectory leaves X
+    case = _assess(VIABLE_END.replace("MODEL", model).replace("SETS", sets))
+    assert case.verdict != "tolerant"
+
+
+def test_the_invariant_box_absorbs_the_data_error_or_is_refused() -> None:
+    """``_invariant_radius`` on ``v -> 0.5 v + 0.5`` at its exact fixed point 1: radius 0 for
+    exact data; with ``|A' - A| <= 1e-3`` and a step error 1e-3 the box must hold every such
+    map (``r >= (1e-3 + 1e-3 r) / 0.499``, certified in rationals); with ``|A| + R_A >= 1``
+    nothing is certified."""
+    a, x, states = np.array([[0.5]]), np.array([1.0]), (np.array([0.0]), np.array([2.0]))
+    c = [F(1, 2)]
+    exact = _invariant_radius(a, c, x, states, [F(0)], np.zeros((1, 1)))
+    assert exact is not None and exact[0] == 0.0
+    widened = _invariant_radius(a, c, x, states, [F(1, 1000)], np.full((1, 1), 1e-3))
+    assert widened is not None and widened[0] >= 1e-3 / (0.5 - 1e-3)
+    assert _invariant_radius(a, c, x, states, [F(1, 1000)], np.full((1, 1), 0.5)) is None

@@ -388,30 +388,45 @@ def _exact(matrix: np.ndarray, vector: np.ndarray) -> list[Fraction]:
 
 
 def _invariant_radius(
-    a: np.ndarray, affine: list[Fraction], x: np.ndarray, states: Box
+    a: np.ndarray,
+    affine: list[Fraction],
+    x: np.ndarray,
+    states: Box,
+    error: list[Fraction],
+    a_radius: np.ndarray,
 ) -> np.ndarray | None:
-    """A radius ``r`` with the box ``V = [x - r, x + r]`` invariant under ``v -> A v + c``
-    (``affine = c``, exact) and inside ``states``, checked in exact rational arithmetic on the
-    floats given: ``|A x + c - x| + |A| r <= r``. ``r = 0`` when ``x`` is an exact fixed
-    point; else ``r = (I - |A|)^-1 |res|`` (with 1 % slack) when ``|A|`` is a contraction.
-    ``None`` when neither is certified."""
+    """A radius ``r`` with the box ``V = [x - r, x + r]`` invariant under every exact step
+    ``v -> A' v + c'`` with ``|A' - A| <= a_radius`` and ``|A' x + c' - (A x + c)| <=
+    error`` (``affine = c`` exact; design §3: the float matrices are not the model) and
+    inside ``states``, checked in exact rational arithmetic on the floats given:
+    ``|A x + c - x| + error + (|A| + a_radius) r <= r``, since ``A' V + c'`` lies within
+    ``(|A| + a_radius) r`` of ``A' x + c'``. ``r = 0`` when ``x`` is an exact fixed point of
+    exact data; else ``r = (I - |A| - a_radius)^-1 (|res| + error)`` (with 1 % slack) when
+    that matrix is a contraction. ``None`` when neither is certified."""
     n = x.size
     image = _exact(a, x)
     res = [image[i] + affine[i] - Fraction(float(x[i])) for i in range(n)]
-    if all(v == 0 for v in res):
+    slack = [abs(res[i]) + error[i] for i in range(n)]
+    absolute = np.abs(a) + a_radius
+    if all(v == 0 for v in slack):
         radius = np.zeros(n)
     else:
-        absolute = np.abs(a)
         if not float(np.max(np.abs(np.linalg.eigvals(absolute)))) < 1.0:
             return None
-        radius = np.linalg.solve(np.eye(n) - absolute, np.abs(np.array(res, dtype=float)))
+        radius = np.linalg.solve(np.eye(n) - absolute, np.array(slack, dtype=float))
         radius = radius * 1.01 + 1e-300
         if not np.all(np.isfinite(radius)):
             return None
     rad = [Fraction(float(v)) for v in radius]
     for i in range(n):
-        spread = sum((abs(Fraction(float(a[i, j]))) * rad[j] for j in range(n)), Fraction(0))
-        if abs(res[i]) + spread > rad[i]:
+        spread = sum(
+            (
+                (abs(Fraction(float(a[i, j]))) + Fraction(float(a_radius[i, j]))) * rad[j]
+                for j in range(n)
+            ),
+            Fraction(0),
+        )
+        if slack[i] + spread > rad[i]:
             return None
         centre = Fraction(float(x[i]))
         if centre - rad[i] < Fraction(float(states[0][i])):
@@ -421,13 +436,30 @@ def _invariant_radius(
     return radius
 
 
+F0 = Fraction(0)
+
+
+def _data_error(radii: tuple[np.ndarray, ...], *values: np.ndarray) -> list[Fraction]:
+    """``sum_k R_k |v_k|`` per row, exactly (``radii`` the bounds of ``|M_exact - M|`` of
+    the matrices that multiply ``values``, :func:`.backward.forward_matrices`)."""
+    rows = radii[0].shape[0]
+    total = [F0] * rows
+    for radius, value in zip(radii, values, strict=True):
+        for i in range(rows):
+            pairs = zip(radius[i], value, strict=True)
+            total[i] += sum((Fraction(float(r)) * abs(Fraction(float(v))) for r, v in pairs), F0)
+    return total
+
+
 def viable_end(system: System, witness: Witness, target: Box) -> str | None:
     """Certificate that every end state of ``witness`` is viable (Definition 2.2): each lies
     in a box ``V ⊆ X`` that one constant admissible input keeps invariant (an admissible
     equilibrium when ``V`` is the point itself), so the trajectory can stay in X forever.
     The input comes from an LP (``min |(A - I) x + B u + Bd d|_inf``, ``u`` in U); the
     invariance ``A V + B u + Bd d ⊆ V`` is checked in exact rational arithmetic on the float
-    data (:func:`_invariant_radius`): a residual that drifts (however small) is refused.
+    data widened by its distance from the exact matrices (:func:`_invariant_radius`,
+    :func:`.backward.forward_matrices`): a residual that drifts (however small) is refused,
+    and so is a model without guaranteed matrix enclosures.
 
     Only for an LTI system with a fixed disturbance and point starts; for the vertices of a
     box, a point inside ends in the convex combination of the vertices' invariant boxes,
@@ -437,7 +469,10 @@ def viable_end(system: System, witness: Witness, target: Box) -> str | None:
     d_lo, d_hi = system.disturbances
     if not system.is_lti or np.any(d_lo != d_hi) or any(s.n_generators for s in witness.starts):
         return None
-    a, b, bd = (m[0] for m in model.discrete_matrices(system.parameter_point))
+    forward = forward_matrices(system)
+    if forward.radii is None:
+        return None  # no bound of the float data's error: nothing is certified
+    a, b, bd = forward
     n, m = model.n_states, model.n_inputs
     drift = np.zeros(n) if not model.n_disturbances else bd @ d_lo
     exact_drift = _exact(bd, d_lo) if model.n_disturbances else [Fraction(0)] * n
@@ -459,7 +494,8 @@ def viable_end(system: System, witness: Witness, target: Box) -> str | None:
             return None
         u = np.clip(np.asarray(result.x[:m], dtype=np.float64), *system.inputs)
         affine = [p + q for p, q in zip(_exact(b, u), exact_drift, strict=True)]
-        if _invariant_radius(a, affine, x, system.states) is None:
+        error = _data_error(forward.radii, x, u, d_lo)
+        if _invariant_radius(a, affine, x, system.states, error, forward.radii[0]) is None:
             return None
     return "ends in a box that a constant admissible input keeps invariant (exact rational check)"
 
