@@ -64,7 +64,7 @@ analysis:
    # so one box per horizon gives the paper's bound 10: centre [10, 12], box [10, 13].
    # N = 10 needs 1,697 boxes (its heading domains split), about 1.8 CPU-s: max_boxes 2000
    # gives the lower bound 11, the centre alone [11, 12], the box [11, 13], and skips N = 11
-   # by projection; N = 11, for the true 12, is not proven within 401,000 boxes (191 CPU-s))
+   # by projection; N = 11, for the true 12, is not proven within 4,000,000 boxes (33 CPU-min))
    prover: {max_boxes: 1, max_seconds: 300}}
 healthy: {expect: tolerant}
 # Eq. (25). The full-timeline replay tracks a circle (v_r = 1 m/s, omega_r = -0.5 rad/s,

@@ -63,7 +63,7 @@ Measured (``benchmarks/bench_prover.py``, robot second E0 centre, boxes per N, t
 ``C_0..C_6`` of the assessment): with the norm bounds N = 6..9 are each excluded on the
 first box and N = 10 in 1,697 boxes (1.8 CPU-s; 4,519 without the heading splits of
 :func:`splittable_states`; the mean-value enclosure discards none of them there and
-pauses, :attr:`ProverBudget.idle_pause`), N = 11 not within 401,000 (191 CPU-s on a
+pauses, :attr:`ProverBudget.idle_pause`), N = 11 not within 4,000,000 (1,972 CPU-s on a
 loaded machine); without the norm bounds N = 7 takes 77 boxes and N = 8 more than 3,000.
 The true minimum is 12.
 
@@ -907,7 +907,7 @@ def _projected(history: Sequence[int], floor: int) -> float | None:
     horizon decided in a handful of boxes says nothing about the growth). A horizon
     before it decided in fewer than ``floor`` boxes counts as ``floor``: the robot's
     second E0 takes 1 box at N = 9 and 1,697 at N = 10, so N = 11 is projected at about
-    180,000 boxes (``benchmarks/bench_prover.py``: more than 401,000)."""
+    180,000 boxes (a run of 4,000,000 did not end it)."""
     if not history or history[-1] < floor:
         return None
     before = max(history[-2], floor) if len(history) > 1 else floor
