@@ -102,22 +102,39 @@ def _assess(text: str):  # type: ignore[no-untyped-def]
     return assess_scenario(load_text(textwrap.dedent(text))).cases[0]
 
 
-R12 = """
-    name: r12
+def _euler_scenario(
+    name: str, model: str, states: str, target: str, x0: float, specification: str, sets: str
+) -> str:
+    """A one-state Euler scenario (T = 0.1, ``|u| <= 1``): ``model`` its model lines
+    (``A``/``B`` or ``dynamics``), ``states`` and ``target`` the bounds' YAML, ``x0`` the
+    initial point."""
+    return f"""
+    name: {name}
     model:
       time: continuous
       discretization: euler
       sample_time: 0.1
       states: [x]
       inputs: [u]
-      A: [[-10]]
-      B: [[1]]
-    constraints: {states: {lower: [-1e12], upper: [1e12]}, inputs: {lower: [-1], upper: [1]}}
-    target: {lower: [0.10001], upper: [0.1001]}
-    initial: {lower: [-5e11], upper: [-5e11]}
-    specification: {max_steps: 3}
-    analysis: {sets: constrained}
+      {model}
+    constraints: {{states: {states}, inputs: {{lower: [-1], upper: [1]}}}}
+    target: {target}
+    initial: {{lower: [{x0}], upper: [{x0}]}}
+    specification: {specification}
+    analysis: {{sets: {sets}}}
     """
+
+
+def _r12(model: str = "A: [[-10]]\n      B: [[1]]") -> str:
+    return _euler_scenario(
+        "r12",
+        model,
+        "{lower: [-1e12], upper: [1e12]}",
+        "{lower: [0.10001], upper: [0.1001]}",
+        -5e11,
+        "{max_steps: 3}",
+        "constrained",
+    )
 
 
 def test_r12_an_euler_cancellation_is_not_proven_never_capturable() -> None:
@@ -126,7 +143,7 @@ def test_r12_an_euler_cancellation_is_not_proven_never_capturable() -> None:
     ad, bd = _exact(_euler([[-10.0]], [[1.0]], 0.1))
     end = _step(ad, bd, [F(-5e11)], [F(1)])[0]
     assert F(0.10001) <= end <= F(0.1001)
-    case = _assess(R12)
+    case = _assess(_r12())
     assert case.verdict != "not_tolerant"
     assert case.capture.lower is not None and case.capture.lower <= 1
 
@@ -134,10 +151,10 @@ def test_r12_an_euler_cancellation_is_not_proven_never_capturable() -> None:
 def test_r2d_a_linear_dynamics_model_carries_the_error_of_its_float_jacobian() -> None:
     # the same map written as model.dynamics: its LTI form (model.dynamics.linear_form) had
     # the float Jacobian 0 as exact
-    case = _assess(R12.replace("A: [[-10]]", 'dynamics: {x: "-10*x + u"}').replace("B: [[1]]", ""))
+    text = _r12('dynamics: {x: "-10*x + u"}')
+    case = _assess(text)
     assert case.verdict != "not_tolerant"
-    text = textwrap.dedent(R12).replace("A: [[-10]]", 'dynamics: {x: "-10*x + u"}')
-    model = load_text(text.replace("B: [[1]]", "")).model  # the loader's linear_form
+    model = load_text(textwrap.dedent(text)).model  # the loader's linear_form
     assert isinstance(model, LPVModel) and model.origin is not None
     assert model.a.constant is not None
     assert model.a.constant[0, 0] == 0.0  # the float Jacobian cancels
@@ -147,19 +164,22 @@ def test_r2d_a_linear_dynamics_model_carries_the_error_of_its_float_jacobian() -
     assert F(float(b.lo[0, 0])) <= F(0.1) <= F(float(b.hi[0, 0]))
 
 
+def _exact_and_float_steps(
+    system: System, forward: ForwardMatrices, x: list[Fraction], u: list[Fraction]
+) -> tuple[list[Fraction], list[Fraction]]:
+    """The step from ``x`` under ``u`` in exact arithmetic on the exact discrete matrices
+    and on the float ones (``forward``)."""
+    ad, bd = _exact(system.model)  # type: ignore[arg-type]
+    floats = [[[F(float(v)) for v in row] for row in m] for m in (forward.a, forward.b)]
+    return _step(ad, bd, x, u), _step(floats[0], floats[1], x, u)
+
+
 @settings(max_examples=80, deadline=None)
 @given(cancelling_systems())
 def test_step_error_bounds_the_exact_step_minus_the_float_step(data: tuple) -> None:
     system, x, u = data
     forward = forward_matrices(system)
-    ad, bd = _exact(system.model)  # type: ignore[arg-type]
-    exact = _step(ad, bd, x, u)
-    float_step = _step(
-        [[F(float(v)) for v in row] for row in forward.a],
-        [[F(float(v)) for v in row] for row in forward.b],
-        x,
-        u,
-    )
+    exact, float_step = _exact_and_float_steps(system, forward, x, u)
     lo, hi = system.states
     error = step_error(forward, np.maximum(np.abs(lo), np.abs(hi)), np.ones(1), None)
     for i, value in enumerate(exact):
@@ -322,14 +342,7 @@ def test_the_goal_pad_and_the_data_slack_cover_the_exact_step(data: tuple) -> No
     # at least the exact step's distance from the float one, at the sampled point
     system, x, u = data
     forward = forward_matrices(system)
-    ad, bd = _exact(system.model)  # type: ignore[arg-type]
-    floats = _step(
-        [[F(float(v)) for v in row] for row in forward.a],
-        [[F(float(v)) for v in row] for row in forward.b],
-        x,
-        u,
-    )
-    gap = [abs(e - f) for e, f in zip(_step(ad, bd, x, u), floats, strict=True)]
+    gap = [abs(e - f) for e, f in zip(*_exact_and_float_steps(system, forward, x, u), strict=True)]
     operator = backward_operator(system, ViabilitySettings(sets="constrained"))
     lo, hi = system.states
     pad = operator._goal_pad(np.maximum(np.abs(lo), np.abs(hi)), np.zeros(len(x)))
@@ -340,23 +353,6 @@ def test_the_goal_pad_and_the_data_slack_cover_the_exact_step(data: tuple) -> No
         unit = np.zeros((1, len(x)))
         unit[0, i] = 1.0
         assert F(float(_data_slack(problem, start, unit)[0])) >= gap[i]
-
-
-VIABLE_END = """
-    name: viable-end-half
-    model:
-      time: continuous
-      discretization: euler
-      sample_time: 0.1
-      states: [x]
-      inputs: [u]
-      MODEL
-    constraints: {states: {lower: [0.2], upper: [0.3]}, inputs: {lower: [-1], upper: [1]}}
-    target: {lower: [0.2], upper: [0.25]}
-    initial: {lower: [0.2], upper: [0.2]}
-    specification: {max_steps: 3, stay_viable: true}
-    analysis: {sets: SETS}
-    """
 
 
 @pytest.mark.parametrize("sets", ["constrained", "zonotope"])
@@ -375,7 +371,16 @@ def test_a_viable_end_certificate_holds_for_the_exact_matrices_not_the_float_one
     while x >= F(0.2) and steps < 1000:
         x, steps = _step(ad, bd, [x], [F(1)])[0], steps + 1
     assert x < F(0.2)  # the highest exact trajectory leaves X
-    case = _assess(VIABLE_END.replace("MODEL", model).replace("SETS", sets))
+    text = _euler_scenario(
+        "viable-end-half",
+        model,
+        "{lower: [0.2], upper: [0.3]}",
+        "{lower: [0.2], upper: [0.25]}",
+        0.2,
+        "{max_steps: 3, stay_viable: true}",
+        sets,
+    )
+    case = _assess(text)
     assert case.verdict != "tolerant"
 
 
