@@ -527,28 +527,38 @@ def _simulate_batch(
     return np.stack(path, axis=1), sensitivity, (on_inputs, on_states)
 
 
+def _centre_rollout(
+    system: System, x0: np.ndarray, boxes: _Boxes
+) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """The centres (B, steps, m) of ``boxes``, their float trajectories and the influences
+    of :func:`_simulate_batch` weighted by ``1 / halfwidth`` of the boxes' state domains."""
+    count, steps = len(boxes), boxes.x_lo.shape[1]
+    centres = ((boxes.lo + boxes.hi) / 2).reshape(count, steps, -1)
+    halfwidth = np.maximum((boxes.x_hi - boxes.x_lo) / 2, 1e-300)
+    path, _, influence = _simulate_batch(system, x0, centres, 1.0 / halfwidth)
+    return centres, path, influence
+
+
 def _float_split(
     boxes: _Boxes,
     influence: tuple[np.ndarray, np.ndarray],
     splittable: np.ndarray,
     preference: float,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> np.ndarray:
     """Per box, the coordinate of largest float smear (influence times width, as in step
     4 of the module docstring) for :meth:`_Boxes.bisect`, over the inputs and the domains
     of the ``splittable`` states (n,) of ``x_1 .. x_{N-1}``, the latter's smear times
-    ``preference`` (:attr:`ProverBudget.state_preference`); and whether some coordinate
-    has a positive smear (else: the widest input)."""
+    ``preference`` (:attr:`ProverBudget.state_preference`); the widest input where no
+    coordinate has a positive smear."""
     count, steps, n = boxes.x_lo.shape
-    on_inputs = np.nan_to_num(influence[0], nan=0.0, posinf=0.0) * (boxes.hi - boxes.lo)
     with np.errstate(invalid="ignore"):
-        on_states = np.nan_to_num(influence[1], nan=0.0, posinf=0.0) * np.where(
-            splittable, boxes.x_hi - boxes.x_lo, 0.0
-        )
-    on_states = np.nan_to_num(on_states, nan=0.0, posinf=0.0).reshape(count, steps * n)
-    smear = np.concatenate([on_inputs, on_states * preference], axis=1)
+        on_inputs = influence[0] * (boxes.hi - boxes.lo)
+        on_states = influence[1] * np.where(splittable, boxes.x_hi - boxes.x_lo, 0.0)
+        smear = np.concatenate([on_inputs, on_states.reshape(count, steps * n) * preference], 1)
+    smear = np.nan_to_num(smear, nan=0.0, posinf=0.0)
     undecided = np.any(smear > 0, axis=1)
     widest = np.argmax(boxes.hi - boxes.lo, axis=1)
-    return np.where(undecided, np.argmax(smear, axis=1), widest), undecided
+    return np.asarray(np.where(undecided, np.argmax(smear, axis=1), widest))
 
 
 def _sensitivity_split(
@@ -567,12 +577,7 @@ def _sensitivity_split(
     ``splittable`` states (none where not given), their smear times ``preference``.
     Returns a checked sequence (steps, m) and its trajectory where the centre of a box is
     one, else ``None`` after pushing the halves; updates the search's ``best`` box."""
-    count = len(boxes)
-    steps, n = boxes.x_lo.shape[1:]
-    m = system.model.n_inputs
-    centres = ((boxes.lo + boxes.hi) / 2).reshape(count, steps, m)
-    halfwidth = np.maximum((boxes.x_hi - boxes.x_lo) / 2, 1e-300)
-    path, _, influence = _simulate_batch(system, x0, centres, 1.0 / halfwidth)
+    centres, path, influence = _centre_rollout(system, x0, boxes)
     t_c = (target[0] + target[1]) / 2
     scale = np.maximum((target[1] - target[0]) / 2, 1e-12)
     distance = np.nan_to_num(np.max(np.abs(path[:, -1] - t_c) / scale, axis=1), nan=np.inf)
@@ -581,8 +586,9 @@ def _sensitivity_split(
         checked = _check(system, x0, centres[b], target)
         if checked is not None:
             return np.asarray(centres[b]), checked
+    n = boxes.x_lo.shape[2]
     chosen = np.zeros(n, dtype=bool) if splittable is None else splittable
-    search.split(boxes, _float_split(boxes, influence, chosen, preference)[0])
+    search.split(boxes, _float_split(boxes, influence, chosen, preference))
     return None
 
 
@@ -820,11 +826,8 @@ def _branch(
     alive = enclosures.alive & non_empty
     coordinate = _split_coordinate(enclosures, lo, hi, boxes.limits)
     if np.any(splittable):
-        count, steps = len(boxes), boxes.x_lo.shape[1]
-        centres = ((lo + hi) / 2).reshape(count, steps, -1)
-        halfwidth = np.maximum((boxes.x_hi - boxes.x_lo) / 2, 1e-300)
-        influence = _simulate_batch(system, joint.x0, centres, 1.0 / halfwidth)[2]
-        best = _float_split(boxes, influence, splittable, budget.state_preference)[0]
+        influence = _centre_rollout(system, joint.x0, boxes)[2]
+        best = _float_split(boxes, influence, splittable, budget.state_preference)
         coordinate = np.where(best >= lo.shape[1], best, coordinate)
     width = hi - lo
     shrink = np.max(
